@@ -1,0 +1,86 @@
+cmake_minimum_required(VERSION 3.20)
+project(ilgm VERSION 0.1.0 LANGUAGES C CXX)
+
+# ---- options -----------------------------------------------------------------------------
+option(ILGM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(ILGM_BUILD_BENCH "Build the google/benchmark benchmarks" ON)
+set(ILGM_SANITIZE "" CACHE STRING "Sanitizer build: '', 'address' (address+undefined) or 'thread'")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# ---- dependencies (imported targets only) ------------------------------------------------
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(fcl REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(tomlplusplus REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+
+# Warnings and sanitizers, applied through one interface target every ilgm target links.
+add_library(ilgm_build_flags INTERFACE)
+target_compile_options(ilgm_build_flags INTERFACE -Wall -Wextra -Werror=return-type -Wno-unknown-pragmas)
+# Eigen stays single-threaded: learners run one per OpenMP thread.
+target_compile_definitions(ilgm_build_flags INTERFACE EIGEN_DONT_PARALLELIZE)
+if(ILGM_SANITIZE STREQUAL "address")
+  target_compile_options(ilgm_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(ilgm_build_flags INTERFACE -fsanitize=address,undefined)
+elseif(ILGM_SANITIZE STREQUAL "thread")
+  target_compile_options(ilgm_build_flags INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(ilgm_build_flags INTERFACE -fsanitize=thread)
+elseif(NOT ILGM_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "ILGM_SANITIZE must be '', 'address' or 'thread' (got '${ILGM_SANITIZE}')")
+endif()
+
+# Provenance recorded in every result file.
+execute_process(COMMAND git rev-parse HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE ILGM_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT ILGM_GIT_COMMIT)
+  set(ILGM_GIT_COMMIT "unknown")
+endif()
+configure_file(cmake/build_info.hpp.in ${CMAKE_BINARY_DIR}/generated/ilgm/build_info.hpp @ONLY)
+
+# ---- the parts of the system: include/ilgm/<part>, src/<part>, tests/<part> --------------
+# core (configuration, random numbers, errors) <- sim (arm, hand, objects, contacts, stability)
+# <- learn (the ILGM circuit and sessions) <- engine (sweeps, runs, HDF5) <- app (the CLI).
+set(ILGM_PARTS core sim learn engine)
+foreach(part IN LISTS ILGM_PARTS)
+  if(EXISTS ${CMAKE_SOURCE_DIR}/src/${part}/CMakeLists.txt)
+    add_subdirectory(src/${part})
+  endif()
+endforeach()
+add_subdirectory(src/app)
+
+if(ILGM_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  # ilgm_add_test(NAME part SOURCES... LIBS...): one GoogleTest executable registered with CTest.
+  function(ilgm_add_test name)
+    cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+    add_executable(${name} ${T_SOURCES})
+    target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main ilgm_build_flags)
+    target_compile_definitions(${name} PRIVATE ILGM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                                                ILGM_BINARY_DIR="${CMAKE_BINARY_DIR}")
+    # The part (tests/<part>) becomes the CTest label: `ctest -L engine`.
+    get_filename_component(part ${CMAKE_CURRENT_SOURCE_DIR} NAME)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                         PROPERTIES LABELS ${part} ENVIRONMENT "OMP_NUM_THREADS=2")
+  endfunction()
+  foreach(part IN LISTS ILGM_PARTS)
+    if(EXISTS ${CMAKE_SOURCE_DIR}/tests/${part}/CMakeLists.txt)
+      add_subdirectory(tests/${part})
+    endif()
+  endforeach()
+endif()
+
+if(ILGM_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Installs every Debian package ilgm needs to build, test and analyse results.
+# Idempotent: when everything is present it only checks (no apt-get update) and exits quickly.
+# Usage (as root): scripts/install-deps.sh [--with-slurm]
+set -euo pipefail
+
+packages=(
+  build-essential cmake ninja-build pkg-config git
+  libeigen3-dev libfcl-dev libccd-dev libhdf5-dev hdf5-tools
+  libtomlplusplus-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev googletest libbenchmark-dev libomp-dev
+  python3 python3-numpy python3-h5py python3-pandas python3-matplotlib python3-scipy
+  python3-pytest python3-nbconvert python3-nbformat python3-ipykernel jupyter-notebook
+)
+if [[ "${1:-}" == "--with-slurm" ]]; then
+  packages+=(slurm-wlm munge)
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [[ ${#missing[@]} -eq 0 ]]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+if [[ $(id -u) -ne 0 ]]; then
+  echo "install-deps: missing packages: ${missing[*]}" >&2
+  echo "install-deps: run this script as root (or: sudo $0 $*)" >&2
+  exit 1
+fi
+
+echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "install-deps: done"

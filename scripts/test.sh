@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# Runs every test of ilgm: the GoogleTest suite in a Release build, the same suite under
+# AddressSanitizer + UndefinedBehaviorSanitizer, the engine tests under ThreadSanitizer, and the
+# Python analysis tests (pytest, notebooks). Installs missing Debian packages first (as root).
+#
+#   scripts/test.sh            everything (what CI runs)
+#   scripts/test.sh --quick    the Release suite only (for quick iterations)
+#   scripts/test.sh --sanitize address|thread   one sanitizer build only
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+jobs=$(nproc)
+
+mode=all
+case "${1:-}" in
+  "") ;;
+  --quick) mode=quick ;;
+  --sanitize) mode="${2:?--sanitize needs address or thread}" ;;
+  *) echo "usage: scripts/test.sh [--quick | --sanitize address|thread]" >&2; exit 2 ;;
+esac
+
+scripts/install-deps.sh
+
+run_suite() {  # run_suite BUILD_DIR SANITIZER [ctest label]
+  local dir=$1 sanitize=$2 label=${3:-}
+  echo "== build $dir (sanitize='${sanitize}')"
+  cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=$([[ -z $sanitize ]] && echo Release || echo RelWithDebInfo) \
+        -DILGM_SANITIZE="$sanitize" -DILGM_BUILD_BENCH=$([[ -z $sanitize ]] && echo ON || echo OFF) >/dev/null
+  cmake --build "$dir" -j "$jobs"
+  echo "== ctest $dir"
+  local args=(--test-dir "$dir" --output-on-failure -j "$jobs")
+  [[ -n $label ]] && args+=(-L "$label")
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  TSAN_OPTIONS="halt_on_error=1 suppressions=$root/tests/tsan.supp" ctest "${args[@]}"
+}
+
+case $mode in
+  quick) run_suite build "" ;;
+  address) run_suite build-asan address ;;
+  thread) run_suite build-tsan thread engine ;;
+  all)
+    run_suite build ""
+    run_suite build-asan address
+    run_suite build-tsan thread engine
+    if [[ -d analysis/tests ]]; then
+      echo "== pytest analysis"
+      ILGM_BIN="$root/build/src/app/ilgm" /usr/bin/python3 -m pytest -q analysis/tests
+    fi
+    ;;
+esac
+echo "== all requested tests passed"

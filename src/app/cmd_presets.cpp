@@ -1,0 +1,60 @@
+// `ilgm presets [--preset NAME] [--group GROUP]`: every key with its default (or the preset's
+// value), range, unit and meaning; the presets and what they show.
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "commands.hpp"
+#include "ilgm/core/config.hpp"
+
+namespace ilgm::app {
+
+int cmd_presets(const Args& args) {
+  std::string preset_name;
+  std::string group;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--help" || args[i] == "-h") {
+      std::cout << "usage: ilgm presets [--preset NAME] [--group GROUP]\n"
+                   "Lists every configuration key (the names sweep files and --set use) with its\n"
+                   "default, or its value in preset NAME, its range, unit and meaning.\n";
+      return 0;
+    }
+    if ((args[i] == "--preset" || args[i] == "--group") && i + 1 < args.size()) {
+      (args[i] == "--preset" ? preset_name : group) = args[i + 1];
+      ++i;
+    } else {
+      throw InputError("unknown argument '" + args[i] + "' (see 'ilgm presets --help')");
+    }
+  }
+  const Config config = preset_name.empty() ? Config{} : preset(preset_name);
+  std::cout << "presets:\n";
+  for (const auto& name : preset_names()) {
+    std::cout << "  " << std::left << std::setw(6) << name << preset_description(name) << '\n';
+  }
+  std::cout << "\nkeys (" << (preset_name.empty() ? "built-in defaults" : "values of " + preset_name)
+            << "):\n";
+  std::string last_group;
+  for (const auto& k : config_keys()) {
+    if (!group.empty() && k.group != group) continue;
+    if (k.group != last_group) {
+      std::cout << "\n[" << k.group << "]\n";
+      last_group = k.group;
+    }
+    std::string range;
+    if (k.type == ValueType::String) {
+      for (const auto& c : k.choices) range += (range.empty() ? "" : "|") + c;
+    } else if (k.type != ValueType::Bool) {
+      std::ostringstream r;
+      r << k.min << ".." << k.max;
+      range = r.str();
+    } else {
+      range = "true|false";
+    }
+    std::cout << "  " << std::left << std::setw(28) << k.name << std::setw(22)
+              << format_value(k.get(config)) << std::setw(26) << range << std::setw(10)
+              << (k.unit.empty() ? "-" : k.unit) << k.meaning << '\n';
+  }
+  return 0;
+}
+
+}  // namespace ilgm::app

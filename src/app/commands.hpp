@@ -1,0 +1,13 @@
+// src/app/commands.hpp — the subcommands of the `ilgm` program.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace ilgm::app {
+
+using Args = std::vector<std::string>;  ///< arguments after the subcommand name
+
+int cmd_presets(const Args& args);
+
+}  // namespace ilgm::app

@@ -1,0 +1,65 @@
+// ilgm — Infant Learning to Grasp Model: command-line entry point.
+#include <cstring>
+#include <functional>
+#include <iostream>
+#include <map>
+
+#include "commands.hpp"
+#include "ilgm/build_info.hpp"
+#include "ilgm/core/error.hpp"
+
+namespace {
+
+struct Command {
+  std::function<int(const ilgm::app::Args&)> run;
+  const char* summary;
+};
+
+const std::map<std::string, Command>& commands() {
+  using namespace ilgm::app;
+  static const std::map<std::string, Command> table{
+      {"presets", {cmd_presets, "list every configuration key with default, range and meaning"}},
+  };
+  return table;
+}
+
+void usage(std::ostream& out) {
+  out << "usage: ilgm <command> [arguments]\n\n"
+         "ILGM, the Infant Learning to Grasp Model (Oztop, Bradley & Arbib 2004), as a batch\n"
+         "experiment engine.\n\ncommands:\n";
+  for (const auto& [name, command] : commands()) {
+    out << "  " << name << std::string(12 - std::min<std::size_t>(11, name.size()), ' ')
+        << command.summary << '\n';
+  }
+  out << "\n'ilgm <command> --help' describes a command.\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
+    usage(argc < 2 ? std::cerr : std::cout);
+    return argc < 2 ? 2 : 0;
+  }
+  if (std::strcmp(argv[1], "--version") == 0) {
+    std::cout << "ilgm " << ilgm::build_info::kVersion << " (" << ilgm::build_info::kGitCommit
+              << ")\n";
+    return 0;
+  }
+  const auto it = commands().find(argv[1]);
+  if (it == commands().end()) {
+    std::cerr << "ilgm: unknown command '" << argv[1] << "'\n\n";
+    usage(std::cerr);
+    return 2;
+  }
+  ilgm::app::Args args(argv + 2, argv + argc);
+  try {
+    return it->second.run(args);
+  } catch (const ilgm::InputError& e) {
+    std::cerr << "ilgm " << argv[1] << ": error: " << e.what() << '\n';
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "ilgm " << argv[1] << ": " << e.what() << '\n';
+    return 1;
+  }
+}

@@ -1,0 +1,49 @@
+// ilgm/engine/run_spec.hpp — one run of a sweep, and the sweep's output settings.
+//
+// A run is one independent learner: one resolved configuration plus one replicate index
+// (../shared/ENGINE.md "Runs"). Its key names its files and is a content hash of the canonical
+// configuration and the replicate; its seed derives from (master seed, configuration hash,
+// replicate). Neither depends on time, order or a counter.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "ilgm/core/config.hpp"
+
+namespace ilgm::engine {
+
+struct RunSpec {
+  std::string key;              ///< hex content hash of (canonical config, replicate); file stem
+  Config config;                ///< the resolved configuration
+  std::string config_json;      ///< canonical_json(config)
+  std::uint64_t config_hash = 0;  ///< 64-bit content hash of config_json
+  std::int64_t replicate = 0;   ///< replicate index from the seeds axis
+  std::uint64_t seed = 0;       ///< derive_seed({master_seed, config_hash, replicate})
+  /// The keys whose values differ from the sweep's base (after fixed overrides are NOT counted:
+  /// only the swept axes), as written in a sweep file: the columns of `ilgm plan` and of the
+  /// run table in index.h5.
+  std::map<std::string, Value> varied;
+};
+
+struct OutputSettings {
+  std::string dir;              ///< results directory (default results/<sweep name>)
+  bool enabled = true;          ///< false: run without writing run files (benchmarks only)
+  bool write_weights = true;    ///< weight snapshots in the run files
+  int compression = 4;          ///< deflate level 0..9 for chunked datasets
+};
+
+/// A sweep expanded into its runs.
+struct Sweep {
+  std::string name;             ///< sweep name (the `name` key, else the file stem)
+  std::string file;             ///< path of the sweep file as given
+  std::string base;             ///< preset name or base sweep file
+  std::uint64_t master_seed = 0;
+  OutputSettings output;
+  std::vector<std::string> axes;  ///< names of the varied keys, in file order
+  std::vector<RunSpec> runs;    ///< in expansion order (product, then zip, then replicate)
+};
+
+}  // namespace ilgm::engine

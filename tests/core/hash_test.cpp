@@ -1,0 +1,30 @@
+#include "ilgm/core/hash.hpp"
+
+#include <gtest/gtest.h>
+
+namespace ilgm {
+namespace {
+
+TEST(Sha256, MatchesFips180Vectors) {
+  EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  EXPECT_EQ(sha256_hex(std::string(1000000, 'a')),
+            "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+TEST(Sha256, IncrementalUpdatesEqualOneShot) {
+  const std::string text = "the quick brown fox jumps over the lazy dog, many times over";
+  for (std::size_t cut = 0; cut <= text.size(); cut += 7) {
+    Sha256 h;
+    h.update(std::string_view(text).substr(0, cut));
+    h.update(std::string_view(text).substr(cut));
+    const auto d = h.finish();
+    EXPECT_EQ(to_hex(d.data(), d.size()), sha256_hex(text));
+  }
+  EXPECT_EQ(sha256_u64("abc"), 0xba7816bf8f01cfeaULL);
+}
+
+}  // namespace
+}  // namespace ilgm

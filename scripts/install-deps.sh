@@ -8,7 +8,8 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libfcl-dev libccd-dev libhdf5-dev hdf5-tools
   libtomlplusplus-dev nlohmann-json3-dev
-  libgtest-dev libgmock-dev googletest libbenchmark-dev libomp-dev
+  libgtest-dev libgmock-dev googletest libbenchmark-dev
+  clang libomp-dev libclang-rt-14-dev   # ThreadSanitizer build: clang with libomp and Archer
   python3 python3-numpy python3-h5py python3-pandas python3-matplotlib python3-scipy
   python3-pytest python3-nbconvert python3-nbformat python3-ipykernel jupyter-notebook
 )

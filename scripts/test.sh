@@ -23,15 +23,21 @@ scripts/install-deps.sh
 
 run_suite() {  # run_suite BUILD_DIR SANITIZER [ctest label]
   local dir=$1 sanitize=$2 label=${3:-}
+  local compilers=()
+  # ThreadSanitizer needs an OpenMP runtime it can see through: clang's libomp with the Archer
+  # tool (libgomp's barriers are invisible to TSan and give false reports).
+  [[ $sanitize == thread ]] && compilers=(-DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++)
   echo "== build $dir (sanitize='${sanitize}')"
-  cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=$([[ -z $sanitize ]] && echo Release || echo RelWithDebInfo) \
+  cmake -S . -B "$dir" "${compilers[@]}" -G Ninja -DCMAKE_BUILD_TYPE=$([[ -z $sanitize ]] && echo Release || echo RelWithDebInfo) \
         -DILGM_SANITIZE="$sanitize" -DILGM_BUILD_BENCH=$([[ -z $sanitize ]] && echo ON || echo OFF) >/dev/null
   cmake --build "$dir" -j "$jobs"
   echo "== ctest $dir"
   local args=(--test-dir "$dir" --output-on-failure -j "$jobs")
   [[ -n $label ]] && args+=(-L "$label")
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  TSAN_OPTIONS="halt_on_error=1 suppressions=$root/tests/tsan.supp" ctest "${args[@]}"
+  TSAN_OPTIONS="halt_on_error=1 ignore_noninstrumented_modules=1" \
+  OMP_TOOL_LIBRARIES=$([[ $sanitize == thread ]] && ls /usr/lib/llvm-*/lib/libarcher.so 2>/dev/null | tail -n 1) \
+  ctest "${args[@]}"
 }
 
 case $mode in

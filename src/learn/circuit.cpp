@@ -1,0 +1,298 @@
+#include "ilgm/learn/circuit.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "ilgm/core/error.hpp"
+
+namespace ilgm::learn {
+
+namespace {
+
+double centre(double a, double b) { return 0.5 * (a + b); }
+
+/// W·a for a sparse code: the column itself when a is a unit one-hot code (no copy), else the
+/// weighted sum of the columns of a's nonzero units, written into `buffer`.
+const double* drive_of(const Eigen::MatrixXd& W, const SparseCode& a, Eigen::VectorXd& buffer) {
+  if (a.units.size() == 1 && a.values[0] == 1.0) return W.col(a.units[0]).data();
+  auto out = buffer.head(W.rows());
+  out.setZero();
+  for (std::size_t k = 0; k < a.units.size(); ++k) out.noalias() += a.values[k] * W.col(a.units[k]);
+  return out.data();
+}
+
+}  // namespace
+
+CircuitModel build_circuit_model(const Config& c) {
+  CircuitModel m;
+  m.conditions = build_conditions(c);
+
+  const double mer0 = deg_to_rad(c.hand_locMER_range_deg[0]);
+  const double mer1 = deg_to_rad(c.hand_locMER_range_deg[1]);
+  const double par0 = deg_to_rad(c.hand_locPAR_range_deg[0]);
+  const double par1 = deg_to_rad(c.hand_locPAR_range_deg[1]);
+  m.H = GridLayer({evenly_spaced(c.hand_locMER_code_len, mer0, mer1, centre(mer0, mer1)),
+                   evenly_spaced(c.hand_locPAR_code_len, par0, par1, centre(par0, par1)),
+                   evenly_spaced(c.hand_locRAD_code_len, c.hand_locRAD_range[0],
+                                 c.hand_locRAD_range[1], c.hand_locRAD_single)});
+  m.V = GridLayer({evenly_spaced(c.virtual_finger_code_len, 0.0, 1.0, 0.5)});
+
+  m.has_R = !c.auto_hand_orientation;
+  if (m.has_R) {
+    const double b0 = deg_to_rad(c.hand_rotBANK_range_deg[0]);
+    const double b1 = deg_to_rad(c.hand_rotBANK_range_deg[1]);
+    const double p0 = deg_to_rad(c.hand_rotPITCH_range_deg[0]);
+    const double p1 = deg_to_rad(c.hand_rotPITCH_range_deg[1]);
+    const double h0 = deg_to_rad(c.hand_rotHEADING_range_deg[0]);
+    const double h1 = deg_to_rad(c.hand_rotHEADING_range_deg[1]);
+    m.R = GridLayer({evenly_spaced(c.hand_rotBANK_code_len, b0, b1, centre(b0, b1)),
+                     evenly_spaced(c.hand_rotPITCH_code_len, p0, p1, centre(p0, p1)),
+                     evenly_spaced(c.hand_rotHEADING_code_len, h0, h1, 0.0)});
+    for (int d = 0; d < 3; ++d) {
+      m.ball_profile[d].resize(static_cast<std::size_t>(m.R.length(d)));
+      for (int k = 0; k < m.R.length(d); ++k) {
+        m.ball_profile[d][k] = std::exp(-double(k) * double(k) / (2.0 * c.rot_gaussian_var));
+      }
+    }
+  }
+  m.use_VR = c.use_VR;
+  m.alpha = c.Randomness;
+  if (c.sampler == "categorical") {
+    m.sampler = Sampler::kCategorical;
+  } else if (c.sampler == "firing") {
+    m.sampler = Sampler::kFiring;
+  } else {
+    throw InputError(SourceLocation{"", 0, "sampler"},
+                     "unknown sampler '" + c.sampler + "' (categorical, firing)");
+  }
+  m.firing_max_tries = static_cast<int>(c.firing_max_tries);
+  m.rot_gaussian_var = c.rot_gaussian_var;
+  const double per_rotate = c.eta / static_cast<double>(std::max<std::int64_t>(1, c.MAXROTATE));
+  m.eta.AH = per_rotate * c.eta_AH_factor;
+  m.eta.AV = per_rotate;
+  m.eta.AR = m.eta.HR = m.eta.VR = c.eta;
+  m.reach_fail_reward = c.reach_fail_factor * c.negReinforcement;
+  return m;
+}
+
+CircuitWeights initial_weights(const CircuitModel& m) {
+  auto uniform_rows = [](int post, int pre) {
+    Eigen::MatrixXd W(post, pre);
+    W.setConstant(pre > 0 ? 1.0 / std::sqrt(static_cast<double>(pre)) : 0.0);
+    return W;
+  };
+  const int A = m.A_size(), H = m.H.size(), V = m.V.size(), R = m.R.size();
+  CircuitWeights w;
+  w.W_AH = uniform_rows(H, A);
+  w.W_AV = uniform_rows(V, A);
+  w.W_AR = uniform_rows(R, A);
+  w.W_HR = uniform_rows(R, H);
+  w.W_VR = uniform_rows(R, V);
+  return w;
+}
+
+CircuitBuffers::CircuitBuffers(const CircuitModel& m) {
+  const int H = m.H.size(), V = m.V.size(), R = m.R.size();
+  p_H.setZero(H);
+  p_V.setZero(V);
+  p_R.setZero(R);
+  y_R.setZero(R);
+  drive.setZero(std::max({H, V, R}));
+  fired.reserve(static_cast<std::size_t>(std::max({H, V, R})));
+  for (int d = 0; d < 3; ++d) ball_axis[d].resize(static_cast<std::size_t>(m.R.length(d)));
+}
+
+bool rectified_normalize(const double* x, int n, double* out) {
+  double total = 0.0;
+  for (int i = 0; i < n; ++i) total += std::max(0.0, x[i]);
+  if (!(total > 0.0)) {
+    const double u = 1.0 / n;
+    for (int i = 0; i < n; ++i) out[i] = u;
+    return false;
+  }
+  const double inv = 1.0 / total;
+  for (int i = 0; i < n; ++i) out[i] = std::max(0.0, x[i]) * inv;
+  return true;
+}
+
+void hand_position_distribution(const CircuitModel& m, const CircuitWeights& w, const SparseCode& a,
+                                CircuitBuffers& b) {
+  const double* x = drive_of(w.W_AH, a, b.drive);
+  rectified_normalize(x, m.H.size(), b.p_H.data());
+}
+
+void virtual_finger_distribution(const CircuitModel& m, const CircuitWeights& w,
+                                 const SparseCode& a, CircuitBuffers& b) {
+  const double* x = drive_of(w.W_AV, a, b.drive);
+  rectified_normalize(x, m.V.size(), b.p_V.data());
+}
+
+void wrist_rotation_distribution(const CircuitModel& m, const CircuitWeights& w,
+                                 const SparseCode& a, int h_unit, int v_unit, CircuitBuffers& b) {
+  ILGM_DEMAND(m.has_R, "wrist rotation asked of a circuit without R");
+  const int n = m.R.size();
+  // N(x) ⊙ N(y) ⊙ N(z) is proportional to x⁺ ⊙ y⁺ ⊙ z⁺ (the normalizers are common factors),
+  // and a factor whose entries are all <= 0 is uniform, i.e. a constant factor; the outer N
+  // then removes every constant. So: one pass for the three rectified sums, one for the product.
+  const double* ar = drive_of(w.W_AR, a, b.drive);
+  const double* hr = w.W_HR.col(h_unit).data();
+  const double* vr = m.use_VR ? w.W_VR.col(v_unit).data() : nullptr;
+  double s_ar = 0.0, s_hr = 0.0, s_vr = 0.0;
+  for (int j = 0; j < n; ++j) {
+    s_ar += std::max(0.0, ar[j]);
+    s_hr += std::max(0.0, hr[j]);
+  }
+  if (vr) {
+    for (int j = 0; j < n; ++j) s_vr += std::max(0.0, vr[j]);
+  }
+  const bool use_ar = s_ar > 0.0, use_hr = s_hr > 0.0, use_vr = vr && s_vr > 0.0;
+  double* p = b.p_R.data();
+  if (use_ar && use_hr && use_vr) {  // the common case, kept branch-free
+    for (int j = 0; j < n; ++j) {
+      p[j] = std::max(0.0, ar[j]) * std::max(0.0, hr[j]) * std::max(0.0, vr[j]);
+    }
+  } else {
+    for (int j = 0; j < n; ++j) {
+      double q = use_ar ? std::max(0.0, ar[j]) : 1.0;
+      if (use_hr) q *= std::max(0.0, hr[j]);
+      if (use_vr) q *= std::max(0.0, vr[j]);
+      p[j] = q;
+    }
+  }
+  rectified_normalize(p, n, p);
+}
+
+int sample_unit(const double* p, int n, Sampler sampler, int firing_max_tries, Rng& rng,
+                std::vector<int>& scratch) {
+  if (sampler == Sampler::kCategorical) {
+    const double u = rng.uniform01();
+    double cumulative = 0.0;
+    int last_positive = 0;
+    for (int i = 0; i < n; ++i) {
+      if (p[i] > 0.0) {
+        cumulative += p[i];
+        last_positive = i;
+        if (u < cumulative) return i;
+      }
+    }
+    return last_positive;  // rounding left Σp a hair below u
+  }
+  double max_p = 0.0;
+  for (int i = 0; i < n; ++i) max_p = std::max(max_p, p[i]);
+  if (max_p > 0.0) {
+    for (int round = 0; round < firing_max_tries; ++round) {
+      scratch.clear();
+      for (int i = 0; i < n; ++i) {
+        if (p[i] > 0.0 && rng.uniform01() < p[i] / max_p) scratch.push_back(i);
+      }
+      if (!scratch.empty()) {
+        return scratch[rng.uniform_int(static_cast<std::uint32_t>(scratch.size()))];
+      }
+    }
+  }
+  return static_cast<int>(rng.uniform_int(static_cast<std::uint32_t>(n)));
+}
+
+int pick_unit(const double* p, int n, double alpha, Sampler sampler, int firing_max_tries, Rng& rng,
+              std::vector<int>& scratch) {
+  if (alpha >= 1.0 || (alpha > 0.0 && rng.uniform01() < alpha)) {
+    return static_cast<int>(rng.uniform_int(static_cast<std::uint32_t>(n)));
+  }
+  return sample_unit(p, n, sampler, firing_max_tries, rng, scratch);
+}
+
+void wrist_output_code(const CircuitModel& m, int r_unit, CircuitBuffers& b, Eigen::VectorXd& y) {
+  ILGM_DEMAND(m.has_R, "wrist output code asked of a circuit without R");
+  // exp(−D²/(2G)) = Π_d exp(−(i_d − c_d)²/(2G)): separable, and so is its sum.
+  const auto c = m.R.coords(r_unit);
+  std::array<double, 3> sums{};
+  for (int d = 0; d < 3; ++d) {
+    auto& e = b.ball_axis[d];
+    double s = 0.0;
+    for (int i = 0; i < m.R.length(d); ++i) {
+      e[i] = m.ball_profile[d][std::abs(i - c[d])];
+      s += e[i];
+    }
+    sums[d] = s;
+  }
+  const double inv = 1.0 / (sums[0] * sums[1] * sums[2]);
+  const auto &e0 = b.ball_axis[0], &e1 = b.ball_axis[1], &e2 = b.ball_axis[2];
+  const int n1 = m.R.length(1), n2 = m.R.length(2);
+  double* out = y.data();
+  for (int i0 = 0; i0 < m.R.length(0); ++i0) {
+    for (int i1 = 0; i1 < n1; ++i1) {
+      const double f = e0[i0] * e1[i1] * inv;
+      for (int i2 = 0; i2 < n2; ++i2) *out++ = f * e2[i2];
+    }
+  }
+}
+
+sim::HandPositionPlan hand_position_plan(const CircuitModel& m, int h_unit) {
+  const auto c = m.H.coords(h_unit);
+  sim::HandPositionPlan plan;
+  plan.azimuth_rad = m.H.axis(0)[c[0]];
+  plan.elevation_rad = m.H.axis(1)[c[1]];
+  plan.radius_mu = m.H.axis(2)[c[2]];
+  return plan;
+}
+
+sim::WristPlan wrist_plan(const CircuitModel& m, int r_unit) {
+  const auto c = m.R.coords(r_unit);
+  sim::WristPlan plan;
+  plan.bank_rad = m.R.axis(0)[c[0]];
+  plan.pitch_rad = m.R.axis(1)[c[1]];
+  plan.heading_rad = m.R.axis(2)[c[2]];
+  return plan;
+}
+
+double virtual_finger_value(const CircuitModel& m, int v_unit) { return m.V.axis(0)[v_unit]; }
+
+namespace {
+
+/// Row `post` of W += scale · a (a sparse over W's columns). Returns false on a non-finite result.
+bool add_to_row(Eigen::MatrixXd& W, int post, double scale, const SparseCode& a) {
+  bool finite = true;
+  for (std::size_t k = 0; k < a.units.size(); ++k) {
+    double& w = W(post, a.units[k]);
+    w += scale * a.values[k];
+    finite = finite && std::isfinite(w);
+  }
+  return finite;
+}
+
+}  // namespace
+
+bool learn_grasp(const CircuitModel& m, const SparseCode& a, int h_unit, int v_unit,
+                 const Eigen::VectorXd& y_R, double rs, CircuitWeights& w) {
+  // A→H and A→V: post code one-hot, so ΔW = η·rs·e_post ⊗ a touches one row.
+  bool finite = add_to_row(w.W_AH, h_unit, m.eta.AH * rs, a);
+  finite = add_to_row(w.W_AV, v_unit, m.eta.AV * rs, a) && finite;
+  if (!m.has_R) return finite;
+  // A→R, H→R, V→R: post code y_R, pre codes a (sparse), h and v (one-hot): column axpys.
+  for (std::size_t k = 0; k < a.units.size(); ++k) {
+    auto col = w.W_AR.col(a.units[k]);
+    col.noalias() += (m.eta.AR * rs * a.values[k]) * y_R;
+    finite = finite && col.allFinite();
+  }
+  auto col_h = w.W_HR.col(h_unit);
+  col_h.noalias() += (m.eta.HR * rs) * y_R;
+  finite = finite && col_h.allFinite();
+  if (m.use_VR) {
+    auto col_v = w.W_VR.col(v_unit);
+    col_v.noalias() += (m.eta.VR * rs) * y_R;
+    finite = finite && col_v.allFinite();
+  }
+  return finite;
+}
+
+bool learn_reach_failure(const CircuitModel& m, const SparseCode& a, int h_unit,
+                         CircuitWeights& w) {
+  return add_to_row(w.W_AH, h_unit, m.eta.AH * m.reach_fail_reward, a);
+}
+
+bool all_finite(const CircuitWeights& w) {
+  return w.W_AH.allFinite() && w.W_AV.allFinite() && w.W_AR.allFinite() && w.W_HR.allFinite() &&
+         w.W_VR.allFinite();
+}
+
+}  // namespace ilgm::learn

@@ -1,0 +1,319 @@
+#include "ilgm/learn/session.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "ilgm/core/error.hpp"
+
+namespace ilgm::learn {
+
+SessionSettings session_settings(const Config& c) {
+  SessionSettings s;
+  s.MAXBABBLE = c.MAXBABBLE;
+  s.MAXROTATE = c.MAXROTATE;
+  s.MAXREACH = c.MAXREACH;
+  s.snapshot_every = c.snapshot_every;
+  s.curve_block = c.curve_block;
+  s.test_attempts = c.test_attempts;
+  s.record_attempts = c.record_attempts;
+  s.posture_samples = c.posture_samples;
+  s.fail_at_attempt = c.fail_at_attempt;
+  return s;
+}
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+void count_grasp(GraspCounts& counts, sim::GraspType type) {
+  const int index = static_cast<int>(type);
+  if (index >= 0 && index < sim::kNumGraspTypes) ++counts[index];
+}
+
+/// Sums of one learning-curve block.
+struct BlockAccumulator {
+  std::int64_t attempts = 0, successes = 0, reach1_failures = 0, no_contact = 0, n_E = 0;
+  double reward_sum = 0.0, E_sum = 0.0;
+  GraspCounts grasp_counts{};
+
+  void add(sim::Outcome outcome, double E, double reward, sim::GraspType type) {
+    ++attempts;
+    reward_sum += reward;
+    if (std::isfinite(E)) {
+      E_sum += E;
+      ++n_E;
+    }
+    if (outcome == sim::Outcome::kSuccess) {
+      ++successes;
+      count_grasp(grasp_counts, type);
+    } else if (outcome == sim::Outcome::kReach1Failed) {
+      ++reach1_failures;
+    } else if (outcome == sim::Outcome::kNoContact) {
+      ++no_contact;
+    }
+  }
+  BlockStats stats(std::int64_t block, std::int64_t first_attempt) const {
+    BlockStats s;
+    s.block = block;
+    s.first_attempt = first_attempt;
+    s.attempts = attempts;
+    s.successes = successes;
+    s.success_rate = attempts > 0 ? double(successes) / double(attempts) : 0.0;
+    s.mean_reward = attempts > 0 ? reward_sum / double(attempts) : 0.0;
+    s.mean_E = n_E > 0 ? E_sum / double(n_E) : kNaN;
+    s.reach1_failures = reach1_failures;
+    s.no_contact = no_contact;
+    s.grasp_counts = grasp_counts;
+    return s;
+  }
+};
+
+std::string at_attempt(std::int64_t attempt) { return "attempt " + std::to_string(attempt) + ": "; }
+
+}  // namespace
+
+TestPoint evaluate_weights(const CircuitModel& m, const CircuitWeights& w, sim::Environment& world,
+                           std::int64_t trials, Rng& rng, CircuitBuffers& b) {
+  ILGM_DEMAND(trials >= 1, "test mode needs at least one trial");
+  TestPoint tp;
+  tp.trials = trials;
+  const std::int64_t n_conditions = m.conditions.size();
+  std::int64_t placed = -1;
+  double E_sum = 0.0;
+  std::int64_t n_E = 0;
+  for (std::int64_t t = 0; t < trials; ++t) {
+    const std::int64_t condition = t * n_conditions / trials;
+    if (condition != placed) {
+      world.set_condition(m.conditions.placements[condition]);
+      placed = condition;
+    }
+    const SparseCode& a = m.conditions.affordance_codes[condition];
+    hand_position_distribution(m, w, a, b);
+    const int h =
+        pick_unit(b.p_H.data(), m.H.size(), 0.0, m.sampler, m.firing_max_tries, rng, b.fired);
+    if (!world.reach_via_point(hand_position_plan(m, h))) continue;
+    virtual_finger_distribution(m, w, a, b);
+    const int v =
+        pick_unit(b.p_V.data(), m.V.size(), 0.0, m.sampler, m.firing_max_tries, rng, b.fired);
+    std::optional<sim::WristPlan> wrist;
+    if (m.has_R) {
+      wrist_rotation_distribution(m, w, a, h, v, b);
+      const int r =
+          pick_unit(b.p_R.data(), m.R.size(), 0.0, m.sampler, m.firing_max_tries, rng, b.fired);
+      wrist = wrist_plan(m, r);
+    }
+    const sim::AttemptResult result = world.grasp(wrist, virtual_finger_value(m, v), rng);
+    if (std::isfinite(result.E)) {
+      E_sum += result.E;
+      ++n_E;
+    }
+    if (result.outcome == sim::Outcome::kSuccess) {
+      ++tp.successes;
+      count_grasp(tp.grasp_counts, result.grasp_type);
+    }
+  }
+  tp.success_rate = double(tp.successes) / double(trials);
+  tp.mean_E = n_E > 0 ? E_sum / double(n_E) : kNaN;
+  return tp;
+}
+
+Learner::Learner(const Config& config, std::uint64_t seed)
+    : Learner(
+          [&config] {
+            validate(config);
+            return std::make_shared<const CircuitModel>(build_circuit_model(config));
+          }(),
+          session_settings(config), seed) {}
+
+Learner::Learner(std::shared_ptr<const CircuitModel> model, const SessionSettings& settings,
+                 std::uint64_t seed)
+    : model_(std::move(model)),
+      settings_(settings),
+      seed_(seed),
+      rng_(seed),
+      posture_rng_(derive_seed({seed, kPostureStreamTag})),
+      weights_(initial_weights(*model_)),
+      buffers_(*model_) {
+  ILGM_DEMAND(settings_.MAXBABBLE >= 1 && settings_.MAXROTATE >= 1 && settings_.MAXREACH >= 1,
+              "session counts must be positive");
+  ILGM_DEMAND(
+      settings_.snapshot_every >= 1 && settings_.curve_block >= 1 && settings_.test_attempts >= 1,
+      "snapshot_every, curve_block and test_attempts must be positive");
+  ILGM_DEMAND(settings_.posture_samples >= 0, "posture_samples must not be negative");
+}
+
+SessionSummary Learner::run(sim::Environment& world, ResultSink& sink,
+                            const std::atomic<bool>* stop, const ProgressFn& progress) {
+  ILGM_DEMAND(!ran_, "a Learner runs one session");
+  ran_ = true;
+  const CircuitModel& m = *model_;
+  const SessionSettings& s = settings_;
+  SessionSummary summary;
+
+  std::int64_t attempt = 0;         // attempts done
+  std::int64_t snapshot_index = 0;  // snapshots reported
+  std::int64_t block_index = 0;
+  BlockAccumulator block;
+  int condition = -1;                                 // current learning condition
+  std::int64_t approaches_in_condition = s.MAXREACH;  // forces a draw before the first approach
+  bool via_point_lost = false;  // a test moved the arm away from the via point
+  std::vector<PostureSample> reservoir;
+  reservoir.reserve(static_cast<std::size_t>(std::min<std::int64_t>(s.posture_samples, 1024)));
+  std::int64_t successes_seen = 0;
+
+  auto snapshot_and_test = [&] {
+    WeightSnapshot snap;
+    snap.attempt = attempt;
+    snap.W_AH = weights_.W_AH;
+    snap.W_AV = weights_.W_AV;
+    snap.W_AR = weights_.W_AR;
+    snap.W_HR = weights_.W_HR;
+    snap.W_VR = weights_.W_VR;
+    sink.on_snapshot(snap);
+    Rng test_rng(derive_seed({seed_, kTestStreamTag, static_cast<std::uint64_t>(snapshot_index)}));
+    TestPoint tp = evaluate_weights(m, weights_, world, s.test_attempts, test_rng, buffers_);
+    tp.attempt = attempt;
+    sink.on_test(tp);
+    ++snapshot_index;
+    if (condition >= 0) world.set_condition(m.conditions.placements[condition]);
+    via_point_lost = true;
+  };
+  auto stop_requested = [&] { return stop && stop->load(std::memory_order_relaxed); };
+  auto begin_attempt = [&] {
+    if (attempt == s.fail_at_attempt) {
+      throw RunError(at_attempt(attempt) + "fault switch fail_at_attempt");
+    }
+  };
+  // Everything that follows one attempt: stats, records, curve blocks, snapshots, progress.
+  auto finish_attempt = [&](AttemptRecord& rec, const sim::AttemptResult* result) {
+    block.add(rec.outcome, rec.E, rec.reward, rec.grasp_type);
+    if (s.record_attempts) sink.on_attempt(rec);
+    if (rec.outcome == sim::Outcome::kSuccess) {
+      ++summary.successes;
+      ++successes_seen;
+      if (s.posture_samples > 0 && result) {  // reservoir sampling (Algorithm R)
+        std::int64_t slot = -1;
+        if (static_cast<std::int64_t>(reservoir.size()) < s.posture_samples) {
+          slot = static_cast<std::int64_t>(reservoir.size());
+          reservoir.emplace_back();
+        } else {
+          const auto j = static_cast<std::int64_t>(posture_rng_.uniform_int(
+              static_cast<std::uint32_t>(std::min<std::int64_t>(successes_seen, 0xffffffffLL))));
+          if (j < s.posture_samples) slot = j;
+        }
+        if (slot >= 0) {
+          PostureSample& ps = reservoir[static_cast<std::size_t>(slot)];
+          ps.attempt = rec.attempt;
+          ps.condition = rec.condition;
+          ps.placement = m.conditions.placements[rec.condition];
+          ps.joints = result->final_joints;
+          ps.E = result->E;
+          ps.grasp_type = result->grasp_type;
+        }
+      }
+    }
+    ++attempt;
+    if (attempt % s.curve_block == 0) {
+      sink.on_block(block.stats(block_index, attempt - block.attempts));
+      ++block_index;
+      block = BlockAccumulator{};
+    }
+    if (attempt % s.snapshot_every == 0) snapshot_and_test();
+    if (progress && attempt % kProgressEvery == 0) progress(attempt);
+  };
+
+  snapshot_and_test();  // attempt 0: the untrained network and its random-baseline test
+
+  while (attempt < s.MAXBABBLE) {
+    if (stop_requested()) {
+      summary.stopped = true;
+      break;
+    }
+    begin_attempt();
+    if (approaches_in_condition >= s.MAXREACH) {
+      condition =
+          static_cast<int>(rng_.uniform_int(static_cast<std::uint32_t>(m.conditions.size())));
+      world.set_condition(m.conditions.placements[condition]);
+      approaches_in_condition = 0;
+    }
+    ++approaches_in_condition;
+    const SparseCode& a = m.conditions.affordance_codes[condition];
+
+    hand_position_distribution(m, weights_, a, buffers_);
+    const int h = pick_unit(buffers_.p_H.data(), m.H.size(), m.alpha, m.sampler, m.firing_max_tries,
+                            rng_, buffers_.fired);
+    const sim::HandPositionPlan plan = hand_position_plan(m, h);
+    AttemptRecord rec;
+    rec.condition = condition;
+    rec.h_unit = h;
+
+    if (!world.reach_via_point(plan)) {
+      if (!learn_reach_failure(m, a, h, weights_)) {
+        throw RunError(at_attempt(attempt) + "a weight of W_AH is no longer finite");
+      }
+      rec.attempt = attempt;
+      rec.outcome = sim::Outcome::kReach1Failed;
+      rec.E = kNaN;
+      rec.reward = m.reach_fail_reward;
+      finish_attempt(rec, nullptr);
+      continue;
+    }
+    via_point_lost = false;
+
+    for (std::int64_t trial = 0; trial < s.MAXROTATE && attempt < s.MAXBABBLE; ++trial) {
+      if (trial > 0) {
+        if (stop_requested()) break;
+        begin_attempt();
+      }
+      if (via_point_lost) {  // a test ran since reach 1: bring the arm back to the via point
+        via_point_lost = false;
+        if (!world.reach_via_point(plan)) break;
+      }
+      virtual_finger_distribution(m, weights_, a, buffers_);
+      const int v = pick_unit(buffers_.p_V.data(), m.V.size(), 0.0, m.sampler, m.firing_max_tries,
+                              rng_, buffers_.fired);
+      std::optional<sim::WristPlan> wrist;
+      int r = -1;
+      if (m.has_R) {
+        wrist_rotation_distribution(m, weights_, a, h, v, buffers_);
+        r = pick_unit(buffers_.p_R.data(), m.R.size(), m.alpha, m.sampler, m.firing_max_tries, rng_,
+                      buffers_.fired);
+        wrist_output_code(m, r, buffers_, buffers_.y_R);
+        wrist = wrist_plan(m, r);
+      }
+      const sim::AttemptResult result = world.grasp(wrist, virtual_finger_value(m, v), rng_);
+      if (!std::isfinite(result.reward)) {
+        throw RunError(at_attempt(attempt) + "the reward is not finite (" +
+                       std::to_string(result.reward) + ")");
+      }
+      if (!learn_grasp(m, a, h, v, buffers_.y_R, result.reward, weights_)) {
+        throw RunError(at_attempt(attempt) + "a connection weight is no longer finite");
+      }
+      rec.attempt = attempt;
+      rec.v_unit = v;
+      rec.r_unit = r;
+      rec.outcome = result.outcome;
+      rec.E = result.E;
+      rec.reward = result.reward;
+      rec.n_contacts = result.n_contacts;
+      rec.grasp_type = result.grasp_type;
+      finish_attempt(rec, &result);
+    }
+  }
+
+  summary.attempts = attempt;
+  if (!summary.stopped) {
+    if (block.attempts > 0) sink.on_block(block.stats(block_index, attempt - block.attempts));
+    if (attempt % s.snapshot_every != 0) snapshot_and_test();
+    std::sort(reservoir.begin(), reservoir.end(),
+              [](const PostureSample& x, const PostureSample& y) { return x.attempt < y.attempt; });
+    for (const auto& ps : reservoir) sink.on_posture(ps);
+  }
+  summary.snapshots = snapshot_index;
+  if (progress) progress(attempt);
+  return summary;
+}
+
+}  // namespace ilgm::learn

@@ -1,0 +1,1 @@
+ilgm_add_test(learn_tests SOURCES circuit_test.cpp LIBS ilgm_learn)

@@ -1,1 +1,1 @@
-ilgm_add_test(learn_tests SOURCES circuit_test.cpp LIBS ilgm_learn)
+ilgm_add_test(learn_tests SOURCES circuit_test.cpp session_test.cpp reward_map_test.cpp LIBS ilgm_learn)

@@ -103,15 +103,15 @@ CircuitBuffers::CircuitBuffers(const CircuitModel& m) {
 }
 
 bool rectified_normalize(const double* x, int n, double* out) {
-  double total = 0.0;
-  for (int i = 0; i < n; ++i) total += std::max(0.0, x[i]);
+  Eigen::Map<const Eigen::ArrayXd> in(x, n);
+  Eigen::Map<Eigen::ArrayXd> result(out, n);
+  result = in.max(0.0);
+  const double total = result.sum();
   if (!(total > 0.0)) {
-    const double u = 1.0 / n;
-    for (int i = 0; i < n; ++i) out[i] = u;
+    result.setConstant(1.0 / n);
     return false;
   }
-  const double inv = 1.0 / total;
-  for (int i = 0; i < n; ++i) out[i] = std::max(0.0, x[i]) * inv;
+  result *= 1.0 / total;
   return true;
 }
 
@@ -133,33 +133,35 @@ void wrist_rotation_distribution(const CircuitModel& m, const CircuitWeights& w,
   const int n = m.R.size();
   // N(x) ⊙ N(y) ⊙ N(z) is proportional to x⁺ ⊙ y⁺ ⊙ z⁺ (the normalizers are common factors),
   // and a factor whose entries are all <= 0 is uniform, i.e. a constant factor; the outer N
-  // then removes every constant. So: one pass for the three rectified sums, one for the product.
-  const double* ar = drive_of(w.W_AR, a, b.drive);
-  const double* hr = w.W_HR.col(h_unit).data();
-  const double* vr = m.use_VR ? w.W_VR.col(v_unit).data() : nullptr;
-  double s_ar = 0.0, s_hr = 0.0, s_vr = 0.0;
-  for (int j = 0; j < n; ++j) {
-    s_ar += std::max(0.0, ar[j]);
-    s_hr += std::max(0.0, hr[j]);
-  }
-  if (vr) {
-    for (int j = 0; j < n; ++j) s_vr += std::max(0.0, vr[j]);
-  }
-  const bool use_ar = s_ar > 0.0, use_hr = s_hr > 0.0, use_vr = vr && s_vr > 0.0;
-  double* p = b.p_R.data();
-  if (use_ar && use_hr && use_vr) {  // the common case, kept branch-free
-    for (int j = 0; j < n; ++j) {
-      p[j] = std::max(0.0, ar[j]) * std::max(0.0, hr[j]) * std::max(0.0, vr[j]);
-    }
+  // then removes every constant. So the rectified product is normalized once.
+  const double* ar_data = drive_of(w.W_AR, a, b.drive);
+  Eigen::Map<const Eigen::ArrayXd> ar(ar_data, n), hr(w.W_HR.col(h_unit).data(), n);
+  Eigen::Map<Eigen::ArrayXd> p(b.p_R.data(), n);
+  // Fast path: the rectified product. If its total is positive, every factor has a positive
+  // entry, so none falls back to uniform and the result is exact.
+  if (m.use_VR) {
+    Eigen::Map<const Eigen::ArrayXd> vr(w.W_VR.col(v_unit).data(), n);
+    p = ar.max(0.0) * hr.max(0.0) * vr.max(0.0);
   } else {
-    for (int j = 0; j < n; ++j) {
-      double q = use_ar ? std::max(0.0, ar[j]) : 1.0;
-      if (use_hr) q *= std::max(0.0, hr[j]);
-      if (use_vr) q *= std::max(0.0, vr[j]);
-      p[j] = q;
-    }
+    p = ar.max(0.0) * hr.max(0.0);
   }
-  rectified_normalize(p, n, p);
+  double total = p.sum();
+  if (!(total > 0.0)) {
+    // Slow path: factors whose entries are all <= 0 are uniform, i.e. constant factors.
+    const bool use_ar = ar.maxCoeff() > 0.0, use_hr = hr.maxCoeff() > 0.0;
+    bool use_vr = false;
+    if (m.use_VR) use_vr = w.W_VR.col(v_unit).maxCoeff() > 0.0;
+    p.setOnes();
+    if (use_ar) p *= ar.max(0.0);
+    if (use_hr) p *= hr.max(0.0);
+    if (use_vr) p *= w.W_VR.col(v_unit).array().max(0.0);
+    total = p.sum();
+  }
+  if (!(total > 0.0)) {
+    p.setConstant(1.0 / n);  // disjoint supports: nothing left, pick uniformly
+  } else {
+    p *= 1.0 / total;
+  }
 }
 
 int sample_unit(const double* p, int n, Sampler sampler, int firing_max_tries, Rng& rng,
@@ -249,6 +251,12 @@ double virtual_finger_value(const CircuitModel& m, int v_unit) { return m.V.axis
 
 namespace {
 
+/// True when every entry is finite: Σ 0·x_j is 0 for finite entries and NaN as soon as one is
+/// inf or NaN; unlike allFinite() this vectorizes.
+bool finite_entries(const Eigen::Ref<const Eigen::VectorXd>& x) {
+  return (x.array() * 0.0).sum() == 0.0;
+}
+
 /// Row `post` of W += scale · a (a sparse over W's columns). Returns false on a non-finite result.
 bool add_to_row(Eigen::MatrixXd& W, int post, double scale, const SparseCode& a) {
   bool finite = true;
@@ -272,15 +280,15 @@ bool learn_grasp(const CircuitModel& m, const SparseCode& a, int h_unit, int v_u
   for (std::size_t k = 0; k < a.units.size(); ++k) {
     auto col = w.W_AR.col(a.units[k]);
     col.noalias() += (m.eta.AR * rs * a.values[k]) * y_R;
-    finite = finite && col.allFinite();
+    finite = finite && finite_entries(col);
   }
   auto col_h = w.W_HR.col(h_unit);
   col_h.noalias() += (m.eta.HR * rs) * y_R;
-  finite = finite && col_h.allFinite();
+  finite = finite && finite_entries(col_h);
   if (m.use_VR) {
     auto col_v = w.W_VR.col(v_unit);
     col_v.noalias() += (m.eta.VR * rs) * y_R;
-    finite = finite && col_v.allFinite();
+    finite = finite && finite_entries(col_v);
   }
   return finite;
 }

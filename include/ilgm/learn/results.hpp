@@ -16,26 +16,25 @@
 
 namespace ilgm::learn {
 
-using GraspCounts =
-    std::array<std::int64_t, sim::kNumGraspTypes>;  ///< power, precision, side, other
+using GraspCounts = std::array<std::int64_t, sim::kNumGraspTypes>;  ///< power, precision, side, other
 
 /// One block of the learning (babbling) curve.
 struct BlockStats {
-  std::int64_t block = 0;          ///< 0-based block index
-  std::int64_t first_attempt = 0;  ///< 0-based index of the block's first attempt
-  std::int64_t attempts = 0;       ///< attempts in this block
+  std::int64_t block = 0;           ///< 0-based block index
+  std::int64_t first_attempt = 0;   ///< 0-based index of the block's first attempt
+  std::int64_t attempts = 0;        ///< attempts in this block
   std::int64_t successes = 0;
-  double success_rate = 0.0;  ///< successes / attempts
+  double success_rate = 0.0;        ///< successes / attempts
   double mean_reward = 0.0;
-  double mean_E = 0.0;  ///< over attempts where E was computed (NaN if none)
+  double mean_E = 0.0;              ///< over attempts where E was computed (NaN if none)
   std::int64_t reach1_failures = 0;
-  std::int64_t no_contact = 0;  ///< approaches that touched nothing
-  GraspCounts grasp_counts{};   ///< of successful grasps
+  std::int64_t no_contact = 0;      ///< approaches that touched nothing
+  GraspCounts grasp_counts{};       ///< of successful grasps
 };
 
 /// One test-mode evaluation (weights as at `attempt`, α = 0, learning off).
 struct TestPoint {
-  std::int64_t attempt = 0;  ///< attempts of learning done when the weights were taken
+  std::int64_t attempt = 0;         ///< attempts of learning done when the weights were taken
   std::int64_t trials = 0;
   std::int64_t successes = 0;
   double success_rate = 0.0;
@@ -52,7 +51,7 @@ struct WeightSnapshot {
 /// One row of the optional per-attempt table.
 struct AttemptRecord {
   std::int64_t attempt = 0;
-  std::int32_t condition = 0;                          ///< A unit of the input condition
+  std::int32_t condition = 0;       ///< input condition index (= its A unit when A sees it)
   std::int32_t h_unit = -1, v_unit = -1, r_unit = -1;  ///< -1 where not chosen (R in SE1a)
   sim::Outcome outcome = sim::Outcome::kNoContact;
   double E = 0.0;

@@ -24,7 +24,8 @@
 //     Rng(derive_seed({seed, kTestStreamTag, k})), so testing never changes the learning
 //     sequence. Afterwards the learner places the learning condition again and, in the middle
 //     of an approach, repeats reach 1 with the same plan (this assumes, as the Environment
-//     contract says, that reach 1 is deterministic given the condition and the plan).
+//     contract says, that reach 1 is deterministic given the condition and the plan; should
+//     it fail all the same, that approach ends there).
 //   * Per-attempt records (record_attempts) as they happen; up to `posture_samples` final
 //     postures of successful grasps, chosen by reservoir sampling (a uniform sample of all the
 //     session's successes, on a generator of its own so the knob does not change learning),

@@ -50,6 +50,8 @@ class Environment {
   virtual void set_condition(const Condition& condition) = 0;
   /// Reach 1: from the start posture to the via point of `plan`. Returns false on failure
   /// (the approach is then abandoned); on success the arm rests at the via point.
+  /// Must be deterministic given the current condition and `plan`: after a test-mode evaluation
+  /// the learner places its condition again and repeats reach 1 to resume an approach.
   virtual bool reach_via_point(const HandPositionPlan& plan) = 0;
   /// Wrist, reach 2 (approach), enclosure, contact list, stability and reward, starting from
   /// the via-point posture of the last successful reach_via_point(). `wrist` is empty when the

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "ilgm/sim/environment.hpp"
+#include "ilgm/sim/environment.hpp"  // sim::Condition
 #include "ilgm/sim/types.hpp"
 
 namespace ilgm::learn {
@@ -51,7 +51,7 @@ struct WeightSnapshot {
 /// One row of the optional per-attempt table.
 struct AttemptRecord {
   std::int64_t attempt = 0;
-  std::int32_t condition = 0;       ///< A unit of the input condition
+  std::int32_t condition = 0;       ///< input condition index (= its A unit when A sees it)
   std::int32_t h_unit = -1, v_unit = -1, r_unit = -1;  ///< -1 where not chosen (R in SE1a)
   sim::Outcome outcome = sim::Outcome::kNoContact;
   double E = 0.0;

@@ -1,0 +1,1 @@
+ilgm_add_bench(bench_sim_kinematics SOURCES bench_kinematics.cpp LIBS ilgm_sim)

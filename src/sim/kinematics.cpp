@@ -75,6 +75,8 @@ ThumbPoints thumb_points(const ArmHandModel& model, const ArmFrames& f, const Jo
 
 }  // namespace
 
+Vec3 hand_fixed_point_W(const ArmFrames& f, const Vec3& p_H) { return point_in_hand_W(f, p_H); }
+
 HandPoint parse_hand_point(std::string_view s) {
   static constexpr std::array<HandPoint, 9> kPoints{
       HandPoint::kIndex0,  HandPoint::kIndex1,  HandPoint::kIndex2,

@@ -250,6 +250,8 @@ TEST_F(Kinematics, HandPointsAgreeWithTheHandPose) {
     const HandPose pose = hand_pose(model, q);
     auto p = [&](HandPoint h) { return hand_point_W(model, f, q, h); };
     EXPECT_VEC_NEAR(p(HandPoint::kWrist), pose.palm.p_wrist_W, 0.0);
+    EXPECT_VEC_NEAR(hand_fixed_point_W(f, model.finger(Finger::kLittle).p_knuckle_H),
+                    pose.palm.p_little_knuckle_W, 0.0);
     EXPECT_VEC_NEAR(p(HandPoint::kIndex0), pose.segments[kIndexProximal].p_start_W, kPosTol);
     EXPECT_VEC_NEAR(p(HandPoint::kIndex0), pose.palm.p_index_knuckle_W, kPosTol);
     EXPECT_VEC_NEAR(p(HandPoint::kIndex1), pose.segments[kIndexDistalSeg].p_start_W, kPosTol);

@@ -120,6 +120,10 @@ ArmFrames arm_frames(const ArmHandModel& model, const JointVector& q);
 Vec3 hand_point_W(const ArmHandModel& model, const ArmFrames& frames, const JointVector& q,
                   HandPoint point);
 
+/// Position (mu, W) of a point fixed to the hand, given in hand coordinates p_H = (d, r, −p)
+/// (e.g. a point on the palm slab). Precondition: `frames` from compute_arm_frames().
+Vec3 hand_fixed_point_W(const ArmFrames& frames, const Vec3& p_H);
+
 /// Geometric positional Jacobian of a point p_W rigidly attached distal of the elbow:
 /// column j = u_arm_axis_W[j] × (p_W − centre_j), mu/rad (3 × 4).
 ArmJacobian arm_point_jacobian_W(const ArmFrames& frames, const Vec3& p_W);

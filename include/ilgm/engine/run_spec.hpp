@@ -40,6 +40,7 @@ struct Sweep {
   std::string name;             ///< sweep name (the `name` key, else the file stem)
   std::string file;             ///< path of the sweep file as given
   std::string base;             ///< preset name or base sweep file
+  std::string description;      ///< the sweep file's `description` ("" if none)
   std::uint64_t master_seed = 0;
   OutputSettings output;
   std::vector<std::string> axes;  ///< names of the varied keys, in file order

@@ -256,9 +256,13 @@ std::vector<Value> read_range(const KeySpec& spec, const toml::table& t,
       throw InputError(where, "linspace count " + std::to_string(count) + " is too large");
     scale = std::max(std::fabs(first), std::fabs(last));
     for (std::int64_t i = 0; i < count; ++i) {
-      raw.push_back(i == count - 1 && count > 1 ? last
-                                                : first + static_cast<double>(i) * (last - first) /
-                                                              static_cast<double>(count - 1));
+      if (count == 1) {
+        raw.push_back(first);
+      } else {
+        raw.push_back(i == count - 1 ? last
+                                     : first + static_cast<double>(i) * (last - first) /
+                                                   static_cast<double>(count - 1));
+      }
     }
   } else {
     for (const char* f : {"start", "stop", "step"}) {

@@ -1,6 +1,6 @@
 # The `ilgm` command-line program. Each subcommand lives in its own cmd_<name>.cpp.
-add_executable(ilgm main.cpp cmd_presets.cpp)
-target_link_libraries(ilgm PRIVATE ilgm_core ilgm_build_flags)
+add_executable(ilgm main.cpp cli.cpp cmd_presets.cpp cmd_plan.cpp)
+target_link_libraries(ilgm PRIVATE ilgm_core ilgm_engine ilgm_build_flags)
 foreach(lib ilgm_sim ilgm_learn ilgm_engine)
   if(TARGET ${lib})
     target_link_libraries(ilgm PRIVATE ${lib})

@@ -19,6 +19,7 @@ const std::map<std::string, Command>& commands() {
   using namespace ilgm::app;
   static const std::map<std::string, Command> table{
       {"presets", {cmd_presets, "list every configuration key with default, range and meaning"}},
+      {"plan", {cmd_plan, "expand a sweep file and list its runs (key, values, seed) without running"}},
   };
   return table;
 }

@@ -1,0 +1,17 @@
+ilgm_add_test(engine_sweep_tests SOURCES sweep_test.cpp manifest_test.cpp LIBS ilgm_engine)
+
+# The shared CLI flags live in src/app (the program, not a library): compiled into their test.
+ilgm_add_test(engine_cli_tests SOURCES cli_test.cpp ${CMAKE_SOURCE_DIR}/src/app/cli.cpp LIBS ilgm_core)
+target_include_directories(engine_cli_tests PRIVATE ${CMAKE_SOURCE_DIR}/src/app)
+
+# `ilgm plan` end to end: the quick-start sweep and a shard of it, and an error that names the key.
+add_test(NAME engine_plan_default COMMAND ilgm plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml)
+set_tests_properties(engine_plan_default PROPERTIES LABELS engine
+                     PASS_REGULAR_EXPRESSION "8 runs \\(2 configurations x 4 replicates\\)")
+add_test(NAME engine_plan_shard COMMAND ilgm plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml --shard 2 --of 3)
+set_tests_properties(engine_plan_shard PROPERTIES LABELS engine PASS_REGULAR_EXPRESSION "shard 2 of 3: 3 of 8 runs")
+add_test(NAME engine_plan_bad_set COMMAND ilgm plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml --set Randomnes=1)
+set_tests_properties(engine_plan_bad_set PROPERTIES LABELS engine WILL_FAIL TRUE)
+add_test(NAME engine_plan_bad_set_message COMMAND ilgm plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml --set Randomnes=1)
+set_tests_properties(engine_plan_bad_set_message PROPERTIES LABELS engine
+                     PASS_REGULAR_EXPRESSION "--set: key 'Randomnes': unknown key \\(did you mean 'Randomness'\\?\\)")

@@ -1,0 +1,79 @@
+// The shared flags of `ilgm plan` / `ilgm run` (src/app/cli.hpp).
+#include "cli.hpp"
+
+#include <gtest/gtest.h>
+
+#include "ilgm/core/error.hpp"
+
+namespace ilgm::app {
+namespace {
+
+SweepOptions parse(const Args& args, unsigned accepted = kAllSweepFlags) {
+  return parse_sweep_options(args, accepted, "run");
+}
+
+std::string error_of(const Args& args, unsigned accepted = kAllSweepFlags) {
+  try {
+    parse(args, accepted);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(Cli, EveryFlagInBothSpellings) {
+  const auto o = parse({"sweeps/x.toml", "--set", "eta=0.1", "--set=MAXBABBLE=5", "--shard", "2",
+                        "--of=3", "--output", "out", "--threads=4", "--fail-fast"});
+  EXPECT_EQ(o.sweep_file, "sweeps/x.toml");
+  EXPECT_EQ(o.set_overrides, (std::vector<std::string>{"eta=0.1", "MAXBABBLE=5"}));
+  EXPECT_EQ(o.shard, 2);
+  EXPECT_EQ(o.shards, 3);
+  EXPECT_EQ(o.output_dir, "out");
+  EXPECT_EQ(o.threads, 4);
+  EXPECT_TRUE(o.fail_fast);
+  EXPECT_FALSE(o.help);
+}
+
+TEST(Cli, Defaults) {
+  const auto o = parse({"x.toml"});
+  EXPECT_EQ(o.shard, 1);
+  EXPECT_EQ(o.shards, 1);
+  EXPECT_EQ(o.threads, 0);
+  EXPECT_TRUE(o.output_dir.empty());
+  EXPECT_TRUE(o.set_overrides.empty());
+  EXPECT_FALSE(o.fail_fast);
+  EXPECT_TRUE(parse({"--help"}).help);  // help needs no sweep file
+}
+
+TEST(Cli, ErrorsNameTheFlag) {
+  EXPECT_NE(
+      error_of({"x.toml", "--threads", "many"}).find("--threads: expected a positive integer"),
+      std::string::npos);
+  EXPECT_NE(error_of({"x.toml", "--threads", "0"}).find("--threads"), std::string::npos);
+  EXPECT_NE(error_of({"x.toml", "--shard", "1"}).find("--shard needs --of"), std::string::npos);
+  EXPECT_NE(error_of({"x.toml", "--of", "2"}).find("--of needs --shard"), std::string::npos);
+  EXPECT_NE(error_of({"x.toml", "--shard", "3", "--of", "2"}).find("--shard 3 --of 2"),
+            std::string::npos);
+  EXPECT_NE(error_of({"x.toml", "--set", "eta"}).find("--set 'eta': expected KEY=VALUE"),
+            std::string::npos);
+  EXPECT_NE(error_of({"x.toml", "--output"}).find("--output: missing value"), std::string::npos);
+  EXPECT_NE(error_of({"x.toml", "--fail-fast=1"}).find("--fail-fast: takes no value"),
+            std::string::npos);
+  EXPECT_NE(error_of({"x.toml", "--frobnicate"}).find("unknown option '--frobnicate'"),
+            std::string::npos);
+  EXPECT_NE(error_of({"x.toml", "-t"}).find("unknown option '-t'"), std::string::npos);
+  EXPECT_NE(error_of({"x.toml", "--threads", "2"}, kFlagSet).find("unknown option '--threads'"),
+            std::string::npos);
+  EXPECT_NE(error_of({}).find("missing the sweep file"), std::string::npos);
+  EXPECT_NE(error_of({"a.toml", "b.toml"}).find("unexpected argument 'b.toml'"), std::string::npos);
+}
+
+TEST(Cli, HelpListsOnlyAcceptedFlags) {
+  const std::string help = sweep_options_help(kFlagSet | kFlagShard);
+  EXPECT_NE(help.find("--set"), std::string::npos);
+  EXPECT_NE(help.find("--shard K --of N"), std::string::npos);
+  EXPECT_EQ(help.find("--threads"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace ilgm::app

@@ -26,7 +26,7 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr std::size_t kMaxAxisValues = 1'000'000;  // a range longer than this is a typo
-constexpr std::size_t kMaxRuns = 10'000'000;       // a sweep larger than this is a typo
+constexpr std::size_t kMaxRuns = 1'000'000;  // a sweep larger than this is a typo (~5 KB per run)
 
 // ---- values with their source -------------------------------------------------------------------
 
@@ -409,7 +409,8 @@ std::vector<std::int64_t> read_seeds(const std::string& file, const toml::table&
       if (n < 1)
         throw InputError(kw, "empty sweep: " + std::to_string(n) + " replicates (need at least 1)");
       if (static_cast<std::uint64_t>(n) > kMaxRuns)
-        throw InputError(kw, "value " + std::to_string(n) + " out of range [1, 10000000]");
+        throw InputError(kw, "value " + std::to_string(n) + " out of range [1, " +
+                                 std::to_string(kMaxRuns) + "]");
       for (std::int64_t r = 0; r < n; ++r) replicates.push_back(r);
     } else if (field == "list") {
       const auto* a = v->as_array();
@@ -811,7 +812,8 @@ Sweep load_sweep(const std::filesystem::path& path, const std::vector<std::strin
   }
   if (points > kMaxRuns / file.replicates.size()) {
     throw InputError(SourceLocation{shown, 0, ""},
-                     "the sweep expands to more than 10000000 runs; check the axes");
+                     "the sweep expands to more than " + std::to_string(kMaxRuns) +
+                         " runs (each holds its configuration in memory); check the axes");
   }
   const SourceLocation fallback{file.base_where.file, file.base_where.line, ""};
   std::unordered_set<std::string> keys;

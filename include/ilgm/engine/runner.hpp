@@ -1,0 +1,93 @@
+// ilgm/engine/runner.hpp — runs many learners concurrently (../shared/ENGINE.md "Execution").
+//
+// Learners run on OpenMP worker threads, one learner per thread, dynamic scheduling. Each learner
+// reports through a ResultSink that only pushes onto one bounded queue; a single writer thread
+// pops the queue and owns all output (HDF5) calls, so a file is never shared by two writers and
+// memory stays bounded. Runs that are already complete are skipped (resume is the default); a
+// run whose learner throws is marked failed with its reason and the others go on (unless
+// fail_fast); a stop request (SIGINT/SIGTERM) lets no new run start and discards running ones.
+// Results of a run depend only on its RunSpec (configuration and seed), never on the thread
+// count, the order or the other runs.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "ilgm/engine/run_spec.hpp"
+#include "ilgm/learn/results.hpp"
+
+namespace ilgm::engine {
+
+/// Where one run's results go; used on the writer thread only.
+class RunOutput : public learn::ResultSink {
+ public:
+  /// Publishes the run (e.g. close and rename the file). Times are ISO 8601 UTC.
+  virtual void finish(const std::string& start_time, const std::string& end_time,
+                      double wall_seconds) = 0;
+  /// Discards everything written (interrupted or failed run).
+  virtual void abort() = 0;
+};
+
+/// The results directory as the runner sees it. Called from the main thread before the workers
+/// start (is_complete) and from the writer thread afterwards (open, record_failure).
+class RunStore {
+ public:
+  virtual ~RunStore() = default;
+  /// True if the run's result is complete and valid (it is then skipped).
+  virtual bool is_complete(const RunSpec& run) = 0;
+  virtual std::unique_ptr<RunOutput> open(const RunSpec& run) = 0;
+  /// Records why a run failed, for `ilgm status`.
+  virtual void record_failure(const RunSpec& run, const std::string& reason) = 0;
+  /// A run that succeeded clears an earlier failure record.
+  virtual void clear_failure(const RunSpec& run) = 0;
+};
+
+/// A store that writes nothing (output disabled; benchmarks of the learners alone).
+std::unique_ptr<RunStore> make_null_store();
+
+/// Runs one learner to completion, reporting to `sink`. Must poll `stop` between attempts and
+/// return early when it is set; calls `progress(n)` with attempts done since its last call.
+/// Throws (RunError or any std::exception) when the run fails.
+using LearnerFn = std::function<void(const RunSpec& run, learn::ResultSink& sink,
+                                     const std::atomic<bool>& stop,
+                                     const std::function<void(std::int64_t)>& progress)>;
+
+struct RunnerOptions {
+  int threads = 0;               ///< worker threads; 0 = all cores (omp_get_num_procs)
+  bool fail_fast = false;        ///< stop the sweep at the first failed run
+  std::size_t queue_capacity = 1024;  ///< records in flight between learners and the writer
+  bool live_progress = false;    ///< rewrite one progress line (a terminal)
+  double log_interval_s = 10.0;  ///< plain progress lines this often when not live
+  std::ostream* progress_out = nullptr;  ///< where progress goes (nullptr: none)
+};
+
+enum class RunStatus { kDone, kSkipped, kFailed, kInterrupted, kNotStarted };
+const char* run_status_name(RunStatus status);
+
+struct RunOutcome {
+  std::string key;
+  RunStatus status = RunStatus::kNotStarted;
+  std::string reason;        ///< why it failed
+  double wall_seconds = 0.0;
+};
+
+struct SweepReport {
+  std::vector<RunOutcome> runs;  ///< in the order of the runs given
+  int done = 0, skipped = 0, failed = 0, interrupted = 0, not_started = 0;
+  double wall_seconds = 0.0;
+  std::int64_t attempts = 0;     ///< attempts made by runs that were executed
+};
+
+/// Runs `runs` (skipping complete ones) and returns what happened to each.
+SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const LearnerFn& learner,
+                    const RunnerOptions& options, std::atomic<bool>& stop);
+
+/// Current UTC time as ISO 8601 ("2026-12-13T04:12:13Z").
+std::string utc_now_iso8601();
+
+}  // namespace ilgm::engine

@@ -1,0 +1,260 @@
+#include "ilgm/engine/runner.hpp"
+
+#include <omp.h>
+
+#include <chrono>
+#include <ctime>
+#include <map>
+#include <thread>
+#include <variant>
+
+#include "ilgm/engine/bounded_queue.hpp"
+#include "ilgm/engine/progress.hpp"
+
+namespace ilgm::engine {
+namespace {
+
+// ---- messages from learners to the writer thread ------------------------------------------------
+
+struct Begin {};
+struct End {
+  std::string start_time, end_time;
+  double wall_seconds;
+};
+struct Abort {};
+struct Fail {
+  std::string reason;
+};
+using Payload = std::variant<Begin, learn::BlockStats, learn::TestPoint, learn::WeightSnapshot,
+                             learn::AttemptRecord, learn::PostureSample, End, Abort, Fail>;
+struct Message {
+  std::size_t slot = 0;  ///< index into the runs vector
+  Payload payload;
+};
+
+/// The sink a learner writes to: it only enqueues.
+class QueueSink final : public learn::ResultSink {
+ public:
+  QueueSink(BoundedQueue<Message>& queue, std::size_t slot) : queue_(queue), slot_(slot) {}
+  void on_block(const learn::BlockStats& b) override { queue_.push({slot_, b}); }
+  void on_test(const learn::TestPoint& t) override { queue_.push({slot_, t}); }
+  void on_snapshot(const learn::WeightSnapshot& s) override { queue_.push({slot_, s}); }
+  void on_attempt(const learn::AttemptRecord& a) override { queue_.push({slot_, a}); }
+  void on_posture(const learn::PostureSample& p) override { queue_.push({slot_, p}); }
+
+ private:
+  BoundedQueue<Message>& queue_;
+  std::size_t slot_;
+};
+
+class NullOutput final : public RunOutput {
+ public:
+  void on_block(const learn::BlockStats&) override {}
+  void on_test(const learn::TestPoint&) override {}
+  void on_snapshot(const learn::WeightSnapshot&) override {}
+  void on_attempt(const learn::AttemptRecord&) override {}
+  void on_posture(const learn::PostureSample&) override {}
+  void finish(const std::string&, const std::string&, double) override {}
+  void abort() override {}
+};
+
+class NullStore final : public RunStore {
+ public:
+  bool is_complete(const RunSpec&) override { return false; }
+  std::unique_ptr<RunOutput> open(const RunSpec&) override { return std::make_unique<NullOutput>(); }
+  void record_failure(const RunSpec&, const std::string&) override {}
+  void clear_failure(const RunSpec&) override {}
+};
+
+/// The writer thread's loop: owns every RunOutput. Returns when the queue is closed and drained.
+/// A failure of the output itself (e.g. disk full) fails that run, recorded in `outcomes`.
+void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs, RunStore& store,
+                 std::vector<RunOutcome>& outcomes, std::mutex& outcomes_mutex) {
+  std::map<std::size_t, std::unique_ptr<RunOutput>> open;
+  auto fail_run = [&](std::size_t slot, const std::string& reason) {
+    if (auto it = open.find(slot); it != open.end()) {
+      try {
+        it->second->abort();
+      } catch (...) {
+      }
+      open.erase(it);
+    }
+    try {
+      store.record_failure(runs[slot], reason);
+    } catch (...) {
+    }
+    std::lock_guard<std::mutex> lock(outcomes_mutex);
+    outcomes[slot].status = RunStatus::kFailed;
+    if (outcomes[slot].reason.empty()) outcomes[slot].reason = reason;
+  };
+  while (auto message = queue.pop()) {
+    const std::size_t slot = message->slot;
+    try {
+      std::visit(
+          [&](auto& p) {
+            using T = std::decay_t<decltype(p)>;
+            if constexpr (std::is_same_v<T, Begin>) {
+              open[slot] = store.open(runs[slot]);
+            } else if constexpr (std::is_same_v<T, End>) {
+              auto it = open.find(slot);
+              if (it == open.end()) return;  // the output had failed already
+              it->second->finish(p.start_time, p.end_time, p.wall_seconds);
+              open.erase(it);
+              store.clear_failure(runs[slot]);
+            } else if constexpr (std::is_same_v<T, Abort>) {
+              if (auto it = open.find(slot); it != open.end()) {
+                it->second->abort();
+                open.erase(it);
+              }
+            } else if constexpr (std::is_same_v<T, Fail>) {
+              fail_run(slot, p.reason);
+            } else {
+              auto it = open.find(slot);
+              if (it == open.end()) return;
+              if constexpr (std::is_same_v<T, learn::BlockStats>) it->second->on_block(p);
+              if constexpr (std::is_same_v<T, learn::TestPoint>) it->second->on_test(p);
+              if constexpr (std::is_same_v<T, learn::WeightSnapshot>) it->second->on_snapshot(p);
+              if constexpr (std::is_same_v<T, learn::AttemptRecord>) it->second->on_attempt(p);
+              if constexpr (std::is_same_v<T, learn::PostureSample>) it->second->on_posture(p);
+            }
+          },
+          message->payload);
+    } catch (const std::exception& e) {
+      fail_run(slot, std::string("writing results failed: ") + e.what());
+    }
+  }
+  for (auto& [slot, output] : open) {  // only after a broken protocol; never publish these
+    try {
+      output->abort();
+    } catch (...) {
+    }
+  }
+}
+
+}  // namespace
+
+const char* run_status_name(RunStatus status) {
+  switch (status) {
+    case RunStatus::kDone: return "done";
+    case RunStatus::kSkipped: return "skipped";
+    case RunStatus::kFailed: return "failed";
+    case RunStatus::kInterrupted: return "interrupted";
+    case RunStatus::kNotStarted: return "not started";
+  }
+  return "?";
+}
+
+std::unique_ptr<RunStore> make_null_store() { return std::make_unique<NullStore>(); }
+
+std::string utc_now_iso8601() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char buffer[32];
+  std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return buffer;
+}
+
+SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const LearnerFn& learner,
+                    const RunnerOptions& options, std::atomic<bool>& stop) {
+  const auto sweep_start = std::chrono::steady_clock::now();
+  SweepReport report;
+  report.runs.resize(runs.size());
+  std::vector<std::size_t> todo;
+  std::int64_t attempts_total = 0;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    report.runs[i].key = runs[i].key;
+    if (store.is_complete(runs[i])) {
+      report.runs[i].status = RunStatus::kSkipped;
+    } else {
+      todo.push_back(i);
+      attempts_total += runs[i].config.MAXBABBLE;
+    }
+  }
+
+  BoundedQueue<Message> queue(options.queue_capacity);
+  std::mutex outcomes_mutex;
+  std::thread writer([&] { writer_loop(queue, runs, store, report.runs, outcomes_mutex); });
+
+  std::unique_ptr<ProgressReporter> progress;
+  if (options.progress_out != nullptr && !todo.empty()) {
+    progress = std::make_unique<ProgressReporter>(*options.progress_out,
+                                                  static_cast<std::int64_t>(todo.size()),
+                                                  attempts_total, options.live_progress,
+                                                  options.log_interval_s);
+  }
+  std::atomic<std::int64_t> attempts_made{0};
+  const int threads = options.threads > 0 ? options.threads : omp_get_num_procs();
+  const auto n_todo = static_cast<std::int64_t>(todo.size());
+
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  for (std::int64_t t = 0; t < n_todo; ++t) {
+    const std::size_t slot = todo[static_cast<std::size_t>(t)];
+    if (stop.load()) continue;  // no new run starts after a stop request
+    const RunSpec& run = runs[slot];
+    std::int64_t made = 0;
+    auto count = [&](std::int64_t n) {
+      made += n;
+      attempts_made.fetch_add(n, std::memory_order_relaxed);
+      if (progress) progress->add_attempts(n);
+    };
+    if (progress) progress->run_started();
+    queue.push({slot, Begin{}});
+    const std::string start_time = utc_now_iso8601();
+    const auto start = std::chrono::steady_clock::now();
+    RunStatus status = RunStatus::kDone;
+    std::string reason;
+    try {
+      QueueSink sink(queue, slot);
+      learner(run, sink, stop, count);
+      if (stop.load()) status = RunStatus::kInterrupted;
+    } catch (const std::exception& e) {
+      status = RunStatus::kFailed;
+      reason = e.what();
+    } catch (...) {
+      status = RunStatus::kFailed;
+      reason = "unknown exception";
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (status == RunStatus::kDone) {
+      queue.push({slot, End{start_time, utc_now_iso8601(), wall}});
+    } else if (status == RunStatus::kFailed) {
+      queue.push({slot, Fail{reason}});
+      if (options.fail_fast) stop.store(true);
+    } else {
+      queue.push({slot, Abort{}});
+    }
+    {
+      std::lock_guard<std::mutex> lock(outcomes_mutex);
+      // The writer may already have failed this run (output error); keep its reason.
+      if (report.runs[slot].status != RunStatus::kFailed) {
+        report.runs[slot].status = status;
+        report.runs[slot].reason = reason;
+      }
+      report.runs[slot].wall_seconds = wall;
+    }
+    if (progress) {
+      progress->run_finished(status == RunStatus::kFailed, run.config.MAXBABBLE - made);
+    }
+  }
+
+  queue.close();
+  writer.join();
+  if (progress) progress->finish();
+
+  for (const auto& outcome : report.runs) {
+    switch (outcome.status) {
+      case RunStatus::kDone: ++report.done; break;
+      case RunStatus::kSkipped: ++report.skipped; break;
+      case RunStatus::kFailed: ++report.failed; break;
+      case RunStatus::kInterrupted: ++report.interrupted; break;
+      case RunStatus::kNotStarted: ++report.not_started; break;
+    }
+  }
+  report.attempts = attempts_made.load();
+  report.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - sweep_start).count();
+  return report;
+}
+
+}  // namespace ilgm::engine

@@ -1,0 +1,274 @@
+// The runner against a stand-in learner and an in-memory store: determinism across thread
+// counts, failure isolation, resume, stop requests, and the bounded queue.
+#include "ilgm/engine/runner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "ilgm/core/error.hpp"
+#include "ilgm/core/rng.hpp"
+#include "ilgm/engine/bounded_queue.hpp"
+#include "ilgm/engine/progress.hpp"
+
+namespace ilgm::engine {
+namespace {
+
+/// Serializes every record a run receives, in order; publishes on finish.
+class MemoryStore final : public RunStore {
+ public:
+  class Output final : public RunOutput {
+   public:
+    Output(MemoryStore& store, std::string key) : store_(store), key_(std::move(key)) {}
+    void on_block(const learn::BlockStats& b) override {
+      text_ << "B" << b.block << ':' << b.attempts << ':' << b.successes << ':' << b.mean_reward << ';';
+    }
+    void on_test(const learn::TestPoint& t) override { text_ << "T" << t.attempt << ':' << t.success_rate << ';'; }
+    void on_snapshot(const learn::WeightSnapshot& s) override { text_ << "S" << s.attempt << ':' << s.W_AH.sum() << ';'; }
+    void on_attempt(const learn::AttemptRecord& a) override { text_ << "A" << a.attempt << ':' << a.reward << ';'; }
+    void on_posture(const learn::PostureSample& p) override { text_ << "P" << p.attempt << ';'; }
+    void finish(const std::string&, const std::string&, double) override {
+      std::lock_guard<std::mutex> lock(store_.mutex);
+      store_.complete[key_] = text_.str();
+    }
+    void abort() override {
+      std::lock_guard<std::mutex> lock(store_.mutex);
+      store_.aborted.insert(key_);
+    }
+
+   private:
+    MemoryStore& store_;
+    std::string key_;
+    std::ostringstream text_;
+  };
+
+  bool is_complete(const RunSpec& run) override { return complete.count(run.key) > 0; }
+  std::unique_ptr<RunOutput> open(const RunSpec& run) override {
+    EXPECT_EQ(std::this_thread::get_id(), writer_id()) << "outputs are opened on one thread only";
+    return std::make_unique<Output>(*this, run.key);
+  }
+  void record_failure(const RunSpec& run, const std::string& reason) override {
+    std::lock_guard<std::mutex> lock(mutex);
+    failures[run.key] = reason;
+  }
+  void clear_failure(const RunSpec& run) override {
+    std::lock_guard<std::mutex> lock(mutex);
+    failures.erase(run.key);
+  }
+  std::thread::id writer_id() {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (writer == std::thread::id()) writer = std::this_thread::get_id();
+    return writer;
+  }
+
+  std::mutex mutex;
+  std::thread::id writer;
+  std::map<std::string, std::string> complete;
+  std::map<std::string, std::string> failures;
+  std::set<std::string> aborted;
+};
+
+/// A stand-in learner: curves drawn from the run's own seed; fails at fail_at_attempt.
+void stand_in_learner(const RunSpec& run, learn::ResultSink& sink, const std::atomic<bool>& stop,
+                      const std::function<void(std::int64_t)>& progress) {
+  Rng rng(run.seed);
+  const Config& c = run.config;
+  learn::BlockStats block;
+  for (std::int64_t attempt = 0; attempt < c.MAXBABBLE; ++attempt) {
+    if (stop.load()) return;
+    if (attempt == c.fail_at_attempt) throw RunError("fault switch at attempt " + std::to_string(attempt));
+    const bool success = rng.bernoulli(0.3);
+    block.attempts += 1;
+    block.successes += success;
+    block.mean_reward += success ? 1.0 : c.negReinforcement;
+    if (c.record_attempts) {
+      learn::AttemptRecord record;
+      record.attempt = attempt;
+      record.reward = rng.uniform01();
+      sink.on_attempt(record);
+    }
+    if (block.attempts == c.curve_block || attempt + 1 == c.MAXBABBLE) {
+      block.mean_reward /= static_cast<double>(block.attempts);
+      sink.on_block(block);
+      block = learn::BlockStats{};
+      block.block = (attempt + 1) / c.curve_block;
+    }
+    if ((attempt + 1) % c.snapshot_every == 0) {
+      learn::WeightSnapshot s;
+      s.attempt = attempt + 1;
+      s.W_AH = Eigen::MatrixXd::Constant(3, 2, rng.uniform01());
+      sink.on_snapshot(s);
+      sink.on_test({attempt + 1, 10, 3, rng.uniform01(), 0.5, {}});
+    }
+    progress(1);
+  }
+}
+
+std::vector<RunSpec> make_runs(int n, std::int64_t attempts = 400) {
+  std::vector<RunSpec> runs;
+  for (int i = 0; i < n; ++i) {
+    RunSpec r;
+    r.key = "run" + std::to_string(i);
+    r.config.MAXBABBLE = attempts + 37 * i;  // unequal lengths exercise dynamic scheduling
+    r.config.curve_block = 50;
+    r.config.snapshot_every = 100;
+    r.config.record_attempts = (i % 2 == 0);
+    r.replicate = i;
+    r.seed = derive_seed({7, static_cast<std::uint64_t>(i)});
+    runs.push_back(r);
+  }
+  return runs;
+}
+
+SweepReport run_with(const std::vector<RunSpec>& runs, MemoryStore& store, int threads,
+                     bool fail_fast = false) {
+  std::atomic<bool> stop{false};
+  RunnerOptions options;
+  options.threads = threads;
+  options.fail_fast = fail_fast;
+  options.queue_capacity = 8;  // small, so learners really wait on the writer
+  return run_all(runs, store, stand_in_learner, options, stop);
+}
+
+TEST(EngineRunner, ResultsAreIdenticalWithOneAndTwoThreads) {
+  const auto runs = make_runs(9);
+  MemoryStore one, two;
+  const auto r1 = run_with(runs, one, 1);
+  const auto r2 = run_with(runs, two, 2);
+  EXPECT_EQ(r1.done, 9);
+  EXPECT_EQ(r2.done, 9);
+  ASSERT_EQ(one.complete.size(), 9u);
+  EXPECT_EQ(one.complete, two.complete);
+  EXPECT_EQ(r1.attempts, r2.attempts);
+  // and the runs really differ from each other (seeds are per run)
+  EXPECT_NE(one.complete["run0"], one.complete["run2"]);
+}
+
+TEST(EngineRunner, AFailingRunIsIsolatedAndRecordedWithItsReason) {
+  auto runs = make_runs(5);
+  runs[2].config.fail_at_attempt = 123;
+  MemoryStore store;
+  const auto report = run_with(runs, store, 2);
+  EXPECT_EQ(report.failed, 1);
+  EXPECT_EQ(report.done, 4);
+  EXPECT_EQ(report.runs[2].status, RunStatus::kFailed);
+  EXPECT_NE(report.runs[2].reason.find("fault switch at attempt 123"), std::string::npos);
+  EXPECT_EQ(store.complete.count("run2"), 0u);
+  EXPECT_EQ(store.aborted.count("run2"), 1u);
+  ASSERT_EQ(store.failures.count("run2"), 1u);
+  EXPECT_NE(store.failures["run2"].find("fault switch"), std::string::npos);
+}
+
+TEST(EngineRunner, FailFastStartsNoFurtherRuns) {
+  auto runs = make_runs(6);
+  runs[0].config.fail_at_attempt = 0;
+  MemoryStore store;
+  const auto report = run_with(runs, store, 1, /*fail_fast=*/true);
+  EXPECT_EQ(report.failed, 1);
+  EXPECT_EQ(report.not_started, 5);
+  EXPECT_TRUE(store.complete.empty());
+}
+
+TEST(EngineRunner, CompleteRunsAreSkippedAndARerunDoesNothing) {
+  const auto runs = make_runs(4);
+  MemoryStore store;
+  run_with(runs, store, 2);
+  const auto before = store.complete;
+  const auto again = run_with(runs, store, 2);
+  EXPECT_EQ(again.skipped, 4);
+  EXPECT_EQ(again.done, 0);
+  EXPECT_EQ(again.attempts, 0);
+  EXPECT_EQ(store.complete, before);
+}
+
+TEST(EngineRunner, ASuccessfulRerunClearsAnEarlierFailure) {
+  auto runs = make_runs(2);
+  runs[1].config.fail_at_attempt = 10;
+  MemoryStore store;
+  run_with(runs, store, 1);
+  EXPECT_EQ(store.failures.count("run1"), 1u);
+  runs[1].config.fail_at_attempt = -1;
+  const auto report = run_with(runs, store, 1);
+  EXPECT_EQ(report.done, 1);
+  EXPECT_EQ(report.skipped, 1);
+  EXPECT_EQ(store.failures.count("run1"), 0u);
+}
+
+TEST(EngineRunner, AStopRequestStartsNoNewRunAndDiscardsRunningOnes) {
+  const auto runs = make_runs(6, 2000);
+  MemoryStore store;
+  std::atomic<bool> stop{false};
+  RunnerOptions options;
+  options.threads = 2;
+  // A learner that requests the stop itself half-way through the first run it makes.
+  std::atomic<int> started{0};
+  auto learner = [&](const RunSpec& run, learn::ResultSink& sink, const std::atomic<bool>& s,
+                     const std::function<void(std::int64_t)>& progress) {
+    if (started.fetch_add(1) == 0) {
+      RunSpec shortened = run;
+      shortened.config.MAXBABBLE = 1000;
+      auto trigger = [&](std::int64_t n) {
+        progress(n);
+        stop.store(true);
+      };
+      stand_in_learner(shortened, sink, s, trigger);
+      return;
+    }
+    stand_in_learner(run, sink, s, progress);
+  };
+  const auto report = run_all(runs, store, learner, options, stop);
+  EXPECT_GE(report.interrupted, 1);
+  EXPECT_GE(report.not_started, 4);
+  EXPECT_EQ(report.done, 0);
+  EXPECT_TRUE(store.complete.empty()) << "nothing half-done may be published";
+}
+
+TEST(BoundedQueue, KeepsEachProducersOrderAndDeliversEverything) {
+  BoundedQueue<std::pair<int, int>> queue(4);
+  const int producers = 3, items = 2000;
+  std::vector<std::thread> threads;
+  for (int p = 0; p < producers; ++p) {
+    threads.emplace_back([&queue, p] {
+      for (int i = 0; i < items; ++i) queue.push({p, i});
+    });
+  }
+  std::vector<int> next(producers, 0);
+  int received = 0;
+  std::thread consumer([&] {
+    while (auto item = queue.pop()) {
+      EXPECT_EQ(item->second, next[item->first]);
+      next[item->first] = item->second + 1;
+      ++received;
+    }
+  });
+  for (auto& t : threads) t.join();
+  queue.close();
+  consumer.join();
+  EXPECT_EQ(received, producers * items);
+  EXPECT_FALSE(queue.push({0, 0})) << "a closed queue accepts nothing";
+}
+
+TEST(Progress, LineShowsRunsRateEtaAndFailures) {
+  std::ostringstream out;
+  ProgressReporter progress(out, 4, 1000, /*live=*/false, 3600);
+  progress.run_started();
+  progress.add_attempts(250);
+  progress.run_finished(true, 0);
+  const std::string line = progress.line();
+  EXPECT_NE(line.find("runs 1/4"), std::string::npos) << line;
+  EXPECT_NE(line.find("attempts/s"), std::string::npos) << line;
+  EXPECT_NE(line.find("ETA"), std::string::npos) << line;
+  EXPECT_NE(line.find("failed 1"), std::string::npos) << line;
+  progress.finish();
+  EXPECT_NE(out.str().find("runs 1/4"), std::string::npos);
+  EXPECT_EQ(ProgressReporter::format_duration(3725), "1h 02m");
+  EXPECT_EQ(ProgressReporter::format_duration(200), "3m 20s");
+  EXPECT_EQ(ProgressReporter::format_duration(45), "45s");
+}
+
+}  // namespace
+}  // namespace ilgm::engine

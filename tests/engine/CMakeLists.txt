@@ -15,3 +15,5 @@ set_tests_properties(engine_plan_bad_set PROPERTIES LABELS engine WILL_FAIL TRUE
 add_test(NAME engine_plan_bad_set_message COMMAND ilgm plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml --set Randomnes=1)
 set_tests_properties(engine_plan_bad_set_message PROPERTIES LABELS engine
                      PASS_REGULAR_EXPRESSION "--set: key 'Randomnes': unknown key \\(did you mean 'Randomness'\\?\\)")
+
+ilgm_add_test(engine_runner_tests SOURCES runner_test.cpp LIBS ilgm_engine)

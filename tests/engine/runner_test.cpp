@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <map>
 #include <mutex>
 #include <set>
@@ -204,27 +205,35 @@ TEST(EngineRunner, AStopRequestStartsNoNewRunAndDiscardsRunningOnes) {
   std::atomic<bool> stop{false};
   RunnerOptions options;
   options.threads = 2;
-  // A learner that requests the stop itself half-way through the first run it makes.
+  // Two learners start; the first waits until the second is running and has reported, then
+  // requests the stop; the second runs until it sees the stop. Bounded waits keep a broken
+  // runner from hanging the test.
   std::atomic<int> started{0};
+  std::atomic<bool> second_reported{false};
   auto learner = [&](const RunSpec& run, learn::ResultSink& sink, const std::atomic<bool>& s,
                      const std::function<void(std::int64_t)>& progress) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
     if (started.fetch_add(1) == 0) {
-      RunSpec shortened = run;
-      shortened.config.MAXBABBLE = 1000;
-      auto trigger = [&](std::int64_t n) {
-        progress(n);
-        stop.store(true);
-      };
-      stand_in_learner(shortened, sink, s, trigger);
+      while (!second_reported.load() && std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::yield();
+      }
+      stop.store(true);
       return;
     }
-    stand_in_learner(run, sink, s, progress);
+    learn::BlockStats block;
+    block.attempts = 1;
+    sink.on_block(block);
+    progress(1);
+    second_reported.store(true);
+    while (!s.load() && std::chrono::steady_clock::now() < deadline) std::this_thread::yield();
+    (void)run;
   };
   const auto report = run_all(runs, store, learner, options, stop);
-  EXPECT_GE(report.interrupted, 1);
-  EXPECT_GE(report.not_started, 4);
+  EXPECT_EQ(report.interrupted, 2);
+  EXPECT_EQ(report.not_started, 4);
   EXPECT_EQ(report.done, 0);
   EXPECT_TRUE(store.complete.empty()) << "nothing half-done may be published";
+  EXPECT_EQ(store.aborted.size(), 2u) << "both running runs are discarded";
 }
 
 TEST(BoundedQueue, KeepsEachProducersOrderAndDeliversEverything) {

@@ -84,7 +84,7 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
     } catch (...) {
     }
     std::lock_guard<std::mutex> lock(outcomes_mutex);
-    outcomes[slot].status = RunStatus::kFailed;
+    outcomes[slot].status = RunEnd::kFailed;
     if (outcomes[slot].reason.empty()) outcomes[slot].reason = reason;
   };
   while (auto message = queue.pop()) {
@@ -133,13 +133,13 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
 
 }  // namespace
 
-const char* run_status_name(RunStatus status) {
+const char* run_end_name(RunEnd status) {
   switch (status) {
-    case RunStatus::kDone: return "done";
-    case RunStatus::kSkipped: return "skipped";
-    case RunStatus::kFailed: return "failed";
-    case RunStatus::kInterrupted: return "interrupted";
-    case RunStatus::kNotStarted: return "not started";
+    case RunEnd::kDone: return "done";
+    case RunEnd::kSkipped: return "skipped";
+    case RunEnd::kFailed: return "failed";
+    case RunEnd::kInterrupted: return "interrupted";
+    case RunEnd::kNotStarted: return "not started";
   }
   return "?";
 }
@@ -165,7 +165,7 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
   for (std::size_t i = 0; i < runs.size(); ++i) {
     report.runs[i].key = runs[i].key;
     if (store.is_complete(runs[i])) {
-      report.runs[i].status = RunStatus::kSkipped;
+      report.runs[i].status = RunEnd::kSkipped;
     } else {
       todo.push_back(i);
       attempts_total += runs[i].config.MAXBABBLE;
@@ -202,23 +202,23 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
     queue.push({slot, Begin{}});
     const std::string start_time = utc_now_iso8601();
     const auto start = std::chrono::steady_clock::now();
-    RunStatus status = RunStatus::kDone;
+    RunEnd status = RunEnd::kDone;
     std::string reason;
     try {
       QueueSink sink(queue, slot);
       learner(run, sink, stop, count);
-      if (stop.load()) status = RunStatus::kInterrupted;
+      if (stop.load()) status = RunEnd::kInterrupted;
     } catch (const std::exception& e) {
-      status = RunStatus::kFailed;
+      status = RunEnd::kFailed;
       reason = e.what();
     } catch (...) {
-      status = RunStatus::kFailed;
+      status = RunEnd::kFailed;
       reason = "unknown exception";
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (status == RunStatus::kDone) {
+    if (status == RunEnd::kDone) {
       queue.push({slot, End{start_time, utc_now_iso8601(), wall}});
-    } else if (status == RunStatus::kFailed) {
+    } else if (status == RunEnd::kFailed) {
       queue.push({slot, Fail{reason}});
       if (options.fail_fast) stop.store(true);
     } else {
@@ -227,14 +227,14 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
     {
       std::lock_guard<std::mutex> lock(outcomes_mutex);
       // The writer may already have failed this run (output error); keep its reason.
-      if (report.runs[slot].status != RunStatus::kFailed) {
+      if (report.runs[slot].status != RunEnd::kFailed) {
         report.runs[slot].status = status;
         report.runs[slot].reason = reason;
       }
       report.runs[slot].wall_seconds = wall;
     }
     if (progress) {
-      progress->run_finished(status == RunStatus::kFailed, run.config.MAXBABBLE - made);
+      progress->run_finished(status == RunEnd::kFailed, run.config.MAXBABBLE - made);
     }
   }
 
@@ -244,11 +244,11 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
 
   for (const auto& outcome : report.runs) {
     switch (outcome.status) {
-      case RunStatus::kDone: ++report.done; break;
-      case RunStatus::kSkipped: ++report.skipped; break;
-      case RunStatus::kFailed: ++report.failed; break;
-      case RunStatus::kInterrupted: ++report.interrupted; break;
-      case RunStatus::kNotStarted: ++report.not_started; break;
+      case RunEnd::kDone: ++report.done; break;
+      case RunEnd::kSkipped: ++report.skipped; break;
+      case RunEnd::kFailed: ++report.failed; break;
+      case RunEnd::kInterrupted: ++report.interrupted; break;
+      case RunEnd::kNotStarted: ++report.not_started; break;
     }
   }
   report.attempts = attempts_made.load();

@@ -156,7 +156,7 @@ TEST(EngineRunner, AFailingRunIsIsolatedAndRecordedWithItsReason) {
   const auto report = run_with(runs, store, 2);
   EXPECT_EQ(report.failed, 1);
   EXPECT_EQ(report.done, 4);
-  EXPECT_EQ(report.runs[2].status, RunStatus::kFailed);
+  EXPECT_EQ(report.runs[2].status, RunEnd::kFailed);
   EXPECT_NE(report.runs[2].reason.find("fault switch at attempt 123"), std::string::npos);
   EXPECT_EQ(store.complete.count("run2"), 0u);
   EXPECT_EQ(store.aborted.count("run2"), 1u);

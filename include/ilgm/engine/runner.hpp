@@ -66,12 +66,12 @@ struct RunnerOptions {
   std::ostream* progress_out = nullptr;  ///< where progress goes (nullptr: none)
 };
 
-enum class RunStatus { kDone, kSkipped, kFailed, kInterrupted, kNotStarted };
-const char* run_status_name(RunStatus status);
+enum class RunEnd { kDone, kSkipped, kFailed, kInterrupted, kNotStarted };
+const char* run_end_name(RunEnd status);
 
 struct RunOutcome {
   std::string key;
-  RunStatus status = RunStatus::kNotStarted;
+  RunEnd status = RunEnd::kNotStarted;
   std::string reason;        ///< why it failed
   double wall_seconds = 0.0;
 };

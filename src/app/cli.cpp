@@ -26,6 +26,8 @@ const FlagInfo kFlags[] = {
      "  --output DIR      results directory (default: results/<sweep name>)\n"},
     {"--threads", kFlagThreads, true, "  --threads N       worker threads (default: all cores)\n"},
     {"--fail-fast", kFlagFailFast, false, "  --fail-fast       stop at the first failed run\n"},
+    {"--no-index", kFlagNoIndex, false,
+     "  --no-index        do not build index.h5/summary.csv at the end (shards of one sweep)\n"},
 };
 
 int positive_int(const std::string& flag, const std::string& text) {
@@ -99,6 +101,8 @@ SweepOptions parse_sweep_options(const Args& args, unsigned accepted, const std:
       options.threads = positive_int(flag, value);
     } else if (flag == "--fail-fast") {
       options.fail_fast = true;
+    } else if (flag == "--no-index") {
+      options.no_index = true;
     }
   }
   if (has_shard != has_of)

@@ -6,6 +6,7 @@
 //   --output DIR               results directory (default: the sweep's, results/<name>)
 //   --threads N                worker threads (default 0 = all cores)
 //   --fail-fast                stop the sweep at the first failed run
+//   --no-index                 skip building index.h5 at the end (shards run in parallel)
 //   --help, -h                 print the command's usage
 //
 // Flags take their value as the next argument or after '=' (--threads=4). Every error is an
@@ -26,7 +27,8 @@ enum SweepFlag : unsigned {
   kFlagOutput = 1u << 2,
   kFlagThreads = 1u << 3,
   kFlagFailFast = 1u << 4,
-  kAllSweepFlags = kFlagSet | kFlagShard | kFlagOutput | kFlagThreads | kFlagFailFast,
+  kFlagNoIndex = 1u << 5,
+  kAllSweepFlags = kFlagSet | kFlagShard | kFlagOutput | kFlagThreads | kFlagFailFast | kFlagNoIndex,
 };
 
 struct SweepOptions {
@@ -37,6 +39,7 @@ struct SweepOptions {
   std::string output_dir;                  ///< --output DIR ("" = the sweep's own)
   int threads = 0;                         ///< --threads N (0 = all cores)
   bool fail_fast = false;                  ///< --fail-fast
+  bool no_index = false;                   ///< --no-index
   bool help = false;                       ///< --help or -h was given (nothing else is checked)
 };
 

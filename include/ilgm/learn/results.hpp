@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "ilgm/sim/environment.hpp"
 #include "ilgm/sim/types.hpp"
 
 namespace ilgm::learn {

@@ -44,6 +44,27 @@ execute_process(COMMAND git rev-parse HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
 if(NOT ILGM_GIT_COMMIT)
   set(ILGM_GIT_COMMIT "unknown")
 endif()
+# Dirty flag: 1 if tracked files differ from the commit, 0 if not, -1 if unknown (no git).
+# Both are taken when CMake configures; a change of the git index (commit, add) re-configures.
+set(ILGM_GIT_DIRTY -1)
+if(NOT ILGM_GIT_COMMIT STREQUAL "unknown")
+  execute_process(COMMAND git --no-optional-locks status --porcelain --untracked-files=no
+                  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} RESULT_VARIABLE ILGM_GIT_STATUS_RC
+                  OUTPUT_VARIABLE ILGM_GIT_STATUS ERROR_QUIET)
+  if(ILGM_GIT_STATUS_RC EQUAL 0)
+    if(ILGM_GIT_STATUS STREQUAL "")
+      set(ILGM_GIT_DIRTY 0)
+    else()
+      set(ILGM_GIT_DIRTY 1)
+    endif()
+  endif()
+  execute_process(COMMAND git rev-parse --path-format=absolute --git-path index
+                  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE ILGM_GIT_INDEX
+                  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  if(ILGM_GIT_INDEX AND EXISTS ${ILGM_GIT_INDEX})
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${ILGM_GIT_INDEX})
+  endif()
+endif()
 configure_file(cmake/build_info.hpp.in ${CMAKE_BINARY_DIR}/generated/ilgm/build_info.hpp @ONLY)
 
 # ---- the parts of the system: include/ilgm/<part>, src/<part>, tests/<part> --------------

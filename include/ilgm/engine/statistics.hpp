@@ -1,0 +1,36 @@
+// ilgm/engine/statistics.hpp — the across-seed statistics of summary.csv: sample mean,
+// standard deviation and the Student-t 95% confidence interval of the mean.
+//
+// Written here (no statistics library in the dependency set) and tested against the identities
+// of the t distribution (ν = 1 is Cauchy, ν = 2 has a closed form) and published table values.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+namespace ilgm::engine {
+
+/// Regularised incomplete beta function I_x(a, b), a, b > 0, x in [0, 1] (continued fraction,
+/// relative accuracy ~1e-14).
+double regularized_incomplete_beta(double x, double a, double b);
+
+/// P(T <= t) for Student's t distribution with `df` > 0 degrees of freedom.
+double student_t_cdf(double t, double df);
+
+/// The p-quantile of Student's t with `df` > 0 degrees of freedom, p in (0, 1): the t with
+/// student_t_cdf(t, df) = p (to ~1e-12 relative). Throws InternalError outside the domain.
+double student_t_quantile(double p, double df);
+
+/// Summary of one sample (NaN values are left out and not counted).
+struct SampleSummary {
+  std::size_t n = 0;       ///< values that are not NaN
+  double mean = 0.0;       ///< NaN when n = 0
+  double sd = 0.0;         ///< sample standard deviation (n - 1 in the denominator); NaN when n < 2
+  double ci95_low = 0.0;   ///< mean - t(0.975, n-1) sd / sqrt(n); NaN when n < 2
+  double ci95_high = 0.0;  ///< mean + t(0.975, n-1) sd / sqrt(n); NaN when n < 2
+};
+
+/// Mean, standard deviation and 95% confidence interval of the mean of `values` (two-pass).
+SampleSummary summarize(const std::vector<double>& values);
+
+}  // namespace ilgm::engine

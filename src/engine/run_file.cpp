@@ -1,0 +1,683 @@
+// Writing one run file (layout: docs/HDF5.md) and its atomic publication; failure records.
+#include "ilgm/engine/run_file.hpp"
+
+#include <fcl/config.h>
+#include <fcntl.h>
+#include <unistd.h>
+#include <Eigen/Core>
+
+#include <cerrno>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <tuple>
+#include <type_traits>
+
+#include "h5.hpp"
+#include "ilgm/build_info.hpp"
+#include "ilgm/core/error.hpp"
+#include "run_file_layout.hpp"
+
+namespace ilgm::engine {
+
+namespace fs = std::filesystem;
+
+std::string run_file_path(const std::string& results_dir, const std::string& key) {
+  return (fs::path(results_dir) / "runs" / (key + ".h5")).string();
+}
+std::string run_temp_path(const std::string& results_dir, const std::string& key) {
+  return (fs::path(results_dir) / "runs" / (key + ".h5.tmp")).string();
+}
+std::string run_failure_path(const std::string& results_dir, const std::string& key) {
+  return (fs::path(results_dir) / "runs" / (key + ".failed.json")).string();
+}
+
+const std::vector<ColumnInfo>& curve_columns() {
+  static const std::vector<ColumnInfo> columns{
+      {"block", "index", "0-based index of the block of curve_block attempts", true},
+      {"first_attempt", "index", "0-based index of the block's first attempt", true},
+      {"attempts", "count", "attempts in the block (the last block may be shorter)", true},
+      {"successes", "count", "successful grasps (stable, E < costThreshold) in the block", true},
+      {"success_rate", "1", "babbling success rate: successes / attempts", false},
+      {"mean_reward", "1", "mean reward rs over the block's attempts (MODEL.md 4.10)", false},
+      {"mean_E", "1",
+       "mean stability cost E over the attempts where E was computed (NaN if none; MODEL.md 4.9)",
+       false},
+      {"reach1_failures", "count", "attempts whose reach 1 to the via point failed", true},
+      {"no_contact", "count", "approaches that touched nothing", true},
+      {"grasp_power", "count", "successful power grasps (palm plus >= 3 fingers; MODEL.md 6)",
+       true},
+      {"grasp_precision", "count",
+       "successful precision grasps (thumb and index/middle distal pads, no palm)", true},
+      {"grasp_side", "count", "successful side grasps (thumb against the radial index side)", true},
+      {"grasp_other", "count", "successful grasps of no other type", true},
+  };
+  return columns;
+}
+
+const std::vector<ColumnInfo>& test_columns() {
+  static const std::vector<ColumnInfo> columns{
+      {"attempt", "index", "attempts of learning done when the tested weights were taken", true},
+      {"trials", "count", "test-mode attempts (alpha = 0, learning off)", true},
+      {"successes", "count", "successful test attempts", true},
+      {"success_rate", "1", "test success rate: successes / trials", false},
+      {"mean_E", "1", "mean stability cost E over test attempts where E was computed (NaN if none)",
+       false},
+      {"grasp_power", "count", "successful power grasps in the test", true},
+      {"grasp_precision", "count", "successful precision grasps in the test", true},
+      {"grasp_side", "count", "successful side grasps in the test", true},
+      {"grasp_other", "count", "successful grasps of no other type in the test", true},
+  };
+  return columns;
+}
+
+const std::vector<std::string>& joint_names() {
+  static const std::vector<std::string> names{
+      "shoulder_flex", "shoulder_abd", "shoulder_rot",   "elbow",         "wrist_pitch",
+      "wrist_heading", "wrist_bank",   "thumb_cmc_flex", "thumb_cmc_abd", "thumb_mcp",
+      "index_mcp",     "index_distal", "middle_mcp",     "middle_distal", "ring_mcp",
+      "ring_distal",   "little_mcp",   "little_distal"};
+  return names;
+}
+
+std::string iso8601_utc(std::chrono::system_clock::time_point time) {
+  using namespace std::chrono;
+  const auto ms = duration_cast<milliseconds>(time.time_since_epoch()).count();
+  const std::time_t seconds = static_cast<std::time_t>(ms / 1000 - (ms % 1000 < 0 ? 1 : 0));
+  const long millis = static_cast<long>(((ms % 1000) + 1000) % 1000);
+  std::tm utc{};
+  gmtime_r(&seconds, &utc);
+  char text[40];
+  const std::size_t n = std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%S", &utc);
+  char out[48];
+  std::snprintf(out, sizeof out, "%.*s.%03ldZ", static_cast<int>(n), text, millis);
+  return out;
+}
+
+namespace {
+
+/// Writes `text` to `path` through a temporary and a rename; fsyncs both.
+void write_file_atomically(const std::string& path, const std::string& text);
+void fsync_path(const std::string& path, bool directory);
+
+/// An extendible dataset with rows of a fixed shape, appended one row at a time through a
+/// buffer of one chunk (the memory a table uses is bounded by its chunk size).
+class AppendColumn {
+ public:
+  AppendColumn(hid_t group, const std::string& where, const layout::ColumnDef& def, int compression,
+               hsize_t chunk_rows)
+      : where_(where + "/" + def.name), floating_(def.floating) {
+    using h5::check;
+    mem_type_ = h5::type_handle(H5Tcopy(def.mem_type), where_, "H5Tcopy");
+    row_shape_ = def.row_shape;
+    std::size_t elements = 1;
+    for (hsize_t d : row_shape_) elements *= static_cast<std::size_t>(d);
+    element_bytes_ = H5Tget_size(mem_type_);
+    row_bytes_ = elements * element_bytes_;
+    ILGM_DEMAND(row_bytes_ > 0, where_ + ": empty row shape");
+
+    std::vector<hsize_t> dims{0};
+    dims.insert(dims.end(), row_shape_.begin(), row_shape_.end());
+    std::vector<hsize_t> chunk = dims;
+    chunk[0] = chunk_rows;
+    h5::Handle space = h5::simple_space(dims, where_, /*extendible=*/true);
+    h5::Handle dcpl = h5::plist_handle(H5Pcreate(H5P_DATASET_CREATE), where_, "H5Pcreate");
+    check(H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data()), where_, "H5Pset_chunk");
+    if (compression > 0) {
+      check(H5Pset_shuffle(dcpl), where_, "H5Pset_shuffle");
+      check(H5Pset_deflate(dcpl, static_cast<unsigned>(compression)), where_, "H5Pset_deflate");
+    }
+    check(H5Pset_obj_track_times(dcpl, false), where_, "H5Pset_obj_track_times");
+    dataset_ = h5::dataset_handle(
+        H5Dcreate2(group, def.name.c_str(), def.file_type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT),
+        where_, "create dataset");
+    h5::write_attr(dataset_, "description", def.description, where_);
+    h5::write_attr(dataset_, "units", def.units, where_);
+    if (!def.codes.empty()) h5::write_attr(dataset_, "codes", def.codes, where_);
+    capacity_ = chunk_rows;
+    if (capacity_ > 1) buffer_.resize(static_cast<std::size_t>(capacity_) * row_bytes_);
+  }
+
+  hid_t dataset() const { return dataset_; }
+  const std::string& where() const { return where_; }
+  hsize_t rows() const { return written_ + buffered_; }
+
+  /// Appends one row of `bytes` bytes (must equal the row size) of elements of kind `floating`.
+  void append(const void* row, std::size_t bytes, bool floating) {
+    ILGM_DEMAND(bytes == row_bytes_ && floating == floating_,
+                where_ + ": row of the wrong type or size");
+    if (capacity_ == 1) {  // whole-matrix rows: write straight from the caller's memory
+      write_rows(row, 1);
+      return;
+    }
+    std::memcpy(buffer_.data() + static_cast<std::size_t>(buffered_) * row_bytes_, row, bytes);
+    if (++buffered_ == capacity_) flush();
+  }
+
+  void flush() {
+    if (buffered_ == 0) return;
+    write_rows(buffer_.data(), buffered_);
+    buffered_ = 0;
+  }
+
+  void close() {
+    flush();
+    dataset_.close(where_);
+  }
+
+ private:
+  void write_rows(const void* data, hsize_t count) {
+    using h5::check;
+    std::vector<hsize_t> dims{written_ + count};
+    dims.insert(dims.end(), row_shape_.begin(), row_shape_.end());
+    check(H5Dset_extent(dataset_, dims.data()), where_, "extend");
+    h5::Handle file_space = h5::space_handle(H5Dget_space(dataset_), where_, "H5Dget_space");
+    std::vector<hsize_t> start(dims.size(), 0), counts = dims;
+    start[0] = written_;
+    counts[0] = count;
+    check(H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start.data(), nullptr, counts.data(),
+                              nullptr),
+          where_, "select rows");
+    h5::Handle mem_space = h5::simple_space(counts, where_);
+    check(H5Dwrite(dataset_, mem_type_, mem_space, file_space, H5P_DEFAULT, data), where_,
+          "write rows");
+    written_ += count;
+  }
+
+  std::string where_;
+  bool floating_;
+  h5::Handle dataset_;
+  h5::Handle mem_type_;
+  std::vector<hsize_t> row_shape_;
+  std::size_t element_bytes_ = 0;
+  std::size_t row_bytes_ = 0;
+  hsize_t capacity_ = 1;
+  std::vector<unsigned char> buffer_;
+  hsize_t buffered_ = 0;
+  hsize_t written_ = 0;
+};
+
+/// Columns of one group that grow together, one value per column per row.
+class Table {
+ public:
+  Table() = default;
+  Table(hid_t group, const std::string& where, const std::vector<layout::ColumnDef>& defs,
+        int compression, hsize_t chunk_rows) {
+    columns_.reserve(defs.size());
+    for (const auto& def : defs) columns_.emplace_back(group, where, def, compression, chunk_rows);
+  }
+
+  /// Appends one row: one scalar per column, in column order, of the column's type.
+  template <class... Values>
+  void put(Values... values) {
+    ILGM_DEMAND(sizeof...(Values) == columns_.size(), "table row with the wrong column count");
+    std::size_t i = 0;
+    (columns_[i++].append(&values, sizeof(Values), std::is_floating_point_v<Values>), ...);
+  }
+  AppendColumn& column(std::size_t i) { return columns_.at(i); }
+
+  void close() {
+    for (auto& c : columns_) c.close();
+  }
+
+ private:
+  std::vector<AppendColumn> columns_;
+};
+
+std::int8_t code(sim::Outcome outcome) { return static_cast<std::int8_t>(outcome); }
+std::int8_t code(sim::GraspType type) { return static_cast<std::int8_t>(type); }
+
+// Chunk sizes in rows (each table buffers at most one chunk per column). Curves have tens to
+// hundreds of rows; the attempt table one row per attempt (4096 rows of ~40 bytes: 160 KiB of
+// buffer); postures a few per run; weight snapshots are one matrix per chunk, written at once.
+constexpr hsize_t kCurveChunkRows = 64;
+constexpr hsize_t kAttemptChunkRows = 4096;
+constexpr hsize_t kPostureChunkRows = 16;
+
+}  // namespace
+
+// ---- the writer ------------------------------------------------------------------------------
+
+struct RunFileWriter::Impl {
+  enum class State { kOpen, kFinished, kClosed };
+
+  std::string final_path, temp_path, failure_path, runs_dir, sweep_name;
+  RunSpec spec;
+  OutputSettings output;
+  State state = State::kOpen;
+
+  h5::Handle file;
+  h5::Handle curve_group, test_group, weights_group, attempts_group, postures_group;
+  Table curve, test, attempts, postures;
+  bool record_attempts = false;
+
+  struct Weight {
+    const char* name = nullptr;
+    Eigen::MatrixXd learn::WeightSnapshot::*matrix = nullptr;
+    const char* post_layer = nullptr;
+    const char* pre_layer = nullptr;
+    std::optional<AppendColumn> column;
+    bool present = false;
+    Eigen::Index rows = 0, cols = 0;
+  };
+  std::vector<Weight> weights;
+  std::optional<AppendColumn> weight_attempt;
+  bool weights_shaped = false;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> row_major;
+
+  std::int64_t next_block = 0;
+
+  void create();
+  void write_identity(hid_t root);
+  void write_config();
+  void write_static_provenance(hid_t group);
+  void close_all();
+};
+
+void RunFileWriter::Impl::write_identity(hid_t root) {
+  const std::string& w = temp_path;
+  h5::write_attr(root, "format", kRunFormat, w);
+  h5::write_attr(root, "format_version", kRunFormatVersion, w);
+  h5::write_attr(root, "key", spec.key, w);
+  h5::write_attr(root, "sweep", sweep_name, w);
+  h5::write_attr(root, "seed", spec.seed, w);
+  h5::write_attr(root, "replicate", spec.replicate, w);
+  h5::write_attr(root, "config_hash", spec.config_hash, w);
+  h5::write_attr(root, "description",
+                 "ILGM run: one learner (one resolved configuration, one replicate); layout in "
+                 "docs/HDF5.md",
+                 w);
+  h5::write_attr_int8(root, "complete", 0, w);  // set to 1 by finish(), the last write
+}
+
+void RunFileWriter::Impl::write_config() {
+  const std::string w = temp_path + ": /config";
+  h5::write_string_dataset(file, "config_json", spec.config_json, temp_path);
+  {
+    h5::Handle dset = h5::open_dataset(file, "config_json", temp_path);
+    h5::write_attr(dset, "description",
+                   "canonical JSON of the resolved configuration (every key, sorted); its hash "
+                   "is config_hash",
+                   w);
+    h5::write_attr(dset, "units", "", w);
+  }
+  h5::Handle group = h5::create_group(file, "config", temp_path);
+  h5::write_attr(group, "description",
+                 "the resolved configuration, one typed attribute per key (units: `ilgm presets`)",
+                 w);
+  for (const auto& key : config_keys()) {
+    const Value value = key.get(spec.config);
+    std::visit(
+        [&](const auto& v) {
+          using T = std::decay_t<decltype(v)>;
+          if constexpr (std::is_same_v<T, bool>) {
+            h5::write_attr_bool(group, key.name, v, w);
+          } else {
+            h5::write_attr(group, key.name, v, w);
+          }
+        },
+        value);
+  }
+}
+
+void RunFileWriter::Impl::write_static_provenance(hid_t group) {
+  const std::string w = temp_path + ": /provenance";
+  h5::write_attr(group, "description",
+                 "how and where this file was made; the only content allowed to differ between "
+                 "identical runs",
+                 w);
+  h5::write_attr(group, "engine_version", build_info::kVersion, w);
+  h5::write_attr(group, "git_commit", build_info::kGitCommit, w);
+  h5::write_attr_int8(group, "git_dirty", static_cast<std::int8_t>(build_info::kGitDirty), w);
+  h5::write_attr(group, "compiler", build_info::kCompiler, w);
+  h5::write_attr(group, "build_type", build_info::kBuildType, w);
+  h5::write_attr(group, "cxx_flags", build_info::kCxxFlags, w);
+  h5::write_attr(group, "sanitize", build_info::kSanitize, w);
+  h5::write_attr(group, "eigen_version",
+                 std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) +
+                     "." + std::to_string(EIGEN_MINOR_VERSION),
+                 w);
+  h5::write_attr(group, "fcl_version", FCL_VERSION, w);
+  unsigned major = 0, minor = 0, release = 0;
+  h5::check(H5get_libversion(&major, &minor, &release), w, "H5get_libversion");
+  h5::write_attr(
+      group, "hdf5_version",
+      std::to_string(major) + "." + std::to_string(minor) + "." + std::to_string(release), w);
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0) std::strcpy(host, "unknown");
+  h5::write_attr(group, "host", std::string(host), w);
+}
+
+void RunFileWriter::Impl::create() {
+  const std::string& w = temp_path;
+  h5::Handle fapl = h5::file_access(H5F_LIBVER_V18, w);
+  h5::Handle fcpl = h5::plist_handle(H5Pcreate(H5P_FILE_CREATE), w, "H5Pcreate(file create)");
+  h5::check(H5Pset_obj_track_times(fcpl, false), w, "H5Pset_obj_track_times");
+  // Small chunk B-tree nodes: most datasets have a handful of chunks (86 KB instead of 175 KB
+  // for a small run with every table).
+  h5::check(H5Pset_istore_k(fcpl, 4), w, "H5Pset_istore_k");
+  file = h5::file_handle(H5Fcreate(temp_path.c_str(), H5F_ACC_TRUNC, fcpl, fapl), w, "create file");
+  h5::Handle root = h5::open_group(file, "/", w);
+  write_identity(root);
+  write_config();
+  {
+    h5::Handle prov = h5::create_group(file, "provenance", w);
+    write_static_provenance(prov);
+  }
+
+  const int level = output.compression;
+  auto defs_of = [](const std::vector<ColumnInfo>& infos) {
+    std::vector<layout::ColumnDef> defs;
+    for (const auto& c : infos) defs.push_back(layout::scalar_column(c));
+    return defs;
+  };
+  curve_group = h5::create_group(file, "curve", w);
+  h5::write_attr(curve_group, "description",
+                 "learning (babbling) curve: one row per block of curve_block attempts", w);
+  h5::write_attr(curve_group, "curve_block", spec.config.curve_block, w);
+  curve = Table(curve_group, w + ": /curve", defs_of(curve_columns()), level, kCurveChunkRows);
+
+  test_group = h5::create_group(file, "test", w);
+  h5::write_attr(test_group, "description",
+                 "test curve: one row per test-mode evaluation of saved weights (alpha = 0, "
+                 "learning off)",
+                 w);
+  h5::write_attr(test_group, "test_attempts", spec.config.test_attempts, w);
+  test = Table(test_group, w + ": /test", defs_of(test_columns()), level, kCurveChunkRows);
+
+  if (output.write_weights) {
+    weights_group = h5::create_group(file, "weights", w);
+    h5::write_attr(weights_group, "description",
+                   "connection matrices W_XY [snapshot, Y unit, X unit] at the attempts in "
+                   "`attempt`; absent matrices do not exist in this configuration",
+                   w);
+    using S = learn::WeightSnapshot;
+    const std::array<std::tuple<const char*, Eigen::MatrixXd S::*, const char*, const char*>, 5>
+        matrices{{{"W_AH", &S::W_AH, "H", "A"},
+                  {"W_AV", &S::W_AV, "V", "A"},
+                  {"W_AR", &S::W_AR, "R", "A"},
+                  {"W_HR", &S::W_HR, "R", "H"},
+                  {"W_VR", &S::W_VR, "R", "V"}}};
+    weights.resize(matrices.size());
+    for (std::size_t i = 0; i < matrices.size(); ++i) {
+      std::tie(weights[i].name, weights[i].matrix, weights[i].post_layer, weights[i].pre_layer) =
+          matrices[i];
+      ILGM_DEMAND(layout::weight_names().at(i) == weights[i].name, "weight matrix order");
+    }
+  }
+
+  record_attempts = spec.config.record_attempts;
+  if (record_attempts) {
+    attempts_group = h5::create_group(file, "attempts", w);
+    h5::write_attr(attempts_group, "description",
+                   "per-attempt table (record_attempts = true): one row per attempt", w);
+    attempts = Table(attempts_group, w + ": /attempts", layout::attempt_columns(), level,
+                     kAttemptChunkRows);
+  }
+
+  postures_group = h5::create_group(file, "postures", w);
+  h5::write_attr(postures_group, "description",
+                 "final hand postures of successful grasps (at most posture_samples), for "
+                 "pictures",
+                 w);
+  postures =
+      Table(postures_group, w + ": /postures", layout::posture_columns(), level, kPostureChunkRows);
+  {
+    h5::write_attr(postures.column(layout::kPostureJointsColumn).dataset(), "joint_names",
+                   joint_names(), w + ": /postures/joints");
+  }
+}
+
+void RunFileWriter::Impl::close_all() {
+  curve.close();
+  test.close();
+  if (record_attempts) attempts.close();
+  postures.close();
+  for (auto& wt : weights) {
+    if (wt.column) wt.column->close();
+  }
+  if (weight_attempt) weight_attempt->close();
+  for (h5::Handle* g :
+       {&curve_group, &test_group, &weights_group, &attempts_group, &postures_group}) {
+    g->close(temp_path);
+  }
+}
+
+RunFileWriter::RunFileWriter(const std::string& results_dir, const RunSpec& spec,
+                             const std::string& sweep_name, const OutputSettings& output)
+    : impl_(std::make_unique<Impl>()) {
+  auto lock = h5::enter();
+  Impl& m = *impl_;
+  ILGM_DEMAND(!spec.key.empty(), "RunFileWriter: run without a key");
+  ILGM_DEMAND(output.compression >= 0 && output.compression <= 9,
+              "RunFileWriter: compression level outside 0..9");
+  m.spec = spec;
+  m.sweep_name = sweep_name;
+  m.output = output;
+  m.final_path = run_file_path(results_dir, spec.key);
+  m.temp_path = run_temp_path(results_dir, spec.key);
+  m.failure_path = run_failure_path(results_dir, spec.key);
+  m.runs_dir = (fs::path(results_dir) / "runs").string();
+  std::error_code ec;
+  fs::create_directories(m.runs_dir, ec);
+  if (ec) throw RunError(m.runs_dir + ": cannot create directory: " + ec.message());
+  if (output.compression > 0 && H5Zfilter_avail(H5Z_FILTER_DEFLATE) <= 0) {
+    throw RunError(m.temp_path + ": the HDF5 library has no deflate filter");
+  }
+  try {
+    m.create();
+  } catch (...) {
+    abort();
+    throw;
+  }
+}
+
+RunFileWriter::~RunFileWriter() { abort(); }
+
+const std::string& RunFileWriter::path() const { return impl_->final_path; }
+const std::string& RunFileWriter::temp_path() const { return impl_->temp_path; }
+
+void RunFileWriter::on_block(const learn::BlockStats& b) {
+  auto lock = h5::enter();
+  ILGM_DEMAND(impl_->state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
+  ILGM_DEMAND(b.block == impl_->next_block, impl_->temp_path + ": block " +
+                                                std::to_string(b.block) + " arrived, expected " +
+                                                std::to_string(impl_->next_block));
+  ++impl_->next_block;
+  const auto& g = b.grasp_counts;
+  impl_->curve.put(b.block, b.first_attempt, b.attempts, b.successes, b.success_rate, b.mean_reward,
+                   b.mean_E, b.reach1_failures, b.no_contact, g[0], g[1], g[2], g[3]);
+}
+
+void RunFileWriter::on_test(const learn::TestPoint& t) {
+  auto lock = h5::enter();
+  ILGM_DEMAND(impl_->state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
+  const auto& g = t.grasp_counts;
+  impl_->test.put(t.attempt, t.trials, t.successes, t.success_rate, t.mean_E, g[0], g[1], g[2],
+                  g[3]);
+}
+
+void RunFileWriter::on_snapshot(const learn::WeightSnapshot& s) {
+  auto lock = h5::enter();
+  Impl& m = *impl_;
+  ILGM_DEMAND(m.state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
+  if (!m.output.write_weights) return;
+  const std::string w = m.temp_path + ": /weights";
+  if (!m.weights_shaped) {
+    // The first snapshot fixes which matrices exist and their shapes.
+    for (auto& wt : m.weights) {
+      const Eigen::MatrixXd& matrix = s.*(wt.matrix);
+      wt.present = matrix.size() > 0;
+      wt.rows = matrix.rows();
+      wt.cols = matrix.cols();
+      if (!wt.present) continue;
+      const layout::ColumnDef def =
+          layout::weight_column(wt.name, wt.post_layer, wt.pre_layer, static_cast<hsize_t>(wt.rows),
+                                static_cast<hsize_t>(wt.cols));
+      wt.column.emplace(m.weights_group, w, def, m.output.compression, 1);
+      h5::write_attr(wt.column->dataset(), "post_layer", wt.post_layer, w);
+      h5::write_attr(wt.column->dataset(), "pre_layer", wt.pre_layer, w);
+    }
+    m.weight_attempt.emplace(m.weights_group, w, layout::weight_attempt_column(),
+                             m.output.compression, kCurveChunkRows);
+    m.weights_shaped = true;
+  }
+  for (auto& wt : m.weights) {
+    const Eigen::MatrixXd& matrix = s.*(wt.matrix);
+    ILGM_DEMAND(matrix.rows() == wt.rows && matrix.cols() == wt.cols,
+                w + "/" + wt.name + ": snapshot shape changed during the run");
+    if (!wt.present) continue;
+    m.row_major = matrix;  // Eigen is column-major; the dataset is [post, pre] row-major
+    wt.column->append(m.row_major.data(), static_cast<std::size_t>(m.row_major.size()) * 8, true);
+  }
+  m.weight_attempt->append(&s.attempt, sizeof s.attempt, false);
+}
+
+void RunFileWriter::on_attempt(const learn::AttemptRecord& r) {
+  auto lock = h5::enter();
+  ILGM_DEMAND(impl_->state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
+  ILGM_DEMAND(impl_->record_attempts,
+              impl_->temp_path + ": attempt record received but record_attempts is false");
+  impl_->attempts.put(r.attempt, r.condition, r.h_unit, r.v_unit, r.r_unit, code(r.outcome), r.E,
+                      r.reward, r.n_contacts, code(r.grasp_type));
+}
+
+void RunFileWriter::on_posture(const learn::PostureSample& p) {
+  auto lock = h5::enter();
+  Impl& m = *impl_;
+  ILGM_DEMAND(m.state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
+  // Columns: attempt, condition, object_tilt/azimuth/elevation/distance, joints, E, grasp_type.
+  m.postures.column(0).append(&p.attempt, sizeof p.attempt, false);
+  m.postures.column(1).append(&p.condition, sizeof p.condition, false);
+  m.postures.column(2).append(&p.placement.tilt_rad, sizeof(double), true);
+  m.postures.column(3).append(&p.placement.azimuth_rad, sizeof(double), true);
+  m.postures.column(4).append(&p.placement.elevation_rad, sizeof(double), true);
+  m.postures.column(5).append(&p.placement.distance_mu, sizeof(double), true);
+  m.postures.column(layout::kPostureJointsColumn)
+      .append(p.joints.data(), sizeof(double) * sim::kNumJoints, true);
+  m.postures.column(7).append(&p.E, sizeof p.E, true);
+  const std::int8_t grasp = code(p.grasp_type);
+  m.postures.column(8).append(&grasp, sizeof grasp, false);
+}
+
+void RunFileWriter::finish(const RunTimes& times) {
+  auto lock = h5::enter();
+  Impl& m = *impl_;
+  ILGM_DEMAND(m.state == Impl::State::kOpen, "RunFileWriter: finish after finish/abort");
+  m.state = Impl::State::kClosed;  // any throw below leaves a temporary for abort() to remove
+  const std::string& w = m.temp_path;
+  m.close_all();
+  {
+    h5::Handle prov = h5::open_group(m.file, "provenance", w);
+    h5::write_attr(prov, "start_time", iso8601_utc(times.start), w + ": /provenance");
+    h5::write_attr(prov, "end_time", iso8601_utc(times.end), w + ": /provenance");
+    h5::write_attr(prov, "wall_time_s", times.wall_time_s, w + ": /provenance");
+  }
+  {
+    // The completion marker: the last write before the file is closed and published.
+    h5::Handle attr = h5::attribute_handle(H5Aopen(m.file, "complete", H5P_DEFAULT),
+                                           w + ": attribute 'complete'", "open");
+    const std::int8_t one = 1;
+    h5::check(H5Awrite(attr, H5T_NATIVE_INT8, &one), w + ": attribute 'complete'", "write");
+  }
+  h5::check(H5Fflush(m.file, H5F_SCOPE_LOCAL), w, "flush");
+  m.file.close(w);
+  fsync_path(m.temp_path, false);
+  if (std::rename(m.temp_path.c_str(), m.final_path.c_str()) != 0) {
+    throw RunError(m.temp_path + ": cannot rename to " + m.final_path + ": " +
+                   std::strerror(errno));
+  }
+  m.state = Impl::State::kFinished;
+  fsync_path(m.runs_dir, true);
+  std::error_code ec;
+  fs::remove(m.failure_path, ec);  // a stale failure record must not outlive a success
+}
+
+void RunFileWriter::abort() noexcept {
+  if (!impl_) return;
+  auto lock = h5::enter();
+  Impl& m = *impl_;
+  if (m.state == Impl::State::kFinished) return;
+  try {
+    m.curve = Table();
+    m.test = Table();
+    m.attempts = Table();
+    m.postures = Table();
+    m.weights.clear();
+    m.weight_attempt.reset();
+  } catch (...) {
+  }
+  for (h5::Handle* h : {&m.curve_group, &m.test_group, &m.weights_group, &m.attempts_group,
+                        &m.postures_group, &m.file}) {
+    h->reset();
+  }
+  if (m.state != Impl::State::kFinished) {
+    std::error_code ec;
+    fs::remove(m.temp_path, ec);
+  }
+  m.state = Impl::State::kClosed;
+}
+
+// ---- failure records -------------------------------------------------------------------------
+
+namespace {
+
+void fsync_path(const std::string& path, bool directory) {
+  const int fd = ::open(path.c_str(), directory ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
+  if (fd < 0) throw RunError(path + ": cannot open for fsync: " + std::strerror(errno));
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (rc != 0 && !(directory && err == EINVAL)) {  // some file systems cannot fsync directories
+    throw RunError(path + ": fsync failed: " + std::strerror(err));
+  }
+}
+
+void write_file_atomically(const std::string& path, const std::string& text) {
+  const std::string temp = path + ".tmp";
+  {
+    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+    out << text;
+    out.flush();
+    if (!out) throw RunError(temp + ": cannot write");
+  }
+  fsync_path(temp, false);
+  if (std::rename(temp.c_str(), path.c_str()) != 0) {
+    const std::string reason = std::strerror(errno);
+    std::error_code ec;
+    fs::remove(temp, ec);
+    throw RunError(temp + ": cannot rename to " + path + ": " + reason);
+  }
+}
+
+}  // namespace
+
+void write_failure(const std::string& results_dir, const RunSpec& spec, const std::string& reason) {
+  const std::string path = run_failure_path(results_dir, spec.key);
+  std::error_code ec;
+  fs::create_directories(fs::path(path).parent_path(), ec);
+  if (ec) throw RunError(path + ": cannot create directory: " + ec.message());
+  nlohmann::json j;
+  j["key"] = spec.key;
+  j["replicate"] = spec.replicate;
+  j["seed"] = spec.seed;
+  j["reason"] = reason;
+  j["time"] = iso8601_utc(std::chrono::system_clock::now());
+  write_file_atomically(path, j.dump(2) + "\n");
+}
+
+std::optional<FailureRecord> read_failure(const std::string& results_dir, const std::string& key) {
+  const std::string path = run_failure_path(results_dir, key);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(in);
+    return FailureRecord{j.at("reason").get<std::string>(), j.value("time", std::string())};
+  } catch (const std::exception& e) {
+    return FailureRecord{"unreadable failure record " + path + ": " + e.what(), ""};
+  }
+}
+
+}  // namespace ilgm::engine

@@ -1,0 +1,43 @@
+// src/engine/run_file_layout.hpp — the datasets of a run file's tables, as the writer creates
+// them and the checker expects them (internal; the user-facing description is docs/HDF5.md).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "h5.hpp"
+#include "ilgm/engine/run_file.hpp"
+
+namespace ilgm::engine::layout {
+
+/// One dataset of a table: rows of `row_shape` elements (empty = scalar rows).
+struct ColumnDef {
+  std::string name;
+  std::string units;
+  std::string description;
+  hid_t file_type = H5I_INVALID_HID;  ///< type in the file (borrowed or owned_type)
+  hid_t mem_type = H5I_INVALID_HID;   ///< type in memory
+  h5::Handle owned_type;              ///< enum types are created per column
+  bool floating = false;
+  std::vector<hsize_t> row_shape;
+  std::string codes;  ///< enum columns: "0=success, 1=..." written as attribute `codes`
+};
+
+/// int64 or float64 column from a ColumnInfo (curve and test tables).
+ColumnDef scalar_column(const ColumnInfo& info);
+/// `/attempts`: attempt, condition, h_unit, v_unit, r_unit, outcome, E, reward, n_contacts,
+/// grasp_type.
+std::vector<ColumnDef> attempt_columns();
+/// `/postures`: attempt, condition, object_tilt, object_azimuth, object_elevation,
+/// object_distance, joints [n, 18], E, grasp_type.
+std::vector<ColumnDef> posture_columns();
+inline constexpr std::size_t kPostureJointsColumn = 6;
+/// `/weights/W_XY`: float64 rows of [post, pre].
+ColumnDef weight_column(const std::string& name, const std::string& post, const std::string& pre,
+                        hsize_t post_units, hsize_t pre_units);
+/// `/weights/attempt`.
+ColumnDef weight_attempt_column();
+/// Names of the five connection matrices.
+const std::vector<std::string>& weight_names();
+
+}  // namespace ilgm::engine::layout

@@ -1,0 +1,563 @@
+// Run files: every record and attribute round-trips; standard tools read the file; no
+// interrupted, foreign or damaged file is ever taken for complete; content hashes see data and
+// nothing else; failure records.
+#include <fcl/config.h>
+#include <gtest/gtest.h>
+#include <Eigen/Core>
+
+#include <fstream>
+
+#include "ilgm/build_info.hpp"
+#include "ilgm/core/error.hpp"
+#include "store_test_util.hpp"
+
+namespace ilgm::engine {
+namespace {
+
+using namespace ilgm::engine::testing;
+
+Config small_config() {
+  Config c = preset("SE1b");
+  c.MAXBABBLE = 950;  // 10 blocks, the last one shorter
+  c.curve_block = 100;
+  c.snapshot_every = 250;
+  c.test_attempts = 40;
+  c.record_attempts = true;
+  return c;
+}
+
+// ---- round trip --------------------------------------------------------------------------------
+
+TEST(RunFile, EveryRecordAndAttributeRoundTrips) {
+  TempDir dir("rt");
+  const Config config = small_config();
+  const RunSpec spec = make_spec(config, 3);
+  const Shapes shapes;
+  const SyntheticRun run = synthesize(config, 99, shapes);
+  const std::string path = write_run(dir.str(), spec, run, {}, "my-sweep");
+
+  EXPECT_EQ(path, (dir.path() / "runs" / (spec.key + ".h5")).string());
+  EXPECT_TRUE(fs::exists(path));
+  EXPECT_FALSE(fs::exists(path + ".tmp"));
+
+  Id f(open_ro(path), H5Fclose);
+  ASSERT_GE(f.id, 0);
+  // identity
+  EXPECT_EQ(attr_string(f, "/", "format"), "ilgm-run");
+  EXPECT_EQ(attr_i64(f, "/", "format_version"), kRunFormatVersion);
+  EXPECT_EQ(attr_string(f, "/", "key"), spec.key);
+  EXPECT_EQ(attr_string(f, "/", "sweep"), "my-sweep");
+  EXPECT_EQ(attr_values<std::uint64_t>(f, "/", "seed", H5T_NATIVE_UINT64).at(0), spec.seed);
+  EXPECT_EQ(attr_values<std::uint64_t>(f, "/", "config_hash", H5T_NATIVE_UINT64).at(0),
+            spec.config_hash);
+  EXPECT_EQ(attr_i64(f, "/", "replicate"), 3);
+  EXPECT_EQ(attr_i64(f, "/", "complete"), 1);
+
+  // configuration: JSON and one typed attribute per key
+  EXPECT_EQ(read_strings(f, "/config_json").at(0), spec.config_json);
+  for (const auto& k : config_keys()) {
+    SCOPED_TRACE(k.name);
+    const Value v = k.get(config);
+    switch (k.type) {
+      case ValueType::Bool:
+        EXPECT_EQ(attr_code(f, "/config", k.name), std::get<bool>(v) ? 1 : 0);
+        break;
+      case ValueType::Int:
+        EXPECT_EQ(attr_i64(f, "/config", k.name), std::get<std::int64_t>(v));
+        break;
+      case ValueType::Real:
+        EXPECT_EQ(attr_values<double>(f, "/config", k.name, H5T_NATIVE_DOUBLE),
+                  std::vector<double>{std::get<double>(v)});
+        break;
+      case ValueType::String:
+        EXPECT_EQ(attr_string(f, "/config", k.name), std::get<std::string>(v));
+        break;
+      case ValueType::RealList:
+        EXPECT_EQ(attr_values<double>(f, "/config", k.name, H5T_NATIVE_DOUBLE),
+                  std::get<std::vector<double>>(v));
+        break;
+    }
+  }
+  EXPECT_EQ(config_from_json(read_strings(f, "/config_json").at(0), {}).Randomness,
+            config.Randomness);
+
+  // provenance
+  EXPECT_EQ(attr_string(f, "/provenance", "engine_version"), build_info::kVersion);
+  EXPECT_EQ(attr_string(f, "/provenance", "git_commit"), build_info::kGitCommit);
+  EXPECT_EQ(attr_i64(f, "/provenance", "git_dirty"), build_info::kGitDirty);
+  EXPECT_EQ(attr_string(f, "/provenance", "compiler"), build_info::kCompiler);
+  EXPECT_EQ(attr_string(f, "/provenance", "fcl_version"), FCL_VERSION);
+  EXPECT_EQ(attr_string(f, "/provenance", "eigen_version"),
+            std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) + "." +
+                std::to_string(EIGEN_MINOR_VERSION));
+  unsigned major, minor, release;
+  H5get_libversion(&major, &minor, &release);
+  EXPECT_EQ(attr_string(f, "/provenance", "hdf5_version"),
+            std::to_string(major) + "." + std::to_string(minor) + "." + std::to_string(release));
+  EXPECT_FALSE(attr_string(f, "/provenance", "host").empty());
+  EXPECT_EQ(attr_string(f, "/provenance", "start_time"), "2023-11-14T22:13:20.000Z");  // 1.7e9 s
+  EXPECT_EQ(attr_string(f, "/provenance", "end_time"), "2023-11-14T22:13:21.250Z");
+  EXPECT_EQ(attr_values<double>(f, "/provenance", "wall_time_s", H5T_NATIVE_DOUBLE).at(0), 1.25);
+
+  // learning curve
+  const std::size_t nb = run.blocks.size();
+  ASSERT_EQ(nb, 10u);
+  EXPECT_EQ(attr_i64(f, "/curve", "curve_block"), 100);
+  auto i64_col = [&](const std::string& name) { return read_i64(f, "/curve/" + name); };
+  auto f64_col = [&](const std::string& name) { return read_f64(f, "/curve/" + name); };
+  const auto block = i64_col("block"), first = i64_col("first_attempt"),
+             attempts = i64_col("attempts"), successes = i64_col("successes"),
+             reach1 = i64_col("reach1_failures"), no_contact = i64_col("no_contact"),
+             power = i64_col("grasp_power"), precision = i64_col("grasp_precision"),
+             side = i64_col("grasp_side"), other = i64_col("grasp_other");
+  const auto rate = f64_col("success_rate"), reward = f64_col("mean_reward"), E = f64_col("mean_E");
+  ASSERT_EQ(block.size(), nb);
+  for (std::size_t i = 0; i < nb; ++i) {
+    const auto& b = run.blocks[i];
+    EXPECT_EQ(block[i], b.block);
+    EXPECT_EQ(first[i], b.first_attempt);
+    EXPECT_EQ(attempts[i], b.attempts);
+    EXPECT_EQ(successes[i], b.successes);
+    EXPECT_EQ(rate[i], b.success_rate);
+    EXPECT_EQ(reward[i], b.mean_reward);
+    EXPECT_TRUE(same(E[i], b.mean_E)) << i;
+    EXPECT_EQ(reach1[i], b.reach1_failures);
+    EXPECT_EQ(no_contact[i], b.no_contact);
+    EXPECT_EQ(power[i], b.grasp_counts[0]);
+    EXPECT_EQ(precision[i], b.grasp_counts[1]);
+    EXPECT_EQ(side[i], b.grasp_counts[2]);
+    EXPECT_EQ(other[i], b.grasp_counts[3]);
+  }
+  EXPECT_EQ(attempts.back(), 50);
+  EXPECT_TRUE(std::isnan(E[1]));
+
+  // test curve
+  const std::size_t nt = run.tests.size();
+  ASSERT_EQ(nt, 4u);
+  const auto t_attempt = read_i64(f, "/test/attempt"), t_trials = read_i64(f, "/test/trials"),
+             t_succ = read_i64(f, "/test/successes"), t_side = read_i64(f, "/test/grasp_side");
+  const auto t_rate = read_f64(f, "/test/success_rate"), t_E = read_f64(f, "/test/mean_E");
+  ASSERT_EQ(t_attempt.size(), nt);
+  for (std::size_t i = 0; i < nt; ++i) {
+    EXPECT_EQ(t_attempt[i], run.tests[i].attempt);
+    EXPECT_EQ(t_trials[i], run.tests[i].trials);
+    EXPECT_EQ(t_succ[i], run.tests[i].successes);
+    EXPECT_EQ(t_rate[i], run.tests[i].success_rate);
+    EXPECT_EQ(t_E[i], run.tests[i].mean_E);
+    EXPECT_EQ(t_side[i], run.tests[i].grasp_counts[2]);
+  }
+
+  // weights [snapshot, post, pre]
+  EXPECT_EQ(read_i64(f, "/weights/attempt"), (std::vector<std::int64_t>{0, 250, 500, 750}));
+  const std::vector<std::pair<std::string, Eigen::MatrixXd learn::WeightSnapshot::*>> matrices{
+      {"W_AH", &learn::WeightSnapshot::W_AH},
+      {"W_AV", &learn::WeightSnapshot::W_AV},
+      {"W_AR", &learn::WeightSnapshot::W_AR},
+      {"W_HR", &learn::WeightSnapshot::W_HR},
+      {"W_VR", &learn::WeightSnapshot::W_VR}};
+  for (const auto& [name, member] : matrices) {
+    SCOPED_TRACE(name);
+    const Eigen::MatrixXd& m0 = run.snapshots[0].*member;
+    EXPECT_EQ(dims_of(f, "/weights/" + name),
+              (std::vector<hsize_t>{nt, static_cast<hsize_t>(m0.rows()),
+                                    static_cast<hsize_t>(m0.cols())}));
+    const auto values = read_f64(f, "/weights/" + name);
+    std::size_t k = 0;
+    for (std::size_t s = 0; s < nt; ++s) {
+      const Eigen::MatrixXd& m = run.snapshots[s].*member;
+      for (Eigen::Index i = 0; i < m.rows(); ++i) {
+        for (Eigen::Index j = 0; j < m.cols(); ++j) ASSERT_EQ(values[k++], m(i, j));
+      }
+    }
+  }
+  EXPECT_EQ(attr_string(f, "/weights/W_HR", "post_layer"), "R");
+  EXPECT_EQ(attr_string(f, "/weights/W_HR", "pre_layer"), "H");
+
+  // the per-attempt table
+  const auto a_attempt = read_i64(f, "/attempts/attempt");
+  const auto a_cond = read_i32(f, "/attempts/condition"), a_h = read_i32(f, "/attempts/h_unit"),
+             a_v = read_i32(f, "/attempts/v_unit"), a_r = read_i32(f, "/attempts/r_unit"),
+             a_nc = read_i32(f, "/attempts/n_contacts");
+  const auto a_out = read_codes(f, "/attempts/outcome"),
+             a_gt = read_codes(f, "/attempts/grasp_type");
+  const auto a_E = read_f64(f, "/attempts/E"), a_rw = read_f64(f, "/attempts/reward");
+  ASSERT_EQ(a_attempt.size(), run.attempts.size());
+  ASSERT_EQ(a_attempt.size(), 950u);
+  for (std::size_t i = 0; i < run.attempts.size(); ++i) {
+    const auto& r = run.attempts[i];
+    ASSERT_EQ(a_attempt[i], r.attempt);
+    ASSERT_EQ(a_cond[i], r.condition);
+    ASSERT_EQ(a_h[i], r.h_unit);
+    ASSERT_EQ(a_v[i], r.v_unit);
+    ASSERT_EQ(a_r[i], r.r_unit);
+    ASSERT_EQ(a_out[i], static_cast<std::int8_t>(r.outcome));
+    ASSERT_TRUE(same(a_E[i], r.E));
+    ASSERT_EQ(a_rw[i], r.reward);
+    ASSERT_EQ(a_nc[i], r.n_contacts);
+    ASSERT_EQ(a_gt[i], static_cast<std::int8_t>(r.grasp_type));
+  }
+  const auto outcome_names = enum_members(f, "/attempts/outcome");
+  for (int o = 0; o < sim::kNumOutcomes; ++o) {
+    EXPECT_EQ(outcome_names.at(o), sim::outcome_name(static_cast<sim::Outcome>(o)));
+  }
+  EXPECT_EQ(enum_members(f, "/attempts/grasp_type").at(-1), "none");
+
+  // postures
+  const auto p_attempt = read_i64(f, "/postures/attempt");
+  const auto joints = read_f64(f, "/postures/joints");
+  const auto p_tilt = read_f64(f, "/postures/object_tilt"),
+             p_dist = read_f64(f, "/postures/object_distance"), p_E = read_f64(f, "/postures/E");
+  const auto p_gt = read_codes(f, "/postures/grasp_type");
+  ASSERT_EQ(p_attempt.size(), run.postures.size());
+  EXPECT_EQ(dims_of(f, "/postures/joints"),
+            (std::vector<hsize_t>{run.postures.size(), static_cast<hsize_t>(sim::kNumJoints)}));
+  for (std::size_t i = 0; i < run.postures.size(); ++i) {
+    const auto& p = run.postures[i];
+    EXPECT_EQ(p_attempt[i], p.attempt);
+    EXPECT_EQ(p_tilt[i], p.placement.tilt_rad);
+    EXPECT_EQ(p_dist[i], p.placement.distance_mu);
+    EXPECT_EQ(p_E[i], p.E);
+    EXPECT_EQ(p_gt[i], static_cast<std::int8_t>(p.grasp_type));
+    for (int j = 0; j < sim::kNumJoints; ++j)
+      EXPECT_EQ(joints[i * sim::kNumJoints + j], p.joints[j]);
+  }
+  EXPECT_EQ(attr_strings(f, "/postures/joints", "joint_names"), joint_names());
+  EXPECT_EQ(attr_string(f, "/postures/joints", "units"), "rad");
+}
+
+/// Every dataset of the file carries a non-empty `description` and a `units` attribute.
+TEST(RunFile, EveryDatasetDocumentsItself) {
+  TempDir dir("doc");
+  const Config config = small_config();
+  const std::string path = write_run(dir.str(), make_spec(config, 0), synthesize(config, 1));
+  Id f(open_ro(path), H5Fclose);
+  std::vector<std::string> datasets;
+  H5Lvisit(
+      f, H5_INDEX_NAME, H5_ITER_INC,
+      [](hid_t g, const char* name, const H5L_info_t*, void* data) -> herr_t {
+        H5O_info_t info;
+        H5Oget_info_by_name(g, name, &info, H5P_DEFAULT);
+        if (info.type == H5O_TYPE_DATASET)
+          static_cast<std::vector<std::string>*>(data)->push_back(name);
+        return 0;
+      },
+      &datasets);
+  EXPECT_GE(datasets.size(), 13u + 9u + 6u + 10u + 9u + 1u);
+  for (const auto& d : datasets) {
+    SCOPED_TRACE(d);
+    EXPECT_FALSE(attr_string(f, d, "description").empty());
+    EXPECT_GT(H5Aexists_by_name(f, d.c_str(), "units", H5P_DEFAULT), 0);
+  }
+}
+
+TEST(RunFile, StandardToolsReadIt) {
+  if (!have_command("h5dump") || !have_command("h5ls")) GTEST_SKIP() << "hdf5-tools not installed";
+  TempDir dir("tools");
+  const Config config = small_config();
+  const std::string path = write_run(dir.str(), make_spec(config, 0), synthesize(config, 2));
+  const auto [ls_status, ls] = run_command("h5ls -r '" + path + "'");
+  EXPECT_EQ(ls_status, 0) << ls;
+  for (const char* name : {"/curve/success_rate", "/test/success_rate", "/weights/W_HR",
+                           "/attempts/outcome", "/postures/joints", "/config_json"}) {
+    EXPECT_NE(ls.find(name), std::string::npos) << name << " not in\n" << ls;
+  }
+  const auto [dump_status, dump] = run_command("h5dump -A '" + path + "'");
+  EXPECT_EQ(dump_status, 0) << dump.substr(0, 2000);
+  EXPECT_NE(dump.find("\"ilgm-run\""), std::string::npos);
+  const auto [data_status, data] = run_command("h5dump -d /curve/attempts '" + path + "'");
+  EXPECT_EQ(data_status, 0) << data;
+  EXPECT_NE(data.find("100, 100, 100, 100, 100, 100, 100, 100, 100, 50"), std::string::npos)
+      << data;
+}
+
+// ---- interrupted, foreign and damaged files ---------------------------------------------------
+
+TEST(RunFile, AbortedOrAbandonedWritesLeaveNothing) {
+  TempDir dir("abort");
+  const Config config = small_config();
+  const RunSpec spec = make_spec(config, 0);
+  const SyntheticRun run = synthesize(config, 3);
+  {
+    RunFileWriter writer(dir.str(), spec, "s", {});
+    feed(writer, run);
+    EXPECT_TRUE(fs::exists(writer.temp_path()));
+    writer.abort();
+    EXPECT_FALSE(fs::exists(writer.temp_path()));
+    writer.abort();  // idempotent
+  }
+  {
+    RunFileWriter writer(dir.str(), spec, "s", {});
+    feed(writer, run);
+  }  // destroyed without finish()
+  EXPECT_FALSE(fs::exists(run_temp_path(dir.str(), spec.key)));
+  EXPECT_FALSE(fs::exists(run_file_path(dir.str(), spec.key)));
+  EXPECT_EQ(run_status(dir.str(), spec.key).state, RunState::kMissing);
+  EXPECT_EQ(inspect_run_file(run_file_path(dir.str(), spec.key)).state, RunState::kMissing);
+}
+
+TEST(RunFile, TemporaryLeftBehindIsIncomplete) {
+  TempDir dir("tmp");
+  const Config config = small_config();
+  const RunSpec spec = make_spec(config, 0);
+  const std::string temp = run_temp_path(dir.str(), spec.key);
+  const std::string snapshot = dir.str() + "/copy-of-temp";
+  {
+    RunFileWriter writer(dir.str(), spec, "s", {});
+    feed(writer, synthesize(config, 4));
+    fs::copy_file(temp, snapshot);  // what a crash at this moment would leave on disk
+  }
+  fs::copy_file(snapshot, temp);
+  const RunStatus status = run_status(dir.str(), spec.key);
+  EXPECT_EQ(status.state, RunState::kIncomplete) << status.reason;
+  EXPECT_EQ(inspect_run_file(temp, spec.key).state, RunState::kIncomplete);
+  // Even published under the final name by mistake, the half-written file is not complete.
+  fs::copy_file(snapshot, run_file_path(dir.str(), spec.key));
+  const RunStatus published = run_status(dir.str(), spec.key);
+  EXPECT_FALSE(published.complete()) << run_state_name(published.state);
+  EXPECT_FALSE(published.reason.empty());
+
+  // A later run over the stale temporary succeeds and publishes.
+  write_run(dir.str(), spec, synthesize(config, 4));
+  EXPECT_TRUE(run_status(dir.str(), spec.key).complete());
+  EXPECT_FALSE(fs::exists(temp));
+}
+
+/// Opens a published file for writing and applies `damage` to it.
+template <class F>
+void damage(const std::string& path, F change) {
+  Id f(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
+  ASSERT_GE(f.id, 0);
+  change(f.id);
+}
+
+TEST(RunFile, CompletionMarkerAndStructureAreChecked) {
+  TempDir dir("marker");
+  const Config config = small_config();
+  const SyntheticRun run = synthesize(config, 5);
+  const RunSpec spec = make_spec(config, 0);
+  const std::string path = write_run(dir.str(), spec, run);
+  ASSERT_TRUE(inspect_run_file(path, spec.key).complete()) << inspect_run_file(path).reason;
+  ASSERT_TRUE(inspect_run_file(path).complete());
+
+  damage(path, [](hid_t f) {
+    const std::int8_t zero = 0;
+    Id a(H5Aopen(f, "complete", H5P_DEFAULT), H5Aclose);
+    H5Awrite(a, H5T_NATIVE_INT8, &zero);
+  });
+  EXPECT_EQ(inspect_run_file(path, spec.key).state, RunState::kIncomplete);
+  EXPECT_EQ(run_status(dir.str(), spec.key).state, RunState::kIncomplete);
+
+  damage(path, [](hid_t f) { H5Adelete(f, "complete"); });
+  EXPECT_EQ(inspect_run_file(path, spec.key).state, RunState::kCorrupt);
+
+  const RunSpec spec2 = make_spec(config, 1);
+  const std::string path2 = write_run(dir.str(), spec2, run);
+  damage(path2, [](hid_t f) { H5Ldelete(f, "/curve/mean_E", H5P_DEFAULT); });
+  RunStatus s = inspect_run_file(path2, spec2.key);
+  EXPECT_EQ(s.state, RunState::kCorrupt);
+  EXPECT_NE(s.reason.find("/curve/mean_E"), std::string::npos) << s.reason;
+
+  const RunSpec spec3 = make_spec(config, 2);
+  const std::string path3 = write_run(dir.str(), spec3, run);
+  damage(path3, [](hid_t f) {
+    Id d(H5Dopen2(f, "/test/trials", H5P_DEFAULT), H5Dclose);
+    const hsize_t longer[1] = {99};
+    H5Dset_extent(d, longer);
+  });
+  s = inspect_run_file(path3, spec3.key);
+  EXPECT_EQ(s.state, RunState::kCorrupt);
+  EXPECT_NE(s.reason.find("/test/trials"), std::string::npos) << s.reason;
+}
+
+TEST(RunFile, ForeignAndDamagedFilesAreCorrupt) {
+  TempDir dir("foreign");
+  const Config config = small_config();
+  const RunSpec spec = make_spec(config, 0);
+  const RunSpec other = make_spec(config, 1);
+  fs::create_directories(dir.path() / "runs");
+
+  // not HDF5 at all
+  std::ofstream(run_file_path(dir.str(), spec.key)) << "key,value\n1,2\n";
+  RunStatus s = run_status(dir.str(), spec.key);
+  EXPECT_EQ(s.state, RunState::kCorrupt);
+  EXPECT_NE(s.reason.find("not an HDF5 file"), std::string::npos) << s.reason;
+
+  // HDF5, but not ours
+  fs::remove(run_file_path(dir.str(), spec.key));
+  {
+    Id f(H5Fcreate(run_file_path(dir.str(), spec.key).c_str(), H5F_ACC_TRUNC, H5P_DEFAULT,
+                   H5P_DEFAULT),
+         H5Fclose);
+  }
+  s = run_status(dir.str(), spec.key);
+  EXPECT_EQ(s.state, RunState::kCorrupt);
+  EXPECT_NE(s.reason.find("not an ilgm run file"), std::string::npos) << s.reason;
+
+  // a complete run file of another run under this key's name
+  const std::string other_path = write_run(dir.str(), other, synthesize(config, 6));
+  fs::copy_file(other_path, run_file_path(dir.str(), spec.key),
+                fs::copy_options::overwrite_existing);
+  s = run_status(dir.str(), spec.key);
+  EXPECT_EQ(s.state, RunState::kCorrupt);
+  EXPECT_NE(s.reason.find("holds run " + other.key), std::string::npos) << s.reason;
+
+  // a complete file cut short (a copy that did not finish)
+  const auto size = fs::file_size(other_path);
+  fs::resize_file(other_path, size / 2);
+  s = run_status(dir.str(), other.key);
+  EXPECT_EQ(s.state, RunState::kCorrupt) << s.reason;
+}
+
+// ---- failure records ---------------------------------------------------------------------------
+
+TEST(RunFile, FailureRecordLastsUntilASuccess) {
+  TempDir dir("fail");
+  const Config config = small_config();
+  const RunSpec spec = make_spec(config, 0);
+  write_failure(dir.str(), spec, "RunError: weights became NaN at attempt 17");
+  RunStatus s = run_status(dir.str(), spec.key);
+  EXPECT_EQ(s.state, RunState::kFailed);
+  EXPECT_EQ(s.reason, "RunError: weights became NaN at attempt 17");
+  const auto record = read_failure(dir.str(), spec.key);
+  ASSERT_TRUE(record.has_value());
+  EXPECT_EQ(record->time.size(), std::string("2024-01-01T00:00:00.000Z").size());
+  EXPECT_FALSE(read_failure(dir.str(), "no-such-key").has_value());
+
+  write_run(dir.str(), spec, synthesize(config, 7));
+  EXPECT_TRUE(run_status(dir.str(), spec.key).complete());
+  EXPECT_FALSE(fs::exists(run_failure_path(dir.str(), spec.key)));
+}
+
+// ---- options and record checks -----------------------------------------------------------------
+
+TEST(RunFile, WeightsOffAndNoAttemptTable) {
+  TempDir dir("options");
+  Config config = small_config();
+  config.record_attempts = false;
+  OutputSettings output;
+  output.write_weights = false;
+  output.compression = 0;
+  const RunSpec spec = make_spec(config, 0);
+  const SyntheticRun run = synthesize(config, 8);
+  ASSERT_TRUE(run.attempts.empty());
+  const std::string path = write_run(dir.str(), spec, run, output);
+  EXPECT_TRUE(inspect_run_file(path, spec.key).complete());
+  Id f(open_ro(path), H5Fclose);
+  EXPECT_LE(H5Lexists(f, "weights", H5P_DEFAULT), 0);
+  EXPECT_LE(H5Lexists(f, "attempts", H5P_DEFAULT), 0);
+  EXPECT_EQ(read_f64(f, "/curve/success_rate").size(), run.blocks.size());
+
+  RunFileWriter writer(dir.str(), make_spec(config, 1), "s", output);
+  EXPECT_THROW(writer.on_attempt(learn::AttemptRecord{}), InternalError);
+}
+
+TEST(RunFile, MatricesThatDoNotExistAreLeftOut) {
+  TempDir dir("nor");
+  const Config config = small_config();
+  Shapes shapes;
+  shapes.has_R = false;  // SE1a: no R layer
+  const RunSpec spec = make_spec(config, 0);
+  const std::string path = write_run(dir.str(), spec, synthesize(config, 9, shapes));
+  EXPECT_TRUE(inspect_run_file(path, spec.key).complete());
+  Id f(open_ro(path), H5Fclose);
+  EXPECT_GT(H5Lexists(f, "/weights/W_AH", H5P_DEFAULT), 0);
+  EXPECT_GT(H5Lexists(f, "/weights/W_AV", H5P_DEFAULT), 0);
+  for (const char* absent : {"/weights/W_AR", "/weights/W_HR", "/weights/W_VR"}) {
+    EXPECT_LE(H5Lexists(f, absent, H5P_DEFAULT), 0) << absent;
+  }
+}
+
+TEST(RunFile, RejectsBlocksOutOfOrderAndChangingShapes) {
+  TempDir dir("order");
+  const Config config = small_config();
+  const SyntheticRun run = synthesize(config, 10);
+  RunFileWriter writer(dir.str(), make_spec(config, 0), "s", {});
+  writer.on_block(run.blocks[0]);
+  EXPECT_THROW(writer.on_block(run.blocks[2]), InternalError);
+  writer.on_snapshot(run.snapshots[0]);
+  learn::WeightSnapshot bigger = run.snapshots[1];
+  bigger.W_HR.conservativeResize(bigger.W_HR.rows() + 1, Eigen::NoChange);
+  EXPECT_THROW(writer.on_snapshot(bigger), InternalError);
+}
+
+// ---- content hashes ----------------------------------------------------------------------------
+
+TEST(RunFile, HashesAreEqualForIdenticalRunsWhateverTheProvenance) {
+  TempDir a("hash_a"), b("hash_b");
+  const Config config = small_config();
+  const RunSpec spec = make_spec(config, 0);
+  const SyntheticRun run = synthesize(config, 11);
+  OutputSettings fast, small;
+  fast.compression = 0;
+  small.compression = 9;
+  // different times, sweep names and compression: the same data
+  const std::string pa = write_run(a.str(), spec, run, fast, "sweep-one", 1700000000);
+  const std::string pb = write_run(b.str(), spec, run, small, "sweep-two", 1800000000);
+  const auto ha = dataset_hashes(pa);
+  const auto hb = dataset_hashes(pb);
+  EXPECT_EQ(ha, hb);
+  EXPECT_NE(fs::file_size(pa), fs::file_size(pb));  // compression did change the bytes on disk
+
+  // every dataset is covered, provenance is not
+  for (const char* d : {"/config_json", "/curve/success_rate", "/curve/mean_E", "/test/attempt",
+                        "/weights/W_HR", "/weights/attempt", "/attempts/outcome",
+                        "/postures/joints", "/@attrs", "/config@attrs", "/curve/block@attrs"}) {
+    EXPECT_EQ(ha.count(d), 1u) << d;
+  }
+  for (const auto& [path, hash] : ha) {
+    EXPECT_EQ(path.find("/provenance"), std::string::npos) << path;
+    EXPECT_EQ(hash.size(), 64u);
+  }
+  std::size_t datasets = 0;
+  for (const auto& [path, hash] : ha) datasets += path.find('@') == std::string::npos ? 1 : 0;
+  EXPECT_EQ(datasets, 1u + 13u + 9u + 6u + 10u + 9u);  // config_json, curve, test, weights, ...
+}
+
+TEST(RunFile, HashesSeeASingleChangedValue) {
+  TempDir a("hash_c"), b("hash_d");
+  const Config config = small_config();
+  const RunSpec spec = make_spec(config, 0);
+  SyntheticRun run = synthesize(config, 12);
+  const auto ha = dataset_hashes(write_run(a.str(), spec, run));
+  double& w = run.snapshots[2].W_HR(3, 1);
+  w = std::nextafter(w, 10.0);  // one ulp in one weight of one snapshot
+  const auto hb = dataset_hashes(write_run(b.str(), spec, run));
+  ASSERT_EQ(ha.size(), hb.size());
+  for (const auto& [path, hash] : ha) {
+    if (path == "/weights/W_HR") {
+      EXPECT_NE(hash, hb.at(path));
+    } else {
+      EXPECT_EQ(hash, hb.at(path)) << path;
+    }
+  }
+  // a different replicate changes the identity attributes only
+  TempDir c("hash_e");
+  const auto hc = dataset_hashes(write_run(c.str(), make_spec(config, 1), synthesize(config, 12)));
+  EXPECT_NE(hc.at("/@attrs"), ha.at("/@attrs"));
+  EXPECT_EQ(hc.at("/curve/success_rate"), ha.at("/curve/success_rate"));
+}
+
+TEST(RunFile, HashOfAFileThatIsNotHdf5IsAnInputError) {
+  TempDir dir("hash_bad");
+  const std::string path = dir.str() + "/x.h5";
+  std::ofstream(path) << "not hdf5";
+  EXPECT_THROW(dataset_hashes(path), InputError);
+  EXPECT_THROW(dataset_hashes(dir.str() + "/missing.h5"), InputError);
+}
+
+TEST(RunFile, HashCommandPrintsTheSameHashes) {
+  const std::string ilgm = std::string(ILGM_BINARY_DIR) + "/src/app/ilgm";
+  if (!fs::exists(ilgm)) GTEST_SKIP() << ilgm << " not built";
+  TempDir dir("hash_cli");
+  const Config config = small_config();
+  const std::string path = write_run(dir.str(), make_spec(config, 0), synthesize(config, 13));
+  const auto [status, out] = run_command("'" + ilgm + "' hash '" + path + "'");
+  ASSERT_EQ(status, 0) << out;
+  std::string expected;
+  for (const auto& [d, h] : dataset_hashes(path)) expected += h + "  " + path + ":" + d + "\n";
+  EXPECT_EQ(out, expected);
+  EXPECT_EQ(run_command("'" + ilgm + "' hash '" + dir.str() + "/none.h5'").first, 2);
+}
+
+}  // namespace
+}  // namespace ilgm::engine

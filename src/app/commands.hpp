@@ -9,5 +9,6 @@ namespace ilgm::app {
 using Args = std::vector<std::string>;  ///< arguments after the subcommand name
 
 int cmd_presets(const Args& args);
+int cmd_hash(const Args& args);
 
 }  // namespace ilgm::app

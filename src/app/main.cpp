@@ -19,6 +19,8 @@ const std::map<std::string, Command>& commands() {
   using namespace ilgm::app;
   static const std::map<std::string, Command> table{
       {"presets", {cmd_presets, "list every configuration key with default, range and meaning"}},
+      {"hash",
+       {cmd_hash, "content hashes of the datasets of HDF5 files (compare runs bit for bit)"}},
   };
   return table;
 }

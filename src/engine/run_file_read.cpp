@@ -48,13 +48,15 @@ h5::Handle open_read_only(const std::string& path) {
 hsize_t check_table(hid_t file, const std::string& path, const std::string& group,
                     const std::vector<std::string>& names) {
   if (!h5::link_exists(file, group)) throw RunError(path + ": group " + group + " is missing");
+  h5::Handle g = h5::open_group(file, group, path);
   std::optional<hsize_t> rows;
   for (const auto& name : names) {
     const std::string object = group + "/" + name;
-    if (!h5::link_exists(file, object)) {
+    if (H5Lexists(g, name.c_str(), H5P_DEFAULT) <= 0) {
+      h5::last_error();
       throw RunError(path + ": dataset " + object + " is missing");
     }
-    h5::Handle dset = h5::open_dataset(file, object, path);
+    h5::Handle dset = h5::open_dataset(g, name, path + ": " + group);
     const auto dims = h5::dataset_dims(dset, path + ": " + object);
     if (dims.empty()) throw RunError(path + ": dataset " + object + " is a scalar, not a column");
     if (rows && dims[0] != *rows) {

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 
 #include <fstream>
+#include <thread>
 
 #include "ilgm/build_info.hpp"
 #include "ilgm/core/error.hpp"
@@ -557,6 +558,39 @@ TEST(RunFile, HashCommandPrintsTheSameHashes) {
   for (const auto& [d, h] : dataset_hashes(path)) expected += h + "  " + path + ":" + d + "\n";
   EXPECT_EQ(out, expected);
   EXPECT_EQ(run_command("'" + ilgm + "' hash '" + dir.str() + "/none.h5'").first, 2);
+}
+
+// ---- threads -----------------------------------------------------------------------------------
+
+/// The storage functions may be called from several threads (they serialise HDF5, whose serial
+/// build must not be entered twice at once): writers on four threads and a status checker give
+/// exactly the files written one after the other. (On the 2-core development machine this did
+/// not fail even with the lock removed, so it guards the contract, not the lock itself.)
+TEST(RunFile, WritersOnSeveralThreadsProduceTheSameFiles) {
+  TempDir serial("serial"), parallel("parallel");
+  const Config config = small_config();
+  std::vector<RunSpec> specs;
+  std::vector<SyntheticRun> runs;
+  for (int r = 0; r < 4; ++r) {
+    specs.push_back(make_spec(config, r));
+    runs.push_back(synthesize(config, 100 + r));
+    write_run(serial.str(), specs[r], runs[r]);
+  }
+  std::vector<std::thread> threads;
+  for (int r = 0; r < 4; ++r) {
+    threads.emplace_back([&, r] { write_run(parallel.str(), specs[r], runs[r]); });
+  }
+  threads.emplace_back([&] {
+    for (int i = 0; i < 20; ++i) {
+      for (const auto& s : specs) run_status(parallel.str(), s.key);
+    }
+  });
+  for (auto& t : threads) t.join();
+  for (int r = 0; r < 4; ++r) {
+    EXPECT_TRUE(run_status(parallel.str(), specs[r].key).complete());
+    EXPECT_EQ(dataset_hashes(run_file_path(parallel.str(), specs[r].key)),
+              dataset_hashes(run_file_path(serial.str(), specs[r].key)));
+  }
 }
 
 }  // namespace

@@ -406,6 +406,10 @@ void RunFileWriter::Impl::create() {
           matrices[i];
       ILGM_DEMAND(layout::weight_names().at(i) == weights[i].name, "weight matrix order");
     }
+    // Created now (the matrices wait for the first snapshot to know their shapes), so that a
+    // run without snapshots still has a valid, empty /weights/attempt.
+    weight_attempt.emplace(weights_group, w + ": /weights", layout::weight_attempt_column(), level,
+                           kCurveChunkRows);
   }
 
   record_attempts = spec.config.record_attempts;
@@ -520,8 +524,6 @@ void RunFileWriter::on_snapshot(const learn::WeightSnapshot& s) {
       h5::write_attr(wt.column->dataset(), "post_layer", wt.post_layer, w);
       h5::write_attr(wt.column->dataset(), "pre_layer", wt.pre_layer, w);
     }
-    m.weight_attempt.emplace(m.weights_group, w, layout::weight_attempt_column(),
-                             m.output.compression, kCurveChunkRows);
     m.weights_shaped = true;
   }
   for (auto& wt : m.weights) {

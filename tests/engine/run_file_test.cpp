@@ -468,6 +468,22 @@ TEST(RunFile, MatricesThatDoNotExistAreLeftOut) {
   }
 }
 
+TEST(RunFile, ARunWithoutRecordsIsStillAValidFile) {
+  TempDir dir("empty");
+  const Config config = small_config();
+  const RunSpec spec = make_spec(config, 0);
+  {
+    RunFileWriter writer(dir.str(), spec, "s", {});
+    writer.finish(times_at(1700000000, 0.0));
+  }
+  const RunStatus status = run_status(dir.str(), spec.key);
+  EXPECT_TRUE(status.complete()) << status.reason;
+  Id f(open_ro(run_file_path(dir.str(), spec.key)), H5Fclose);
+  EXPECT_EQ(dims_of(f, "/curve/success_rate"), std::vector<hsize_t>{0});
+  EXPECT_EQ(dims_of(f, "/weights/attempt"), std::vector<hsize_t>{0});
+  EXPECT_EQ(dims_of(f, "/attempts/outcome"), std::vector<hsize_t>{0});
+}
+
 TEST(RunFile, RejectsBlocksOutOfOrderAndChangingShapes) {
   TempDir dir("order");
   const Config config = small_config();

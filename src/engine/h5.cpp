@@ -275,9 +275,6 @@ std::string read_attr_string(hid_t loc, const std::string& name, const std::stri
 std::int64_t read_attr_int64(hid_t loc, const std::string& name, const std::string& where) {
   return read_scalar<std::int64_t>(loc, name, H5T_NATIVE_INT64, H5T_INTEGER, where);
 }
-std::uint64_t read_attr_uint64(hid_t loc, const std::string& name, const std::string& where) {
-  return read_scalar<std::uint64_t>(loc, name, H5T_NATIVE_UINT64, H5T_INTEGER, where);
-}
 double read_attr_double(hid_t loc, const std::string& name, const std::string& where) {
   return read_scalar<double>(loc, name, H5T_NATIVE_DOUBLE, H5T_FLOAT, where);
 }

@@ -113,7 +113,6 @@ void write_attr(hid_t loc, const std::string& name, const std::vector<std::strin
 std::string read_attr_string(hid_t loc, const std::string& name, const std::string& where);
 /// Reads a scalar integer attribute, converted to int64.
 std::int64_t read_attr_int64(hid_t loc, const std::string& name, const std::string& where);
-std::uint64_t read_attr_uint64(hid_t loc, const std::string& name, const std::string& where);
 double read_attr_double(hid_t loc, const std::string& name, const std::string& where);
 
 // ---- datasets ------------------------------------------------------------------------------

@@ -74,12 +74,15 @@ const std::vector<ColumnInfo>& test_columns() {
 }
 
 const std::vector<std::string>& joint_names() {
-  static const std::vector<std::string> names{
+  // One name per sim::Joint, in enum order.
+  static const char* const names[] = {
       "shoulder_flex", "shoulder_abd", "shoulder_rot",   "elbow",         "wrist_pitch",
       "wrist_heading", "wrist_bank",   "thumb_cmc_flex", "thumb_cmc_abd", "thumb_mcp",
       "index_mcp",     "index_distal", "middle_mcp",     "middle_distal", "ring_mcp",
       "ring_distal",   "little_mcp",   "little_distal"};
-  return names;
+  static_assert(std::size(names) == sim::kNumJoints, "one name per joint");
+  static const std::vector<std::string> list(std::begin(names), std::end(names));
+  return list;
 }
 
 std::string iso8601_utc(std::chrono::system_clock::time_point time) {
@@ -114,8 +117,7 @@ class AppendColumn {
     row_shape_ = def.row_shape;
     std::size_t elements = 1;
     for (hsize_t d : row_shape_) elements *= static_cast<std::size_t>(d);
-    element_bytes_ = H5Tget_size(mem_type_);
-    row_bytes_ = elements * element_bytes_;
+    row_bytes_ = elements * H5Tget_size(mem_type_);
     ILGM_DEMAND(row_bytes_ > 0, where_ + ": empty row shape");
 
     std::vector<hsize_t> dims{0};
@@ -141,7 +143,6 @@ class AppendColumn {
   }
 
   hid_t dataset() const { return dataset_; }
-  const std::string& where() const { return where_; }
   hsize_t rows() const { return written_ + buffered_; }
 
   /// Appends one row of `bytes` bytes (must equal the row size) of elements of kind `floating`.
@@ -191,7 +192,6 @@ class AppendColumn {
   h5::Handle dataset_;
   h5::Handle mem_type_;
   std::vector<hsize_t> row_shape_;
-  std::size_t element_bytes_ = 0;
   std::size_t row_bytes_ = 0;
   hsize_t capacity_ = 1;
   std::vector<unsigned char> buffer_;

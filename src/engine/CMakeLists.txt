@@ -1,11 +1,18 @@
 # engine: sweep files -> run lists, shards, the manifest; the runner (threads, writer thread,
-# progress, signals); the HDF5 storage.
+# progress, signals); the storage of results (run files, index.h5, summary.csv, content hashes;
+# docs/HDF5.md).
 add_library(ilgm_engine
   sweep.cpp
   manifest.cpp
   progress.cpp
   signals.cpp
   runner.cpp
+  h5.cpp
+  run_file.cpp
+  run_file_layout.cpp
+  run_file_read.cpp
+  index.cpp
+  statistics.cpp
 )
 target_link_libraries(ilgm_engine PUBLIC ilgm_core ilgm_sim OpenMP::OpenMP_CXX Threads::Threads
-                      PRIVATE tomlplusplus::tomlplusplus ilgm_build_flags)
+                      PRIVATE tomlplusplus::tomlplusplus HDF5::HDF5 ilgm_build_flags)

@@ -17,3 +17,8 @@ set_tests_properties(engine_plan_bad_set_message PROPERTIES LABELS engine
                      PASS_REGULAR_EXPRESSION "--set: key 'Randomnes': unknown key \\(did you mean 'Randomness'\\?\\)")
 
 ilgm_add_test(engine_runner_tests SOURCES runner_test.cpp LIBS ilgm_engine)
+
+# Storage of results: run files, index.h5, summary.csv, content hashes, statistics.
+ilgm_add_test(engine_store_tests
+  SOURCES run_file_test.cpp index_test.cpp statistics_test.cpp
+  LIBS ilgm_engine HDF5::HDF5)

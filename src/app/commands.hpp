@@ -11,5 +11,7 @@ using Args = std::vector<std::string>;  ///< arguments after the subcommand name
 int cmd_presets(const Args& args);
 int cmd_plan(const Args& args);
 int cmd_hash(const Args& args);
+int cmd_status(const Args& args);
+int cmd_index(const Args& args);
 
 }  // namespace ilgm::app

@@ -20,6 +20,8 @@ const std::map<std::string, Command>& commands() {
   static const std::map<std::string, Command> table{
       {"presets", {cmd_presets, "list every configuration key with default, range and meaning"}},
       {"plan", {cmd_plan, "expand a sweep file and list its runs (key, values, seed) without running"}},
+      {"status", {cmd_status, "done / failed / pending runs of a results directory"}},
+      {"index", {cmd_index, "build index.h5 and summary.csv of a results directory"}},
       {"hash",
        {cmd_hash, "content hashes of the datasets of HDF5 files (compare runs bit for bit)"}},
   };

@@ -7,6 +7,7 @@ add_library(ilgm_engine
   progress.cpp
   signals.cpp
   runner.cpp
+  hdf5_store.cpp
   h5.cpp
   run_file.cpp
   run_file_layout.cpp

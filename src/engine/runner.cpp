@@ -3,7 +3,6 @@
 #include <omp.h>
 
 #include <chrono>
-#include <ctime>
 #include <map>
 #include <thread>
 #include <variant>
@@ -18,7 +17,7 @@ namespace {
 
 struct Begin {};
 struct End {
-  std::string start_time, end_time;
+  std::chrono::system_clock::time_point start, end;
   double wall_seconds;
 };
 struct Abort {};
@@ -54,7 +53,8 @@ class NullOutput final : public RunOutput {
   void on_snapshot(const learn::WeightSnapshot&) override {}
   void on_attempt(const learn::AttemptRecord&) override {}
   void on_posture(const learn::PostureSample&) override {}
-  void finish(const std::string&, const std::string&, double) override {}
+  void finish(std::chrono::system_clock::time_point, std::chrono::system_clock::time_point,
+              double) override {}
   void abort() override {}
 };
 
@@ -98,7 +98,7 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
             } else if constexpr (std::is_same_v<T, End>) {
               auto it = open.find(slot);
               if (it == open.end()) return;  // the output had failed already
-              it->second->finish(p.start_time, p.end_time, p.wall_seconds);
+              it->second->finish(p.start, p.end, p.wall_seconds);
               open.erase(it);
               store.clear_failure(runs[slot]);
             } else if constexpr (std::is_same_v<T, Abort>) {
@@ -146,15 +146,6 @@ const char* run_end_name(RunEnd status) {
 
 std::unique_ptr<RunStore> make_null_store() { return std::make_unique<NullStore>(); }
 
-std::string utc_now_iso8601() {
-  const std::time_t now = std::time(nullptr);
-  std::tm utc{};
-  gmtime_r(&now, &utc);
-  char buffer[32];
-  std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%SZ", &utc);
-  return buffer;
-}
-
 SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const LearnerFn& learner,
                     const RunnerOptions& options, std::atomic<bool>& stop) {
   const auto sweep_start = std::chrono::steady_clock::now();
@@ -200,7 +191,7 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
     };
     if (progress) progress->run_started();
     queue.push({slot, Begin{}});
-    const std::string start_time = utc_now_iso8601();
+    const auto start_time = std::chrono::system_clock::now();
     const auto start = std::chrono::steady_clock::now();
     RunEnd status = RunEnd::kDone;
     std::string reason;
@@ -217,7 +208,7 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (status == RunEnd::kDone) {
-      queue.push({slot, End{start_time, utc_now_iso8601(), wall}});
+      queue.push({slot, End{start_time, std::chrono::system_clock::now(), wall}});
     } else if (status == RunEnd::kFailed) {
       queue.push({slot, Fail{reason}});
       if (options.fail_fast) stop.store(true);

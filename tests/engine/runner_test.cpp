@@ -32,7 +32,8 @@ class MemoryStore final : public RunStore {
     void on_snapshot(const learn::WeightSnapshot& s) override { text_ << "S" << s.attempt << ':' << s.W_AH.sum() << ';'; }
     void on_attempt(const learn::AttemptRecord& a) override { text_ << "A" << a.attempt << ':' << a.reward << ';'; }
     void on_posture(const learn::PostureSample& p) override { text_ << "P" << p.attempt << ';'; }
-    void finish(const std::string&, const std::string&, double) override {
+    void finish(std::chrono::system_clock::time_point, std::chrono::system_clock::time_point,
+                double) override {
       std::lock_guard<std::mutex> lock(store_.mutex);
       store_.complete[key_] = text_.str();
     }
@@ -120,6 +121,7 @@ std::vector<RunSpec> make_runs(int n, std::int64_t attempts = 400) {
     r.config.record_attempts = (i % 2 == 0);
     r.replicate = i;
     r.seed = derive_seed({7, static_cast<std::uint64_t>(i)});
+    r.config_json = canonical_json(r.config);
     runs.push_back(r);
   }
   return runs;
@@ -277,6 +279,60 @@ TEST(Progress, LineShowsRunsRateEtaAndFailures) {
   EXPECT_EQ(ProgressReporter::format_duration(3725), "1h 02m");
   EXPECT_EQ(ProgressReporter::format_duration(200), "3m 20s");
   EXPECT_EQ(ProgressReporter::format_duration(45), "45s");
+}
+
+}  // namespace
+}  // namespace ilgm::engine
+
+// ---- the runner with the real HDF5 store ---------------------------------------------------------
+#include "ilgm/engine/hdf5_store.hpp"
+#include "ilgm/engine/run_file.hpp"
+#include "temp_dir.hpp"
+
+namespace ilgm::engine {
+namespace {
+
+std::map<std::string, std::map<std::string, std::string>> hashes_of(const std::string& dir,
+                                                                     const std::vector<RunSpec>& runs) {
+  std::map<std::string, std::map<std::string, std::string>> all;
+  for (const auto& run : runs) all[run.key] = dataset_hashes(run_file_path(dir, run.key));
+  return all;
+}
+
+TEST(EngineRunnerHdf5, RunFilesAreBitIdenticalWithOneAndTwoThreadsAndResumeSkipsThem) {
+  ilgm::test::TempDir tmp;
+  auto runs = make_runs(5, 300);
+  std::atomic<bool> stop{false};
+  RunnerOptions options;
+  options.queue_capacity = 4;
+  options.threads = 1;
+  auto store1 = make_hdf5_store(tmp.path("one"), "t", OutputSettings{});
+  EXPECT_EQ(run_all(runs, *store1, stand_in_learner, options, stop).done, 5);
+  options.threads = 2;
+  auto store2 = make_hdf5_store(tmp.path("two"), "t", OutputSettings{});
+  EXPECT_EQ(run_all(runs, *store2, stand_in_learner, options, stop).done, 5);
+  const auto one = hashes_of(tmp.path("one"), runs), two = hashes_of(tmp.path("two"), runs);
+  EXPECT_EQ(one, two);
+  EXPECT_NE(one.at("run0"), one.at("run1"));
+  const auto again = run_all(runs, *store2, stand_in_learner, options, stop);
+  EXPECT_EQ(again.skipped, 5);
+  EXPECT_EQ(again.done, 0);
+}
+
+TEST(EngineRunnerHdf5, AFailedRunLeavesNoRunFileButAFailureRecord) {
+  ilgm::test::TempDir tmp;
+  auto runs = make_runs(3, 200);
+  runs[1].config.fail_at_attempt = 50;
+  std::atomic<bool> stop{false};
+  auto store = make_hdf5_store(tmp.path("r"), "t", OutputSettings{});
+  const auto report = run_all(runs, *store, stand_in_learner, RunnerOptions{}, stop);
+  EXPECT_EQ(report.failed, 1);
+  const RunStatus status = run_status(tmp.path("r"), runs[1].key);
+  EXPECT_EQ(status.state, RunState::kFailed);
+  EXPECT_NE(status.reason.find("fault switch at attempt 50"), std::string::npos) << status.reason;
+  EXPECT_FALSE(std::filesystem::exists(run_temp_path(tmp.path("r"), runs[1].key)));
+  const RunStatus ok = run_status(tmp.path("r"), runs[0].key);
+  EXPECT_TRUE(ok.complete()) << run_state_name(ok.state) << ": " << ok.reason;
 }
 
 }  // namespace

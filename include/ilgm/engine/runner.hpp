@@ -11,6 +11,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -26,9 +27,9 @@ namespace ilgm::engine {
 /// Where one run's results go; used on the writer thread only.
 class RunOutput : public learn::ResultSink {
  public:
-  /// Publishes the run (e.g. close and rename the file). Times are ISO 8601 UTC.
-  virtual void finish(const std::string& start_time, const std::string& end_time,
-                      double wall_seconds) = 0;
+  /// Publishes the run (e.g. close and rename the file). Wall time on a steady clock.
+  virtual void finish(std::chrono::system_clock::time_point start,
+                      std::chrono::system_clock::time_point end, double wall_seconds) = 0;
   /// Discards everything written (interrupted or failed run).
   virtual void abort() = 0;
 };
@@ -86,8 +87,5 @@ struct SweepReport {
 /// Runs `runs` (skipping complete ones) and returns what happened to each.
 SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const LearnerFn& learner,
                     const RunnerOptions& options, std::atomic<bool>& stop);
-
-/// Current UTC time as ISO 8601 ("2026-12-13T04:12:13Z").
-std::string utc_now_iso8601();
 
 }  // namespace ilgm::engine

@@ -1,0 +1,59 @@
+#include "ilgm/engine/hdf5_store.hpp"
+
+#include <filesystem>
+
+#include "ilgm/engine/run_file.hpp"
+
+namespace ilgm::engine {
+namespace {
+
+class Hdf5Output final : public RunOutput {
+ public:
+  Hdf5Output(const std::string& dir, const RunSpec& run, const std::string& sweep,
+             const OutputSettings& output)
+      : writer_(dir, run, sweep, output) {}
+  void on_block(const learn::BlockStats& b) override { writer_.on_block(b); }
+  void on_test(const learn::TestPoint& t) override { writer_.on_test(t); }
+  void on_snapshot(const learn::WeightSnapshot& s) override { writer_.on_snapshot(s); }
+  void on_attempt(const learn::AttemptRecord& a) override { writer_.on_attempt(a); }
+  void on_posture(const learn::PostureSample& p) override { writer_.on_posture(p); }
+  void finish(std::chrono::system_clock::time_point start, std::chrono::system_clock::time_point end,
+              double wall_seconds) override {
+    writer_.finish(RunTimes{start, end, wall_seconds});
+  }
+  void abort() override { writer_.abort(); }
+
+ private:
+  RunFileWriter writer_;
+};
+
+class Hdf5Store final : public RunStore {
+ public:
+  Hdf5Store(std::string dir, std::string sweep, OutputSettings output)
+      : dir_(std::move(dir)), sweep_(std::move(sweep)), output_(std::move(output)) {}
+  bool is_complete(const RunSpec& run) override { return run_status(dir_, run.key).complete(); }
+  std::unique_ptr<RunOutput> open(const RunSpec& run) override {
+    return std::make_unique<Hdf5Output>(dir_, run, sweep_, output_);
+  }
+  void record_failure(const RunSpec& run, const std::string& reason) override {
+    write_failure(dir_, run, reason);
+  }
+  void clear_failure(const RunSpec& run) override {
+    std::error_code ignored;
+    std::filesystem::remove(run_failure_path(dir_, run.key), ignored);
+  }
+
+ private:
+  std::string dir_, sweep_;
+  OutputSettings output_;
+};
+
+}  // namespace
+
+std::unique_ptr<RunStore> make_hdf5_store(const std::string& results_dir,
+                                          const std::string& sweep_name,
+                                          const OutputSettings& output) {
+  return std::make_unique<Hdf5Store>(results_dir, sweep_name, output);
+}
+
+}  // namespace ilgm::engine

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every test of ilgm: the GoogleTest suite in a Release build, the same suite under
-# AddressSanitizer + UndefinedBehaviorSanitizer, the engine tests under ThreadSanitizer, and the
-# Python analysis tests (pytest, notebooks). Installs missing Debian packages first (as root).
+# AddressSanitizer + UndefinedBehaviorSanitizer, the engine tests under ThreadSanitizer, the
+# Slurm job-array tests on a single-node cluster, and the Python analysis tests (pytest,
+# notebooks). Installs missing Debian packages first (as root).
 #
 #   scripts/test.sh            everything (what CI runs)
 #   scripts/test.sh --quick    the Release suite only (for quick iterations)
@@ -19,7 +20,7 @@ case "${1:-}" in
   *) echo "usage: scripts/test.sh [--quick | --sanitize address|thread]" >&2; exit 2 ;;
 esac
 
-scripts/install-deps.sh
+if [[ $mode == all ]]; then scripts/install-deps.sh --with-slurm; else scripts/install-deps.sh; fi
 
 run_suite() {  # run_suite BUILD_DIR SANITIZER [ctest label]
   local dir=$1 sanitize=$2 label=${3:-}
@@ -48,6 +49,8 @@ case $mode in
     run_suite build ""
     run_suite build-asan address
     run_suite build-tsan thread engine
+    echo "== Slurm job-array tests"
+    ILGM="$root/build/src/app/ilgm" tests/slurm/test_slurm.sh
     if [[ -d analysis/tests ]]; then
       echo "== pytest analysis"
       ILGM_BIN="$root/build/src/app/ilgm" /usr/bin/python3 -m pytest -q analysis/tests

@@ -19,6 +19,6 @@ for p in "${presets[@]}"; do
   "$ILGM" run "$sweep" --output "results/paper-$p" "${threads[@]}"
   echo "== $p: $((SECONDS - start)) s"
   if [[ -d analysis/ilgm_analysis ]]; then
-    PYTHONPATH=analysis /usr/bin/python3 -m ilgm_analysis report "results/paper-$p" || true
+    PYTHONPATH=analysis /usr/bin/python3 -m ilgm_analysis report "results/paper-$p"
   fi
 done

@@ -71,7 +71,8 @@ std::vector<KeySpec> build_keys() {
   k.push_back(real_key("eta_AH_factor", "session", &C::eta_AH_factor, 0, 1e3, "", "extra factor on eta_AH (the original simulator used 5)"));
   k.push_back(real_key("negReinforcement", "session", &C::negReinforcement, -10, 0, "", "rs_neg: reward of a failed grasp"));
   k.push_back(real_key("reach_fail_factor", "session", &C::reach_fail_factor, 0, 1e3, "", "reach-1 failure gives factor*rs_neg to A->H only"));
-  k.push_back(real_key("costThreshold", "session", &C::costThreshold, 0, 1e3, "", "E threshold: a grasp succeeds when E < costThreshold; reward 1.5 - E"));
+  k.push_back(real_key("costThreshold", "session", &C::costThreshold, 0, 1e3, "", "E threshold: a grasp succeeds when E < costThreshold; reward reward_base - E"));
+  k.push_back(real_key("reward_base", "session", &C::reward_base, -1e6, 1e6, "", "reward of a stable grasp is reward_base - E (MODEL.md 4.10: 1.5)"));
   k.push_back(string_key("sampler", "session", &C::sampler, {"categorical", "firing"}, "how a unit is drawn from a layer's distribution"));
   k.push_back(int_key("firing_max_tries", "session", &C::firing_max_tries, 1, 1000, "'firing' sampler: rounds before a uniform pick"));
   k.push_back(bool_key("use_VR", "session", &C::use_VR, "V->R connection conditions the wrist rotation"));

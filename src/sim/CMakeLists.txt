@@ -1,4 +1,4 @@
 # The simulated world: arm/hand kinematics, reach, objects, contacts, stability, one attempt.
 # Add new sources of this part here.
-add_library(ilgm_sim types.cpp)
+add_library(ilgm_sim types.cpp object.cpp contact.cpp stability.cpp)
 target_link_libraries(ilgm_sim PUBLIC ilgm_core Eigen3::Eigen fcl PRIVATE ilgm_build_flags)

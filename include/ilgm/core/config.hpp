@@ -34,6 +34,7 @@ struct Config {
   double negReinforcement = -0.1;    ///< rs_neg, reward of a failed grasp
   double reach_fail_factor = 10.0;   ///< reach-1 failure reward = factor · rs_neg (to A→H only)
   double costThreshold = 0.75;       ///< success when E < costThreshold
+  double reward_base = 1.5;          ///< reward of a stable grasp: rs = reward_base − E (§4.10)
   std::string sampler = "categorical";  ///< "categorical" or "firing" (§5.3)
   std::int64_t firing_max_tries = 5;    ///< "firing" sampler: rounds before a uniform pick
   bool use_VR = true;                ///< V→R connection on (§5.2)

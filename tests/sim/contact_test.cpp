@@ -1,0 +1,466 @@
+// Hand–object contacts: capsules and the palm slab against every object at hand-computed poses,
+// the analytic engine against FCL, the per-step touch mask, and the contact list of §4.8.
+#include <gtest/gtest.h>
+
+#include <fcl/geometry/shape/capsule.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/collision_object.h>
+#include <fcl/narrowphase/distance.h>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "hand_fixture.hpp"
+#include "ilgm/core/rng.hpp"
+#include "ilgm/sim/contact.hpp"
+
+namespace ilgm::sim {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Config config_for(const std::string& object) {
+  Config c;
+  c.object = object;
+  return c;
+}
+
+struct World {
+  ContactModel model;
+  ContactData data;
+  World(const std::string& object, double tilt_rad = 0.0,
+        ContactEngine engine = ContactEngine::kAnalytic)
+      : World(config_for(object), tilt_rad, engine) {}
+  World(const Config& config, double tilt_rad = 0.0,
+        ContactEngine engine = ContactEngine::kAnalytic)
+      : model(make_contact_model(config, engine)), data(model) {
+    Condition cond;  // default centre: 1300 mu at elevation −20°
+    cond.elevation_rad = -20 * kPi / 180;
+    cond.tilt_rad = tilt_rad;
+    data.set_object_pose(place_object(model.object, cond));
+  }
+  const Vec3& o() const { return data.object_pose().p_centre_W; }
+  PartProximity capsule(const Vec3& a, const Vec3& b) {
+    SegmentPose s;
+    s.p_start_W = a;
+    s.p_end_W = b;
+    return capsule_proximity(model, data, kIndexDistalSeg, s);
+  }
+};
+
+Vec3 random_vec(Rng& rng, double half) {
+  return Vec3(rng.uniform(-half, half), rng.uniform(-half, half), rng.uniform(-half, half));
+}
+Vec3 random_unit(Rng& rng) {
+  Vec3 v;
+  do v = random_vec(rng, 1.0);
+  while (v.norm() < 0.1 || v.norm() > 1.0);
+  return v.normalized();
+}
+
+// ---- capsules at hand-computed poses --------------------------------------------------------
+
+TEST(Capsule, SphereKnownDistances) {
+  World w("sphere");
+  const double r = w.model.phalanx_radius_mu, R = 110;
+  for (double gap : {0.5, 2.0, -5.0}) {
+    const Vec3 c = w.o() + Vec3(0, 0, R + r + gap);
+    const PartProximity p = w.capsule(c - Vec3(40, 0, 0), c + Vec3(40, 0, 0));
+    EXPECT_NEAR(p.distance_mu, gap, 1e-9);
+    EXPECT_EQ(p.touching, gap <= w.model.contact_tolerance_mu);
+    EXPECT_TRUE(p.p_surface_W.isApprox(w.o() + Vec3(0, 0, R), 1e-12));
+    EXPECT_TRUE(p.n_outward_W.isApprox(Vec3::UnitZ(), 1e-12));
+  }
+}
+
+TEST(Capsule, RodKnownDistances) {
+  World w("cylinder");  // tilt 0: axis along y, radius 100, half length 350
+  const double r = w.model.phalanx_radius_mu;
+  // Across the rod, above it.
+  Vec3 c = w.o() + Vec3(0, 100, 100 + r + 0.7);
+  PartProximity p = w.capsule(c - Vec3(50, 0, 0), c + Vec3(50, 0, 0));
+  EXPECT_NEAR(p.distance_mu, 0.7, 1e-9);
+  EXPECT_TRUE(p.touching);
+  EXPECT_TRUE(p.n_outward_W.isApprox(Vec3::UnitZ(), 1e-9));
+  // Beyond the left end cap, pointing forward.
+  c = w.o() + Vec3(0, 350 + r + 3, 20);
+  p = w.capsule(c - Vec3(50, 0, 0), c + Vec3(50, 0, 0));
+  EXPECT_NEAR(p.distance_mu, 3, 1e-9);
+  EXPECT_FALSE(p.touching);
+  EXPECT_TRUE(p.n_outward_W.isApprox(Vec3::UnitY(), 1e-9));
+  // Tilted 90°: the rod stands vertical, the same capsule is now beside it.
+  World up("cylinder", kPi / 2);
+  c = up.o() + Vec3(100 + r + 0.25, 0, 0);
+  p = up.capsule(c - Vec3(0, 30, 0), c + Vec3(0, 30, 0));
+  EXPECT_NEAR(p.distance_mu, 0.25, 1e-9);
+  EXPECT_TRUE(p.n_outward_W.isApprox(Vec3::UnitX(), 1e-9));
+}
+
+TEST(Capsule, CoinPlateCubeKnownDistances) {
+  const double r = 16;
+  World coin("coin");  // lying flat, thickness 50
+  Vec3 c = coin.o() + Vec3(10, 0, 25 + r + 0.9);
+  PartProximity p = coin.capsule(c - Vec3(0, 30, 0), c + Vec3(0, 30, 0));
+  EXPECT_NEAR(p.distance_mu, 0.9, 1e-9);
+  EXPECT_TRUE(p.touching);
+  // Plate 150 × 150 × 30: a capsule along y beside its top-forward edge, offset (12, 16) and
+  // (9, 12) from the edge: distances 20 − 16 = 4 and 15 − 16 = −1.
+  World plate("plate");
+  c = plate.o() + Vec3(75 + 12, 0, 15 + 16);
+  p = plate.capsule(c - Vec3(0, 40, 0), c + Vec3(0, 40, 0));
+  EXPECT_NEAR(p.distance_mu, 4, 1e-9);
+  EXPECT_FALSE(p.touching);
+  EXPECT_TRUE(p.n_outward_W.isApprox(Vec3(0.6, 0, 0.8), 1e-9));
+  c = plate.o() + Vec3(75 + 9, 0, 15 + 12);
+  p = plate.capsule(c - Vec3(0, 40, 0), c + Vec3(0, 40, 0));
+  EXPECT_NEAR(p.distance_mu, -1, 1e-9);
+  EXPECT_TRUE(p.touching);
+  // Cube side 66: a capsule pointing away from a corner along the diagonal, its end 0.4 away.
+  World cube("cube");
+  const Vec3 diag = Vec3(1, 1, 1).normalized();
+  const Vec3 corner = cube.o() + Vec3(33, 33, 33);
+  p = cube.capsule(corner + (r + 0.4) * diag, corner + (r + 60) * diag);
+  EXPECT_NEAR(p.distance_mu, 0.4, 1e-9);
+  EXPECT_TRUE(p.touching);
+  EXPECT_TRUE(p.n_outward_W.isApprox(diag, 1e-9));
+  EXPECT_TRUE(p.p_surface_W.isApprox(corner, 1e-12));
+}
+
+// ---- the analytic engine against FCL --------------------------------------------------------
+
+// Random capsules around every object (tilted): distances agree with FCL's signed distance, and
+// for separated capsules the analytic normal agrees with FCL's nearest-point direction.
+TEST(Capsule, AnalyticAgreesWithFcl) {
+  Rng rng(21);
+  const double r = 16;
+  for (const char* name : {"sphere", "cylinder", "coin", "plate", "cube"}) {
+    World analytic(name, 0.5);
+    World fcl_world(name, 0.5, ContactEngine::kFcl);
+    int separated = 0;
+    double worst_distance = 0, worst_normal = 0;
+    for (int k = 0; k < 300; ++k) {
+      const Vec3 a = analytic.o() + random_vec(rng, analytic.model.object.bounding_radius_mu + 60);
+      const Vec3 b = a + 80 * random_unit(rng);
+      const PartProximity pa = analytic.capsule(a, b);
+      const PartProximity pf = fcl_world.capsule(a, b);
+      if (pa.distance_mu < -2.0) continue;  // deep penetration: FCL's EPA is coarse there
+      worst_distance = std::max(worst_distance, std::abs(pa.distance_mu - pf.distance_mu));
+      if (pa.distance_mu > 1.0) {
+        ++separated;
+        // FCL's nearest points, directly.
+        fcl::DistanceRequestd req(true, true);
+        fcl::DistanceResultd res;
+        auto cap = std::make_shared<fcl::Capsuled>(r, (b - a).norm());
+        fcl::CollisionObjectd co(cap);
+        co.setTransform(Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), (b - a).normalized())
+                            .toRotationMatrix(),
+                        0.5 * (a + b));
+        fcl::CollisionObjectd obj(analytic.model.object.fcl_geometry);
+        obj.setTransform(analytic.data.object_pose().R_WO, analytic.o());
+        fcl::distance(&co, &obj, req, res);
+        const Vec3 n_fcl = (res.nearest_points[0] - res.nearest_points[1]).normalized();
+        worst_normal = std::max(worst_normal, (n_fcl - pa.n_outward_W).norm());
+        // FCL's object point is a nearest point too (it need not be the same one where the
+        // capsule lies parallel to a face): on the surface, at the same distance from the axis.
+        const Vec3 q = res.nearest_points[1];
+        EXPECT_NEAR(signed_distance(analytic.model.object, analytic.data.object_pose(), q), 0,
+                    1e-3);
+        const Vec3 e = b - a;
+        const Vec3 axis_point = a + std::clamp((q - a).dot(e) / e.squaredNorm(), 0.0, 1.0) * e;
+        EXPECT_NEAR((q - axis_point).norm() - r, pa.distance_mu, 1e-3) << name;
+      }
+    }
+    EXPECT_GT(separated, 50) << name;
+    EXPECT_LT(worst_distance, 1e-3) << name;
+    EXPECT_LT(worst_normal, 5e-3) << name;  // FCL's nearest points come from GJK (tol 1e-6)
+    std::printf("%-8s worst |d_analytic - d_fcl| = %.2e mu, worst |n_analytic - n_fcl| = %.2e\n",
+                name, worst_distance, worst_normal);
+  }
+}
+
+// Penetrating capsules: FCL's contact normal (fcl::collide) agrees with the analytic one.
+TEST(Capsule, PenetrationNormalAgreesWithFclCollide) {
+  World w("cylinder", 0.3);
+  const Vec3 axis = w.data.object_pose().R_WO * Vec3::UnitZ();
+  const Vec3 side = axis.cross(Vec3::UnitX()).normalized();
+  // A capsule parallel to the rod's axis, sunk 3 mu into its side.
+  const Vec3 c = w.o() + (100 + 16 - 3) * side;
+  const Vec3 a = c - 40 * axis, b = c + 40 * axis;
+  const PartProximity p = w.capsule(a, b);
+  EXPECT_NEAR(p.distance_mu, -3, 1e-9);
+  EXPECT_TRUE(p.n_outward_W.isApprox(side, 1e-9));
+  auto cap = std::make_shared<fcl::Capsuled>(16, 80);
+  fcl::CollisionObjectd co(cap);
+  co.setTransform(Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), axis).toRotationMatrix(), c);
+  fcl::CollisionObjectd obj(w.model.object.fcl_geometry);
+  obj.setTransform(w.data.object_pose().R_WO, w.o());
+  fcl::CollisionRequestd req(1, true);
+  fcl::CollisionResultd res;
+  ASSERT_GT(fcl::collide(&obj, &co, req, res), 0u);
+  // FCL's normal points from the first object (the rod) to the second (the capsule).
+  EXPECT_GT(res.getContact(0).normal.dot(p.n_outward_W), 1 - 1e-3);
+  EXPECT_NEAR(res.getContact(0).penetration_depth, 3, 1e-2);
+}
+
+// ---- hand topology and the per-step query ---------------------------------------------------
+
+TEST(TouchMask, DistalChainsAndBlocking) {
+  EXPECT_EQ(distal_chain_mask(kThumbMetacarpal),
+            part_bit(kThumbMetacarpal) | part_bit(kThumbProximal) | part_bit(kThumbDistal));
+  EXPECT_EQ(distal_chain_mask(kThumbDistal), part_bit(kThumbDistal));
+  EXPECT_EQ(distal_chain_mask(kIndexProximal),
+            part_bit(kIndexProximal) | part_bit(kIndexDistalSeg));
+  EXPECT_EQ(distal_chain_mask(kLittleDistalSeg), part_bit(kLittleDistalSeg));
+  EXPECT_EQ(blocking_mask(kThumbCmcAbd), distal_chain_mask(kThumbMetacarpal));
+  EXPECT_EQ(blocking_mask(kThumbMcp), distal_chain_mask(kThumbProximal));
+  EXPECT_EQ(blocking_mask(kRingMcp), distal_chain_mask(kRingProximal));
+  EXPECT_EQ(blocking_mask(kMiddleDistal), part_bit(kMiddleDistalSeg));
+  // Every segment is in exactly one finger's chain from its first segment.
+  TouchMask all = 0;
+  for (Segment s :
+       {kThumbMetacarpal, kIndexProximal, kMiddleProximal, kRingProximal, kLittleProximal}) {
+    EXPECT_EQ(all & distal_chain_mask(s), 0u);
+    all |= distal_chain_mask(s);
+  }
+  EXPECT_EQ(all, kAllSegmentsMask);
+  EXPECT_THROW(segment_of_joint(kElbow), InternalError);
+}
+
+/// A flat hand (palm down) whose palmar face is `gap` above the top of the object's bounding
+/// sphere, its palm centre over the object centre.
+HandPose hand_over(const World& w, double gap, const test::FingerAngles& q = {}) {
+  Config c;
+  const HandPose probe = test::make_hand(c, Vec3::Zero(), test::palm_down());
+  const Vec3 centre_offset = probe.palm.p_centre_W;  // palm centre relative to the wrist
+  const Vec3 palm_centre =
+      w.o() + Vec3(0, 0, w.model.object.bounding_radius_mu + w.model.palm_half_thickness_mu + gap);
+  return test::make_hand(c, palm_centre - centre_offset, test::palm_down(), q);
+}
+
+// Both engines give the same mask on random hands near every object (skipping parts within
+// 1e-3 mu of the tolerance, where FCL's GJK accuracy decides).
+TEST(TouchMask, EnginesAgreeOnRandomHands) {
+  Rng rng(31);
+  Config c;
+  for (const char* name : {"sphere", "cylinder", "coin", "plate", "cube"}) {
+    World analytic(name, 0.7);
+    World reference(name, 0.7, ContactEngine::kFcl);
+    int touches = 0, compared = 0;
+    for (int k = 0; k < 60; ++k) {
+      const Mat3 R =
+          Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), random_unit(rng)).toRotationMatrix() *
+          test::palm_down();
+      test::FingerAngles q;
+      q.thumb = {rng.uniform(0, 1.5), rng.uniform(0, 1.5)};
+      for (auto& f : q.fingers) f = {rng.uniform(0, 1.8), rng.uniform(0, 1.8)};
+      const HandPose h = test::make_hand(
+          c, analytic.o() + random_vec(rng, 150) - R * Vec3(100, 0, 0) + R.col(2) * -120.0, R, q);
+      const TouchMask ma = touching_parts(analytic.model, analytic.data, h);
+      const TouchMask mf = touching_parts(reference.model, reference.data, h);
+      for (int s = 0; s <= kNumSegments; ++s) {
+        const double d = s < kNumSegments
+                             ? capsule_proximity(analytic.model, analytic.data,
+                                                 static_cast<Segment>(s), h.segments[s])
+                                   .distance_mu
+                             : palm_proximity(reference.model, reference.data, h.palm).distance_mu;
+        if (std::abs(d - analytic.model.contact_tolerance_mu) < 1e-3) continue;
+        ++compared;
+        touches += (ma >> s) & 1u;
+        EXPECT_EQ((ma >> s) & 1u, (mf >> s) & 1u) << name << " part " << s << " d " << d;
+        EXPECT_EQ(((ma >> s) & 1u) == 1u, d <= analytic.model.contact_tolerance_mu) << name << s;
+      }
+    }
+    EXPECT_GT(touches, 20) << name;
+    EXPECT_GT(compared, 600) << name;
+  }
+}
+
+TEST(Palm, SlabSpansWristAndKnucklesAndTouchesFromAbove) {
+  World w("sphere");
+  const HandPose h = hand_over(w, 0.5);
+  const OrientedBox slab = palm_slab(w.model, h.palm);
+  // (r, d) extents: d from the wrist (0) to the index knuckle (156); r from −83 to 67.
+  EXPECT_TRUE(slab.half_extents_mu.isApprox(Vec3(78, 75, 15)));
+  EXPECT_TRUE(slab.R_WB.isUnitary(1e-12));
+  EXPECT_NEAR(slab.R_WB.determinant(), 1.0, 1e-12);
+  // The slab's palmar face is 0.5 above the sphere's top, and covers it.
+  const PartProximity p = palm_proximity(w.model, w.data, h.palm);
+  EXPECT_NEAR(p.distance_mu, 0.5, 1e-9);
+  EXPECT_TRUE(p.touching);
+  EXPECT_TRUE(p.n_outward_W.isApprox(Vec3::UnitZ(), 1e-9));
+  EXPECT_EQ(touching_parts(w.model, w.data, h), part_bit(kPalm));  // flat fingers clear
+  // 3 mu higher: not touching.
+  EXPECT_EQ(touching_parts(w.model, w.data, hand_over(w, 3.0)), 0u);
+}
+
+TEST(Palm, FclPathForRodAndCacheFollowsTheObject) {
+  World w("cylinder");  // axis along y: the palm (facing down) lies across it
+  const HandPose h = hand_over(w, 0.0);
+  // The bounding sphere of the rod is much bigger than its radius: lift to the rod's top.
+  HandPose low = h;
+  const double drop = w.model.object.bounding_radius_mu - 100.0 - 0.5;
+  auto shift = [&](HandPose& hp, const Vec3& v) {
+    for (auto& s : hp.segments) {
+      s.p_start_W += v;
+      s.p_end_W += v;
+      s.p_joint_W += v;
+    }
+    hp.palm.p_wrist_W += v;
+    hp.palm.p_index_knuckle_W += v;
+    hp.palm.p_little_knuckle_W += v;
+    hp.palm.p_centre_W += v;
+  };
+  shift(low, Vec3(0, 0, -drop));
+  const PartProximity p = palm_proximity(w.model, w.data, low.palm);
+  EXPECT_NEAR(p.distance_mu, 0.5, 1e-4);  // FCL's GJK
+  EXPECT_TRUE(p.touching);
+  EXPECT_NE(touching_parts(w.model, w.data, low) & part_bit(kPalm), 0u);
+  // Move the object away: the cached palm answer must not survive.
+  ObjectPose away = w.data.object_pose();
+  away.p_centre_W.z() -= 10;
+  w.data.set_object_pose(away);
+  EXPECT_EQ(touching_parts(w.model, w.data, low) & part_bit(kPalm), 0u);
+  EXPECT_NEAR(palm_proximity(w.model, w.data, low.palm).distance_mu, 10.5, 1e-4);
+}
+
+// ---- the contact list -----------------------------------------------------------------------
+
+TEST(ContactList, ObjectBehindThePalmFails) {
+  World w("sphere");
+  const HandPose h = hand_over(w, 0.0);
+  HandPose flipped = h;  // the same hand facing up: the object is behind its palm plane
+  flipped.palm.n_palmar_W = -flipped.palm.n_palmar_W;
+  const ContactList list = contact_list(w.model, w.data, flipped);
+  EXPECT_TRUE(list.object_behind_palm);
+  EXPECT_EQ(list.count, 0);
+  EXPECT_FALSE(contact_list(w.model, w.data, h).object_behind_palm);
+}
+
+/// The test enclosure reflex of MODEL.md §4.7 on the fixture hand: flex each finger joint by its
+/// rate until it is blocked (its segment or a distal one touches) or at its limit.
+HandPose enclose(World& w, HandPose start_hand, const Vec3& p_wrist_W) {
+  Config c;
+  test::FingerAngles q;
+  HandPose h = start_hand;
+  const double step = c.enclose_step, limit = c.finger_limits_deg[1] * kPi / 180;
+  for (int it = 0; it < c.enclose_max_steps; ++it) {
+    const TouchMask touching = touching_parts(w.model, w.data, h);
+    bool moved = false;
+    auto flex = [&](double& angle, Joint j, double rate) {
+      if ((touching & blocking_mask(j)) != 0 || angle >= limit) return;
+      angle = std::min(limit, angle + rate * step);
+      moved = true;
+    };
+    flex(q.thumb[0], kThumbCmcFlex, c.enclose_rates_thumb[0]);
+    flex(q.thumb[1], kThumbMcp, c.enclose_rates_thumb[2]);
+    flex(q.fingers[0][0], kIndexMcp, c.enclose_rates_index[0]);
+    flex(q.fingers[0][1], kIndexDistal, c.enclose_rates_index[1]);
+    for (int f = 1; f < 4; ++f) {
+      flex(q.fingers[f][0], static_cast<Joint>(kIndexMcp + 2 * f), c.enclose_rates_other[0]);
+      flex(q.fingers[f][1], static_cast<Joint>(kIndexDistal + 2 * f), c.enclose_rates_other[1]);
+    }
+    if (!moved) break;
+    h = test::make_hand(c, p_wrist_W, test::palm_down(), q);
+  }
+  return h;
+}
+
+// The palm on the sphere and the fingers closed around it: every contact's point lies on the
+// surface, its normal is the sphere's radial direction, and its force direction is the motion
+// of the contact point under its own joint's flexion.
+TEST(ContactList, EnclosedSphereContactsAreGeometricallyConsistent) {
+  World w("sphere");
+  const HandPose open = hand_over(w, 0.5);
+  const HandPose h = enclose(w, open, open.palm.p_wrist_W);
+  const ContactList list = contact_list(w.model, w.data, h);
+  ASSERT_FALSE(list.object_behind_palm);
+  EXPECT_TRUE(list.palm_contact);
+  EXPECT_EQ(list.touching, touching_parts(w.model, w.data, h));  // same decision as per step
+  EXPECT_GE(list.count, 4);
+  int fingers_touching = 0;
+  for (const Contact& c : list) {
+    EXPECT_NEAR((c.p_W - w.o()).norm(), 110, 1e-9);
+    EXPECT_TRUE(c.n_W.isApprox((c.p_W - w.o()).normalized(), 1e-9));
+    EXPECT_NEAR(c.u_force_W.norm(), 1, 1e-12);
+    if (c.part == kPalm) {
+      EXPECT_TRUE(c.u_force_W.isApprox(h.palm.n_palmar_W));
+      EXPECT_EQ(c.min_magnitude, 0.0);
+      continue;
+    }
+    ++fingers_touching;
+    const SegmentPose& seg = h.segments[c.part];
+    EXPECT_NEAR(c.u_force_W.dot(seg.u_joint_axis_W), 0, 1e-12);
+    EXPECT_NEAR(c.u_force_W.dot(c.p_W - seg.p_joint_W), 0, 1e-9);
+    // Finite rotation about the joint axis moves the point along u.
+    const double dq = 1e-6;
+    const Vec3 moved =
+        seg.p_joint_W + Eigen::AngleAxisd(dq, seg.u_joint_axis_W) * (c.p_W - seg.p_joint_W);
+    EXPECT_GT((moved - c.p_W).normalized().dot(c.u_force_W), 1 - 1e-6);
+    // Flexion pushes into the sphere.
+    EXPECT_LT(c.u_force_W.dot(c.n_W), 0);
+    if (finger_of(static_cast<Segment>(c.part)) != Finger::kThumb) {
+      EXPECT_TRUE(c.side == ContactSide::kPalmar || c.side == ContactSide::kTip)
+          << c.part << " side " << static_cast<int>(c.side);
+    }
+  }
+  EXPECT_GE(fingers_touching, 3);
+}
+
+/// A hand over the sphere with every segment moved out of the way, except one under the sphere
+/// whose joint axis makes its flexion push the object toward the palm (axis_sign +1) or away.
+HandPose one_finger_under(const World& w, double palm_gap, double axis_sign) {
+  HandPose h = hand_over(w, palm_gap);
+  for (auto& s : h.segments) {
+    s.p_start_W += Vec3(5000, 0, 0);
+    s.p_end_W += Vec3(5000, 0, 0);
+    s.p_joint_W += Vec3(5000, 0, 0);
+  }
+  SegmentPose& seg = h.segments[kMiddleDistalSeg];
+  const Vec3 bottom = w.o() - Vec3(0, 0, 110 + 16 + 0.5);
+  seg.p_start_W = bottom - Vec3(30, 0, 0);
+  seg.p_end_W = bottom + Vec3(30, 0, 0);
+  seg.p_joint_W = w.o() - Vec3(50, 0, 110);         // level with the contact point
+  seg.u_joint_axis_W = axis_sign * -Vec3::UnitY();  // (−y) × x = +z: pushes up, toward the palm
+  return h;
+}
+
+TEST(ContactList, PalmBecomesAVirtualFingerWhenTheFingersPushTowardIt) {
+  World w("sphere");
+  // Palm centre 100 above the sphere's top (ray entry 100 <= palmThreshold 125).
+  const ContactList list = contact_list(w.model, w.data, one_finger_under(w, 100 - 15, +1));
+  ASSERT_EQ(list.count, 2);
+  EXPECT_EQ(list.contacts[0].part, kMiddleDistalSeg);
+  EXPECT_TRUE(list.contacts[0].u_force_W.isApprox(Vec3::UnitZ(), 1e-12));
+  EXPECT_TRUE(list.contacts[0].n_W.isApprox(-Vec3::UnitZ(), 1e-12));
+  const Contact& palm = list.contacts[1];
+  EXPECT_EQ(palm.part, kPalm);
+  EXPECT_TRUE(palm.virtual_palm);
+  EXPECT_TRUE(list.palm_contact);
+  EXPECT_EQ(list.touching & part_bit(kPalm), 0u);
+  // The ray from the palm centre along −z enters the sphere at distance 100.
+  const HandPose h = one_finger_under(w, 100 - 15, +1);
+  EXPECT_NEAR((palm.p_W - h.palm.p_centre_W).norm(), 100, 1e-9);
+  EXPECT_NEAR((palm.p_W - w.o()).norm(), 110, 1e-9);
+  EXPECT_TRUE(palm.n_W.isApprox((palm.p_W - w.o()).normalized(), 1e-12));
+  EXPECT_TRUE(palm.u_force_W.isApprox(-Vec3::UnitZ()));
+}
+
+TEST(ContactList, NoVirtualPalmWhenFingersPushAwayOrTheObjectIsFar) {
+  World w("sphere");
+  const ContactList away = contact_list(w.model, w.data, one_finger_under(w, 100 - 15, -1));
+  EXPECT_EQ(away.count, 1);
+  EXPECT_FALSE(away.palm_contact);
+  // Ray entry 130 > palmThreshold 125.
+  const ContactList far = contact_list(w.model, w.data, one_finger_under(w, 130 - 15, +1));
+  EXPECT_EQ(far.count, 1);
+  EXPECT_FALSE(far.palm_contact);
+  // palmThreshold is a knob: at 150 the same hand gets its virtual palm.
+  Config c;
+  c.palmThreshold = 150;
+  World wide(c);
+  EXPECT_EQ(contact_list(wide.model, wide.data, one_finger_under(wide, 130 - 15, +1)).count, 2);
+}
+
+}  // namespace
+}  // namespace ilgm::sim

@@ -2,6 +2,7 @@
 #include "ilgm/sim/stability.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -70,7 +71,7 @@ int projected_newton(const Smoothed& phi, const VecN& lb, VecN& f) {
     // Stationarity: the projected gradient step.
     const VecN pg = f - (f - g).cwiseMax(lb);
     const double pg_norm = pg.cwiseAbs().maxCoeff();
-    if (pg_norm <= 1e-15 * (1.0 + g.cwiseAbs().maxCoeff())) break;
+    if (pg_norm <= 1e-13 * (1.0 + g.cwiseAbs().maxCoeff())) break;
     const double active_margin = std::min(1e-9, pg_norm);
     std::array<int, kNumHandParts> free{};
     int n_free = 0;
@@ -96,6 +97,16 @@ int projected_newton(const Smoothed& phi, const VecN& lb, VecN& f) {
       for (int a = 0; a < n_free; ++a) d[free[a]] = d_f[a];
     }
     const double phi0 = phi.value(f);
+    // Newton decrement: the predicted decrease −g·d/2 is at rounding level, and the held
+    // variables sit on their bounds: converged.
+    bool held_on_bounds = true;
+    for (int i = 0, a = 0; i < n; ++i) {
+      if (a < n_free && free[a] == i)
+        ++a;
+      else
+        held_on_bounds = held_on_bounds && f[i] == lb[i];
+    }
+    if (held_on_bounds && -g.dot(d) <= 1e-15 * phi0) break;
     auto try_direction = [&](const VecN& dir, VecN& f_new) {
       double alpha = 1.0;
       for (int k = 0; k < 60; ++k, alpha *= 0.5) {
@@ -111,7 +122,7 @@ int projected_newton(const Smoothed& phi, const VecN& lb, VecN& f) {
     if (!ok) break;
     const double step = (f_new - f).cwiseAbs().maxCoeff();
     f = f_new;
-    if (step <= 1e-16 * (1.0 + f.cwiseAbs().maxCoeff())) break;
+    if (step <= 1e-14 * (1.0 + f.cwiseAbs().maxCoeff())) break;
   }
   return it;
 }
@@ -225,7 +236,7 @@ StabilityResult deterministic_force_search(const StabilityModel& model, const Fo
   double best_h = exact_h(A, B, f);
   const double scale = std::max({best_h, A.cwiseAbs().maxCoeff(), B.cwiseAbs().maxCoeff(), 1e-300});
   int iterations = 0;
-  for (double eps = scale; eps >= 1e-13 * scale && best_h > 1e-15 * scale; eps *= 0.1) {
+  for (double eps = scale; eps >= 1e-12 * scale && best_h > 1e-15 * scale; eps *= 1e-2) {
     iterations += projected_newton(Smoothed{A, B, eps}, lb, f);
     const double h = exact_h(A, B, f);
     if (h < best_h) {

@@ -1,1 +1,2 @@
 ilgm_add_bench(bench_sim_kinematics SOURCES bench_kinematics.cpp LIBS ilgm_sim)
+ilgm_add_bench(bench_sim_contact SOURCES bench_contact.cpp LIBS ilgm_sim)

@@ -117,7 +117,7 @@ struct ContactData::Impl {
 };
 
 ContactData::ContactData(const ContactModel& model) : impl_(std::make_unique<Impl>()) {
-  impl_->object = std::make_unique<fcl::CollisionObjectd>(model.object.fcl_geometry);
+  impl_->object = std::make_unique<fcl::CollisionObjectd>(make_fcl_geometry(model.object));
   set_object_pose(ObjectPose{});
 }
 ContactData::~ContactData() = default;
@@ -216,11 +216,17 @@ PartProximity palm_proximity_uncached(const ContactModel& model, ContactData& da
   const OrientedBox slab = palm_slab(model, palm);
   PartProximity out;
   Vec3 p_part_W;
-  if (model.object.shape == ObjectShape::kSphere && model.engine == ContactEngine::kAnalytic) {
+  bool exact = false;
+  if (model.engine == ContactEngine::kAnalytic) {
+    // Exact for the sphere; for the other shapes when the alternating projections converged
+    // with the slab clear of the object (else FCL, whose signed distance handles overlap).
     const BoxProximityBounds b = box_proximity_bounds(model.object, data.object_pose(), slab);
+    exact = model.object.shape == ObjectShape::kSphere ||
+            (b.upper_mu > 0.0 && b.upper_mu - b.lower_mu <= 1e-9 * (1.0 + b.upper_mu));
     out.distance_mu = b.upper_mu;
     p_part_W = b.p_upper_W;
-  } else {
+  }
+  if (!exact) {
     auto& impl = data.impl();
     const FclDistance d = fcl_signed_distance(fcl_palm(impl, slab), *impl.object);
     out.distance_mu = d.distance_mu;
@@ -243,7 +249,8 @@ bool palm_touches(const ContactModel& model, ContactData& data, const PalmPose& 
   if (!beyond_bounding_spheres(model, data, slab.p_centre_W, slab.half_extents_mu.norm())) {
     const double tol = model.contact_tolerance_mu;
     if (model.engine == ContactEngine::kAnalytic) {
-      const BoxProximityBounds b = box_proximity_bounds(model.object, data.object_pose(), slab);
+      const BoxProximityBounds b =
+          box_proximity_bounds(model.object, data.object_pose(), slab, tol);
       if (b.upper_mu <= tol)
         touching = true;
       else if (b.lower_mu > tol)

@@ -106,7 +106,6 @@ struct SearchPoint {
   double t;
   double f;
   double slope;  // f'(t)
-  Vec3 grad;
 };
 
 enum class SearchGoal { kMinimize, kBelowThreshold };
@@ -120,6 +119,7 @@ struct SearchResult {
 constexpr double kValueTolerance = 1e-12;  // relative to (1 + |f|): stop when the gap is below
 constexpr double kSlopeZero = 1e-12;       // relative to (1 + |e|): f' this small counts as 0
 constexpr int kMaxSearchIterations = 100;
+constexpr int kMaxBoxIterations = 200;
 
 template <typename Sdf>
 SearchResult convex_segment_search(const Sdf& sdf, const Vec3& a, const Vec3& e, SearchGoal goal,
@@ -128,7 +128,7 @@ SearchResult convex_segment_search(const Sdf& sdf, const Vec3& a, const Vec3& e,
   const double slope_zero = kSlopeZero * (1.0 + len);
   auto at = [&](double t) {
     const LocalEval ev = sdf(a + t * e);
-    return SearchPoint{t, ev.sdf, ev.grad.dot(e), ev.grad};
+    return SearchPoint{t, ev.sdf, ev.grad.dot(e)};
   };
   SearchPoint p0 = at(0.0);
   if (len == 0.0) return {p0, p0.f, false};
@@ -141,7 +141,7 @@ SearchResult convex_segment_search(const Sdf& sdf, const Vec3& a, const Vec3& e,
   SearchPoint lo = p0, hi = p1;
   SearchPoint best = p0.f <= p1.f ? p0 : p1;
   double lower = -HUGE_VAL;
-  double previous_width = 1.0;
+  double previous_width = 2.0;  // the first step takes the cut
   for (int it = 0; it < kMaxSearchIterations; ++it) {
     // Tangent lines f(lo) + s_lo (t − lo) and f(hi) + s_hi (t − hi) meet at t_cut.
     const double denom = hi.slope - lo.slope;  // > 0
@@ -152,13 +152,10 @@ SearchResult convex_segment_search(const Sdf& sdf, const Vec3& a, const Vec3& e,
     if (best.f - lower <= kValueTolerance * (1.0 + std::abs(best.f))) break;
     const double width = hi.t - lo.t;
     if (width <= 1e-15) break;
-    // Safeguard: bisect when the last cut did not halve the bracket, or the cut hugs an end.
-    double t_next = t_cut;
+    // Safeguard: bisect when the last step did not halve the bracket; keep off its ends.
     const double margin = 0.01 * width;
-    if (width > 0.5 * previous_width || t_next < lo.t + margin || t_next > hi.t - margin) {
-      if (width > 0.5 * previous_width) t_next = 0.5 * (lo.t + hi.t);
-      t_next = std::clamp(t_next, lo.t + margin, hi.t - margin);
-    }
+    const double t_next = std::clamp(width > 0.5 * previous_width ? 0.5 * (lo.t + hi.t) : t_cut,
+                                     lo.t + margin, hi.t - margin);
     previous_width = width;
     const SearchPoint m = at(t_next);
     if (m.f < best.f) best = m;
@@ -211,7 +208,6 @@ ObjectModel make_object_model(const Config& config) {
     m.shape = ObjectShape::kSphere;
     m.radius_mu = config.sphere_radius;
     m.bounding_radius_mu = m.radius_mu;
-    m.fcl_geometry = std::make_shared<fcl::Sphered>(m.radius_mu);
   } else if (config.object == "cylinder" || config.object == "coin") {
     const bool rod = config.object == "cylinder";
     m.shape = ObjectShape::kCylinder;
@@ -219,7 +215,6 @@ ObjectModel make_object_model(const Config& config) {
     m.half_length_mu = 0.5 * (rod ? config.cylinder_length : config.coin_thickness);
     m.R_rest_WO = rod ? rotation_x(-0.5 * kPi) : Mat3::Identity();
     m.bounding_radius_mu = std::hypot(m.radius_mu, m.half_length_mu);
-    m.fcl_geometry = std::make_shared<fcl::Cylinderd>(m.radius_mu, 2.0 * m.half_length_mu);
   } else if (config.object == "plate" || config.object == "cube") {
     m.shape = ObjectShape::kBox;
     const Vec3 sides = config.object == "plate"
@@ -227,13 +222,24 @@ ObjectModel make_object_model(const Config& config) {
                            : Vec3::Constant(config.cube_side);
     m.half_extents_mu = 0.5 * sides;
     m.bounding_radius_mu = m.half_extents_mu.norm();
-    m.fcl_geometry = std::make_shared<fcl::Boxd>(sides);
   } else {
     throw InputError(
         SourceLocation{"", 0, "object"},
         "unknown object '" + config.object + "' (expected sphere, cylinder, coin, plate or cube)");
   }
   return m;
+}
+
+std::shared_ptr<fcl::CollisionGeometry<double>> make_fcl_geometry(const ObjectModel& object) {
+  switch (object.shape) {
+    case ObjectShape::kSphere:
+      return std::make_shared<fcl::Sphered>(object.radius_mu);
+    case ObjectShape::kCylinder:
+      return std::make_shared<fcl::Cylinderd>(object.radius_mu, 2.0 * object.half_length_mu);
+    case ObjectShape::kBox:
+      break;
+  }
+  return std::make_shared<fcl::Boxd>(2.0 * object.half_extents_mu);
 }
 
 Vec3 object_centre_W(const Condition& condition) {
@@ -392,36 +398,60 @@ bool segment_within(const ObjectModel& object, const ObjectPose& pose, const Vec
 
 // ---- box (palm slab) bounds -----------------------------------------------------------------
 
+namespace {
+/// Support function of the object in its own frame: max over the object of u·p.
+double local_support(const ObjectModel& object, const Vec3& u) {
+  switch (object.shape) {
+    case ObjectShape::kSphere:
+      return object.radius_mu * u.norm();
+    case ObjectShape::kCylinder:
+      return object.radius_mu * std::hypot(u.x(), u.y()) + object.half_length_mu * std::abs(u.z());
+    case ObjectShape::kBox:
+      break;
+  }
+  return object.half_extents_mu.dot(u.cwiseAbs());
+}
+}  // namespace
+
 BoxProximityBounds box_proximity_bounds(const ObjectModel& object, const ObjectPose& pose,
-                                        const OrientedBox& box) {
-  // Work in the box frame B: the object's SDF at box point x_B, p_O = R_OB x_B + c_O.
+                                        const OrientedBox& box, double decide_mu) {
+  // Work in the object frame O; the box has centre c, axes R_OB (columns) and half extents h.
   const Mat3 R_OB = pose.R_WO.transpose() * box.R_WB;
-  const Vec3 c_O = to_object(pose, box.p_centre_W);
+  const Vec3 c = to_object(pose, box.p_centre_W);
   const Vec3& h = box.half_extents_mu;
+  auto to_world = [&](const Vec3& p_O) { return Vec3(pose.p_centre_W + pose.R_WO * p_O); };
+  auto project_on_box = [&](const Vec3& p_O) {
+    const Vec3 q_B = (R_OB.transpose() * (p_O - c)).cwiseMax(-h).cwiseMin(h);
+    return Vec3(c + R_OB * q_B);
+  };
   if (object.shape == ObjectShape::kSphere) {
     // Exact: the box point nearest the sphere centre.
-    const Vec3 centre_B = -R_OB.transpose() * c_O;
-    const Vec3 q_B = centre_B.cwiseMax(-h).cwiseMin(h);
-    const double d = (q_B - centre_B).norm() - object.radius_mu;
-    return {d, d, box.p_centre_W + box.R_WB * q_B};
+    const Vec3 q = project_on_box(Vec3::Zero());
+    const double d = q.norm() - object.radius_mu;
+    return {d, d, to_world(q)};
   }
   return with_local_sdf(object, [&](auto&& sdf) {
     BoxProximityBounds out{-HUGE_VAL, HUGE_VAL, box.p_centre_W};
-    // Frank–Wolfe style: at x, f(x) is an upper bound; the linearization's minimum over the box
-    // (attained at the vertex s against the gradient) is a lower bound; move toward s.
-    Vec3 x_B = Vec3::Zero();
-    for (int it = 0; it < 4; ++it) {
-      const LocalEval ev = sdf(R_OB * x_B + c_O);
+    // Alternating projections between the box and the object converge to a closest pair. Each
+    // box point x gives an upper bound sdf(x); the direction n from the object's closest point
+    // to x gives a separating-axis lower bound: min over the box of n·x' − max over the object
+    // of n·y' (exact at the closest pair).
+    Vec3 x = project_on_box(Vec3::Zero());
+    for (int it = 0; it < kMaxBoxIterations; ++it) {
+      const LocalEval ev = sdf(x);
       if (ev.sdf < out.upper_mu) {
         out.upper_mu = ev.sdf;
-        out.p_upper_W = box.p_centre_W + box.R_WB * x_B;
+        out.p_upper_W = to_world(x);
       }
-      const Vec3 g_B = R_OB.transpose() * ev.grad;
-      Vec3 s_B;
-      for (int k = 0; k < 3; ++k) s_B[k] = g_B[k] > 0.0 ? -h[k] : h[k];
-      out.lower_mu = std::max(out.lower_mu, ev.sdf + g_B.dot(s_B - x_B));
+      if (ev.sdf <= 0.0 || out.upper_mu <= decide_mu) break;  // touching (or penetrating)
+      const Vec3& n = ev.grad;
+      const double box_min = n.dot(c) - h.dot((R_OB.transpose() * n).cwiseAbs());
+      out.lower_mu = std::max(out.lower_mu, box_min - local_support(object, n));
+      if (out.lower_mu > decide_mu) break;
       if (out.upper_mu - out.lower_mu <= kValueTolerance * (1.0 + std::abs(out.upper_mu))) break;
-      x_B = it == 0 ? s_B : 0.5 * (x_B + s_B);
+      const Vec3 x_next = project_on_box(x - ev.sdf * ev.grad);
+      if ((x_next - x).squaredNorm() == 0.0) break;  // a fixed point: x is a closest point
+      x = x_next;
     }
     return out;
   });

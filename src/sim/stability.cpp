@@ -302,4 +302,32 @@ GraspType classify_grasp(const ContactList& contacts) {
   return GraspType::kOther;
 }
 
+GraspEvaluation evaluate_grasp(const StabilityModel& stability, const RewardModel& reward,
+                               const ContactList& contacts, const Vec3& p_object_centre_W,
+                               Rng& rng) {
+  GraspEvaluation g;
+  g.n_contacts = contacts.count;
+  g.palm_contact = contacts.palm_contact;
+  g.E = std::numeric_limits<double>::quiet_NaN();
+  g.reward = reward.neg_reinforcement;
+  if (contacts.object_behind_palm) {
+    g.outcome = Outcome::kObjectBehindPalm;
+    return g;
+  }
+  g.stability = minimize_stability_cost(stability, contacts, p_object_centre_W, rng);
+  if (!g.stability.enough_contacts) {
+    g.outcome = Outcome::kTooFewContacts;
+    return g;
+  }
+  g.E = g.stability.cost.E;
+  g.reward = grasp_reward(reward, g.E);
+  if (grasp_is_stable(reward, g.E)) {
+    g.outcome = Outcome::kSuccess;
+    g.grasp_type = classify_grasp(contacts);
+  } else {
+    g.outcome = Outcome::kUnstable;
+  }
+  return g;
+}
+
 }  // namespace ilgm::sim

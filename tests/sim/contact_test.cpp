@@ -10,6 +10,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <thread>
+#include <vector>
 
 #include "hand_fixture.hpp"
 #include "ilgm/core/rng.hpp"
@@ -156,7 +158,7 @@ TEST(Capsule, AnalyticAgreesWithFcl) {
         co.setTransform(Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), (b - a).normalized())
                             .toRotationMatrix(),
                         0.5 * (a + b));
-        fcl::CollisionObjectd obj(analytic.model.object.fcl_geometry);
+        fcl::CollisionObjectd obj(make_fcl_geometry(analytic.model.object));
         obj.setTransform(analytic.data.object_pose().R_WO, analytic.o());
         fcl::distance(&co, &obj, req, res);
         const Vec3 n_fcl = (res.nearest_points[0] - res.nearest_points[1]).normalized();
@@ -193,7 +195,7 @@ TEST(Capsule, PenetrationNormalAgreesWithFclCollide) {
   auto cap = std::make_shared<fcl::Capsuled>(16, 80);
   fcl::CollisionObjectd co(cap);
   co.setTransform(Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), axis).toRotationMatrix(), c);
-  fcl::CollisionObjectd obj(w.model.object.fcl_geometry);
+  fcl::CollisionObjectd obj(make_fcl_geometry(w.model.object));
   obj.setTransform(w.data.object_pose().R_WO, w.o());
   fcl::CollisionRequestd req(1, true);
   fcl::CollisionResultd res;
@@ -276,6 +278,38 @@ TEST(TouchMask, EnginesAgreeOnRandomHands) {
   }
 }
 
+// The model is shared read-only; each learner (thread) owns its ContactData, FCL objects
+// included. Two threads give the answers of one.
+TEST(TouchMask, OneContactDataPerThreadSharesTheModel) {
+  const World reference_world("cylinder", 0.4);
+  const ContactModel& model = reference_world.model;
+  const ObjectPose pose = reference_world.data.object_pose();
+  Rng rng(41);
+  Config c;
+  std::vector<HandPose> hands;
+  for (int k = 0; k < 40; ++k) {
+    test::FingerAngles q;
+    for (auto& f : q.fingers) f = {rng.uniform(0, 1.5), rng.uniform(0, 1.5)};
+    hands.push_back(test::make_hand(c, pose.p_centre_W + random_vec(rng, 200) - Vec3(100, 0, -150),
+                                    test::palm_down(), q));
+  }
+  auto run = [&](std::vector<TouchMask>& out) {
+    ContactData data(model);
+    data.set_object_pose(pose);
+    for (const HandPose& h : hands) out.push_back(touching_parts(model, data, h));
+  };
+  std::vector<TouchMask> expected, a, b;
+  run(expected);
+  std::thread ta(run, std::ref(a)), tb(run, std::ref(b));
+  ta.join();
+  tb.join();
+  EXPECT_EQ(a, expected);
+  EXPECT_EQ(b, expected);
+  int touching = 0;
+  for (TouchMask m : expected) touching += m != 0;
+  EXPECT_GT(touching, 5);
+}
+
 TEST(Palm, SlabSpansWristAndKnucklesAndTouchesFromAbove) {
   World w("sphere");
   const HandPose h = hand_over(w, 0.5);
@@ -294,7 +328,36 @@ TEST(Palm, SlabSpansWristAndKnucklesAndTouchesFromAbove) {
   EXPECT_EQ(touching_parts(w.model, w.data, hand_over(w, 3.0)), 0u);
 }
 
-TEST(Palm, FclPathForRodAndCacheFollowsTheObject) {
+// The palm slab's distance: the analytic bounds (converged) against FCL's box distance.
+TEST(Palm, AnalyticDistanceAgreesWithFcl) {
+  Rng rng(51);
+  Config c;
+  for (const char* name : {"sphere", "cylinder", "coin", "plate", "cube"}) {
+    World analytic(name, 0.6);
+    World reference(name, 0.6, ContactEngine::kFcl);
+    int compared = 0;
+    double worst = 0;
+    for (int k = 0; k < 100; ++k) {
+      const Mat3 R =
+          Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), random_unit(rng)).toRotationMatrix() *
+          test::palm_down();
+      const HandPose h = test::make_hand(c, analytic.o() + random_vec(rng, 300), R);
+      const PartProximity pa = palm_proximity(analytic.model, analytic.data, h.palm);
+      const PartProximity pf = palm_proximity(reference.model, reference.data, h.palm);
+      if (pf.distance_mu < 1.0) continue;
+      ++compared;
+      worst = std::max(worst, std::abs(pa.distance_mu - pf.distance_mu));
+      EXPECT_NEAR(pa.distance_mu, pf.distance_mu, 1e-3) << name;
+      EXPECT_NEAR(
+          signed_distance(analytic.model.object, analytic.data.object_pose(), pa.p_surface_W), 0,
+          1e-9);
+    }
+    EXPECT_GT(compared, 40) << name;
+    std::printf("%-8s palm: worst |d_analytic - d_fcl| = %.2e mu\n", name, worst);
+  }
+}
+
+TEST(Palm, RodDistanceAndCacheFollowsTheObject) {
   World w("cylinder");  // axis along y: the palm (facing down) lies across it
   const HandPose h = hand_over(w, 0.0);
   // The bounding sphere of the rod is much bigger than its radius: lift to the rod's top.
@@ -313,7 +376,7 @@ TEST(Palm, FclPathForRodAndCacheFollowsTheObject) {
   };
   shift(low, Vec3(0, 0, -drop));
   const PartProximity p = palm_proximity(w.model, w.data, low.palm);
-  EXPECT_NEAR(p.distance_mu, 0.5, 1e-4);  // FCL's GJK
+  EXPECT_NEAR(p.distance_mu, 0.5, 1e-9);
   EXPECT_TRUE(p.touching);
   EXPECT_NE(touching_parts(w.model, w.data, low) & part_bit(kPalm), 0u);
   // Move the object away: the cached palm answer must not survive.
@@ -321,7 +384,7 @@ TEST(Palm, FclPathForRodAndCacheFollowsTheObject) {
   away.p_centre_W.z() -= 10;
   w.data.set_object_pose(away);
   EXPECT_EQ(touching_parts(w.model, w.data, low) & part_bit(kPalm), 0u);
-  EXPECT_NEAR(palm_proximity(w.model, w.data, low.palm).distance_mu, 10.5, 1e-4);
+  EXPECT_NEAR(palm_proximity(w.model, w.data, low.palm).distance_mu, 10.5, 1e-9);
 }
 
 // ---- the contact list -----------------------------------------------------------------------

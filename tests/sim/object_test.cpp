@@ -207,39 +207,45 @@ TEST(Object, SupportPointIsFarthestAndWithinBoundingSphere) {
   }
 }
 
-TEST(Object, RayEntryAgreesWithMarching) {
+// Sphere tracing (step along the ray by the SDF, which never oversteps the surface) is an
+// independent way to find where a ray enters.
+TEST(Object, RayEntryAgreesWithSphereTracing) {
   Rng rng(10);
   for (const char* name : kAllObjects) {
     const ObjectModel m = model_of(name);
     const ObjectPose pose = tilted_pose(m, 0.3);
-    int hits = 0;
-    for (int k = 0; k < 200; ++k) {
+    int hits = 0, misses = 0;
+    for (int k = 0; k < 300; ++k) {
       const Vec3 origin = pose.p_centre_W + random_point(rng, 1.3 * m.bounding_radius_mu);
       // Aim roughly at the object so that about half the rays hit.
       const Vec3 u =
           (pose.p_centre_W + random_point(rng, m.bounding_radius_mu) - origin).normalized();
       const auto t = ray_entry_distance(m, pose, origin, u);
-      // March along the ray in fine steps to find where the SDF first becomes <= 0.
-      const double step = 0.01;
-      double t_march = -1;
-      for (double s = 0; s < 4 * m.bounding_radius_mu; s += step)
-        if (signed_distance(m, pose, origin + s * u) <= 0) {
-          t_march = s;
+      double t_trace = 0;
+      bool converged = false, escaped = false;
+      for (int i = 0; i < 2000; ++i) {
+        const double d = signed_distance(m, pose, origin + t_trace * u);
+        if (d <= 1e-9) {
+          converged = true;
           break;
         }
-      if (t_march < 0) {
-        // A grazing ray may enter for less than one marching step; allow only that.
-        if (t) {
-          EXPECT_GT(signed_distance(m, pose, origin + *t * u), -step) << name;
+        if (t_trace > 4 * m.bounding_radius_mu) {
+          escaped = true;
+          break;
         }
-        continue;
+        t_trace += d;
       }
-      ASSERT_TRUE(t.has_value()) << name;
-      ++hits;
-      EXPECT_LE(*t, t_march + 1e-9);
-      EXPECT_GT(*t, t_march - step - 1e-9);
+      if (converged) {
+        ASSERT_TRUE(t.has_value()) << name;
+        EXPECT_NEAR(*t, t_trace, 1e-6) << name;
+        ++hits;
+      } else if (escaped) {
+        EXPECT_FALSE(t.has_value()) << name;
+        ++misses;
+      }  // else a grazing ray: tracing converges too slowly to judge
     }
-    EXPECT_GT(hits, 20) << name;
+    EXPECT_GT(hits, 50) << name;
+    EXPECT_GT(misses, 20) << name;
   }
   const ObjectModel sphere = model_of("sphere");
   EXPECT_NEAR(*ray_entry_distance(sphere, ObjectPose{}, Vec3(0, 0, -300), Vec3::UnitZ()), 190,
@@ -289,9 +295,14 @@ TEST(Object, BoxBoundsBracketTheMinimum) {
   for (const char* name : kAllObjects) {
     const ObjectModel m = model_of(name);
     const ObjectPose pose = tilted_pose(m, 0.9);
+    int converged = 0;
     for (int k = 0; k < 60; ++k) {
       OrientedBox box;
-      box.p_centre_W = pose.p_centre_W + random_point(rng, 1.5 * m.bounding_radius_mu);
+      // Half of the boxes anywhere near (many overlap the object), half farther out.
+      box.p_centre_W =
+          pose.p_centre_W +
+          (k % 2 == 0 ? random_point(rng, 1.5 * m.bounding_radius_mu)
+                      : Vec3((m.bounding_radius_mu + rng.uniform(60, 160)) * random_unit(rng)));
       const Vec3 ax = random_unit(rng);
       box.R_WB = Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), ax).toRotationMatrix();
       box.half_extents_mu = Vec3(78, 75, 15);
@@ -308,10 +319,28 @@ TEST(Object, BoxBoundsBracketTheMinimum) {
           }
       EXPECT_LE(b.lower_mu, sampled + 1e-9) << name;
       EXPECT_NEAR(signed_distance(m, pose, b.p_upper_W), b.upper_mu, 1e-9);
+      // Converged (the box clear of the object): the upper bound is the minimum, which the
+      // grid can only miss by its spacing (the SDF is 1-Lipschitz).
+      if (b.upper_mu > 0 && b.upper_mu - b.lower_mu < 1e-9) {
+        ++converged;
+        EXPECT_LE(b.upper_mu, sampled + 1e-9) << name;
+        EXPECT_GE(b.upper_mu, sampled - 0.5 * Vec3(2 * 78.0 / g, 2 * 75.0 / g, 15).norm()) << name;
+      }
+      // With a decision threshold the bounds decide it, or stop no later.
+      for (double tau : {b.upper_mu - 0.5, b.upper_mu + 0.5}) {
+        const BoxProximityBounds d = box_proximity_bounds(m, pose, box, tau);
+        if (d.upper_mu <= tau) {
+          EXPECT_LE(sampled - 0.5 * Vec3(2 * 78.0 / g, 2 * 75.0 / g, 15).norm(), tau) << name;
+        }
+        if (d.lower_mu > tau) {
+          EXPECT_GT(sampled + 1e-9, tau) << name;
+        }
+      }
       if (m.shape == ObjectShape::kSphere) {
         EXPECT_NEAR(b.lower_mu, b.upper_mu, 1e-12);
       }
     }
+    EXPECT_GT(converged, 20) << name;
   }
 }
 

@@ -297,6 +297,38 @@ TEST(Stability, StochasticSearchIsReproducibleAndRespectsItsRules) {
   }
 }
 
+TEST(Stability, EvaluateGraspGivesTheOutcomeOfSteps9And10) {
+  const StabilityModel sm = model_with(ForceSearch::kDeterministic);
+  const RewardModel rm = make_reward_model(Config{});
+  Rng rng(9);
+  ContactList behind;
+  behind.object_behind_palm = true;
+  GraspEvaluation g = evaluate_grasp(sm, rm, behind, Vec3::Zero(), rng);
+  EXPECT_EQ(g.outcome, Outcome::kObjectBehindPalm);
+  EXPECT_TRUE(std::isnan(g.E));
+  EXPECT_EQ(g.reward, rm.neg_reinforcement);
+  g = evaluate_grasp(sm, rm, list_of({finger_contact(kThumbDistal, Vec3::UnitX(), -Vec3::UnitX())}),
+                     Vec3::Zero(), rng);
+  EXPECT_EQ(g.outcome, Outcome::kTooFewContacts);
+  EXPECT_EQ(g.n_contacts, 1);
+  EXPECT_EQ(g.reward, rm.neg_reinforcement);
+  const ContactList pinch =
+      list_of({finger_contact(kThumbDistal, Vec3::UnitX(), -Vec3::UnitX()),
+               finger_contact(kIndexDistalSeg, -Vec3::UnitX(), Vec3::UnitX())});
+  g = evaluate_grasp(sm, rm, pinch, Vec3::Zero(), rng);
+  EXPECT_EQ(g.outcome, Outcome::kSuccess);
+  EXPECT_NEAR(g.reward, rm.reward_base - g.E, 1e-15);
+  EXPECT_EQ(g.grasp_type, GraspType::kPrecision);
+  EXPECT_FALSE(g.palm_contact);
+  const ContactList one_side =
+      list_of({finger_contact(kThumbDistal, Vec3::UnitX(), -Vec3::UnitX()),
+               finger_contact(kIndexDistalSeg, Vec3(1, 0.2, 0), -Vec3(1, 0.2, 0))});
+  g = evaluate_grasp(sm, rm, one_side, Vec3::Zero(), rng);
+  EXPECT_EQ(g.outcome, Outcome::kUnstable);
+  EXPECT_EQ(g.grasp_type, GraspType::kNone);
+  EXPECT_EQ(g.reward, rm.neg_reinforcement);
+}
+
 // ---- reward and grasp types -----------------------------------------------------------------
 
 TEST(Reward, StableGraspsEarnBaseMinusE) {

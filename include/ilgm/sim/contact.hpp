@@ -10,9 +10,10 @@
 //   * touching_parts(): the per-step query of the approach and the enclosure reflex, one
 //     bitmask per HandPose. It culls with bounding spheres, then decides each remaining part
 //     exactly: closed forms for the sphere, an exact convex line search on the analytic SDF for
-//     capsules against a cylinder or a box, and for the palm slab cheap SDF bounds, falling back
-//     to FCL (fcl::distance on fcl::CollisionObjectd) when the bounds do not decide. The palm
-//     result is cached while the palm does not move (the closing phase).
+//     capsules against a cylinder or a box, and for the palm slab alternating projections with
+//     separating-axis bounds, falling back to FCL (fcl::distance on fcl::CollisionObjectd) in
+//     the rare cases they do not decide (about 0.1–0.3% of approach steps near the object).
+//     The palm result is cached while the palm does not move (the closing phase).
 //   * contact_list(): the contacts of a final hand posture, each with point, the object's
 //     analytic outward normal and the force direction of MODEL.md §4.8, plus the palm as a
 //     virtual finger.
@@ -51,8 +52,8 @@ Segment segment_of_joint(Joint joint);
 TouchMask blocking_mask(Joint joint);
 
 /// How the per-segment query is answered. Both give the same touches; kFcl sends every
-/// capsule and palm query to FCL (the reference path, slower), kAnalytic uses the exact
-/// analytic searches and FCL only where they do not decide (the palm against a cylinder or box).
+/// capsule and palm query to FCL (the reference path, 10–1000× slower), kAnalytic uses the
+/// exact analytic searches and FCL only where they do not decide (see the file comment).
 enum class ContactEngine : std::int8_t { kAnalytic = 0, kFcl = 1 };
 
 /// Immutable contact model built from Config.
@@ -106,8 +107,9 @@ struct PartProximity {
 /// analytic ones at the capsule-axis point nearest the object.
 PartProximity capsule_proximity(const ContactModel& model, ContactData& data, Segment segment,
                                 const SegmentPose& pose);
-/// Proximity of the palm slab. distance_mu is exact for the sphere (closed form) and FCL's
-/// signed distance for the other shapes.
+/// Proximity of the palm slab. kAnalytic: distance_mu exact (closed form for the sphere,
+/// converged alternating projections otherwise), FCL's signed distance where those did not
+/// converge or the slab overlaps the object; kFcl: FCL's signed distance.
 PartProximity palm_proximity(const ContactModel& model, ContactData& data, const PalmPose& palm);
 /// The palm slab of a palm pose.
 OrientedBox palm_slab(const ContactModel& model, const PalmPose& palm);

@@ -23,6 +23,7 @@
 // segment (the capsule axis of a phalanx) is found exactly by a one-dimensional convex search.
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -50,15 +51,17 @@ struct ObjectModel {
   Vec3 half_extents_mu = Vec3::Zero();  ///< box: half sides along local x, y, z
   Mat3 R_rest_WO = Mat3::Identity();    ///< orientation at tilt 0 (object frame -> world)
   double bounding_radius_mu = 0.0;      ///< smallest sphere about the centre holding the object
-  /// The same shape for FCL (fcl::Sphered, fcl::Cylinderd or fcl::Boxd), in frame O. Read-only
-  /// after construction; shared by the per-learner collision objects.
-  std::shared_ptr<fcl::CollisionGeometry<double>> fcl_geometry;
 };
 
 /// Builds the object named by `config.object` with its sizes from `config` (sphere_radius,
 /// cylinder_radius/cylinder_length, coin_radius/coin_thickness, plate_size, cube_side).
 /// Throws InputError (key "object") for an unknown name.
 ObjectModel make_object_model(const Config& config);
+
+/// A new FCL shape for the object (fcl::Sphered, fcl::Cylinderd or fcl::Boxd) in frame O. Each
+/// learner makes its own: fcl::CollisionObject's constructor writes into its geometry (the local
+/// AABB), so one geometry must not be shared between threads.
+std::shared_ptr<fcl::CollisionGeometry<double>> make_fcl_geometry(const ObjectModel& object);
 
 /// Placement of an object in the world for one condition: p_W = p_centre_W + R_WO · p_O.
 struct ObjectPose {
@@ -132,16 +135,20 @@ struct OrientedBox {
   Vec3 half_extents_mu = Vec3::Zero();
 };
 
-/// Bounds on min over the box of the object's SDF, from SDF values and subgradient
-/// linearizations at a few points of the box (valid for every shape because the SDF is convex):
-/// lower_mu <= min SDF over the box <= upper_mu; p_upper_W is the box point with SDF upper_mu.
-/// For a sphere the bounds are equal (exact).
+/// Bounds on min over the box of the object's SDF (the signed box–object distance when they do
+/// not overlap): lower_mu <= min <= upper_mu, p_upper_W the box point where the SDF is upper_mu.
+/// Alternating projections between box and object, with a separating-axis lower bound from
+/// each iterate; they meet at the distance (to ~1e-12 relative) unless stopped early: as soon as
+/// upper_mu <= decide_mu or lower_mu > decide_mu (the touch query; NaN: never), when the box
+/// overlaps the object (then lower_mu is not tightened), or after a fixed number of iterations
+/// (slow convergence where box and object meet at a small angle). Exact, closed form, for a sphere.
 struct BoxProximityBounds {
   double lower_mu = 0.0;
   double upper_mu = 0.0;
   Vec3 p_upper_W = Vec3::Zero();
 };
-BoxProximityBounds box_proximity_bounds(const ObjectModel& object, const ObjectPose& pose,
-                                        const OrientedBox& box);
+BoxProximityBounds box_proximity_bounds(
+    const ObjectModel& object, const ObjectPose& pose, const OrientedBox& box,
+    double decide_mu = std::numeric_limits<double>::quiet_NaN());
 
 }  // namespace ilgm::sim

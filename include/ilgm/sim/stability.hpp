@@ -128,4 +128,23 @@ double grasp_reward(const RewardModel& model, double E);
 /// An empty list gives GraspType::kNone.
 GraspType classify_grasp(const ContactList& contacts);
 
+/// Steps 9–10 of MODEL.md §4 on one contact list, with the outcome of the attempt.
+struct GraspEvaluation {
+  Outcome outcome = Outcome::kTooFewContacts;  ///< kSuccess, kUnstable, kTooFewContacts or
+                                               ///< kObjectBehindPalm
+  double E = 0.0;       ///< minimized E; NaN when not computed (behind palm, too few contacts)
+  double reward = 0.0;  ///< grasp_reward(E): reward_base − E on success, else negReinforcement
+  int n_contacts = 0;   ///< palm included
+  bool palm_contact = false;
+  GraspType grasp_type = GraspType::kNone;  ///< classify_grasp() for successful grasps only
+  StabilityResult stability;                ///< the search's result (magnitudes, parts of E)
+};
+
+/// Evaluates a contact list: object behind the palm -> kObjectBehindPalm; fewer than 2
+/// contacts -> kTooFewContacts; otherwise E minimized by stability.search and kSuccess when
+/// E < costThreshold, kUnstable otherwise. Uses `rng` only in the stochastic search.
+GraspEvaluation evaluate_grasp(const StabilityModel& stability, const RewardModel& reward,
+                               const ContactList& contacts, const Vec3& p_object_centre_W,
+                               Rng& rng);
+
 }  // namespace ilgm::sim

@@ -13,5 +13,8 @@ int cmd_plan(const Args& args);
 int cmd_hash(const Args& args);
 int cmd_status(const Args& args);
 int cmd_index(const Args& args);
+int cmd_run(const Args& args);
+int cmd_attempt(const Args& args);
+int cmd_learn(const Args& args);
 
 }  // namespace ilgm::app

@@ -18,6 +18,9 @@ struct Command {
 const std::map<std::string, Command>& commands() {
   using namespace ilgm::app;
   static const std::map<std::string, Command> table{
+      {"run", {cmd_run, "run a sweep: one learner per run, HDF5 results, index and summary"}},
+      {"attempt", {cmd_attempt, "one grasp attempt from given plan values, with what happened"}},
+      {"learn", {cmd_learn, "one learner in memory: its learning and test curves"}},
       {"presets", {cmd_presets, "list every configuration key with default, range and meaning"}},
       {"plan", {cmd_plan, "expand a sweep file and list its runs (key, values, seed) without running"}},
       {"status", {cmd_status, "done / failed / pending runs of a results directory"}},

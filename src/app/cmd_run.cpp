@@ -1,0 +1,229 @@
+// `ilgm run SWEEP.toml [--output DIR] [--set KEY=VALUE ...] [--threads N] [--shard K --of N]
+//  [--fail-fast] [--no-index]`: expands the sweep, writes the manifest, runs the learners
+// concurrently, writes one HDF5 file per run, then index.h5 and summary.csv
+// (../shared/ENGINE.md "Execution").
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <sstream>
+
+#include "cli.hpp"
+#include "commands.hpp"
+#include "ilgm/core/error.hpp"
+#include "ilgm/engine/hdf5_store.hpp"
+#include "ilgm/engine/index.hpp"
+#include "ilgm/engine/manifest.hpp"
+#include "ilgm/engine/progress.hpp"
+#include "ilgm/engine/runner.hpp"
+#include "ilgm/engine/signals.hpp"
+#include "ilgm/engine/sweep.hpp"
+#include "learner.hpp"
+
+namespace ilgm::app {
+namespace {
+
+/// Splits one CSV line (fields may be double-quoted).
+std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> fields(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        fields.back() += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        fields.back() += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      fields.emplace_back();
+    } else {
+      fields.back() += c;
+    }
+  }
+  return fields;
+}
+
+/// Prints, per configuration, the final test success (mean and 95% CI across seeds) from
+/// summary.csv: the short table the quick start ends with.
+void print_summary(const std::string& summary_path, const std::vector<std::string>& axes,
+                   std::ostream& out) {
+  std::ifstream in(summary_path);
+  std::string line;
+  if (!std::getline(in, line)) return;
+  const auto header = csv_fields(line);
+  auto column = [&](const std::string& name) {
+    for (std::size_t i = 0; i < header.size(); ++i)
+      if (header[i] == name) return static_cast<int>(i);
+    return -1;
+  };
+  const int c_config = column("config"), c_curve = column("curve"), c_step = column("step"),
+            c_metric = column("metric"), c_n = column("n"), c_mean = column("mean"),
+            c_low = column("ci95_low"), c_high = column("ci95_high");
+  if (c_config < 0 || c_curve < 0 || c_metric < 0 || c_mean < 0) return;
+  struct Row {
+    long step = -1;
+    std::vector<std::string> fields;
+  };
+  std::map<std::string, Row> last;  // config -> row of the last test step
+  std::vector<std::string> order;
+  while (std::getline(in, line)) {
+    auto f = csv_fields(line);
+    if (static_cast<int>(f.size()) != static_cast<int>(header.size())) continue;
+    if (f[c_curve] != "test" || f[c_metric] != "success_rate") continue;
+    const long step = std::stol(f[c_step]);
+    auto it = last.find(f[c_config]);
+    if (it == last.end()) {
+      order.push_back(f[c_config]);
+      last[f[c_config]] = Row{step, f};
+    } else if (step > it->second.step) {
+      it->second = Row{step, f};
+    }
+  }
+  if (order.empty()) return;
+  out << "\nfinal test success (alpha = 0, learning off) per configuration, across seeds:\n";
+  std::vector<std::string> head = axes;
+  head.insert(head.end(), {"n", "mean", "95% CI"});
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& config : order) {
+    const auto& f = last[config].fields;
+    std::vector<std::string> row;
+    for (const auto& axis : axes) {
+      const int c = column(axis);
+      row.push_back(c >= 0 ? f[c] : "?");
+    }
+    auto num = [&](int c) {
+      std::ostringstream s;
+      s << std::fixed << std::setprecision(3) << std::stod(f[c]);
+      return s.str();
+    };
+    row.push_back(f[c_n]);
+    row.push_back(num(c_mean));
+    row.push_back(f[c_low] == "NaN" ? "-" : "[" + num(c_low) + ", " + num(c_high) + "]");
+    rows.push_back(row);
+  }
+  std::vector<std::size_t> width(head.size());
+  for (std::size_t c = 0; c < head.size(); ++c) {
+    width[c] = head[c].size();
+    for (const auto& r : rows) width[c] = std::max(width[c], r[c].size());
+  }
+  auto print = [&](const std::vector<std::string>& r) {
+    out << "  ";
+    for (std::size_t c = 0; c < r.size(); ++c) out << std::left << std::setw(width[c] + 2) << r[c];
+    out << '\n';
+  };
+  print(head);
+  for (const auto& r : rows) print(r);
+}
+
+/// Test-only fault injection that does not change any run's identity:
+/// ILGM_INJECT_FAULT=shard:K fails every run of shard K; key:PREFIX fails runs whose key starts
+/// with PREFIX. The run then fails at its start with a reason naming the variable.
+engine::LearnerFn with_injected_fault(engine::LearnerFn learner, int shard) {
+  const char* spec = std::getenv("ILGM_INJECT_FAULT");
+  if (spec == nullptr || *spec == '\0') return learner;
+  const std::string text(spec);
+  const std::string reason = "injected fault (ILGM_INJECT_FAULT=" + text + ")";
+  if (text.rfind("shard:", 0) == 0) {
+    if (std::to_string(shard) != text.substr(6)) return learner;
+    return [reason](const engine::RunSpec&, learn::ResultSink&, const std::atomic<bool>&,
+                    const std::function<void(std::int64_t)>&) { throw RunError(reason); };
+  }
+  if (text.rfind("key:", 0) == 0) {
+    const std::string prefix = text.substr(4);
+    return [learner, prefix, reason](const engine::RunSpec& run, learn::ResultSink& sink,
+                                     const std::atomic<bool>& stop,
+                                     const std::function<void(std::int64_t)>& progress) {
+      if (run.key.rfind(prefix, 0) == 0) throw RunError(reason);
+      learner(run, sink, stop, progress);
+    };
+  }
+  throw InputError("ILGM_INJECT_FAULT: expected shard:K or key:PREFIX, got '" + text + "'");
+}
+
+}  // namespace
+
+int cmd_run(const Args& args) {
+  const SweepOptions options = parse_sweep_options(args, kAllSweepFlags, "run");
+  if (options.help) {
+    std::cout << "usage: ilgm run SWEEP.toml [--output DIR] [--set KEY=VALUE ...] [--threads N]\n"
+                 "                [--shard K --of N] [--fail-fast] [--no-index]\n"
+                 "Runs every run of the sweep that is not complete yet (resume is the default),\n"
+                 "one learner per worker thread, one HDF5 file per run in DIR/runs/, then builds\n"
+                 "DIR/index.h5 and DIR/summary.csv. Ctrl-C stops cleanly (finished runs are kept).\n"
+                 "Exit status: 0 all runs complete, 1 a run failed, 2 bad input, 130/143 stopped.\n\n"
+              << sweep_options_help(kAllSweepFlags);
+    return 0;
+  }
+  engine::Sweep sweep = engine::load_sweep(options.sweep_file, options.set_overrides);
+  if (!options.output_dir.empty()) sweep.output.dir = options.output_dir;
+  const std::string dir = sweep.output.dir;
+  engine::write_or_check_manifest(dir, sweep);  // before anything runs; the whole sweep
+  const std::vector<engine::RunSpec> runs = engine::shard_runs(sweep.runs, options.shard, options.shards);
+
+  std::ostream& log = std::cerr;
+  log << "ilgm run: sweep '" << sweep.name << "' (" << sweep.file << "), " << runs.size() << " of "
+      << sweep.runs.size() << " runs";
+  if (options.shards > 1) log << " (shard " << options.shard << " of " << options.shards << ")";
+  log << ", results in " << dir << (sweep.output.enabled ? "" : " (output disabled)") << '\n';
+
+  auto store = sweep.output.enabled ? engine::make_hdf5_store(dir, sweep.name, sweep.output)
+                                    : engine::make_null_store();
+  engine::RunnerOptions runner;
+  runner.threads = options.threads;
+  runner.fail_fast = options.fail_fast;
+  runner.live_progress = ::isatty(STDERR_FILENO) == 1;
+  runner.progress_out = &log;
+  std::atomic<bool>& stop = engine::install_stop_handlers();
+  const engine::LearnerFn learner = with_injected_fault(ilgm_learner(), options.shard);
+  const engine::SweepReport report = engine::run_all(runs, *store, learner, runner, stop);
+
+  if (report.skipped == static_cast<int>(runs.size())) {
+    log << "ilgm run: nothing to do: all " << runs.size() << " runs are already complete\n";
+  } else {
+    log << "ilgm run: " << report.done << " done, " << report.skipped << " already complete, "
+        << report.failed << " failed";
+    if (report.interrupted + report.not_started > 0) {
+      log << ", " << report.interrupted << " interrupted, " << report.not_started << " not started";
+    }
+    log << " in " << engine::ProgressReporter::format_duration(report.wall_seconds) << " ("
+        << report.attempts << " attempts)\n";
+  }
+  for (const auto& outcome : report.runs) {
+    if (outcome.status == engine::RunEnd::kFailed) {
+      log << "  failed " << outcome.key << ": " << outcome.reason << '\n';
+    }
+  }
+  const int signal_number = engine::stop_signal();
+  if (signal_number != 0) {
+    log << "ilgm run: stopped by signal " << signal_number
+        << "; finished runs are kept, rerun the same command to resume\n";
+    return 128 + signal_number;
+  }
+  if (sweep.output.enabled && !options.no_index) {
+    engine::IndexOptions index_options;
+    index_options.sweep_name = sweep.name;
+    index_options.axes = sweep.axes;
+    const auto index = engine::build_index(dir, sweep.runs, index_options);
+    std::cout << "results: " << std::filesystem::path(dir) / "runs" << " (" << index.complete << " of "
+              << index.runs << " runs complete)\n"
+              << "index:   " << index.index_path << "\nsummary: " << index.summary_path << '\n';
+    print_summary(index.summary_path, sweep.axes, std::cout);
+  } else if (sweep.output.enabled) {
+    std::cout << "results: " << std::filesystem::path(dir) / "runs"
+              << " (index not built: run 'ilgm index " << dir << "' when all shards are done)\n";
+  }
+  if (report.failed > 0 || report.not_started > 0 || report.interrupted > 0) return 1;
+  return 0;
+}
+
+}  // namespace ilgm::app

@@ -1,0 +1,299 @@
+#include "ilgm/sim/world.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "ilgm/core/error.hpp"
+
+namespace ilgm::sim {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+double deg_to_rad(double deg) { return deg * kPi / 180.0; }
+
+/// A step is subdivided at most this many times (down to 1/16 of an enclosure step).
+constexpr int kMaxSubdivision = 4;
+
+constexpr std::uint32_t joint_bit(int j) { return std::uint32_t{1} << j; }
+/// Bits of every finger joint (kThumbCmcFlex .. kLittleDistal).
+constexpr std::uint32_t kAllFingerJoints =
+    ((std::uint32_t{1} << kNumJoints) - 1) & ~((std::uint32_t{1} << kThumbCmcFlex) - 1);
+
+EnclosureMode parse_enclosure_mode(const std::string& text) {
+  if (text == "preshape") return EnclosureMode::kPreshape;
+  if (text == "none") return EnclosureMode::kNone;
+  throw InputError(SourceLocation{"", 0, "enclosure_mode"},
+                   "expected 'preshape' or 'none', got '" + text + "'");
+}
+
+}  // namespace
+
+// ---- WorldModel -----------------------------------------------------------------------------
+
+WorldModel::WorldModel(const Config& config)
+    : arm_(config),
+      contact_(make_contact_model(config)),
+      stability_(make_stability_model(config)),
+      reward_(make_reward_model(config)) {
+  if (config.re_enclose) {
+    throw InputError(SourceLocation{"", 0, "re_enclose"},
+                     "true is not supported: the original's repeated re-enclosure (MODEL.md §7) "
+                     "is not implemented");
+  }
+  const double step = config.enclose_step;
+  const auto& t = config.enclose_rates_thumb;
+  const auto& ix = config.enclose_rates_index;
+  const auto& o = config.enclose_rates_other;
+  enclose_step_rad_[kThumbCmcFlex] = t[0] * step;
+  enclose_step_rad_[kThumbCmcAbd] = t[1] * step;
+  enclose_step_rad_[kThumbMcp] = t[2] * step;
+  enclose_step_rad_[kIndexMcp] = ix[0] * step;
+  enclose_step_rad_[kIndexDistal] = ix[1] * step;
+  for (int mcp : {kMiddleMcp, kRingMcp, kLittleMcp}) {
+    enclose_step_rad_[mcp] = o[0] * step;
+    enclose_step_rad_[mcp + 1] = o[1] * step;
+  }
+  enclose_max_steps_ = static_cast<int>(config.enclose_max_steps);
+  reach2_target_ = parse_hand_point(config.Reach2Target);
+  auto_orient_ = config.auto_hand_orientation;
+  enclosure_mode_ = parse_enclosure_mode(config.enclosure_mode);
+  preshape_gain_ = config.preshape_gain;
+  reach_fail_reward_ = config.reach_fail_factor * config.negReinforcement;
+  default_condition_.tilt_rad = deg_to_rad(config.object_tilt_deg);
+  default_condition_.azimuth_rad = deg_to_rad(config.object_azimuth_deg);
+  default_condition_.elevation_rad = deg_to_rad(config.object_elevation_deg);
+  default_condition_.distance_mu = config.object_distance;
+}
+
+// ---- GraspWorld -----------------------------------------------------------------------------
+
+GraspWorld::GraspWorld(const WorldModel& model) : model_(&model), data_(model.contact()) {
+  set_condition(model.default_condition());
+}
+
+void GraspWorld::set_condition(const Condition& condition) {
+  condition_ = condition;
+  data_.set_object_pose(place_object(model_->object(), condition));
+  via_valid_ = false;
+}
+
+bool GraspWorld::reach_via_point(const HandPositionPlan& plan) {
+  const ArmHandModel& arm = model_->arm();
+  const Vec3 p_via_W = via_point_W(data_.object_pose().p_centre_W, plan.azimuth_rad,
+                                   plan.elevation_rad, plan.radius_mu);
+  q_via_ = arm.start_posture();
+  const ReachResult r = reach_wrist_to(arm, p_via_W, q_via_);
+  via_valid_ = r.converged;
+  if (trace_ != nullptr) {
+    trace_->p_via_W = p_via_W;
+    trace_->reach1 = r;
+  }
+  return r.converged;
+}
+
+TouchMask GraspWorld::touches(const JointVector& q, const ArmFrames& frames) {
+  compute_hand_pose(model_->arm(), frames, q, pose_);
+  return touching_parts(model_->contact(), data_, pose_);
+}
+
+double GraspWorld::deepest_penetration_mu(TouchMask parts) {
+  double deepest = 0.0;
+  for (int s = 0; s < kNumSegments; ++s) {
+    if ((parts & part_bit(s)) == 0) continue;
+    const PartProximity p =
+        capsule_proximity(model_->contact(), data_, static_cast<Segment>(s), pose_.segments[s]);
+    deepest = std::max(deepest, -p.distance_mu);
+  }
+  return deepest;
+}
+
+void GraspWorld::update_blocked(const JointVector& q, TouchMask touching, std::uint32_t& blocked,
+                                int step) {
+  const JointVector& hi = model_->arm().upper_limits_rad();
+  for (int j = kThumbCmcFlex; j < kNumJoints; ++j) {
+    if ((blocked & joint_bit(j)) != 0) continue;
+    const bool at_limit = q[j] >= hi[j] || model_->enclose_step_rad()[j] <= 0.0;
+    const bool touched = (touching & blocking_mask(static_cast<Joint>(j))) != 0;
+    if (!at_limit && !touched) continue;
+    blocked |= joint_bit(j);
+    if (trace_ != nullptr) {
+      trace_->blocked_at_step[j] = step;
+      trace_->blocked_by_limit[j] = !touched;
+    }
+  }
+}
+
+void GraspWorld::enclose_part(JointVector& q, const ArmFrames& frames, double fraction, int depth,
+                              TouchMask& touching, std::uint32_t& blocked, int step) {
+  const JointVector& hi = model_->arm().upper_limits_rad();
+  const JointVector& delta = model_->enclose_step_rad();
+  JointVector q_try = q;
+  for (int j = kThumbCmcFlex; j < kNumJoints; ++j) {
+    if ((blocked & joint_bit(j)) == 0) q_try[j] = std::min(q[j] + fraction * delta[j], hi[j]);
+  }
+  const TouchMask t_try = touches(q_try, frames);
+  const TouchMask new_parts = t_try & ~touching & kAllSegmentsMask;
+  if (new_parts != 0 && depth < kMaxSubdivision &&
+      deepest_penetration_mu(new_parts) > model_->contact().phalanx_radius_mu) {
+    // A segment went from outside to deeper than its radius within this (part of a) step:
+    // the touch happened in between. Redo it as two halves, checking after each.
+    enclose_part(q, frames, 0.5 * fraction, depth + 1, touching, blocked, step);
+    if ((blocked & kAllFingerJoints) != kAllFingerJoints) {
+      enclose_part(q, frames, 0.5 * fraction, depth + 1, touching, blocked, step);
+    }
+    if (trace_ != nullptr) trace_->enclose_substeps += 2;
+    return;
+  }
+  if (trace_ != nullptr && (t_try & kAllSegmentsMask & ~initial_touching_) != 0) {
+    trace_->max_enclosure_penetration_mu =
+        std::max(trace_->max_enclosure_penetration_mu,
+                 deepest_penetration_mu(t_try & kAllSegmentsMask & ~initial_touching_));
+  }
+  q = q_try;
+  touching = t_try;
+  update_blocked(q, touching, blocked, step);
+}
+
+void GraspWorld::enclose(JointVector& q, const ArmFrames& frames) {
+  TouchMask touching = touches(q, frames);
+  initial_touching_ = touching & kAllSegmentsMask;
+  std::uint32_t blocked = 0;
+  update_blocked(q, touching, blocked, 0);
+  int steps = 0;
+  for (; steps < model_->enclose_max_steps(); ++steps) {
+    if ((blocked & kAllFingerJoints) == kAllFingerJoints) break;
+    enclose_part(q, frames, 1.0, 0, touching, blocked, steps + 1);
+  }
+  if (trace_ != nullptr) trace_->enclose_steps = steps;
+}
+
+AttemptResult GraspWorld::grasp(const std::optional<WristPlan>& wrist, double v, Rng& rng) {
+  if (!via_valid_) throw RunError("grasp() without a successful reach_via_point()");
+  const WorldModel& m = *model_;
+  const ArmHandModel& arm = m.arm();
+  const Vec3& o = data_.object_pose().p_centre_W;
+  AttemptResult result;
+
+  if (trace_ != nullptr) {
+    const Vec3 p_via_W = trace_->p_via_W;
+    const ReachResult reach1 = trace_->reach1;
+    *trace_ = AttemptTrace{};
+    trace_->p_via_W = p_via_W;
+    trace_->reach1 = reach1;
+    trace_->blocked_at_step.fill(-1);
+  }
+
+  // Step 5: the wrist.
+  JointVector q = q_via_;
+  if (wrist) {
+    q[kWristPitch] = wrist->pitch_rad;
+    q[kWristHeading] = wrist->heading_rad;
+    q[kWristBank] = wrist->bank_rad;
+    for (Joint j : {kWristPitch, kWristHeading, kWristBank}) arm.clamp_joint(q, j);
+  }
+  if (trace_ != nullptr) trace_->q_via = q;
+
+  // Step 6: reach 2, the approach, with contact checks and pre-shaping.
+  ReachGoal goal;
+  goal.point = m.reach2_target();
+  goal.p_target_W = o;
+  goal.auto_orient = m.auto_hand_orientation();
+  goal.p_object_W = o;
+  ReachStepper approach(arm, goal, arm.reach().reach2_max_iter);
+  ArmFrames frames;
+  compute_arm_frames(arm, q, frames);
+  const bool preshape = m.enclosure_mode() == EnclosureMode::kPreshape && v > 0.0;
+  const double preshape_fraction = v * m.preshape_gain();
+  const JointVector& hi = arm.upper_limits_rad();
+  const JointVector& delta = m.enclose_step_rad();
+
+  TouchMask touching = touches(q, frames);
+  bool contact = touching != 0;
+  int steps = 0;
+  ReachStatus end = ReachStatus::kMoved;
+  if (trace_ != nullptr && contact) {
+    trace_->contact_at_via_point = true;
+    trace_->first_contact_step = 0;
+    trace_->first_contact_parts = touching;
+  }
+  if (!contact) {
+    JointVector q_free = q;
+    for (;;) {
+      const ReachStep s = approach.step(q);
+      if (s.status != ReachStatus::kMoved) {
+        end = s.status;
+        break;
+      }
+      ++steps;
+      if (preshape) {
+        for (int j = kThumbCmcFlex; j < kNumJoints; ++j)
+          q[j] = std::min(q[j] + preshape_fraction * delta[j], hi[j]);
+      }
+      touching = touches(q, approach.frames());
+      if (touching != 0) {
+        contact = true;
+        if (trace_ != nullptr) {
+          trace_->first_contact_step = steps;
+          trace_->first_contact_parts = touching;
+        }
+        // Back off toward the last contact-free posture; stop at the first free blend.
+        const JointVector q_touch = q;
+        const int n = arm.reach().backoff_steps;
+        int k = 1;
+        for (; k < n; ++k) {
+          const JointVector q_b = blend_postures(q_touch, q_free, static_cast<double>(k) / n);
+          compute_arm_frames(arm, q_b, frames);
+          if (touches(q_b, frames) == 0) {
+            q = q_b;
+            break;
+          }
+        }
+        if (k >= n) {
+          q = q_free;  // the last blend is the last free posture itself
+          k = n;
+        }
+        if (trace_ != nullptr) trace_->backoff_steps = k;
+        break;
+      }
+      q_free = q;
+    }
+  }
+  if (trace_ != nullptr) {
+    trace_->approach_steps = steps;
+    trace_->approach_end = end;
+    trace_->contact = contact;
+    trace_->approach_residual_mu = approach.residual_mu(q);
+    trace_->q_stop = q;
+  }
+  if (!contact) {
+    result.outcome = Outcome::kNoContact;
+    result.E = std::numeric_limits<double>::quiet_NaN();
+    result.reward = m.reward().neg_reinforcement;
+    result.final_joints = q;
+    return result;
+  }
+
+  // Step 7: enclosure from the stop (arm and wrist fixed from here on).
+  compute_arm_frames(arm, q, frames);
+  enclose(q, frames);
+
+  // Steps 8–10: contact list, stability, reward, grasp type.
+  compute_hand_pose(arm, frames, q, pose_);
+  const ContactList contacts = contact_list(m.contact(), data_, pose_);
+  const GraspEvaluation g = evaluate_grasp(m.stability(), m.reward(), contacts, o, rng);
+  result.outcome = g.outcome;
+  result.E = g.E;
+  result.reward = g.reward;
+  result.n_contacts = g.n_contacts;
+  result.palm_contact = g.palm_contact;
+  result.grasp_type = g.grasp_type;
+  result.final_joints = q;
+  if (trace_ != nullptr) {
+    trace_->contacts = contacts;
+    trace_->evaluation = g;
+  }
+  return result;
+}
+
+}  // namespace ilgm::sim

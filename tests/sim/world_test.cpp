@@ -1,0 +1,266 @@
+// One whole grasp attempt (MODEL.md §4 steps 3–10): a stable power grasp exists on the SE1
+// sphere and is found by scanning plans; failures happen for the stated reasons; no contact is
+// missed between closing steps; attempts are reproducible; joint limits hold.
+#include "ilgm/sim/world.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <optional>
+
+#include "ilgm/core/error.hpp"
+#include "ilgm/core/rng.hpp"
+
+namespace ilgm::sim {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+/// A random plan over the ranges of the H and R layers of MODEL.md §5.1 (radius fixed at the
+/// single-unit value), v in [0, 1].
+struct Plan {
+  HandPositionPlan h;
+  WristPlan r;
+  double v = 0.5;
+};
+Plan random_plan(const Config& c, Rng& rng) {
+  Plan p;
+  p.h.azimuth_rad = rng.uniform(c.hand_locMER_range_deg[0], c.hand_locMER_range_deg[1]) * kDeg;
+  p.h.elevation_rad = rng.uniform(c.hand_locPAR_range_deg[0], c.hand_locPAR_range_deg[1]) * kDeg;
+  p.h.radius_mu = c.hand_locRAD_single;
+  p.r.bank_rad = rng.uniform(c.hand_rotBANK_range_deg[1], c.hand_rotBANK_range_deg[0]) * kDeg;
+  p.r.pitch_rad = rng.uniform(c.hand_rotPITCH_range_deg[0], c.hand_rotPITCH_range_deg[1]) * kDeg;
+  p.r.heading_rad = 0.0;
+  p.v = rng.uniform01();
+  return p;
+}
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+TEST(GraspWorld, ScanFindsAStablePowerGraspOnTheSphere) {
+  const Config c = preset("SE1b");
+  const WorldModel model(c);
+  GraspWorld world(model);
+  AttemptTrace trace;
+  world.set_trace(&trace);
+  Rng rng(11);
+  int attempts = 0;
+  std::optional<AttemptResult> found;
+  Plan plan;
+  // Azimuth × elevation of the via point, bank × pitch of the wrist (degrees).
+  for (double el = -60; el <= 60 && !found; el += 30) {
+    for (double az = -30; az <= 90 && !found; az += 30) {
+      plan.h = HandPositionPlan{az * kDeg, el * kDeg, c.hand_locRAD_single};
+      if (!world.reach_via_point(plan.h)) continue;
+      for (double bank = 10; bank >= -180 && !found; bank -= 19) {
+        for (double pitch = -90; pitch <= 90 && !found; pitch += 18) {
+          plan.r = WristPlan{bank * kDeg, pitch * kDeg, 0.0};
+          ++attempts;
+          const AttemptResult r = world.grasp(plan.r, plan.v, rng);
+          if (r.outcome == Outcome::kSuccess && r.grasp_type == GraspType::kPower) found = r;
+        }
+      }
+    }
+  }
+  ASSERT_TRUE(found.has_value()) << "no power grasp in " << attempts << " attempts";
+  const AttemptResult& r = *found;
+  EXPECT_LT(r.E, c.costThreshold);
+  EXPECT_DOUBLE_EQ(r.reward, c.reward_base - r.E);
+  EXPECT_TRUE(r.palm_contact);
+  EXPECT_GE(r.n_contacts, 4);  // palm plus at least 3 fingers
+  // The trace describes the same grasp: its contact list classifies as power, the fingers
+  // touching belong to at least 3 fingers, and the posture is within the limits.
+  EXPECT_EQ(classify_grasp(trace.contacts), GraspType::kPower);
+  EXPECT_EQ(trace.evaluation.outcome, Outcome::kSuccess);
+  EXPECT_TRUE(trace.contact);
+  EXPECT_TRUE(model.arm().within_limits(r.final_joints));
+  // E of the final posture's contact list, recomputed from scratch, is a stable grasp too.
+  const HandPose pose = hand_pose(model.arm(), r.final_joints);
+  ContactData data(model.contact());
+  data.set_object_pose(world.object_pose());
+  const ContactList list = contact_list(model.contact(), data, pose);
+  EXPECT_EQ(list.count, r.n_contacts);
+  Config det = c;
+  det.force_search = "deterministic";
+  Rng unused(1);
+  const StabilityResult s = minimize_stability_cost(make_stability_model(det), list,
+                                                    world.object_pose().p_centre_W, unused);
+  EXPECT_LE(s.cost.E, r.E + 1e-9);  // the global minimum is never above the stochastic result
+}
+
+TEST(GraspWorld, ViaPointOutOfReachFailsReach1) {
+  const Config c = preset("SE1b");
+  const WorldModel model(c);
+  GraspWorld world(model);
+  AttemptTrace trace;
+  world.set_trace(&trace);
+  // Azimuth 180°: the via point lies beyond the object, 400 mu farther from the shoulder,
+  // outside the arm's reach (upper arm + forearm = 1500 mu).
+  const HandPositionPlan beyond{M_PI, 0.0, 400.0};
+  const Vec3 t1 = via_point_W(world.object_pose().p_centre_W, beyond.azimuth_rad,
+                              beyond.elevation_rad, beyond.radius_mu);
+  ASSERT_GT(t1.norm(), c.upper_arm_length + c.forearm_length);
+  EXPECT_FALSE(world.reach_via_point(beyond));
+  EXPECT_FALSE(trace.reach1.converged);
+  EXPECT_GT(trace.reach1.residual_mu, c.ik_tolerance);
+  EXPECT_DOUBLE_EQ(model.reach_fail_reward(), c.reach_fail_factor * c.negReinforcement);
+  Rng rng(1);
+  EXPECT_THROW(world.grasp(WristPlan{}, 0.5, rng), RunError);  // no via posture to start from
+}
+
+TEST(GraspWorld, ObjectBehindThePalmIsReportedAsSuch) {
+  const Config c = preset("SE1b");
+  const WorldModel model(c);
+  GraspWorld world(model);
+  Rng plans(5), rng(6);
+  int checked = 0;
+  for (int i = 0; i < 400 && checked < 5; ++i) {
+    const Plan p = random_plan(c, plans);
+    if (!world.reach_via_point(p.h)) continue;
+    const AttemptResult r = world.grasp(p.r, p.v, rng);
+    if (r.outcome != Outcome::kObjectBehindPalm) continue;
+    // The reason holds at the final posture: the object centre is behind the palm plane.
+    const PalmPose palm = hand_pose(model.arm(), r.final_joints).palm;
+    EXPECT_LT((world.object_pose().p_centre_W - palm.p_centre_W).dot(palm.n_palmar_W), 0.0);
+    EXPECT_TRUE(std::isnan(r.E));
+    EXPECT_DOUBLE_EQ(r.reward, c.negReinforcement);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 5);
+}
+
+TEST(GraspWorld, NoApproachBudgetMeansNoContact) {
+  Config c = preset("SE1b");
+  c.reach2_max_iter = 1;  // one approach step from 700 mu away cannot reach the sphere
+  const WorldModel model(c);
+  GraspWorld world(model);
+  AttemptTrace trace;
+  world.set_trace(&trace);
+  Rng rng(1);
+  ASSERT_TRUE(world.reach_via_point(HandPositionPlan{0.0, 0.0, 700.0}));
+  const AttemptResult r = world.grasp(WristPlan{-90 * kDeg, 0.0, 0.0}, 0.5, rng);
+  ASSERT_FALSE(trace.contact_at_via_point);
+  EXPECT_EQ(r.outcome, Outcome::kNoContact);
+  EXPECT_DOUBLE_EQ(r.reward, c.negReinforcement);
+  EXPECT_EQ(trace.approach_steps, c.reach2_max_iter);
+  EXPECT_EQ(trace.approach_end, ReachStatus::kBudgetExhausted);
+}
+
+// After every enclosure (sub)step no phalanx that was outside the object at the start of the
+// enclosure penetrates it by more than its radius (+ the contact tolerance): a touch is never
+// stepped over. Checked on the default geometry and with a 4× coarser closing step, where the
+// subdivision has to act.
+void check_no_missed_contacts(const char* preset_name, double enclose_step,
+                              bool expect_subdivision) {
+  Config c = preset(preset_name);
+  c.enclose_step = enclose_step;
+  const WorldModel model(c);
+  GraspWorld world(model);
+  AttemptTrace trace;
+  world.set_trace(&trace);
+  Rng plans(21), rng(22);
+  int enclosures = 0, subdivided = 0;
+  for (int i = 0; i < 300; ++i) {
+    const Plan p = random_plan(c, plans);
+    if (!world.reach_via_point(p.h)) continue;
+    world.grasp(p.r, p.v, rng);
+    if (!trace.contact) continue;
+    ++enclosures;
+    if (trace.enclose_substeps > 0) ++subdivided;
+    EXPECT_LE(trace.max_enclosure_penetration_mu, c.phalanx_radius + c.contact_tolerance)
+        << preset_name << " attempt " << i;
+  }
+  EXPECT_GT(enclosures, 100);
+  if (expect_subdivision) {
+    EXPECT_GT(subdivided, 0);
+  }
+}
+
+TEST(GraspWorld, NoContactMissedBetweenClosingSteps) {
+  check_no_missed_contacts("SE1b", 0.15, false);
+  check_no_missed_contacts("SE3b", 0.15, false);
+  check_no_missed_contacts("SE1b", 0.6, true);
+}
+
+TEST(GraspWorld, SamePlanAndSeedGiveBitIdenticalResults) {
+  for (const char* name : {"SE1a", "SE1b", "SE3b"}) {
+    const Config c = preset(name);
+    const WorldModel model(c);
+    GraspWorld a(model), b(model);
+    Rng plans(31);
+    for (int i = 0; i < 60; ++i) {
+      const Plan p = random_plan(c, plans);
+      const bool ra = a.reach_via_point(p.h);
+      // Another reach in between must not change the next one (reach 1 starts from the start
+      // posture every time).
+      b.reach_via_point(random_plan(c, plans).h);
+      ASSERT_EQ(ra, b.reach_via_point(p.h));
+      for (int j = 0; j < kNumJoints; ++j)
+        ASSERT_TRUE(same_bits(a.via_posture()[j], b.via_posture()[j]));
+      if (!ra) continue;
+      std::optional<WristPlan> wrist;
+      if (!c.auto_hand_orientation) wrist = p.r;
+      Rng ga(1000 + i), gb(1000 + i);
+      const AttemptResult x = a.grasp(wrist, p.v, ga);
+      const AttemptResult y = b.grasp(wrist, p.v, gb);
+      EXPECT_EQ(x.outcome, y.outcome);
+      EXPECT_TRUE(same_bits(x.E, y.E) || (std::isnan(x.E) && std::isnan(y.E)));
+      EXPECT_TRUE(same_bits(x.reward, y.reward));
+      EXPECT_EQ(x.n_contacts, y.n_contacts);
+      EXPECT_EQ(x.palm_contact, y.palm_contact);
+      EXPECT_EQ(x.grasp_type, y.grasp_type);
+      for (int j = 0; j < kNumJoints; ++j)
+        EXPECT_TRUE(same_bits(x.final_joints[j], y.final_joints[j]));
+      // The same world repeats itself too.
+      ASSERT_TRUE(a.reach_via_point(p.h));
+      Rng gc(1000 + i);
+      const AttemptResult z = a.grasp(wrist, p.v, gc);
+      EXPECT_TRUE(same_bits(x.reward, z.reward));
+      for (int j = 0; j < kNumJoints; ++j)
+        EXPECT_TRUE(same_bits(x.final_joints[j], z.final_joints[j]));
+    }
+  }
+}
+
+TEST(GraspWorld, FinalPosturesStayWithinTheJointLimits) {
+  for (const char* name : {"SE1a", "SE1b", "SE2", "SE3a", "SE4"}) {
+    const Config c = preset(name);
+    const WorldModel model(c);
+    GraspWorld world(model);
+    Rng plans(41), rng(42);
+    for (int i = 0; i < 200; ++i) {
+      Plan p = random_plan(c, plans);
+      // Wrist plans beyond the limits are clipped (MODEL.md §4.5).
+      p.r.heading_rad = plans.uniform(-90 * kDeg, 90 * kDeg);
+      if (!world.reach_via_point(p.h)) continue;
+      ASSERT_TRUE(model.arm().within_limits(world.via_posture()));
+      std::optional<WristPlan> wrist;
+      if (!c.auto_hand_orientation) wrist = p.r;
+      const AttemptResult r = world.grasp(wrist, p.v, rng);
+      EXPECT_TRUE(model.arm().within_limits(r.final_joints)) << name << " attempt " << i;
+    }
+  }
+}
+
+TEST(GraspWorld, RejectsUnsupportedSwitches) {
+  Config c = preset("SE1b");
+  c.re_enclose = true;
+  EXPECT_THROW(WorldModel{c}, InputError);
+  c.re_enclose = false;
+  c.Reach2Target = "PINKY9";
+  EXPECT_THROW(WorldModel{c}, InputError);
+}
+
+TEST(GraspWorld, EnclosureRatesComeFromTheConfig) {
+  const Config c = preset("SE1b");
+  const WorldModel model(c);
+  const JointVector& d = model.enclose_step_rad();
+  for (int j = 0; j < kThumbCmcFlex; ++j) EXPECT_EQ(d[j], 0.0);
+  EXPECT_DOUBLE_EQ(d[kThumbCmcFlex], c.enclose_rates_thumb[0] * c.enclose_step);
+  EXPECT_DOUBLE_EQ(d[kIndexMcp], c.enclose_rates_index[0] * c.enclose_step);
+  EXPECT_DOUBLE_EQ(d[kLittleDistal], c.enclose_rates_other[1] * c.enclose_step);
+}
+
+}  // namespace
+}  // namespace ilgm::sim

@@ -86,6 +86,75 @@ BENCHMARK_CAPTURE(touching_parts_bench, sphere / approach_fcl, "sphere", Contact
 BENCHMARK_CAPTURE(touching_parts_bench, cylinder / approach_fcl, "cylinder", ContactEngine::kFcl,
                   true);
 
+/// One attempt's worth of touch queries: the palm-down hand (fingers slightly flexed) descends
+/// on the object from 300 mu above its top in 4 mu steps until something touches (at most 80
+/// steps, the approach), then the fingers close by the reflex for at most 40 steps (the
+/// enclosure, palm still). Reports the queries made.
+void BM_AttemptQueries(benchmark::State& state, const char* object) {
+  Config c;
+  c.object = object;
+  const ContactModel m = make_contact_model(c);
+  ContactData data(m);
+  data.set_object_pose(ObjectPose{Vec3(900, 0, -300), Mat3::Identity()});
+  const Vec3 o = data.object_pose().p_centre_W;
+  const Vec3 palm_offset = test::make_hand(c, Vec3::Zero(), test::palm_down()).palm.p_centre_W;
+  const double top = m.object.shape == ObjectShape::kBox ? m.object.half_extents_mu.z()
+                     : m.object.name == "coin"           ? m.object.half_length_mu
+                                                         : m.object.radius_mu;
+  const Vec3 start = o + Vec3(-40, 0, top + m.palm_half_thickness_mu + 300) - palm_offset;
+  int queries = 0;
+  for (auto _ : state) {
+    queries = 0;
+    test::FingerAngles q;
+    for (auto& f : q.fingers) f = {0.3, 0.1};
+    Vec3 wrist = start;
+    HandPose h = test::make_hand(c, wrist, test::palm_down(), q);
+    for (int step = 0; step < 80; ++step, ++queries) {
+      if (touching_parts(m, data, h) != 0) break;
+      wrist.z() -= 4.0;
+      h = test::make_hand(c, wrist, test::palm_down(), q);
+    }
+    for (int it = 0; it < c.enclose_max_steps; ++it, ++queries) {
+      const TouchMask touching = touching_parts(m, data, h);
+      bool moved = false;
+      auto flex = [&](double& angle, Joint j, double rate) {
+        if ((touching & blocking_mask(j)) != 0 || angle >= 1.88) return;
+        angle = std::min(1.88, angle + rate * c.enclose_step);
+        moved = true;
+      };
+      flex(q.thumb[0], kThumbCmcFlex, c.enclose_rates_thumb[0]);
+      flex(q.thumb[1], kThumbMcp, c.enclose_rates_thumb[2]);
+      for (int f = 0; f < 4; ++f) {
+        flex(q.fingers[f][0], static_cast<Joint>(kIndexMcp + 2 * f), c.enclose_rates_other[0]);
+        flex(q.fingers[f][1], static_cast<Joint>(kIndexDistal + 2 * f), c.enclose_rates_other[1]);
+      }
+      if (!moved) break;
+      h = test::make_hand(c, wrist, test::palm_down(), q);
+    }
+    benchmark::DoNotOptimize(h);
+  }
+  state.counters["queries"] = queries;
+}
+/// The test fixture's hand builder alone (part of every BM_AttemptQueries step, not of the
+/// contact code): subtract queries × this from BM_AttemptQueries for the contact cost.
+void BM_FixtureMakeHand(benchmark::State& state) {
+  Config c;
+  test::FingerAngles q;
+  for (auto& f : q.fingers) f = {0.3, 0.1};
+  Vec3 wrist(700, 0, -100);
+  for (auto _ : state) {
+    wrist.z() -= 1e-3;
+    HandPose h = test::make_hand(c, wrist, test::palm_down(), q);
+    benchmark::DoNotOptimize(h);
+  }
+}
+BENCHMARK(BM_FixtureMakeHand);
+
+BENCHMARK_CAPTURE(BM_AttemptQueries, sphere, "sphere");
+BENCHMARK_CAPTURE(BM_AttemptQueries, cylinder, "cylinder");
+BENCHMARK_CAPTURE(BM_AttemptQueries, coin, "coin");
+BENCHMARK_CAPTURE(BM_AttemptQueries, cube, "cube");
+
 /// The fixture hand with its palm on the sphere and the fingers closed by the reflex.
 HandPose enclosed_sphere_hand(const Config& c, const ContactModel& m, ContactData& data) {
   const Vec3 o = data.object_pose().p_centre_W;

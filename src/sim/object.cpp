@@ -38,14 +38,15 @@ LocalEval eval_sphere(double radius, const Vec3& p) {
 
 // Capped cylinder, axis z: sdf = |max(d, 0)| + min(max(d_r, d_z), 0), d = (rho − R, |z| − H).
 LocalEval eval_cylinder(double radius, double half_length, const Vec3& p) {
-  const double rho = std::hypot(p.x(), p.y());
+  // sqrt(x² + y²), not std::hypot: ~5× faster, and these magnitudes cannot overflow.
+  const double rho = std::sqrt(p.x() * p.x() + p.y() * p.y());
   const Vec3 radial = rho > 0.0 ? Vec3(p.x() / rho, p.y() / rho, 0.0) : Vec3::UnitX();
   const double d_r = rho - radius;
   const double d_z = std::abs(p.z()) - half_length;
   const Vec3 axial(0.0, 0.0, sign_of(p.z()));
   if (d_r > 0.0 || d_z > 0.0) {
     const double a = std::max(d_r, 0.0), b = std::max(d_z, 0.0);
-    const double out = std::hypot(a, b);
+    const double out = std::sqrt(a * a + b * b);
     return {out, (a * radial + b * axial) / out};
   }
   if (d_r >= d_z) return {d_r, radial};
@@ -284,7 +285,7 @@ Vec3 support_point(const ObjectModel& object, const ObjectPose& pose, const Vec3
       s_O = object.radius_mu * u_O.normalized();
       break;
     case ObjectShape::kCylinder: {
-      const double rho = std::hypot(u_O.x(), u_O.y());
+      const double rho = std::sqrt(u_O.x() * u_O.x() + u_O.y() * u_O.y());
       if (rho > 0.0) s_O.head<2>() = object.radius_mu * u_O.head<2>() / rho;
       s_O.z() = u_O.z() < 0.0 ? -object.half_length_mu : object.half_length_mu;
       break;
@@ -405,7 +406,8 @@ double local_support(const ObjectModel& object, const Vec3& u) {
     case ObjectShape::kSphere:
       return object.radius_mu * u.norm();
     case ObjectShape::kCylinder:
-      return object.radius_mu * std::hypot(u.x(), u.y()) + object.half_length_mu * std::abs(u.z());
+      return object.radius_mu * std::sqrt(u.x() * u.x() + u.y() * u.y()) +
+             object.half_length_mu * std::abs(u.z());
     case ObjectShape::kBox:
       break;
   }

@@ -111,7 +111,9 @@ PartProximity capsule_proximity(const ContactModel& model, ContactData& data, Se
 /// converged alternating projections otherwise), FCL's signed distance where those did not
 /// converge or the slab overlaps the object; kFcl: FCL's signed distance.
 PartProximity palm_proximity(const ContactModel& model, ContactData& data, const PalmPose& palm);
-/// The palm slab of a palm pose.
+/// The palm slab of a palm pose: the box over the wrist and the index and little knuckles
+/// along d and r, palm_thickness thick along d × r (= −n_palmar). Precondition: u_distal_W and
+/// u_radial_W orthonormal.
 OrientedBox palm_slab(const ContactModel& model, const PalmPose& palm);
 
 /// The per-step query: bit s set when segment s touches, bit kPalm when the palm slab touches.

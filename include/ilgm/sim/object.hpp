@@ -1,7 +1,7 @@
 // ilgm/sim/object.hpp — the rigid target objects of MODEL.md §3 and their exact geometry.
 //
 // An ObjectModel is the immutable description of one object (shape, sizes in mu, rest
-// orientation, FCL geometry), built once from Config and shared read-only by every learner. An
+// orientation), built once from Config and shared read-only by every learner. An
 // ObjectPose places it in the world for one input condition (centre o and tilt about the
 // forward axis x). The queries below are analytic: the signed distance function (SDF) of a
 // sphere, a capped cylinder or a box and its gradient, from which the closest surface point, the
@@ -140,7 +140,7 @@ struct OrientedBox {
 /// Alternating projections between box and object, with a separating-axis lower bound from
 /// each iterate; they meet at the distance (to ~1e-12 relative) unless stopped early: as soon as
 /// upper_mu <= decide_mu or lower_mu > decide_mu (the touch query; NaN: never), when the box
-/// overlaps the object (then lower_mu is not tightened), or after a fixed number of iterations
+/// overlaps the object (then lower_mu stays −∞), or after a fixed number of iterations
 /// (slow convergence where box and object meet at a small angle). Exact, closed form, for a sphere.
 struct BoxProximityBounds {
   double lower_mu = 0.0;

@@ -7,7 +7,10 @@
 //   net force     F = Σ_phalanges F_i,n + F_palm   (the palm force is not split)
 //   net torque    T = Σ_all F_i × (p_i − o) / torque_scale
 //   slip          s = max over phalanges of |F_i,t| / |F_i,n|, counting only ratios above
-//                 friction_coeff (s = 0 if none); the ratio does not depend on f_i
+//                 friction_coeff (s = 0 if none); the ratio does not depend on f_i. A force
+//                 tangent to the surface (n_i·u_i = 0, e.g. a contact on the rounded proximal
+//                 cap of a phalanx, right over its own joint) has its ratio capped at 1e6, so
+//                 E stays finite but far above any costThreshold
 //   E             = (|F| + |T|) / N_contacts + slipCost · s
 // The palm (virtual finger) is a contact with a free magnitude f_palm >= 0 along n_palmar; it is
 // one more variable of the minimization, exactly like the phalanges except for its bound 0 (and,
@@ -16,7 +19,8 @@
 //   "stochastic"    the original's random local search (one f_i at a time), needs the Rng;
 //   "deterministic" the global minimum of this convex problem (|Af| + |Bf| over a box), by
 //                   projected Newton on a smoothed cost with continuation from bounded least
-//                   squares; never above the stochastic result on the same contacts.
+//                   squares; never above the stochastic result on the same contacts (the
+//                   tests check it on random contact sets).
 #pragma once
 
 #include <Eigen/Core>

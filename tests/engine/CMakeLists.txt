@@ -22,3 +22,7 @@ ilgm_add_test(engine_runner_tests SOURCES runner_test.cpp LIBS ilgm_engine)
 ilgm_add_test(engine_store_tests
   SOURCES run_file_test.cpp index_test.cpp statistics_test.cpp
   LIBS ilgm_engine HDF5::HDF5)
+
+# `ilgm run` end to end with real learners (runs the built program).
+ilgm_add_test(engine_cli_run_tests SOURCES cli_run_test.cpp LIBS ilgm_engine)
+add_dependencies(engine_cli_run_tests ilgm)

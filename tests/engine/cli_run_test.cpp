@@ -1,0 +1,247 @@
+// `ilgm run` end to end, as users run it: the real program, real learners, real HDF5 files.
+// Determinism across thread and shard counts, resume after SIGKILL, clean stop on SIGINT,
+// failure isolation, bad input that runs nothing, and a rerun that does nothing.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "ilgm/engine/manifest.hpp"
+#include "ilgm/engine/run_file.hpp"
+#include "temp_dir.hpp"
+
+namespace ilgm::engine {
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kIlgm = std::string(ILGM_BINARY_DIR) + "/src/app/ilgm";
+
+struct Result {
+  int status = -1;  ///< exit code, or 128 + signal
+  std::string output;
+};
+
+/// Runs the program with `args`, stdout and stderr captured together.
+Result run_ilgm(const std::vector<std::string>& args) {
+  std::string command = kIlgm;
+  for (const auto& a : args) command += " '" + a + "'";
+  command += " 2>&1";
+  Result r;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return r;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) r.output += buffer;
+  const int raw = pclose(pipe);
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
+  return r;
+}
+
+/// Starts the program in the background (output to `log`), returns its pid.
+pid_t spawn_ilgm(const std::vector<std::string>& args, const std::string& log) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    FILE* out = std::freopen(log.c_str(), "w", stdout);
+    (void)out;
+    dup2(fileno(stdout), STDERR_FILENO);
+    std::vector<char*> argv{const_cast<char*>(kIlgm.c_str())};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(kIlgm.c_str(), argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int count_files(const std::string& dir, const std::string& suffix) {
+  int n = 0;
+  if (!fs::exists(dir)) return 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (name.size() >= suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) ++n;
+  }
+  return n;
+}
+
+/// dataset hashes of every run file of the sweep in `dir`, by run key.
+std::map<std::string, std::map<std::string, std::string>> sweep_hashes(const std::string& dir) {
+  std::map<std::string, std::map<std::string, std::string>> all;
+  for (const auto& run : read_manifest(dir).sweep.runs) {
+    const std::string path = run_file_path(dir, run.key);
+    all[run.key] = fs::exists(path) ? dataset_hashes(path) : std::map<std::string, std::string>{};
+  }
+  return all;
+}
+
+// 6 runs of a small SE1a: 2 Randomness values x 3 replicates.
+const char* kSweep = R"(name = "cli-small"
+base = "SE1a"
+master_seed = 11
+[set]
+MAXBABBLE = 120
+snapshot_every = 40
+curve_block = 40
+test_attempts = 20
+record_attempts = true
+posture_samples = 4
+[product]
+Randomness = [0.85, 1.0]
+[seeds]
+replicates = 3
+)";
+
+class CliRun : public ::testing::Test {
+ protected:
+  void SetUp() override { sweep_ = tmp_.write("small.toml", kSweep); }
+  std::string dir(const std::string& name) const { return tmp_.path(name); }
+  ilgm::test::TempDir tmp_;
+  std::string sweep_;
+};
+
+TEST_F(CliRun, OneTwoThreadsAndThreeShardsGiveBitIdenticalRunFiles) {
+  const Result one = run_ilgm({"run", sweep_, "--output", dir("one"), "--threads", "1"});
+  ASSERT_EQ(one.status, 0) << one.output;
+  EXPECT_NE(one.output.find("final test success"), std::string::npos) << one.output;
+  const Result two = run_ilgm({"run", sweep_, "--output", dir("two"), "--threads", "2"});
+  ASSERT_EQ(two.status, 0) << two.output;
+  for (int k = 1; k <= 3; ++k) {
+    const Result shard = run_ilgm({"run", sweep_, "--output", dir("shards"), "--shard",
+                                   std::to_string(k), "--of", "3", "--no-index"});
+    ASSERT_EQ(shard.status, 0) << shard.output;
+  }
+  const auto a = sweep_hashes(dir("one")), b = sweep_hashes(dir("two")), c = sweep_hashes(dir("shards"));
+  ASSERT_EQ(a.size(), 6u);
+  for (const auto& [key, hashes] : a) {
+    EXPECT_GT(hashes.size(), 10u) << key;
+    EXPECT_EQ(hashes, b.at(key)) << key << " differs between 1 and 2 threads";
+    EXPECT_EQ(hashes, c.at(key)) << key << " differs between one process and 3 shards";
+  }
+  EXPECT_TRUE(fs::exists(dir("one") + "/index.h5"));
+  EXPECT_TRUE(fs::exists(dir("one") + "/summary.csv"));
+  EXPECT_FALSE(fs::exists(dir("shards") + "/index.h5")) << "--no-index";
+
+  const Result again = run_ilgm({"run", sweep_, "--output", dir("one")});
+  EXPECT_EQ(again.status, 0);
+  EXPECT_NE(again.output.find("nothing to do"), std::string::npos) << again.output;
+  const Result status = run_ilgm({"status", dir("one")});
+  EXPECT_EQ(status.status, 0) << status.output;
+  EXPECT_NE(status.output.find("done     6"), std::string::npos) << status.output;
+}
+
+TEST_F(CliRun, ASweepKilledWithSigkillResumesToBitIdenticalResults) {
+  // Longer runs so the kill lands while learners are writing.
+  const std::vector<std::string> set{"--set", "MAXBABBLE=1200", "--set", "snapshot_every=300",
+                                     "--set", "curve_block=100"};
+  std::vector<std::string> reference{"run", sweep_, "--output", dir("ref"), "--threads", "2"};
+  reference.insert(reference.end(), set.begin(), set.end());
+  ASSERT_EQ(run_ilgm(reference).status, 0);
+
+  std::vector<std::string> args{"run", sweep_, "--output", dir("killed"), "--threads", "2"};
+  args.insert(args.end(), set.begin(), set.end());
+  const pid_t pid = spawn_ilgm(args, dir("killed.log"));
+  // Wait until a run file is being written (a .tmp exists), then kill without warning.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (count_files(dir("killed") + "/runs", ".h5.tmp") == 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  int raw = 0;
+  waitpid(pid, &raw, 0);
+  ASSERT_TRUE(WIFSIGNALED(raw)) << "the sweep finished before it could be killed";
+  const int complete_before = count_files(dir("killed") + "/runs", ".h5");
+  EXPECT_LT(complete_before, 6) << "the kill should land before every run is done";
+  EXPECT_GE(count_files(dir("killed") + "/runs", ".h5.tmp"), 1);
+  // No incomplete file is taken as complete.
+  for (const auto& run : read_manifest(dir("killed")).sweep.runs) {
+    const RunStatus s = run_status(dir("killed"), run.key);
+    if (s.complete()) EXPECT_TRUE(fs::exists(run_file_path(dir("killed"), run.key)));
+    if (fs::exists(run_temp_path(dir("killed"), run.key))) EXPECT_FALSE(s.complete()) << run.key;
+  }
+  const Result status = run_ilgm({"status", dir("killed")});
+  EXPECT_EQ(status.status, 1) << status.output;
+
+  const Result resumed = run_ilgm(args);
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find(std::to_string(complete_before) + " already complete"), std::string::npos)
+      << resumed.output;
+  EXPECT_EQ(sweep_hashes(dir("killed")), sweep_hashes(dir("ref")));
+  EXPECT_EQ(count_files(dir("killed") + "/runs", ".h5.tmp"), 0);
+}
+
+TEST_F(CliRun, SigintStopsCleanlyKeepingFinishedRuns) {
+  std::vector<std::string> args{"run", sweep_, "--output", dir("int"), "--threads", "1",
+                                "--set", "MAXBABBLE=3000", "--set", "snapshot_every=1000",
+                                "--set", "curve_block=500"};
+  const pid_t pid = spawn_ilgm(args, dir("int.log"));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (count_files(dir("int") + "/runs", ".h5.tmp") == 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  int raw = 0;
+  waitpid(pid, &raw, 0);
+  ASSERT_TRUE(WIFEXITED(raw));
+  EXPECT_EQ(WEXITSTATUS(raw), 128 + SIGINT);
+  EXPECT_EQ(count_files(dir("int") + "/runs", ".h5.tmp"), 0) << "temporaries are removed";
+  std::ifstream log(dir("int.log"));
+  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("stopped by signal"), std::string::npos) << text;
+}
+
+TEST_F(CliRun, AFailingRunIsReportedWhileTheOthersComplete) {
+  const std::string sweep = tmp_.write("fail.toml", R"(name = "cli-fail"
+base = "SE1a"
+[set]
+MAXBABBLE = 60
+snapshot_every = 30
+curve_block = 30
+test_attempts = 10
+[product]
+fail_at_attempt = [-1, 25]
+[seeds]
+replicates = 2
+)");
+  const Result r = run_ilgm({"run", sweep, "--output", dir("fail")});
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("2 done"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("2 failed"), std::string::npos) << r.output;
+  const Result status = run_ilgm({"status", dir("fail")});
+  EXPECT_EQ(status.status, 1);
+  EXPECT_NE(status.output.find("failed   2"), std::string::npos) << status.output;
+  EXPECT_NE(status.output.find("attempt 25"), std::string::npos) << status.output;
+}
+
+TEST_F(CliRun, BadInputNamesFileLineAndKeyAndRunsNothing) {
+  const std::string bad = tmp_.write("bad.toml", "name = \"bad\"\nbase = \"SE1a\"\n[set]\nRandomnes = 0.5\n");
+  const Result r = run_ilgm({"run", bad, "--output", dir("bad")});
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("bad.toml:4"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("'Randomnes'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("did you mean 'Randomness'"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir("bad"))) << "nothing may run or be written";
+
+  const Result set = run_ilgm({"run", sweep_, "--output", dir("bad2"), "--set", "MAXBABBLE=-3"});
+  EXPECT_EQ(set.status, 2) << set.output;
+  EXPECT_NE(set.output.find("MAXBABBLE"), std::string::npos) << set.output;
+  EXPECT_FALSE(fs::exists(dir("bad2")));
+
+  // A results directory that holds another sweep's manifest.
+  ASSERT_EQ(run_ilgm({"run", sweep_, "--output", dir("mine"), "--set", "MAXBABBLE=40",
+                      "--set", "snapshot_every=20", "--set", "curve_block=20"}).status, 0);
+  const std::string other = tmp_.write("other.toml", "name = \"other\"\nbase = \"SE1a\"\n");
+  const Result clash = run_ilgm({"run", other, "--output", dir("mine")});
+  EXPECT_EQ(clash.status, 2) << clash.output;
+  EXPECT_NE(clash.output.find("cli-small"), std::string::npos) << clash.output;
+  EXPECT_NE(clash.output.find("other"), std::string::npos) << clash.output;
+}
+
+}  // namespace
+}  // namespace ilgm::engine

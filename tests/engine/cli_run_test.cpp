@@ -162,8 +162,12 @@ TEST_F(CliRun, ASweepKilledWithSigkillResumesToBitIdenticalResults) {
   // No incomplete file is taken as complete.
   for (const auto& run : read_manifest(dir("killed")).sweep.runs) {
     const RunStatus s = run_status(dir("killed"), run.key);
-    if (s.complete()) EXPECT_TRUE(fs::exists(run_file_path(dir("killed"), run.key)));
-    if (fs::exists(run_temp_path(dir("killed"), run.key))) EXPECT_FALSE(s.complete()) << run.key;
+    if (s.complete()) {
+      EXPECT_TRUE(fs::exists(run_file_path(dir("killed"), run.key)));
+    }
+    if (fs::exists(run_temp_path(dir("killed"), run.key))) {
+      EXPECT_FALSE(s.complete()) << run.key;
+    }
   }
   const Result status = run_ilgm({"status", dir("killed")});
   EXPECT_EQ(status.status, 1) << status.output;

@@ -1,0 +1,20 @@
+"""ilgm_analysis — read ilgm sweep results (HDF5) into pandas, statistics across seeds,
+figures and an HTML report.
+
+From a notebook in ``analysis/notebooks/``::
+
+    import sys; sys.path.insert(0, "..")      # analysis/, where this package lives
+    import ilgm_analysis as ia
+    res = ia.open_results("../../results/default")
+
+From the shell: ``python3 -m ilgm_analysis report results/default`` (from ``analysis/``, or
+with ``PYTHONPATH=analysis`` from the repository root).
+"""
+
+from .errors import ResultsError
+from .runfile import (GRASP_TYPES, JOINT_NAMES, OUTCOMES, RunFile)
+from .results import Results, open_results, STATUS_NAMES
+from . import stats, layers, kinematics, objects
+
+__all__ = ["ResultsError", "RunFile", "Results", "open_results", "stats", "layers",
+           "kinematics", "objects", "GRASP_TYPES", "JOINT_NAMES", "OUTCOMES", "STATUS_NAMES"]

@@ -1,0 +1,61 @@
+"""Command line: ``python3 -m ilgm_analysis COMMAND RESULTS`` (from ``analysis/``, or with
+``PYTHONPATH=analysis`` from the repository root).
+
+    report RESULTS [--out DIR] [--snapshot N] [--seed S]   figures + report.html
+    summary RESULTS [--csv]                                 the per-configuration summary
+    runs RESULTS                                            the run table (status of each run)
+
+RESULTS is a results directory (``results/<sweep>``) or its ``index.h5``. Exit status 0 on
+success, 2 for results that cannot be read (the message names the path and the problem).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+
+def main(argv=None) -> int:
+    from .errors import ResultsError
+    p = argparse.ArgumentParser(prog="python3 -m ilgm_analysis",
+                                description="Analyse ilgm sweep results (HDF5).")
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("report", help="write figures and report.html into RESULTS/report/")
+    r.add_argument("results", help="results directory or its index.h5")
+    r.add_argument("--out", help="output directory (default RESULTS/report)")
+    r.add_argument("--snapshot", type=int, default=-1,
+                   help="weight snapshot for the maps (index, negative from the end; default -1)")
+    r.add_argument("--seed", type=int, default=0, help="seed of bootstrap/permutation draws")
+    s = sub.add_parser("summary", help="print final test success per configuration")
+    s.add_argument("results")
+    s.add_argument("--csv", action="store_true", help="CSV instead of a text table")
+    t = sub.add_parser("runs", help="print the run table")
+    t.add_argument("results")
+    args = p.parse_args(argv)
+    try:
+        if args.command == "report":
+            from .report import make_report
+            path = make_report(args.results, args.out, snapshot=args.snapshot, seed=args.seed)
+            print(path)
+        elif args.command == "summary":
+            from .report import summary_table
+            from .results import open_results
+            table = summary_table(open_results(args.results))
+            print(table.to_csv(index=False) if args.csv else table.to_string(index=False))
+        elif args.command == "runs":
+            import pandas as pd
+            from .results import open_results
+            with pd.option_context("display.width", 200, "display.max_rows", None):
+                print(open_results(args.results).runs.to_string(index=False))
+    except ResultsError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

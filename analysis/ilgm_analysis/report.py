@@ -1,0 +1,228 @@
+"""The report of a sweep: every figure of :mod:`ilgm_analysis.figures` as PNG and SVG, and a
+``report.html`` with the figures, the summary table and the notes, in ``RESULTS_DIR/report/``.
+
+A figure that does not apply to a sweep is left out with a note in the HTML (and in
+``report.json``): the heat map when nothing is swept (a single swept axis gets an axis ×
+replicate heat map), the Wrist Rotation map when the configuration has no R layer (SE1a), the
+grasp picture when no run recorded a successful grasp.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import math
+import os
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Dict, List, Optional
+
+import numpy as np
+import pandas as pd
+
+from . import figures as F
+from .results import Results, open_results
+from .stats import compare_configs, final_statistics
+
+REPORT_DPI = 110
+
+#: Every figure a report can hold: file stem -> heading.
+FIGURES = {
+    "learning_curves": "Learning curves",
+    "final_success_heatmap": "Final test success",
+    "hand_position_map": "Learned Hand Position map",
+    "wrist_rotation_map": "Learned Wrist Rotation map",
+    "grasp_types": "Grasp types",
+    "grasp_posture": "A learned grasp",
+}
+
+
+def summary_table(results: Results, seed: int = 0) -> pd.DataFrame:
+    """Per configuration: runs, complete runs, final test success (n, mean, sd, 95% t CI,
+    bootstrap CI), final babbling success (mean over seeds of the last block) and mean wall
+    time per run."""
+    fs = final_statistics(results, seed=seed)
+    cfg = results.configs[["config", "label", "runs", "complete"]]
+    out = cfg.merge(fs[["config", "n", "mean", "sd", "ci_low", "ci_high", "boot_low",
+                        "boot_high"]], on="config", how="left")
+    curves = results.curves()
+    if not curves.empty:
+        last = curves.loc[curves.groupby("key")["block"].idxmax()]
+        out = out.merge(last.groupby("config")["success_rate"].mean().rename("final_babbling"),
+                        on="config", how="left")
+    else:
+        out["final_babbling"] = np.nan
+    wall = results.complete_runs.groupby("config")["wall_time_s"].mean().rename("wall_time_s")
+    return out.merge(wall, on="config", how="left")
+
+
+def _fmt(v, digits=3) -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "–"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        return f"{float(v):.{digits}f}"
+    return html.escape(str(v))
+
+
+def _save(fig, out: Path, stem: str, record: Dict) -> None:
+    png, svg = out / f"{stem}.png", out / f"{stem}.svg"
+    fig.savefig(png, dpi=REPORT_DPI)
+    fig.savefig(svg)
+    w, h = fig.get_size_inches()
+    record[stem] = {"png": png.name, "svg": svg.name, "inches": [float(w), float(h)],
+                    "dpi": REPORT_DPI, "pixels": [int(round(w * REPORT_DPI)),
+                                                  int(round(h * REPORT_DPI))]}
+
+
+def make_report(path: "os.PathLike[str] | str", out_dir: "os.PathLike[str] | str | None" = None,
+                snapshot: int = -1, seed: int = 0) -> Path:
+    """Writes the report of the results at ``path`` (directory or index.h5) into
+    ``out_dir`` (default ``<results>/report``); returns the path of ``report.html``."""
+    results = open_results(path)
+    out = Path(out_dir) if out_dir is not None else results.dir / "report"
+    out.mkdir(parents=True, exist_ok=True)
+    figs: Dict[str, Dict] = {}
+    notes: Dict[str, str] = {}
+
+    _save(F.learning_curves(results, seed=seed), out, "learning_curves", figs)
+
+    mode, keys, note = F.heatmap_axes(results)
+    hm = F.final_success_heatmap(results)
+    if hm is None:
+        notes["final_success_heatmap"] = note
+    else:
+        _save(hm, out, "final_success_heatmap", figs)
+        if note:
+            notes["final_success_heatmap"] = note
+
+    have_weights = any(results.run(k).n_snapshots > 0 for k in results.complete_runs["key"])
+    if not have_weights:
+        notes["hand_position_map"] = "the runs hold no weight snapshots ([output] weights = false)"
+        notes["wrist_rotation_map"] = notes["hand_position_map"]
+    else:
+        _save(F.hand_position_maps(results, snapshot), out, "hand_position_map", figs)
+        try:
+            _save(F.wrist_rotation_maps(results, snapshot), out, "wrist_rotation_map", figs)
+            notes["wrist_rotation_map"] = ("p_R conditioned on the most likely H and V units "
+                                           "(MODEL.md §5.2), summed over heading")
+        except ValueError as e:
+            notes["wrist_rotation_map"] = (f"skipped: {e}. The hand orients itself "
+                                           f"(MODEL.md §4 step 5), so there is no learned wrist "
+                                           f"rotation to show.")
+
+    _save(F.grasp_type_mix(results), out, "grasp_types", figs)
+
+    try:
+        rf, sample = F.best_posture(results)
+        label = results.configs.set_index("config")["label"].get(rf.config_hash, "")
+        _save(F.grasp_picture(rf, sample, label=label), out, "grasp_posture", figs)
+        notes["grasp_posture"] = (f"run {rf.key} ({label}), posture sample {sample}: the "
+                                  f"lowest-E stored grasp of the configuration with the highest "
+                                  f"final test success")
+    except ValueError as e:
+        notes["grasp_posture"] = f"skipped: {e}"
+
+    summary = summary_table(results, seed=seed)
+    summary.to_csv(out / "summary_table.csv", index=False)
+    comparisons = _comparisons(results, seed)
+    html_path = out / "report.html"
+    html_path.write_text(_html(results, figs, notes, summary, comparisons), encoding="utf-8")
+    meta = {"results": str(results.dir), "sweep": results.sweep, "figures": figs,
+            "notes": notes, "generated": datetime.now(timezone.utc).isoformat()}
+    (out / "report.json").write_text(json.dumps(meta, indent=1), encoding="utf-8")
+    return html_path
+
+
+def _comparisons(results: Results, seed: int) -> pd.DataFrame:
+    """Every configuration against the first one (final test success), up to 12."""
+    cfgs = list(results.configs.loc[results.configs["complete"] > 0, "config"])
+    rows = []
+    labels = results.configs.set_index("config")["label"]
+    for b in cfgs[1:13]:
+        c = compare_configs(results, cfgs[0], b, seed=seed)
+        rows.append({"a": labels[cfgs[0]], "b": labels[b], **c.as_dict()})
+    return pd.DataFrame(rows)
+
+
+_CSS = """
+body { font-family: DejaVu Sans, Helvetica, Arial, sans-serif; margin: 2em auto; max-width: 1300px;
+       color: #222; line-height: 1.45; padding: 0 1em; }
+h1 { font-size: 1.5em; } h2 { font-size: 1.2em; margin-top: 2em; border-bottom: 1px solid #ddd; }
+table { border-collapse: collapse; font-size: 0.85em; margin: 0.5em 0; }
+th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: right; }
+th { background: #f3f3f3; } td.l, th.l { text-align: left; }
+img { max-width: 100%; border: 1px solid #eee; }
+.note { color: #555; font-style: italic; } .small { font-size: 0.85em; color: #666; }
+"""
+
+
+def _html(results: Results, figs, notes, summary: pd.DataFrame, comp: pd.DataFrame) -> str:
+    e = html.escape
+    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>ilgm report: "
+             f"{e(results.sweep)}</title><style>{_CSS}</style></head><body>"]
+    desc = (results.manifest or {}).get("sweep", {}).get("description", "")
+    parts.append(f"<h1>ilgm report: {e(results.sweep)}</h1>")
+    if desc:
+        parts.append(f"<p>{e(desc)}</p>")
+    counts = results.status_counts()
+    parts.append("<p class='small'>Results: <code>" + e(str(results.dir)) + "</code> — "
+                 + ", ".join(f"{int(v)} {k}" for k, v in counts.items() if v) + " runs; "
+                 + f"{len(results.configs)} configurations; varied keys: "
+                 + (e(", ".join(results.varied)) or "none") + ". Read from "
+                 + ("index.h5" if results.from_index else "manifest.json and the run files")
+                 + ".</p>")
+    parts.append("<h2>Summary</h2>")
+    parts.append("<p class='small'>Final test success = success rate of the last test-mode "
+                 "evaluation (weights at the end of the session, α = 0, learning off) per run; "
+                 "statistics across the complete seeds of each configuration: sd with n − 1, "
+                 "95% CI of the mean by Student t and by percentile bootstrap (2000 resamples, "
+                 "seeded).</p>")
+    head = ["configuration", "runs", "complete", "n", "mean", "sd", "95% CI (t)",
+            "95% CI (bootstrap)", "final babbling", "wall time / run (s)"]
+    parts.append("<table><tr>" + "".join(f"<th{' class=l' if i == 0 else ''}>{h}</th>"
+                                         for i, h in enumerate(head)) + "</tr>")
+    for _, r in summary.iterrows():
+        parts.append(
+            "<tr>" + f"<td class=l>{e(str(r['label']))}</td><td>{_fmt(r['runs'])}</td>"
+            f"<td>{_fmt(r['complete'])}</td><td>{_fmt(r['n'] if not pd.isna(r['n']) else None)}"
+            f"</td><td>{_fmt(r['mean'])}</td><td>{_fmt(r['sd'])}</td>"
+            f"<td>[{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}]</td>"
+            f"<td>[{_fmt(r['boot_low'])}, {_fmt(r['boot_high'])}]</td>"
+            f"<td>{_fmt(r['final_babbling'])}</td><td>{_fmt(r['wall_time_s'], 2)}</td></tr>")
+    parts.append("</table><p class='small'>Also as <a href='summary_table.csv'>"
+                 "summary_table.csv</a>; per step in the sweep's <code>summary.csv</code>.</p>")
+    if not comp.empty:
+        parts.append("<h2>Comparisons of final test success (b − a)</h2><table><tr>"
+                     "<th class=l>a</th><th class=l>b</th><th>n a</th><th>n b</th>"
+                     "<th>difference</th><th>95% CI (Welch)</th><th>Welch p</th>"
+                     "<th>permutation p</th></tr>")
+        for _, r in comp.iterrows():
+            perm = f"{_fmt(r['permutation_p'])} ({'exact' if r['exact'] else r['permutations']})"
+            parts.append(f"<tr><td class=l>{e(r['a'])}</td><td class=l>{e(r['b'])}</td>"
+                         f"<td>{r['n_a']}</td><td>{r['n_b']}</td><td>{_fmt(r['difference'])}</td>"
+                         f"<td>[{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}]</td>"
+                         f"<td>{_fmt(r['welch_p'])}</td><td>{perm}</td></tr>")
+        parts.append("</table>")
+    bad = results.runs[results.runs["status"] != "complete"]
+    if not bad.empty:
+        parts.append("<h2>Runs that are not complete</h2><table><tr><th class=l>key</th>"
+                     "<th class=l>status</th><th class=l>reason</th></tr>")
+        for _, r in bad.iterrows():
+            parts.append(f"<tr><td class=l><code>{e(r['key'])}</code></td><td class=l>"
+                         f"{e(r['status'])}</td><td class=l>{e(str(r['reason']))}</td></tr>")
+        parts.append("</table>")
+    for stem, heading in FIGURES.items():
+        parts.append(f"<h2 id='{stem}'>{e(heading)}</h2>")
+        if stem in figs:
+            f = figs[stem]
+            parts.append(f"<p><a href='{f['svg']}'><img src='{f['png']}' alt='{e(heading)}'>"
+                         f"</a></p><p class='small'>{f['png']} · <a href='{f['svg']}'>SVG</a>"
+                         f"</p>")
+        if stem in notes:
+            parts.append(f"<p class='note'>{e(notes[stem])}</p>")
+    parts.append(f"<p class='small'>Generated by ilgm_analysis on "
+                 f"{datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}.</p>")
+    parts.append("</body></html>")
+    return "\n".join(parts)

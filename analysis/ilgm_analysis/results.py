@@ -1,0 +1,398 @@
+"""A sweep's results directory as pandas tables (layout: docs/HDF5.md, docs/SWEEPS.md).
+
+:func:`open_results` takes a results directory (``results/<sweep>``) or its ``index.h5``.
+With an index it reads the run table and the curve stacks ``[run, block, metric]`` from it;
+a directory whose index has not been built yet (a sweep still running, or run with
+``--no-index``) is read from ``manifest.json`` and the run files themselves, with the same
+columns.
+
+Tidy tables (one row per observation, ready for ``groupby``):
+
+- ``runs`` — one row per run: key, config (hash), replicate, seed, status, reason,
+  wall_time_s, file, and one column per varied key (list-typed keys as tuples);
+- ``curves()`` — one row per run × block of the learning (babbling) curve;
+- ``test_curves()`` — one row per run × test-mode evaluation;
+- ``final_test()`` — one row per complete run: its last test evaluation;
+- ``configs`` — one row per configuration with its varied values and a readable label.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Dict, Iterable, List, Optional, Sequence, Union
+
+import h5py
+import numpy as np
+import pandas as pd
+
+from .errors import ResultsError
+from .runfile import (CURVE_COLUMNS, INDEX_FORMAT, TEST_COLUMNS, RunFile, check_format,
+                      enum_names, open_h5, read_column)
+
+STATUS_NAMES = ["complete", "incomplete", "failed", "corrupt", "missing"]
+#: Metrics of ``/curves`` (``/curve`` datasets except ``block``) and of ``/test_curves``.
+CURVE_METRICS = [c for c in CURVE_COLUMNS if c != "block"]
+TEST_METRICS = list(TEST_COLUMNS)
+_INTEGER_METRICS = {"block", "first_attempt", "attempts", "successes", "reach1_failures",
+                    "no_contact", "grasp_power", "grasp_precision", "grasp_side", "grasp_other",
+                    "attempt", "trials"}
+_RUN_READ_SLICE = 256  # runs per read of a virtual dataset (each opens its source files)
+
+
+def _hashable(v):
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return tuple(float(x) for x in v)
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+def format_value(v) -> str:
+    """A configuration value as a short label ("0.85", "true", "[150, 150, 30]")."""
+    if isinstance(v, (bool, np.bool_)):
+        return "true" if v else "false"
+    if isinstance(v, (tuple, list, np.ndarray)):
+        return "[" + ", ".join(format_value(x) for x in v) + "]"
+    if isinstance(v, (float, np.floating)):
+        f = float(v)
+        return str(int(f)) if f.is_integer() and abs(f) < 1e15 else f"{f:g}"
+    return str(v)
+
+
+class Results:
+    """The results of one sweep. Build with :func:`open_results`.
+
+    Attributes:
+        dir: the results directory (Path).
+        index_path: its ``index.h5`` (may not exist: see ``from_index``).
+        from_index: True when the tables were read from ``index.h5``, False when rebuilt from
+            ``manifest.json`` and the run files.
+        sweep: the sweep's name.
+        manifest: the parsed ``manifest.json`` (None if the directory has none).
+        varied: the varied configuration keys (sweep axis order first).
+        runs: the run table (DataFrame, manifest order).
+        configs: one row per configuration (DataFrame): config, the varied keys, label, runs,
+            complete.
+    """
+
+    def __init__(self, directory: Path, index_path: Path, require_index: bool):
+        self.dir = directory
+        self.index_path = index_path
+        self.manifest = None
+        manifest_path = directory / "manifest.json"
+        if manifest_path.exists():
+            try:
+                with open(manifest_path) as fh:
+                    self.manifest = json.load(fh)
+            except ValueError as e:
+                raise ResultsError(manifest_path, f"not valid JSON: {e}") from None
+            if self.manifest.get("format") != "ilgm-manifest":
+                raise ResultsError(manifest_path, f"foreign file: format = "
+                                                  f"{self.manifest.get('format')!r}, expected "
+                                                  f"'ilgm-manifest'")
+        self._run_files: Dict[str, RunFile] = {}
+        if index_path.exists():
+            self.from_index = True
+            self._read_index()
+        elif require_index:
+            raise ResultsError(index_path, "no such file (expected an ilgm index.h5)")
+        elif self.manifest is not None:
+            self.from_index = False
+            self._read_manifest()
+        else:
+            raise ResultsError(directory, "not an ilgm results directory: it has neither "
+                                          "index.h5 nor manifest.json")
+        self._make_configs()
+
+    # ---- building the run table ---------------------------------------------------------
+
+    def _read_index(self) -> None:
+        path = self.index_path
+        with open_h5(path, "an ilgm index.h5") as f:
+            check_format(f, path, INDEX_FORMAT)
+            self.sweep = str(f.attrs.get("sweep", ""))
+            if "run_table" not in f:
+                raise ResultsError(path, "corrupt index: /run_table is missing")
+            t = f["run_table"]
+            columns = [str(c) for c in t.attrs.get("columns", list(t.keys()))]
+            self.varied = [str(k) for k in t.attrs.get("varied_keys", [])]
+            data = {}
+            for c in columns:
+                if c not in t:
+                    raise ResultsError(path, f"corrupt index: /run_table/{c} is missing")
+                d = t[c]
+                values = read_column(d)
+                if c == "status":
+                    names = enum_names(d) or dict(enumerate(STATUS_NAMES))
+                    values = np.array([names.get(int(v), str(v)) for v in values], dtype=object)
+                elif d.ndim == 2:
+                    values = [tuple(float(x) for x in row) for row in values]
+                elif values.dtype == np.bool_:
+                    values = values.astype(bool)
+                data[c] = values
+            self.runs = pd.DataFrame(data)
+            if "seed" in self.runs:
+                self.runs["seed"] = self.runs["seed"].astype(np.uint64)
+
+    def _read_manifest(self) -> None:
+        m = self.manifest
+        self.sweep = str(m.get("sweep", {}).get("name", ""))
+        runs = m.get("runs", [])
+        all_varied = set()
+        for r in runs:
+            all_varied.update(r.get("varied", {}).keys())
+        axes = [a for a in m.get("sweep", {}).get("axes", []) if a in all_varied]
+        self.varied = axes + sorted(all_varied - set(axes))
+        rows = []
+        for r in runs:
+            key = r["key"]
+            row = {"key": key, "config": "%016x" % (int(r.get("config_hash", 0)) & (2**64 - 1)),
+                   "replicate": int(r.get("replicate", 0)), "seed": np.uint64(r.get("seed", 0))}
+            status, reason, wall, file = self._inspect(key)
+            row.update(status=status, reason=reason, wall_time_s=wall, file=file)
+            for k in self.varied:
+                row[k] = _hashable(r.get("varied", {}).get(k, r.get("config", {}).get(k)))
+            rows.append(row)
+        cols = ["key", "config", "replicate", "seed", "status", "reason", "wall_time_s", "file"]
+        self.runs = pd.DataFrame(rows, columns=cols + self.varied)
+        if len(self.runs):
+            self.runs["seed"] = self.runs["seed"].astype(np.uint64)
+
+    def _inspect(self, key: str):
+        """(status, reason, wall time, file) of one run, as ``ilgm index`` would record it."""
+        runs_dir = self.dir / "runs"
+        final = runs_dir / f"{key}.h5"
+        if final.exists():
+            try:
+                rf = RunFile(final, expected_key=key)
+            except ResultsError as e:
+                incomplete = "incomplete run file" in e.problem
+                return ("incomplete" if incomplete else "corrupt"), e.problem, np.nan, ""
+            self._run_files[key] = rf
+            return "complete", "", float(rf.provenance.get("wall_time_s", np.nan)), \
+                f"runs/{key}.h5"
+        failed = runs_dir / f"{key}.failed.json"
+        if failed.exists():
+            from .runfile import _failure_reason
+            return "failed", _failure_reason(failed), np.nan, ""
+        if (runs_dir / f"{key}.h5.tmp").exists():
+            return "incomplete", "only a temporary file (interrupted run)", np.nan, ""
+        return "missing", "not run yet", np.nan, ""
+
+    def _make_configs(self) -> None:
+        rows = []
+        for cfg, g in self.runs.groupby("config", sort=False):
+            row = {"config": cfg}
+            for k in self.varied:
+                row[k] = g[k].iloc[0]
+            row["runs"] = len(g)
+            row["complete"] = int((g["status"] == "complete").sum())
+            rows.append(row)
+        self.configs = pd.DataFrame(rows, columns=["config"] + self.varied + ["runs", "complete"])
+        self.configs.insert(1, "label", [self.label(r) for _, r in self.configs.iterrows()])
+
+    # ---- identity ---------------------------------------------------------------------------
+
+    def __repr__(self) -> str:
+        n = len(self.runs)
+        c = int((self.runs["status"] == "complete").sum()) if n else 0
+        return (f"Results('{self.dir}', sweep='{self.sweep}', {n} runs ({c} complete), "
+                f"{len(self.configs)} configurations, varied={self.varied})")
+
+    def label(self, row) -> str:
+        """A readable label of a configuration from its varied values ("Randomness=0.85")."""
+        if not self.varied:
+            return "all runs"
+        return ", ".join(f"{k}={format_value(row[k])}" for k in self.varied)
+
+    @property
+    def complete_runs(self) -> pd.DataFrame:
+        return self.runs[self.runs["status"] == "complete"]
+
+    def status_counts(self) -> pd.Series:
+        """Number of runs per status (complete, incomplete, failed, corrupt, missing)."""
+        return self.runs["status"].value_counts().reindex(STATUS_NAMES, fill_value=0)
+
+    def run(self, key: Union[str, int]) -> RunFile:
+        """The checked run file of run ``key`` (a key, or a row position in ``runs``). Raises
+        ResultsError for a run that is not complete, with the reason the index recorded."""
+        if isinstance(key, (int, np.integer)):
+            key = self.runs["key"].iloc[int(key)]
+        if key in self._run_files:
+            return self._run_files[key]
+        rows = self.runs[self.runs["key"] == key]
+        if rows.empty:
+            raise ResultsError(self.dir, f"no run '{key}' in sweep '{self.sweep}'")
+        r = rows.iloc[0]
+        if r["status"] != "complete":
+            raise ResultsError(self.dir / "runs" / f"{key}.h5",
+                               f"run is {r['status']}: {r['reason']}")
+        rf = RunFile(self.dir / r["file"], expected_key=key)
+        self._run_files[key] = rf
+        return rf
+
+    def config_of(self, config: str) -> dict:
+        """The full configuration (every key) of configuration hash ``config``."""
+        keys = self.complete_runs[self.complete_runs["config"] == config]["key"]
+        if keys.empty:
+            if self.manifest is not None:
+                for r in self.manifest.get("runs", []):
+                    if "%016x" % (int(r.get("config_hash", 0)) & (2**64 - 1)) == config:
+                        return dict(r.get("config", {}))
+            raise ResultsError(self.dir, f"configuration {config} has no complete run")
+        return self.run(keys.iloc[0]).config
+
+    def find_config(self, **varied) -> str:
+        """The configuration hash whose varied keys have the given values
+        (``res.find_config(Randomness=0.85)``); the keys not given may take any value but must
+        leave exactly one configuration."""
+        mask = np.ones(len(self.configs), dtype=bool)
+        for k, v in varied.items():
+            if k not in self.varied:
+                raise KeyError(f"{k!r} is not a varied key of this sweep ({self.varied})")
+            col = self.configs[k].map(_hashable)
+            target = _hashable(v)
+            if isinstance(target, float) or isinstance(target, int) and not isinstance(target, bool):
+                mask &= np.isclose(col.astype(float), float(target), rtol=1e-12, atol=0)
+            else:
+                mask &= (col == target).to_numpy()
+        hits = self.configs[mask]
+        if len(hits) != 1:
+            raise KeyError(f"{len(hits)} configurations match {varied} (need exactly one): "
+                           f"{list(hits['label'])}")
+        return str(hits["config"].iloc[0])
+
+    # ---- curves -----------------------------------------------------------------------------
+
+    def _id_columns(self) -> List[str]:
+        return ["key", "config", "replicate"] + self.varied
+
+    def _stack(self, dataset: str, metrics: Sequence[str], step_name: str,
+               group: str, columns: Sequence[str]) -> pd.DataFrame:
+        runs = self.runs
+        complete = runs["status"].to_numpy() == "complete"
+        frames = []
+        if self.from_index:
+            with open_h5(self.index_path, "an ilgm index.h5") as f:
+                if dataset not in f:
+                    raise ResultsError(self.index_path, f"corrupt index: /{dataset} is missing")
+                d = f[dataset]
+                names = [str(m) for m in d.attrs.get("metrics", metrics)]
+                n_runs = d.shape[0]
+                if n_runs != len(runs):
+                    raise ResultsError(self.index_path, f"/{dataset} has {n_runs} runs, the run "
+                                                        f"table {len(runs)}")
+                for start in range(0, n_runs, _RUN_READ_SLICE):
+                    block = d[start:start + _RUN_READ_SLICE]  # [run, step, metric]
+                    for i in range(block.shape[0]):
+                        r = start + i
+                        if not complete[r]:
+                            continue
+                        values = block[i]
+                        rows = ~np.all(np.isnan(values), axis=1)
+                        df = pd.DataFrame(values[rows], columns=names)
+                        df.insert(0, step_name, np.nonzero(rows)[0])
+                        df.insert(0, "_run", r)
+                        frames.append(df)
+            # Sources the index could not open read as NaN: say so rather than lose data.
+            have = {int(x) for df in frames for x in df["_run"].iloc[:1]}
+            lost = [runs["key"].iloc[r] for r in np.nonzero(complete)[0] if r not in have]
+            self._check_lost(lost, dataset, group)
+        else:
+            for r in np.nonzero(complete)[0]:
+                rf = self.run(runs["key"].iloc[r])
+                df = rf.curve() if group == "curve" else rf.test()
+                if group == "curve":
+                    df = df.rename(columns={"block": step_name})
+                else:
+                    df.insert(0, step_name, np.arange(len(df)))
+                df.insert(0, "_run", r)
+                frames.append(df)
+        cols = self._id_columns() + [step_name] + list(metrics)
+        if not frames:
+            return pd.DataFrame(columns=cols)
+        out = pd.concat(frames, ignore_index=True)
+        ids = runs.iloc[out["_run"].to_numpy()][self._id_columns()].reset_index(drop=True)
+        out = pd.concat([ids, out.drop(columns="_run")], axis=1)
+        for c in [step_name] + list(metrics):
+            if c in _INTEGER_METRICS or c == step_name:
+                out[c] = out[c].astype(np.int64)
+        return out[cols]
+
+    def _check_lost(self, lost: List[str], dataset: str, group: str) -> None:
+        for key in lost:
+            rf = self.run(key)  # raises a clear error if the file went bad since indexing
+            n = rf.n_blocks if group == "curve" else rf.n_tests
+            if n > 0:
+                raise ResultsError(rf.path, f"the index's /{dataset} reads nothing for this run "
+                                            f"although the file has {n} rows (moved files, or "
+                                            f"too many open files: see docs/HDF5.md); rebuild "
+                                            f"with `ilgm index {self.dir}`")
+
+    def curves(self) -> pd.DataFrame:
+        """Learning (babbling) curves, tidy: one row per complete run × block, columns key,
+        config, replicate, the varied keys, ``block`` and every ``/curve`` metric
+        (first_attempt, attempts, successes, success_rate, mean_reward, mean_E, ...)."""
+        return self._stack("curves", CURVE_METRICS, "block", "curve", CURVE_COLUMNS)
+
+    def test_curves(self) -> pd.DataFrame:
+        """Test curves, tidy: one row per complete run × test evaluation, columns key, config,
+        replicate, the varied keys, ``snapshot`` (0-based evaluation index), ``attempt``
+        (attempts of learning done), trials, successes, success_rate, mean_E, grasp_*."""
+        return self._stack("test_curves", TEST_METRICS, "snapshot", "test", TEST_COLUMNS)
+
+    def final_test(self) -> pd.DataFrame:
+        """One row per complete run: its last test evaluation (the weights at the end of the
+        session). Runs without any test evaluation are left out."""
+        t = self.test_curves()
+        if t.empty:
+            return t
+        idx = t.groupby("key", sort=False)["snapshot"].idxmax()
+        return t.loc[idx].reset_index(drop=True)
+
+    # ---- per-run tables concatenated --------------------------------------------------------
+
+    def _concat(self, getter, keys: Optional[Iterable[str]]) -> pd.DataFrame:
+        keys = list(self.complete_runs["key"] if keys is None else keys)
+        frames = []
+        for key in keys:
+            df = getter(self.run(key))
+            if df is None:
+                continue
+            ids = self.runs[self.runs["key"] == key][self._id_columns()].iloc[0]
+            for i, c in enumerate(self._id_columns()):
+                df.insert(i, c, [ids[c]] * len(df))
+            frames.append(df)
+        if not frames:
+            return pd.DataFrame(columns=self._id_columns())
+        return pd.concat(frames, ignore_index=True)
+
+    def attempts(self, keys: Optional[Iterable[str]] = None) -> pd.DataFrame:
+        """Per-attempt tables of the given runs (default: every complete run), concatenated
+        with the run's id columns. Runs that did not record attempts contribute nothing."""
+        return self._concat(lambda rf: rf.attempts(), keys)
+
+    def postures(self, keys: Optional[Iterable[str]] = None) -> pd.DataFrame:
+        """Final postures of successful grasps of the given runs (default: every complete run)."""
+        return self._concat(lambda rf: rf.postures(), keys)
+
+
+def open_results(path: "os.PathLike[str] | str") -> Results:
+    """Opens a sweep's results: a results directory (``results/<sweep>``) or its ``index.h5``.
+
+    A directory without ``index.h5`` but with ``manifest.json`` is read from the manifest and the
+    run files (same tables). Raises ResultsError for a missing path, a foreign or corrupt index,
+    or a directory that holds no ilgm results.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise ResultsError(path, "no such file or directory (expected a results directory "
+                                 "results/<sweep> or its index.h5)")
+    if p.is_dir():
+        return Results(p, p / "index.h5", require_index=False)
+    if p.suffix == ".h5" and p.name != "index.h5" and (p.parent.name == "runs"):
+        raise ResultsError(path, "is a run file; open it with RunFile(path), or open the results "
+                                 "directory")
+    return Results(p.parent, p, require_index=True)

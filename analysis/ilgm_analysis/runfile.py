@@ -1,0 +1,341 @@
+"""One run file ``runs/<key>.h5``, checked before it is trusted (layout: docs/HDF5.md).
+
+A :class:`RunFile` is opened once to check it (format, version, completion marker, every table
+of the layout with consistent lengths) and to read its identity and configuration; every later
+read opens the file again for the duration of that read, so a notebook never holds hundreds of
+HDF5 handles open.
+
+Example::
+
+    rf = RunFile("results/default/runs/b558cd18a4cdc9c0.h5")
+    rf.config["Randomness"]          # 0.85, from /config_json
+    rf.test()                        # DataFrame, one row per test-mode evaluation
+    W = rf.weights(-1)               # final snapshot: {"W_AH": [H, A] array, ...}
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Dict, List, Optional
+
+import h5py
+import numpy as np
+import pandas as pd
+
+from .errors import ResultsError
+
+RUN_FORMAT = "ilgm-run"
+INDEX_FORMAT = "ilgm-index"
+KNOWN_FORMAT_VERSIONS = (1,)
+
+#: Datasets of ``/curve`` (docs/HDF5.md), in file order.
+CURVE_COLUMNS = [
+    "block", "first_attempt", "attempts", "successes", "success_rate", "mean_reward", "mean_E",
+    "reach1_failures", "no_contact", "grasp_power", "grasp_precision", "grasp_side", "grasp_other",
+]
+#: Datasets of ``/test``, in file order.
+TEST_COLUMNS = [
+    "attempt", "trials", "successes", "success_rate", "mean_E",
+    "grasp_power", "grasp_precision", "grasp_side", "grasp_other",
+]
+#: Columns of ``/attempts`` (present when ``record_attempts = true``).
+ATTEMPT_COLUMNS = [
+    "attempt", "condition", "h_unit", "v_unit", "r_unit", "outcome", "E", "reward",
+    "n_contacts", "grasp_type",
+]
+#: Columns of ``/postures`` (``joints`` is ``[sample, 18]``).
+POSTURE_COLUMNS = [
+    "attempt", "condition", "object_tilt", "object_azimuth", "object_elevation",
+    "object_distance", "joints", "E", "grasp_type",
+]
+#: Connection matrices of ``/weights``, each ``[snapshot, post units, pre units]``.
+WEIGHT_NAMES = ["W_AH", "W_AV", "W_AR", "W_HR", "W_VR"]
+#: (post layer, pre layer) of each matrix.
+WEIGHT_LAYERS = {"W_AH": ("H", "A"), "W_AV": ("V", "A"), "W_AR": ("R", "A"),
+                 "W_HR": ("R", "H"), "W_VR": ("R", "V")}
+
+#: Grasp types of MODEL.md §6 in code order 0..3 (code -1 = none).
+GRASP_TYPES = ["power", "precision", "side", "other"]
+#: Outcomes of one attempt in code order 0..5.
+OUTCOMES = ["success", "reach1_failed", "no_contact", "too_few_contacts", "object_behind_palm",
+            "unstable"]
+#: Joint order of ``/postures/joints`` (sim::JointVector order).
+JOINT_NAMES = [
+    "shoulder_flex", "shoulder_abd", "shoulder_rot", "elbow", "wrist_pitch", "wrist_heading",
+    "wrist_bank", "thumb_cmc_flex", "thumb_cmc_abd", "thumb_mcp", "index_mcp", "index_distal",
+    "middle_mcp", "middle_distal", "ring_mcp", "ring_distal", "little_mcp", "little_distal",
+]
+
+
+def _attr_str(value) -> str:
+    if isinstance(value, bytes):
+        return value.decode("utf-8", "replace")
+    if isinstance(value, np.ndarray) and value.shape == ():
+        return _attr_str(value[()])
+    return str(value)
+
+
+def read_column(dataset: h5py.Dataset) -> np.ndarray:
+    """All values of a dataset as numpy: strings decoded to ``str`` objects, enums as their
+    integer codes, h5py booleans as ``bool``."""
+    if h5py.check_string_dtype(dataset.dtype) is not None:
+        return np.asarray(dataset.asstr()[...], dtype=object)
+    return dataset[...]
+
+
+def enum_names(dataset: h5py.Dataset) -> Dict[int, str]:
+    """Code -> name of an HDF5 enum dataset (empty for a non-enum dataset)."""
+    mapping = h5py.check_enum_dtype(dataset.dtype)
+    if not mapping:
+        return {}
+    return {int(v): k for k, v in mapping.items()}
+
+
+def open_h5(path: "os.PathLike[str] | str", what: str) -> h5py.File:
+    """Opens an HDF5 file read-only, turning every failure into a ResultsError."""
+    p = Path(path)
+    if not p.exists():
+        raise ResultsError(path, f"no such file (expected {what})")
+    if p.is_dir():
+        raise ResultsError(path, f"is a directory, expected {what}")
+    try:
+        return h5py.File(p, "r")
+    except OSError as e:
+        size = p.stat().st_size
+        raise ResultsError(
+            path, f"cannot be opened as HDF5 ({size} bytes; truncated, corrupt or not an HDF5 "
+                  f"file): {e}") from None
+
+
+def check_format(f: h5py.File, path, expected: str) -> int:
+    """Checks the root attributes ``format`` and ``format_version``; returns the version."""
+    fmt = f.attrs.get("format")
+    if fmt is None:
+        raise ResultsError(path, f"foreign file: no root attribute 'format' (expected "
+                                 f"'{expected}'; not written by ilgm?)")
+    fmt = _attr_str(fmt)
+    if fmt != expected:
+        raise ResultsError(path, f"foreign file: format = '{fmt}', expected '{expected}'")
+    version = f.attrs.get("format_version")
+    if version is None or int(version) not in KNOWN_FORMAT_VERSIONS:
+        raise ResultsError(path, f"format_version {version!r} is not one this package knows "
+                                 f"({', '.join(map(str, KNOWN_FORMAT_VERSIONS))}); update "
+                                 f"ilgm_analysis")
+    return int(version)
+
+
+def _table_length(f: h5py.File, path, group: str, columns: List[str], required: bool) -> int:
+    """Checks that every column of a table exists and all have the same number of rows."""
+    if group not in f:
+        if required:
+            raise ResultsError(path, f"incomplete or corrupt run file: group /{group} is missing")
+        return -1
+    g = f[group]
+    length = None
+    for c in columns:
+        if c not in g:
+            raise ResultsError(path, f"corrupt run file: dataset /{group}/{c} is missing")
+        n = g[c].shape[0] if g[c].ndim > 0 else -1
+        if length is None:
+            length = n
+        elif n != length:
+            raise ResultsError(path, f"corrupt run file: /{group}/{c} has {n} rows, "
+                                     f"/{group}/{columns[0]} has {length}")
+    return int(length or 0)
+
+
+class RunFile:
+    """A complete, checked run file.
+
+    Raises ResultsError (naming the path) for: a missing file; a ``.h5.tmp`` file (a run being
+    written or interrupted, never a result); a file that is not HDF5 or is truncated; another
+    format; an unknown format version; ``complete = 0``; a key that differs from
+    ``expected_key`` (or from the file stem); a missing table or inconsistent row counts.
+
+    Attributes: ``path``, ``key``, ``seed``, ``replicate``, ``sweep``, ``config_hash`` (16 hex
+    digits, as in the run table), ``config`` (dict of every configuration key), ``provenance``
+    (dict), ``n_blocks``, ``n_tests``, ``n_snapshots``, ``n_attempts`` (-1 when not recorded),
+    ``n_postures``, ``weight_shapes`` (name -> (post, pre); 0 rows for an absent matrix).
+    """
+
+    def __init__(self, path: "os.PathLike[str] | str", expected_key: Optional[str] = None):
+        self.path = Path(path)
+        name = self.path.name
+        if name.endswith(".tmp"):
+            raise ResultsError(path, "a temporary run file (a run still being written, or "
+                                     "interrupted): never read as a result; rerun the sweep "
+                                     "(`ilgm run` resumes) to complete it")
+        if name.endswith(".failed.json"):
+            raise ResultsError(path, "a failure record, not a run file: "
+                                     + _failure_reason(self.path))
+        with open_h5(path, "an ilgm run file runs/<key>.h5") as f:
+            check_format(f, path, RUN_FORMAT)
+            complete = f.attrs.get("complete")
+            if complete is None or int(complete) != 1:
+                raise ResultsError(path, f"incomplete run file: complete = {complete!r} (the "
+                                         f"writer did not finish; rerun the sweep to redo it)")
+            self.key = _attr_str(f.attrs.get("key", ""))
+            want = expected_key
+            if want is None and name.endswith(".h5"):
+                want = name[:-3]
+            if want is not None and self.key != want:
+                raise ResultsError(path, f"holds run '{self.key}', expected run '{want}' (a "
+                                         f"file copied or renamed by hand?)")
+            self.seed = int(f.attrs.get("seed", 0))
+            self.replicate = int(f.attrs.get("replicate", -1))
+            self.sweep = _attr_str(f.attrs.get("sweep", ""))
+            self.config_hash = "%016x" % (int(f.attrs.get("config_hash", 0)) & (2**64 - 1))
+            if "config_json" not in f:
+                raise ResultsError(path, "corrupt run file: /config_json is missing")
+            try:
+                self.config = json.loads(f["config_json"].asstr()[()])
+            except (ValueError, TypeError) as e:
+                raise ResultsError(path, f"corrupt run file: /config_json is not JSON: {e}")
+            self.provenance = {k: _attr_value(v) for k, v in f["provenance"].attrs.items()} \
+                if "provenance" in f else {}
+            self.n_blocks = _table_length(f, path, "curve", CURVE_COLUMNS, True)
+            self.n_tests = _table_length(f, path, "test", TEST_COLUMNS, True)
+            self.n_attempts = _table_length(f, path, "attempts", ATTEMPT_COLUMNS, False)
+            self.n_postures = max(0, _table_length(f, path, "postures", POSTURE_COLUMNS, False))
+            self.n_snapshots = 0
+            self.weight_shapes = {}
+            if "weights" in f:
+                w = f["weights"]
+                if "attempt" not in w:
+                    raise ResultsError(path, "corrupt run file: /weights/attempt is missing")
+                self.n_snapshots = int(w["attempt"].shape[0])
+                for m in WEIGHT_NAMES:
+                    if m in w:
+                        d = w[m]
+                        if d.ndim != 3 or d.shape[0] != self.n_snapshots:
+                            raise ResultsError(path, f"corrupt run file: /weights/{m} has shape "
+                                                     f"{d.shape}, expected [{self.n_snapshots}, "
+                                                     f"post, pre]")
+                        self.weight_shapes[m] = (int(d.shape[1]), int(d.shape[2]))
+            for m in WEIGHT_NAMES:  # absent matrices (no R layer in SE1a): 0 rows
+                if m not in self.weight_shapes:
+                    post, pre = WEIGHT_LAYERS[m]
+                    pre_n = {"A": self.weight_shapes.get("W_AH", (0, 0))[1],
+                             "H": self.weight_shapes.get("W_AH", (0, 0))[0],
+                             "V": self.weight_shapes.get("W_AV", (0, 0))[0]}[pre]
+                    self.weight_shapes[m] = (0, pre_n)
+
+    def __repr__(self) -> str:
+        return (f"RunFile('{self.path}', key={self.key}, replicate={self.replicate}, "
+                f"blocks={self.n_blocks}, tests={self.n_tests}, snapshots={self.n_snapshots})")
+
+    # ---- tables ---------------------------------------------------------------------------
+
+    def _table(self, group: str, columns: List[str]) -> pd.DataFrame:
+        with open_h5(self.path, "an ilgm run file") as f:
+            g = f[group]
+            data = {}
+            for c in columns:
+                d = g[c]
+                values = read_column(d)
+                codes = enum_names(d)
+                if codes:
+                    values = pd.Categorical.from_codes(
+                        values.astype(int) - min(codes),
+                        categories=[codes[k] for k in sorted(codes)])
+                data[c] = values
+        return pd.DataFrame(data)
+
+    def curve(self) -> pd.DataFrame:
+        """The learning (babbling) curve: one row per block of ``curve_block`` attempts."""
+        return self._table("curve", CURVE_COLUMNS)
+
+    def test(self) -> pd.DataFrame:
+        """The test curve: one row per test-mode evaluation (weights as at ``attempt``)."""
+        return self._table("test", TEST_COLUMNS)
+
+    @property
+    def has_attempts(self) -> bool:
+        return self.n_attempts >= 0
+
+    def attempts(self) -> Optional[pd.DataFrame]:
+        """The per-attempt table (``outcome`` and ``grasp_type`` as categoricals), or None when
+        the run did not record it (``record_attempts = false``)."""
+        if not self.has_attempts:
+            return None
+        return self._table("attempts", ATTEMPT_COLUMNS)
+
+    def postures(self) -> pd.DataFrame:
+        """Final postures of successful grasps: one row per sample with the object placement
+        (``object_tilt``/``_azimuth``/``_elevation`` in rad, ``object_distance`` in mu), ``E``,
+        ``grasp_type`` and one column per joint (rad, names as in JOINT_NAMES)."""
+        cols = [c for c in POSTURE_COLUMNS if c != "joints"]
+        if self.n_postures == 0:
+            df = pd.DataFrame({c: [] for c in cols + JOINT_NAMES})
+            df["grasp_type"] = pd.Categorical([], categories=["none"] + GRASP_TYPES)
+            return df
+        df = self._table("postures", cols)
+        with open_h5(self.path, "an ilgm run file") as f:
+            joints = f["postures/joints"][...]
+            names = f["postures/joints"].attrs.get("joint_names")
+        names = [_attr_str(n) for n in names] if names is not None else JOINT_NAMES
+        if len(names) != joints.shape[1]:
+            raise ResultsError(self.path, f"/postures/joints has {joints.shape[1]} columns but "
+                                          f"{len(names)} joint names")
+        for j, n in enumerate(names):
+            df[n] = joints[:, j]
+        return df
+
+    # ---- weights --------------------------------------------------------------------------
+
+    def snapshot_attempts(self) -> np.ndarray:
+        """Attempts of learning done at each weight snapshot, ``[snapshot]``."""
+        if self.n_snapshots == 0:
+            return np.zeros(0, dtype=np.int64)
+        with open_h5(self.path, "an ilgm run file") as f:
+            return f["weights/attempt"][...]
+
+    def weights(self, snapshot: int = -1) -> Dict[str, np.ndarray]:
+        """The connection matrices of one snapshot (index into ``snapshot_attempts()``, negative
+        from the end): name -> ``[post units, pre units]`` float64. A matrix the configuration
+        does not have (no R layer in SE1a) has 0 rows. Raises ResultsError if the run wrote no
+        weights or the index is out of range."""
+        if self.n_snapshots == 0:
+            raise ResultsError(self.path, "holds no weight snapshots (sweep [output] weights = "
+                                          "false, or the run took none)")
+        s = snapshot + self.n_snapshots if snapshot < 0 else snapshot
+        if not 0 <= s < self.n_snapshots:
+            raise ResultsError(self.path, f"snapshot {snapshot} out of range: the file has "
+                                          f"{self.n_snapshots} snapshots")
+        out = {}
+        with open_h5(self.path, "an ilgm run file") as f:
+            w = f["weights"]
+            for m in WEIGHT_NAMES:
+                if m in w:
+                    out[m] = w[m][s]
+                else:
+                    out[m] = np.zeros(self.weight_shapes[m])
+        return out
+
+    def weight_history(self, name: str) -> np.ndarray:
+        """Every snapshot of one matrix, ``[snapshot, post, pre]``."""
+        if name not in WEIGHT_NAMES:
+            raise ValueError(f"unknown weight matrix {name!r} (one of {WEIGHT_NAMES})")
+        with open_h5(self.path, "an ilgm run file") as f:
+            if "weights" in f and name in f["weights"]:
+                return f["weights"][name][...]
+        return np.zeros((self.n_snapshots,) + self.weight_shapes[name])
+
+
+def _attr_value(v):
+    if isinstance(v, bytes):
+        return v.decode("utf-8", "replace")
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+def _failure_reason(path: Path) -> str:
+    try:
+        with open(path) as fh:
+            rec = json.load(fh)
+        return str(rec.get("reason", "(no reason given)"))
+    except (OSError, ValueError) as e:
+        return f"(unreadable failure record: {e})"

@@ -285,7 +285,11 @@ class Results:
                     raise ResultsError(self.index_path, f"/{dataset} has {n_runs} runs, the run "
                                                         f"table {len(runs)}")
                 for start in range(0, n_runs, _RUN_READ_SLICE):
-                    block = d[start:start + _RUN_READ_SLICE]  # [run, step, metric]
+                    try:
+                        block = d[start:start + _RUN_READ_SLICE]  # [run, step, metric]
+                    except OSError as e:
+                        self._find_bad_run(start, _RUN_READ_SLICE)
+                        raise ResultsError(self.index_path, f"reading /{dataset} failed: {e}")
                     for i in range(block.shape[0]):
                         r = start + i
                         if not complete[r]:
@@ -321,8 +325,16 @@ class Results:
                 out[c] = out[c].astype(np.int64)
         return out[cols]
 
+    def _find_bad_run(self, start: int, count: int) -> None:
+        """Opens the run files of rows start..start+count; raises for the first bad one."""
+        part = self.runs.iloc[start:start + count]
+        for key in part.loc[part["status"] == "complete", "key"]:
+            self._run_files.pop(key, None)
+            self.run(key)
+
     def _check_lost(self, lost: List[str], dataset: str, group: str) -> None:
         for key in lost:
+            self._run_files.pop(key, None)
             rf = self.run(key)  # raises a clear error if the file went bad since indexing
             n = rf.n_blocks if group == "curve" else rf.n_tests
             if n > 0:

@@ -1,0 +1,181 @@
+"""Fixtures: small real sweeps run by the real engine.
+
+The binary is ``$ILGM_BIN`` (default ``build/src/app/ilgm`` under the repository root). A
+missing binary, or one without ``ilgm run``, fails the tests that need it with a message
+saying how to build it; nothing is skipped.
+
+Each sweep fixture runs once per test session into a temporary directory. The sweeps are
+tiny (200 attempts per learner) so that the whole suite stays near two minutes on 2 cores.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+ANALYSIS = REPO / "analysis"
+if str(ANALYSIS) not in sys.path:
+    sys.path.insert(0, str(ANALYSIS))
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+
+# Common settings of every test sweep: short sessions, every table written.
+_SMALL = """\
+MAXBABBLE = 200
+snapshot_every = 50
+curve_block = 50
+test_attempts = 20
+record_attempts = true
+posture_samples = 8
+"""
+
+#: name -> sweep file text. se1a is the base sweep of most tests (6 runs).
+SWEEPS = {
+    "se1a": f"""\
+name = "t_se1a"
+base = "SE1a"
+master_seed = 11
+description = "test sweep: SE1a, Randomness 0.85 vs 1.0 x 3 replicates"
+[set]
+{_SMALL}
+[product]
+Randomness = [0.85, 1.0]
+[seeds]
+replicates = 3
+""",
+    "se1b": f"""\
+name = "t_se1b"
+base = "SE1b"
+master_seed = 12
+[set]
+{_SMALL}
+MAXROTATE = 5
+[product]
+negReinforcement = [-0.1, 0.0]
+Randomness = [0.95, 1.0]
+[seeds]
+replicates = 2
+""",
+    "se2": f"""\
+name = "t_se2"
+base = "SE2"
+master_seed = 13
+[set]
+{_SMALL}
+[[zip]]
+costThreshold = [0.8, 0.9]
+palmThreshold = [150, 175]
+[seeds]
+replicates = 2
+""",
+    "se3": f"""\
+name = "t_se3"
+base = "SE3a"
+master_seed = 14
+[set]
+{_SMALL}
+MAXROTATE = 5
+[product]
+affordance_sees_condition = [false, true]
+[[zip]]
+maxTILT = [90.0, 45.0]
+tilt_code_len = [10, 5]
+[seeds]
+replicates = 2
+""",
+    "se4": f"""\
+name = "t_se4"
+base = "SE4"
+master_seed = 15
+[set]
+{_SMALL}
+MAXROTATE = 5
+MAXREACH = 2
+[seeds]
+replicates = 2
+""",
+}
+
+
+def ilgm_binary() -> Path:
+    """The engine binary; fails (not skips) with instructions when it is missing."""
+    env = os.environ.get("ILGM_BIN")
+    path = Path(env) if env else REPO / "build" / "src" / "app" / "ilgm"
+    if not path.is_absolute():
+        path = REPO / path
+    if not (path.is_file() and os.access(path, os.X_OK)):
+        pytest.fail(
+            f"ilgm binary not found at {path} (set ILGM_BIN, or build it: cmake -S . -B build "
+            f"-G Ninja -DCMAKE_BUILD_TYPE=Release && cmake --build build -j2)", pytrace=False)
+    probe = subprocess.run([str(path), "run", "--help"], capture_output=True, text=True)
+    if probe.returncode != 0:
+        pytest.fail(f"{path} has no working 'ilgm run' command (exit {probe.returncode}): "
+                    f"{(probe.stderr or probe.stdout).strip()[:300]}", pytrace=False)
+    return path
+
+
+@pytest.fixture(scope="session")
+def ilgm_bin() -> Path:
+    return ilgm_binary()
+
+
+def run_sweep(binary: Path, name: str, text: str, where: Path) -> Path:
+    """Writes the sweep file, runs it with ``ilgm run ... --output`` and returns the results
+    directory. Fails with the engine's output when the run fails."""
+    where.mkdir(parents=True, exist_ok=True)
+    sweep = where / f"{name}.toml"
+    sweep.write_text(textwrap.dedent(text))
+    out = where / "results"
+    proc = subprocess.run([str(binary), "run", str(sweep), "--output", str(out), "--threads", "2"],
+                          capture_output=True, text=True, cwd=where)
+    if proc.returncode != 0:
+        pytest.fail(f"ilgm run {sweep} failed (exit {proc.returncode}):\n{proc.stdout[-2000:]}\n"
+                    f"{proc.stderr[-2000:]}", pytrace=False)
+    if not (out / "index.h5").exists():
+        pytest.fail(f"ilgm run {sweep} wrote no index.h5 in {out}", pytrace=False)
+    return out
+
+
+class SweepCache:
+    """Runs each test sweep at most once per session."""
+
+    def __init__(self, factory):
+        self.factory = factory
+        self.done = {}
+
+    def __call__(self, name: str) -> Path:
+        if name not in self.done:
+            binary = ilgm_binary()
+            self.done[name] = run_sweep(binary, name, SWEEPS[name],
+                                        self.factory.mktemp(f"sweep_{name}"))
+        return self.done[name]
+
+
+@pytest.fixture(scope="session")
+def sweeps(tmp_path_factory) -> SweepCache:
+    return SweepCache(tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def se1a_dir(sweeps) -> Path:
+    """Results directory of the base test sweep (SE1a, 2 configurations x 3 replicates)."""
+    return sweeps("se1a")
+
+
+@pytest.fixture(scope="session")
+def se3_dir(sweeps) -> Path:
+    return sweeps("se3")
+
+
+@pytest.fixture(scope="session")
+def se1a(se1a_dir):
+    import ilgm_analysis as ia
+    return ia.open_results(se1a_dir)

@@ -1,0 +1,230 @@
+"""Loaders against the real engine's files, checked by reading the same files by hand with
+h5py and against what the engine itself wrote (manifest.json, summary.csv)."""
+
+import json
+import math
+import shutil
+
+import h5py
+import numpy as np
+import pandas as pd
+import pytest
+
+import ilgm_analysis as ia
+from ilgm_analysis import layers as lay
+from ilgm_analysis import stats
+
+
+def by_hand_final_test(results_dir):
+    """Final test success of every run read straight from the run files: key -> value."""
+    out = {}
+    for path in sorted((results_dir / "runs").glob("*.h5")):
+        with h5py.File(path, "r") as f:
+            out[path.stem] = float(f["test/success_rate"][-1])
+    return out
+
+
+def test_run_table_matches_manifest(se1a, se1a_dir):
+    manifest = json.loads((se1a_dir / "manifest.json").read_text())
+    runs = se1a.runs
+    assert list(runs["key"]) == [r["key"] for r in manifest["runs"]]
+    assert list(runs["replicate"]) == [r["replicate"] for r in manifest["runs"]]
+    assert [int(s) for s in runs["seed"]] == [int(r["seed"]) for r in manifest["runs"]]
+    assert list(runs["Randomness"]) == [r["varied"]["Randomness"] for r in manifest["runs"]]
+    assert se1a.varied == ["Randomness"]
+    assert set(runs["status"]) == {"complete"}
+    assert (runs["wall_time_s"] > 0).all()
+    assert list(runs["file"]) == [f"runs/{k}.h5" for k in runs["key"]]
+    # Two configurations of three replicates each.
+    assert len(se1a.configs) == 2
+    assert list(se1a.configs["complete"]) == [3, 3]
+    assert list(se1a.configs["label"]) == ["Randomness=0.85", "Randomness=1"]
+
+
+def test_run_file_identity_and_config(se1a, se1a_dir):
+    for _, r in se1a.runs.iterrows():
+        rf = se1a.run(r["key"])
+        with h5py.File(se1a_dir / r["file"], "r") as f:
+            assert rf.key == f.attrs["key"] == r["key"]
+            assert rf.seed == int(f.attrs["seed"]) == int(r["seed"])
+            assert rf.config == json.loads(f["config_json"].asstr()[()])
+            assert rf.config_hash == r["config"]
+        assert rf.config["Randomness"] == r["Randomness"]
+        assert rf.config["MAXBABBLE"] == 200
+        assert rf.config["auto_hand_orientation"] is True
+
+
+def test_tidy_curves_equal_the_run_files(se1a, se1a_dir):
+    curves = se1a.curves()
+    tests = se1a.test_curves()
+    for _, r in se1a.runs.iterrows():
+        with h5py.File(se1a_dir / r["file"], "r") as f:
+            c = curves[curves["key"] == r["key"]]
+            assert list(c["block"]) == list(f["curve/block"][...])
+            for m in ("successes", "attempts", "first_attempt", "grasp_power"):
+                assert list(c[m]) == list(f[f"curve/{m}"][...]), m
+            np.testing.assert_array_equal(c["success_rate"], f["curve/success_rate"][...])
+            t = tests[tests["key"] == r["key"]]
+            assert list(t["snapshot"]) == list(range(f["test/attempt"].shape[0]))
+            assert list(t["attempt"]) == list(f["test/attempt"][...])
+            np.testing.assert_array_equal(t["success_rate"], f["test/success_rate"][...])
+    # 200 attempts in blocks of 50; a test at every snapshot (50, 100, ...) and at the end.
+    assert (curves.groupby("key")["attempts"].sum() == 200).all()
+    assert (curves["success_rate"] == curves["successes"] / curves["attempts"]).all()
+    assert (tests["success_rate"] == tests["successes"] / tests["trials"]).all()
+    assert (tests.groupby("key")["attempt"].max() == 200).all()
+    assert curves["block"].dtype == np.int64 and tests["attempt"].dtype == np.int64
+
+
+def test_index_and_manifest_paths_agree(se1a, se1a_dir, tmp_path):
+    """A directory without index.h5 (sweep still running / --no-index) gives the same tables."""
+    copy = tmp_path / "noindex"
+    shutil.copytree(se1a_dir, copy)
+    (copy / "index.h5").unlink()
+    other = ia.open_results(copy)
+    assert se1a.from_index and not other.from_index
+    cols = ["key", "config", "replicate", "seed", "status", "Randomness"]
+    pd.testing.assert_frame_equal(se1a.runs[cols], other.runs[cols])
+    np.testing.assert_allclose(se1a.runs["wall_time_s"], other.runs["wall_time_s"])
+    pd.testing.assert_frame_equal(se1a.curves(), other.curves())
+    pd.testing.assert_frame_equal(se1a.test_curves(), other.test_curves())
+
+
+def test_final_statistics_by_hand(se1a, se1a_dir):
+    """Mean and sd of final test success per configuration, recomputed from the run files."""
+    final = by_hand_final_test(se1a_dir)
+    got = stats.final_statistics(se1a)
+    for _, c in se1a.configs.iterrows():
+        keys = se1a.runs.loc[se1a.runs["config"] == c["config"], "key"]
+        values = [final[k] for k in keys]
+        n = len(values)
+        mean = sum(values) / n
+        sd = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1))
+        row = got[got["config"] == c["config"]].iloc[0]
+        assert row["n"] == n == 3
+        assert row["mean"] == pytest.approx(mean, abs=1e-12)
+        assert row["sd"] == pytest.approx(sd, abs=1e-12)
+        assert row["se"] == pytest.approx(sd / math.sqrt(n), abs=1e-12)
+        # t(0.975, 2) = 4.302653 (table value)
+        assert row["ci_low"] == pytest.approx(mean - 4.302653 * sd / math.sqrt(n), abs=1e-5)
+        assert row["ci_high"] == pytest.approx(mean + 4.302653 * sd / math.sqrt(n), abs=1e-5)
+        assert min(values) - 1e-12 <= row["boot_low"] <= row["boot_high"] <= max(values) + 1e-12
+
+
+def test_curve_statistics_agree_with_engine_summary_csv(se1a, se1a_dir):
+    """The package's across-seed statistics equal the engine's own summary.csv."""
+    summary = pd.read_csv(se1a_dir / "summary.csv", dtype={"config": str})
+    for curve, name, step in (("test", "test", "snapshot"), ("learning", "learning", "block")):
+        mine = stats.curve_statistics(se1a, curve=curve, metric="success_rate")
+        theirs = summary[(summary["curve"] == name) & (summary["metric"] == "success_rate")]
+        merged = mine.merge(theirs, left_on=["config", step], right_on=["config", "step"],
+                            suffixes=("", "_csv"))
+        assert len(merged) == len(mine) == len(theirs) > 0
+        np.testing.assert_array_equal(merged["n"], merged["n_csv"])
+        np.testing.assert_allclose(merged["mean"], merged["mean_csv"], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(merged["sd"], merged["sd_csv"], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(merged["ci_low"], merged["ci95_low"], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(merged["ci_high"], merged["ci95_high"], rtol=0, atol=1e-9)
+
+
+def test_weights_reshape_to_layer_grids(se1a):
+    rf = se1a.run(0)
+    L = lay.layers_of(rf.config)
+    W = rf.weights(-1)
+    c = rf.config
+    nH = c["hand_locMER_code_len"] * c["hand_locPAR_code_len"] * c["hand_locRAD_code_len"]
+    assert W["W_AH"].shape == (nH, 1) and L.H.shape == (10, 10, 10)
+    assert W["W_AV"].shape == (c["virtual_finger_code_len"], 1)
+    for m in ("W_AR", "W_HR", "W_VR"):  # SE1a: no R layer
+        assert W[m].shape[0] == 0
+    assert not L.has_R
+    snaps = rf.snapshot_attempts()  # every snapshot_every attempts and at the end
+    assert snaps[-1] == 200 and (np.diff(snaps) > 0).all() and (snaps % 50 == 0).all()
+    # First snapshot axis is the slowest: unit (i, j, k) = (i*n1 + j)*n2 + k.
+    pH = lay.hand_position(W, L, 0)
+    flat = lay.normalize(W["W_AH"][:, 0])
+    i, j, k = 3, 7, 2
+    assert pH[i, j, k] == flat[(i * 10 + j) * 10 + k]
+    assert pH.sum() == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="no R layer"):
+        lay.wrist_rotation(W, L, 0)
+    with pytest.raises(ia.ResultsError, match="out of range"):
+        rf.weights(99)
+
+
+def test_attempt_table_adds_up_to_the_curve(se1a):
+    """Successes per block of the per-attempt table equal the learning curve's counts."""
+    for key in se1a.complete_runs["key"]:
+        rf = se1a.run(key)
+        att = rf.attempts()
+        curve = rf.curve()
+        assert list(att["attempt"]) == list(range(200))
+        assert set(att["outcome"].cat.categories) == set(ia.OUTCOMES)
+        assert (att["r_unit"] == -1).all()  # SE1a: no R
+        ok = att["outcome"] == "success"
+        per_block = ok.groupby(att["attempt"] // 50).sum()
+        assert list(per_block) == list(curve["successes"])
+        for g in ia.GRASP_TYPES:
+            n = (ok & (att["grasp_type"] == g)).groupby(att["attempt"] // 50).sum()
+            assert list(n) == list(curve[f"grasp_{g}"]), g
+        assert (att.loc[~ok, "grasp_type"] == "none").all()
+        # Successful grasps are stable: E below the threshold (MODEL.md §4.10).
+        assert (att.loc[ok, "E"] < rf.config["costThreshold"]).all()
+
+
+def test_postures_are_successful_grasps(se1a):
+    post = se1a.postures()
+    assert not post.empty, "no successful grasp in the whole test sweep"
+    assert (post.groupby("key").size() <= 8).all()
+    assert (post["grasp_type"].astype(str) != "none").all()
+    for _, r in post.iterrows():
+        rf = se1a.run(r["key"])
+        assert r["E"] < rf.config["costThreshold"]
+        att = rf.attempts()
+        assert att.loc[att["attempt"] == r["attempt"], "outcome"].iloc[0] == "success"
+    assert list(post.columns[-18:]) == ia.JOINT_NAMES
+    assert np.allclose(post["object_distance"], 1300.0)
+
+
+def test_find_config_and_compare(se1a, se1a_dir):
+    a = se1a.find_config(Randomness=0.85)
+    b = se1a.find_config(Randomness=1.0)
+    assert a != b
+    final = by_hand_final_test(se1a_dir)
+    keys_a = se1a.runs.loc[se1a.runs["config"] == a, "key"]
+    keys_b = se1a.runs.loc[se1a.runs["config"] == b, "key"]
+    direct = stats.compare([final[k] for k in keys_a], [final[k] for k in keys_b])
+    c = stats.compare_configs(se1a, a, b)
+    assert c.as_dict() == direct.as_dict()
+    assert c.n_a == c.n_b == 3 and c.exact and c.permutations == 20
+    with pytest.raises(KeyError):
+        se1a.find_config(Randomness=0.5)
+
+
+def test_tilt_and_location_affordance_codes():
+    """A's code for conditions, as src/learn/layers.cpp encodes them."""
+    base = {"hand_locMER_code_len": 2, "hand_locPAR_code_len": 2, "hand_locRAD_code_len": 1,
+            "hand_locMER_range_deg": [-30, 90], "hand_locPAR_range_deg": [-60, 60],
+            "hand_locRAD_range": [100, 400], "hand_locRAD_single": 400,
+            "virtual_finger_code_len": 10, "auto_hand_orientation": True}
+    tilt = dict(base, condition="tilt", affordance_sees_condition=True, tilt_code_len=10,
+                minTILT=0.0, maxTILT=90.0)
+    L = lay.layers_of(tilt)
+    assert list(L.conditions["tilt_deg"]) == pytest.approx([10 * i for i in range(10)])
+    assert list(lay.affordance_code(L, 3)) == [0, 0, 0, 1, 0, 0, 0, 0, 0, 0]
+    assert np.argmax(lay.affordance_code(L, {"tilt_deg": 34.0})) == 3  # nearest unit
+    assert np.argmax(lay.affordance_code(L, {"tilt_deg": 36.0})) == 4
+    blind = dict(tilt, affordance_sees_condition=False)
+    assert list(lay.affordance_code(lay.layers_of(blind), 7)) == [1.0]
+    loc = dict(base, condition="location", affordance_sees_condition=True,
+               obj_locMER_code_len=10, obj_locPAR_code_len=10, obj_locRAD_code_len=1,
+               obj_locMER_range_deg=[-45, 45], obj_locPAR_range_deg=[-45, 45],
+               obj_locRAD_range=[700, 1300], obj_encode_var=1.0)
+    L = lay.layers_of(loc)
+    a = lay.affordance_code(L, 23).reshape(10, 10, 1)  # unit 23 = (2, 3, 0)
+    assert a[2, 3, 0] == 1.0
+    assert a[3, 3, 0] == pytest.approx(math.exp(-0.5))
+    assert a[3, 4, 0] == pytest.approx(math.exp(-1.0))
+    assert L.conditions.loc[23, "azimuth_deg"] == pytest.approx(-45 + 2 * 10)
+    assert L.conditions.loc[23, "elevation_deg"] == pytest.approx(-45 + 3 * 10)
+    assert L.conditions.loc[23, "distance_mu"] == pytest.approx(1000.0)  # one unit: the centre

@@ -1,0 +1,99 @@
+"""The report: every figure exists as a PNG of the size it was drawn at and as an SVG, the HTML
+references each of them (or says why a figure does not apply), from the package and from the
+command line."""
+
+import json
+import os
+import re
+import struct
+import subprocess
+import sys
+
+import pytest
+
+from ilgm_analysis import figures, open_results
+from ilgm_analysis.report import FIGURES, REPORT_DPI, make_report
+
+from conftest import REPO
+
+
+def png_size(path):
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
+    assert data[12:16] == b"IHDR"
+    return struct.unpack(">II", data[16:24])
+
+
+def check_report(html_path, expected, skipped):
+    out = html_path.parent
+    html = html_path.read_text()
+    meta = json.loads((out / "report.json").read_text())
+    assert set(meta["figures"]) == set(expected), meta["notes"]
+    for stem in expected:
+        png, svg = out / f"{stem}.png", out / f"{stem}.svg"
+        w, h = png_size(png)
+        inches = meta["figures"][stem]["inches"]
+        assert (w, h) == (round(inches[0] * REPORT_DPI), round(inches[1] * REPORT_DPI)), stem
+        assert w >= 600 and h >= 300, (stem, w, h)
+        assert png.stat().st_size > 10_000, stem  # a drawn figure, not an empty canvas
+        assert "<svg" in svg.read_text()[:2000]
+        assert f"src='{stem}.png'" in html and f"href='{stem}.svg'" in html
+    for stem, pattern in skipped.items():
+        assert not (out / f"{stem}.png").exists()
+        assert re.search(pattern, meta["notes"][stem]), meta["notes"][stem]
+        assert re.search(pattern, html.replace("&#x27;", "'")), pattern
+    for heading in FIGURES.values():
+        assert heading in html
+    assert "Summary" in html and "summary_table.csv" in html
+    return html
+
+
+def test_report_single_axis_sweep_without_R(se1a_dir, tmp_path):
+    """SE1a: one swept axis (heat map = axis x replicate), no R layer (map skipped)."""
+    html_path = make_report(se1a_dir, tmp_path / "report")
+    expected = [s for s in FIGURES if s != "wrist_rotation_map"]
+    html = check_report(html_path, expected, {"wrist_rotation_map": "no R layer"})
+    assert "axis × replicate" in html
+    res = open_results(se1a_dir)
+    for label in res.configs["label"]:
+        assert label in html
+    assert figures.heatmap_axes(res)[0] == "replicate"
+
+
+def test_report_two_axes_with_R(se3_dir, tmp_path):
+    """SE3 test sweep: two swept dimensions (one a zip pair), an R layer: every figure."""
+    html_path = make_report(se3_dir, tmp_path / "report")
+    html = check_report(html_path, list(FIGURES), {})
+    res = open_results(se3_dir)
+    mode, keys, _ = figures.heatmap_axes(res)
+    assert mode == "grid" and keys == ["affordance_sees_condition", "maxTILT"]
+    assert figures._axis_label(res, "maxTILT") == "maxTILT (paired with tilt_code_len)"
+
+
+def test_report_command_line_from_repo_root(se1a_dir, tmp_path):
+    """`PYTHONPATH=analysis python3 -m ilgm_analysis report DIR` writes DIR/report/."""
+    target = tmp_path / "res"
+    import shutil
+    shutil.copytree(se1a_dir, target)
+    env = dict(os.environ, PYTHONPATH=str(REPO / "analysis"))
+    proc = subprocess.run([sys.executable, "-m", "ilgm_analysis", "report", str(target)],
+                          capture_output=True, text=True, cwd=REPO, env=env)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == str(target / "report" / "report.html")
+    assert (target / "report" / "learning_curves.png").exists()
+    bad = subprocess.run([sys.executable, "-m", "ilgm_analysis", "report", str(tmp_path / "no")],
+                         capture_output=True, text=True, cwd=REPO, env=env)
+    assert bad.returncode == 2 and "no such file or directory" in bad.stderr
+
+
+def test_report_with_nothing_swept(sweeps, tmp_path):
+    """One configuration (SE4 test sweep): the heat map is skipped with a note."""
+    results_dir = sweeps("se4")
+    html_path = make_report(results_dir, tmp_path / "report")
+    expected = [s for s in FIGURES if s != "final_success_heatmap"]
+    skipped = {"final_success_heatmap": "nothing is swept"}
+    res = open_results(results_dir)
+    if sum(res.run(k).n_postures for k in res.complete_runs["key"]) == 0:
+        expected.remove("grasp_posture")  # a tiny SE4 run may not grasp at all
+        skipped["grasp_posture"] = "no run holds a final posture"
+    check_report(html_path, expected, skipped)

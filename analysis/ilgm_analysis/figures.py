@@ -260,10 +260,16 @@ def _edges(values: np.ndarray) -> np.ndarray:
 
 
 def _map_figure(panels, xlabel, ylabel, title) -> Figure:
-    """panels: list of rows; each row a list of (M [nx, ny], xvals, yvals, subtitle)."""
+    """panels: list of rows (one per configuration); each row a list of (M [nx, ny], xvals,
+    yvals, subtitle), one per condition. When every row has one panel (A blind to the
+    condition), the configurations are laid out side by side, up to 4 per row."""
+    if all(len(r) == 1 for r in panels) and len(panels) > 1:
+        flat = [r[0] for r in panels]
+        ncols = min(4, len(flat))
+        panels = [flat[i:i + ncols] for i in range(0, len(flat), ncols)]
     nrows = len(panels)
     ncols = max(len(r) for r in panels)
-    fig = Figure(figsize=(3.3 * ncols + 1.2, 3.0 * nrows + 0.9), layout="constrained")
+    fig = Figure(figsize=(max(7.0, 3.3 * ncols + 1.4), 3.1 * nrows + 1.0), layout="constrained")
     axes = np.atleast_2d(fig.subplots(nrows, ncols, squeeze=False))
     vmax = max(float(np.nanmax(M)) for row in panels for (M, *_r) in row) or 1.0
     mesh = None
@@ -473,7 +479,7 @@ def grasp_type_mix(results: Results) -> Figure:
     counts = grasp_counts(results)
     phases = [p for p in ("babbling", "final test") if p in set(counts["phase"])] or ["babbling"]
     labels = list(results.configs["label"])
-    fig = Figure(figsize=(11, 0.55 * len(labels) + 2.0), layout="constrained")
+    fig = Figure(figsize=(11, max(3.2, 0.55 * len(labels) + 2.0)), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(phases), sharey=True))
     for ax, phase in zip(axes, phases):
         c = counts[counts["phase"] == phase].set_index("label").reindex(labels)

@@ -33,7 +33,8 @@ def check_report(html_path, expected, skipped):
         png, svg = out / f"{stem}.png", out / f"{stem}.svg"
         w, h = png_size(png)
         inches = meta["figures"][stem]["inches"]
-        assert (w, h) == (round(inches[0] * REPORT_DPI), round(inches[1] * REPORT_DPI)), stem
+        # the drawn size in pixels (matplotlib truncates the product to whole pixels)
+        assert abs(w - inches[0] * REPORT_DPI) <= 1 and abs(h - inches[1] * REPORT_DPI) <= 1, stem
         assert w >= 600 and h >= 300, (stem, w, h)
         assert png.stat().st_size > 10_000, stem  # a drawn figure, not an empty canvas
         assert "<svg" in svg.read_text()[:2000]

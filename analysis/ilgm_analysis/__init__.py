@@ -13,8 +13,8 @@ with ``PYTHONPATH=analysis`` from the repository root).
 
 from .errors import ResultsError
 from .runfile import (GRASP_TYPES, JOINT_NAMES, OUTCOMES, RunFile)
-from .results import Results, open_results, STATUS_NAMES
+from .results import CombinedResults, Results, open_many, open_results, STATUS_NAMES
 from . import stats, layers, kinematics, objects
 
-__all__ = ["ResultsError", "RunFile", "Results", "open_results", "stats", "layers",
+__all__ = ["ResultsError", "RunFile", "Results", "CombinedResults", "open_results", "open_many", "stats", "layers",
            "kinematics", "objects", "GRASP_TYPES", "JOINT_NAMES", "OUTCOMES", "STATUS_NAMES"]

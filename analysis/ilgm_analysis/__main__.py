@@ -1,7 +1,7 @@
 """Command line: ``python3 -m ilgm_analysis COMMAND RESULTS`` (from ``analysis/``, or with
 ``PYTHONPATH=analysis`` from the repository root).
 
-    report RESULTS [--out DIR] [--snapshot N] [--seed S]   figures + report.html
+    report RESULTS... [--out DIR] [--snapshot N] [--seed S]   figures + report.html
     summary RESULTS [--csv]                                 the per-configuration summary
     runs RESULTS                                            the run table (status of each run)
 
@@ -25,7 +25,8 @@ def main(argv=None) -> int:
                                 description="Analyse ilgm sweep results (HDF5).")
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("report", help="write figures and report.html into RESULTS/report/")
-    r.add_argument("results", help="results directory or its index.h5")
+    r.add_argument("results", nargs="+",
+                   help="results directory or its index.h5; several are read together")
     r.add_argument("--out", help="output directory (default RESULTS/report)")
     r.add_argument("--snapshot", type=int, default=-1,
                    help="weight snapshot for the maps (index, negative from the end; default -1)")
@@ -39,7 +40,7 @@ def main(argv=None) -> int:
     try:
         if args.command == "report":
             from .report import make_report
-            path = make_report(args.results, args.out, snapshot=args.snapshot, seed=args.seed)
+            path = make_report(list(args.results), args.out, snapshot=args.snapshot, seed=args.seed)
             print(path)
         elif args.command == "summary":
             from .report import summary_table

@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from . import figures as F
-from .results import Results, open_results
+from .results import Results, open_many
 from .stats import compare_configs, final_statistics
 
 REPORT_DPI = 110
@@ -76,11 +76,13 @@ def _save(fig, out: Path, stem: str, record: Dict) -> None:
                                                   int(round(h * REPORT_DPI))]}
 
 
-def make_report(path: "os.PathLike[str] | str", out_dir: "os.PathLike[str] | str | None" = None,
+def make_report(path, out_dir: "os.PathLike[str] | str | None" = None,
                 snapshot: int = -1, seed: int = 0) -> Path:
-    """Writes the report of the results at ``path`` (directory or index.h5) into
-    ``out_dir`` (default ``<results>/report``); returns the path of ``report.html``."""
-    results = open_results(path)
+    """Writes the report of the results at ``path`` — a directory or index.h5, a list of them
+    (read together, see ``open_many``), or an opened Results — into ``out_dir`` (default
+    ``<first results dir>/report``); returns the path of ``report.html``."""
+    results = path if isinstance(path, Results) else open_many(
+        path if isinstance(path, (list, tuple)) else [path])
     out = Path(out_dir) if out_dir is not None else results.dir / "report"
     out.mkdir(parents=True, exist_ok=True)
     figs: Dict[str, Dict] = {}

@@ -408,3 +408,112 @@ def open_results(path: "os.PathLike[str] | str") -> Results:
         raise ResultsError(path, "is a run file; open it with RunFile(path), or open the results "
                                  "directory")
     return Results(p.parent, p, require_index=True)
+
+
+class CombinedResults(Results):
+    """Several results directories read as one (e.g. the paper's SE3a and SE3b sweeps, which
+    are separate sweeps): the run tables are stacked, and the varied keys are recomputed as the
+    configuration keys whose values differ between the configurations of all members (so
+    ``affordance_sees_condition`` is varied across ``paper-se3a`` and ``paper-se3b``). The
+    column ``sweep`` of ``runs`` names each run's sweep. Build with :func:`open_many`."""
+
+    def __init__(self, members: Sequence[Results]):
+        if not members:
+            raise ValueError("open_many needs at least one results path")
+        self.members = list(members)
+        self.dir = self.members[0].dir
+        self.index_path = self.members[0].index_path
+        self.from_index = all(m.from_index for m in self.members)
+        self.sweep = " + ".join(m.sweep for m in self.members)
+        self.manifest = None
+        self._run_files = {}
+        self._owner: Dict[str, Results] = {}
+        configs: Dict[str, dict] = {}
+        for m in self.members:
+            for key in m.runs["key"]:
+                if key in self._owner:
+                    raise ResultsError(m.dir, f"run {key} is also in {self._owner[key].dir}: "
+                                              f"the same run in two results directories")
+                self._owner[key] = m
+            for cfg in m.configs["config"]:
+                try:
+                    configs[cfg] = m.config_of(cfg)
+                except ResultsError:
+                    configs[cfg] = {}
+        order = [k for m in self.members for k in m.varied]
+        all_keys = sorted({k for c in configs.values() for k in c})
+        differ = [k for k in all_keys
+                  if len({json.dumps(c.get(k), sort_keys=True) for c in configs.values()}) > 1]
+        self.varied = list(dict.fromkeys([k for k in order if k in differ] + differ))
+        rows = []
+        for m in self.members:
+            base = m.runs[["key", "config", "replicate", "seed", "status", "reason",
+                           "wall_time_s", "file"]].copy()
+            base["file"] = [str(Path(m.dir) / f) if f else "" for f in base["file"]]
+            base.insert(1, "sweep", m.sweep)
+            for k in self.varied:
+                base[k] = [_hashable(configs.get(c, {}).get(k)) for c in base["config"]]
+            rows.append(base)
+        self.runs = pd.concat(rows, ignore_index=True)
+        self._configs_full = configs
+        self._make_configs()
+
+    def _id_columns(self) -> List[str]:
+        return ["key", "config", "replicate"] + self.varied
+
+    def _member(self, key: str) -> Results:
+        if key not in self._owner:
+            raise ResultsError(self.dir, f"no run '{key}' in {self.sweep}")
+        return self._owner[key]
+
+    def run(self, key: Union[str, int]) -> RunFile:
+        if isinstance(key, (int, np.integer)):
+            key = self.runs["key"].iloc[int(key)]
+        return self._member(key).run(key)
+
+    def config_of(self, config: str) -> dict:
+        if self._configs_full.get(config):
+            return self._configs_full[config]
+        raise ResultsError(self.dir, f"configuration {config} has no complete run")
+
+    def _relabel(self, frames: List[pd.DataFrame]) -> pd.DataFrame:
+        frames = [f for f in frames if not f.empty]
+        if not frames:
+            return pd.DataFrame(columns=self._id_columns())
+        ids = self.runs[self._id_columns()]
+        out = []
+        for f in frames:
+            rest = f.drop(columns=[c for c in f.columns if c in ("config", "replicate")
+                                   or c in set(self.varied) or c in
+                                   {k for m in self.members for k in m.varied}])
+            out.append(ids.merge(rest, on="key", how="inner"))
+        return pd.concat(out, ignore_index=True)
+
+    def curves(self) -> pd.DataFrame:
+        return self._relabel([m.curves() for m in self.members])
+
+    def test_curves(self) -> pd.DataFrame:
+        return self._relabel([m.test_curves() for m in self.members])
+
+    def attempts(self, keys: Optional[Iterable[str]] = None) -> pd.DataFrame:
+        keys = None if keys is None else set(keys)
+        return self._relabel([m.attempts(None if keys is None else
+                                         [k for k in m.runs["key"] if k in keys])
+                              for m in self.members])
+
+    def postures(self, keys: Optional[Iterable[str]] = None) -> pd.DataFrame:
+        keys = None if keys is None else set(keys)
+        return self._relabel([m.postures(None if keys is None else
+                                         [k for k in m.runs["key"] if k in keys])
+                              for m in self.members])
+
+
+def open_many(paths: Sequence["os.PathLike[str] | str"]) -> Results:
+    """Opens several results directories (or index.h5 files) as one table set (see
+    :class:`CombinedResults`); a single path gives the ordinary :class:`Results`. A string
+    with several paths separated by ``os.pathsep`` (":") is split, as the notebooks do with
+    the environment variable ILGM_RESULTS."""
+    if isinstance(paths, (str, os.PathLike)):
+        paths = [p for p in str(paths).split(os.pathsep) if p]
+    members = [open_results(p) for p in paths]
+    return members[0] if len(members) == 1 else CombinedResults(members)

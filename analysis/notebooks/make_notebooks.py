@@ -30,8 +30,10 @@ from ilgm_analysis import figures, stats, layers
 
 pd.set_option("display.width", 160)
 pd.set_option("display.max_columns", 30)
-RESULTS = Path(os.environ.get("ILGM_RESULTS", ANALYSIS.parent / "results" / "{default}"))
-res = ia.open_results(RESULTS)
+# ILGM_RESULTS: a results directory (or index.h5); several separated by ':' are read together.
+DEFAULT = os.pathsep.join(str(ANALYSIS.parent / "results" / d) for d in {default!r}.split(":"))
+RESULTS = os.environ.get("ILGM_RESULTS", DEFAULT)
+res = ia.open_many(RESULTS)
 res'''
 
 
@@ -61,9 +63,10 @@ def code(text):
 
 
 def source_note(sweep_cmd: str, default: str) -> str:
+    where = " and ".join(f"`results/{d}`" for d in default.split(":"))
     return (f"**Results.** Set the environment variable `ILGM_RESULTS` to a results directory "
-            f"(or its `index.h5`) before starting Jupyter; the default is "
-            f"`results/{default}` in the repository, made by\n\n"
+            f"(or its `index.h5`; several separated by `:` are read together) before starting "
+            f"Jupyter; the default is {where} in the repository, made by\n\n"
             f"```sh\n{sweep_cmd}\n```\n\n"
             f"The tests run this notebook against a small sweep of a few hundred attempts per "
             f"learner: its numbers are then noise, only the full sweep shows the effect.")
@@ -138,8 +141,8 @@ SE1A = [
        "Appendix 3 table a). Expected: the **test** success (α = 0) rises far above the random "
        "babbling rate within 1000 attempts, and the grasps are whole-hand (power) grasps with "
        "the palm. With α = 1 the babbling rate cannot rise; only the test rate shows what was "
-       "learned.\n\n" + source_note("./build/src/app/ilgm run sweeps/default.toml", "default")),
-    code(SETUP.format(default="default")),
+       "learned.\n\n" + source_note("scripts/run-experiments.sh se1a", "paper-se1a")),
+    code(SETUP.format(default="paper-se1a")),
     code("cfg = res.config_of(res.configs['config'].iloc[0])\n"
          "print('object:', cfg['object'], '| auto_hand_orientation:', cfg['auto_hand_orientation'],"
          " '| MAXBABBLE:', cfg['MAXBABBLE'])\nres.configs"),
@@ -168,9 +171,8 @@ SE1B = [
        "The same sphere, but the wrist rotation is learned by the R layer (bank × pitch × "
        "heading). Expected: test success rises as in SE1a, and the learned p_R concentrates on "
        "rotations that bring the palm toward the object.\n\n"
-       + source_note("./build/src/app/ilgm run sweeps/se1b_negreinforcement.toml",
-                     "se1b_negreinforcement")),
-    code(SETUP.format(default="se1b_negreinforcement")),
+       + source_note("scripts/run-experiments.sh se1b", "paper-se1b")),
+    code(SETUP.format(default="paper-se1b")),
     code("figures.learning_curves(res)"),
     code("stats.final_statistics(res)"),
     code("fig = figures.final_success_heatmap(res)\nfig"),
@@ -202,8 +204,8 @@ SE2 = [
        "A coin (a flat cylinder) with the index fingertip as the reach target (INDEX2). "
        "Expected: precision grips (thumb against the index/middle pads, no palm) and side "
        "grips emerge instead of the power grasps of SE1.\n\n"
-       + source_note("./build/src/app/ilgm run sweeps/se2_thresholds.toml", "se2_thresholds")),
-    code(SETUP.format(default="se2_thresholds")),
+       + source_note("scripts/run-experiments.sh se2", "paper-se2")),
+    code(SETUP.format(default="paper-se2")),
     code("cfg = res.config_of(res.configs['config'].iloc[0])\n"
          "print('object:', cfg['object'], '| Reach2Target:', cfg['Reach2Target'])\n"
          "figures.learning_curves(res)"),
@@ -238,8 +240,10 @@ SE3 = [
        "the tilt (\"poor vision\", `affordance_sees_condition = false`); in SE3b it encodes the "
        "tilt in 10 units. Expected: with tilt input the learned **bank follows the tilt** and "
        "success is **higher** than without.\n\n"
-       + source_note("./build/src/app/ilgm run sweeps/se3_tilt_input.toml", "se3_tilt_input")),
-    code(SETUP.format(default="se3_tilt_input")),
+       + source_note("scripts/run-experiments.sh se3a se3b   # the paper's two sweeps\n"
+                     "# or one sweep with both: ./build/src/app/ilgm run sweeps/se3_tilt_input.toml",
+                     "paper-se3a:paper-se3b")),
+    code(SETUP.format(default="paper-se3a:paper-se3b")),
     code("res.configs"),
     code("figures.learning_curves(res)"),
     md("## Success with vs without tilt input\n\nFor every setting of the other swept keys: "
@@ -273,9 +277,8 @@ SE4 = [
        "The sphere appears at locations on a 10 × 10 grid (azimuth × elevation); A encodes the "
        "location as a Gaussian bump. Expected: the modes of H and R **vary smoothly with "
        "location**, and off-grid locations succeed too.\n\n"
-       + source_note("./build/src/app/ilgm run SWEEP.toml   # a sweep with base = \"SE4\"",
-                     "se4")),
-    code(SETUP.format(default="se4")),
+       + source_note("scripts/run-experiments.sh se4", "paper-se4")),
+    code(SETUP.format(default="paper-se4")),
     code("cfg = res.config_of(res.configs['config'].iloc[0])\n"
          "print('condition:', cfg['condition'], '| A sees it:', cfg['affordance_sees_condition'],\n"
          "      '| grid:', cfg['obj_locMER_code_len'], 'x', cfg['obj_locPAR_code_len'])\n"

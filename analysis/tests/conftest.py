@@ -91,6 +91,28 @@ tilt_code_len = [10, 5]
 [seeds]
 replicates = 2
 """,
+    # The paper keeps SE3a and SE3b in separate sweeps (sweeps/paper/se3a.toml, se3b.toml):
+    # the SE3 notebook reads the two directories together.
+    "se3a": f"""\
+name = "t_se3a"
+base = "SE3a"
+master_seed = 16
+[set]
+{_SMALL}
+MAXROTATE = 5
+[seeds]
+replicates = 2
+""",
+    "se3b": f"""\
+name = "t_se3b"
+base = "SE3b"
+master_seed = 16
+[set]
+{_SMALL}
+MAXROTATE = 5
+[seeds]
+replicates = 2
+""",
     "se4": f"""\
 name = "t_se4"
 base = "SE4"

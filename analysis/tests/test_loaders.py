@@ -228,3 +228,29 @@ def test_tilt_and_location_affordance_codes():
     assert L.conditions.loc[23, "azimuth_deg"] == pytest.approx(-45 + 2 * 10)
     assert L.conditions.loc[23, "elevation_deg"] == pytest.approx(-45 + 3 * 10)
     assert L.conditions.loc[23, "distance_mu"] == pytest.approx(1000.0)  # one unit: the centre
+
+
+def test_two_directories_read_together(sweeps):
+    """The paper's SE3a and SE3b are separate sweeps: read together, the key that differs
+    between their configurations (affordance_sees_condition) becomes the varied key."""
+    a, b = sweeps("se3a"), sweeps("se3b")
+    one, two = ia.open_results(a), ia.open_results(b)
+    both = ia.open_many(f"{a}:{b}")
+    assert isinstance(both, ia.CombinedResults)
+    assert both.varied == ["affordance_sees_condition"]
+    assert list(both.runs["key"]) == list(one.runs["key"]) + list(two.runs["key"])
+    assert list(both.runs["sweep"]) == [one.sweep] * len(one.runs) + [two.sweep] * len(two.runs)
+    assert list(both.configs["label"]) == ["affordance_sees_condition=false",
+                                           "affordance_sees_condition=true"]
+    t = both.test_curves()
+    pd.testing.assert_frame_equal(
+        t[t["affordance_sees_condition"]].drop(columns="affordance_sees_condition")
+        .reset_index(drop=True), two.test_curves().reset_index(drop=True), check_like=True)
+    cmp = stats.compare_along(both, "affordance_sees_condition", False, True)
+    assert len(cmp) == 1 and cmp["n_a"].iloc[0] == len(one.runs)
+    final_a = []
+    for f in one.runs["file"]:
+        with h5py.File(a / f, "r") as h:
+            final_a.append(float(h["test/success_rate"][-1]))
+    assert cmp["mean_a"].iloc[0] == pytest.approx(sum(final_a) / len(final_a))
+    assert ia.open_many([a]).__class__ is ia.Results

@@ -17,9 +17,10 @@ import pytest
 from conftest import ANALYSIS
 
 NOTEBOOKS = ANALYSIS / "notebooks"
-#: notebook -> test sweep it runs against (conftest.SWEEPS)
-SWEEP_OF = {"tour": "se3", "se1a": "se1a", "se1b": "se1b", "se2": "se2", "se3": "se3",
-            "se4": "se4"}
+#: notebook -> test sweeps it runs against (conftest.SWEEPS); SE3 reads two directories
+#: together, as the paper's separate SE3a and SE3b sweeps
+SWEEP_OF = {"tour": ["se3"], "se1a": ["se1a"], "se1b": ["se1b"], "se2": ["se2"],
+            "se3": ["se3a", "se3b"], "se4": ["se4"]}
 
 
 def nbconvert_command(notebook: Path, out_dir: Path):
@@ -30,11 +31,12 @@ def nbconvert_command(notebook: Path, out_dir: Path):
 
 @pytest.fixture(scope="session")
 def executed(sweeps, tmp_path_factory):
-    results = {name: sweeps(s) for name, s in SWEEP_OF.items()}  # sweeps first, serially
+    results = {name: os.pathsep.join(str(sweeps(s)) for s in names)  # sweeps first, serially
+               for name, names in SWEEP_OF.items()}
     out = tmp_path_factory.mktemp("notebooks")
 
     def run(name):
-        env = dict(os.environ, ILGM_RESULTS=str(results[name]), MPLBACKEND="Agg",
+        env = dict(os.environ, ILGM_RESULTS=results[name], MPLBACKEND="Agg",
                    PYDEVD_DISABLE_FILE_VALIDATION="1")
         env.pop("PYTHONPATH", None)  # the notebook must find the package by itself
         proc = subprocess.run(nbconvert_command(NOTEBOOKS / f"{name}.ipynb", out),

@@ -496,7 +496,7 @@ def grasp_type_mix(results: Results) -> Figure:
         ax.set_xticks([0, 0.25, 0.5, 0.75, 1.0])
         ax.set_xlabel("share of successful grasps")
         ax.set_title(phase, fontsize=10)
-        ax.invert_yaxis()
+    axes[0].invert_yaxis()  # shared y axis: invert once, first configuration on top
     axes[0].set_yticks(range(len(labels)), labels, fontsize=8)
     axes[-1].legend(loc="upper left", bbox_to_anchor=(1.08, 1.0), frameon=False, fontsize=8)
     fig.suptitle(f"{results.sweep}: grasp types of successful grasps (MODEL.md §6), summed over "

@@ -540,7 +540,9 @@ def grasp_picture(rf: RunFile, sample: Optional[int] = None, label: str = "") ->
     views = [("whole arm", None), ("close-up of the hand", None)]
     hand_pts = np.array([p for s in pose.segments.values() for p in s] + [pose.wrist])
     for k, (name, _) in enumerate(views):
-        ax = fig.add_subplot(1, 2, k + 1, projection="3d")
+        # Draw in call order (object first, hand on top): mplot3d's depth sort of whole
+        # collections often hides the fingers inside a transparent object.
+        ax = fig.add_subplot(1, 2, k + 1, projection="3d", computed_zorder=False)
         if k == 0:
             pts = np.vstack([hand_pts, [pose.shoulder, pose.elbow], opose.centre[None, :]])
             half = 0.5 * np.ptp(pts, axis=0).max() + 80

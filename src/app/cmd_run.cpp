@@ -214,12 +214,12 @@ int cmd_run(const Args& args) {
     index_options.sweep_name = sweep.name;
     index_options.axes = sweep.axes;
     const auto index = engine::build_index(dir, sweep.runs, index_options);
-    std::cout << "results: " << std::filesystem::path(dir) / "runs" << " (" << index.complete << " of "
+    std::cout << "results: " << (std::filesystem::path(dir) / "runs").string() << " (" << index.complete << " of "
               << index.runs << " runs complete)\n"
               << "index:   " << index.index_path << "\nsummary: " << index.summary_path << '\n';
     print_summary(index.summary_path, sweep.axes, std::cout);
   } else if (sweep.output.enabled) {
-    std::cout << "results: " << std::filesystem::path(dir) / "runs"
+    std::cout << "results: " << (std::filesystem::path(dir) / "runs").string()
               << " (index not built: run 'ilgm index " << dir << "' when all shards are done)\n";
   }
   if (report.failed > 0 || report.not_started > 0 || report.interrupted > 0) return 1;

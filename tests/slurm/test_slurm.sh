@@ -86,5 +86,6 @@ check "make -j 2 SHARDS=3: index built" test -s "$work/make/index.h5"
 check "make -j 2 SHARDS=3: results bit-identical to one local process" diff <(hashes "$work/local") <(hashes "$work/make")
 
 echo "slurm: $passed passed, $failed failed"
+cleanup  # stop the daemons before their state (pid files) is removed with the work folder
 [[ $failed -eq 0 ]] && rm -rf "$work"
 [[ $failed -eq 0 ]]

@@ -1,6 +1,9 @@
 // The shared flags of the sweep commands; see cli.hpp.
 #include "cli.hpp"
 
+#include <algorithm>
+#include <ostream>
+
 #include <cstdint>
 #include <limits>
 
@@ -123,5 +126,25 @@ std::string sweep_options_help(unsigned accepted) {
   }
   return text;
 }
+
+void print_table(std::ostream& out, const std::vector<std::string>& header,
+                 const std::vector<std::vector<std::string>>& rows) {
+  std::vector<std::size_t> width(header.size());
+  for (std::size_t c = 0; c < header.size(); ++c) width[c] = header[c].size();
+  for (const auto& row : rows) {
+    for (std::size_t c = 0; c < row.size(); ++c) width[c] = std::max(width[c], row[c].size());
+  }
+  auto line = [&](const std::vector<std::string>& cells) {
+    std::string text;
+    for (std::size_t c = 0; c < cells.size(); ++c) {
+      text += cells[c];
+      if (c + 1 < cells.size()) text += std::string(width[c] - cells[c].size() + 2, ' ');
+    }
+    out << text << '\n';
+  };
+  line(header);
+  for (const auto& row : rows) line(row);
+}
+
 
 }  // namespace ilgm::app

@@ -13,6 +13,7 @@
 // InputError naming the flag.
 #pragma once
 
+#include <iosfwd>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,10 @@ struct SweepOptions {
 /// InputError naming the flag for an unknown or unaccepted flag, a missing or malformed value,
 /// --shard without --of (or the reverse), K outside 1..N, a missing or second sweep file.
 SweepOptions parse_sweep_options(const Args& args, unsigned accepted, const std::string& command);
+
+/// Prints `rows` under `header` as left-aligned columns two spaces apart.
+void print_table(std::ostream& out, const std::vector<std::string>& header,
+                 const std::vector<std::vector<std::string>>& rows);
 
 /// The usage lines of the flags in `accepted`, for --help texts.
 std::string sweep_options_help(unsigned accepted);

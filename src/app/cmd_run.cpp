@@ -111,18 +111,10 @@ void print_summary(const std::string& summary_path, const std::vector<std::strin
     row.push_back(f[c_low] == "NaN" ? "-" : "[" + num(c_low) + ", " + num(c_high) + "]");
     rows.push_back(row);
   }
-  std::vector<std::size_t> width(head.size());
-  for (std::size_t c = 0; c < head.size(); ++c) {
-    width[c] = head[c].size();
-    for (const auto& r : rows) width[c] = std::max(width[c], r[c].size());
-  }
-  auto print = [&](const std::vector<std::string>& r) {
-    out << "  ";
-    for (std::size_t c = 0; c < r.size(); ++c) out << std::left << std::setw(width[c] + 2) << r[c];
-    out << '\n';
-  };
-  print(head);
-  for (const auto& r : rows) print(r);
+  std::ostringstream table;
+  print_table(table, head, rows);
+  std::istringstream lines(table.str());
+  for (std::string row; std::getline(lines, row);) out << "  " << row << '\n';
 }
 
 /// Test-only fault injection that does not change any run's identity:

@@ -53,8 +53,9 @@ Mat3 thumb_frame_T1(const ArmFrames& f, const JointVector& q) {
   return f.R_WH * rot_x(std::cos(flex), -std::sin(flex)) * rot_z(std::cos(abd), -std::sin(abd));
 }
 
-// Direction y of T1·Rx(−a) from c = cos(a), s = sin(a): c·y_T1 − s·z_T1.
-Vec3 thumb_direction_W(const Mat3& T1, double c, double s) { return c * T1.col(1) - s * T1.col(2); }
+// Direction y of T1·Rz(−a) from c = cos(a), s = sin(a): c·y_T1 + s·x_T1 (the MCP and IP turn
+// about −z_T1, curling the thumb toward x_T1: toward the fingers, so that it opposes them).
+Vec3 thumb_direction_W(const Mat3& T1, double c, double s) { return c * T1.col(1) + s * T1.col(0); }
 
 struct ThumbPoints {
   Vec3 base, mcp, ip, tip;
@@ -226,7 +227,7 @@ void compute_hand_pose(const ArmHandModel& model, const ArmFrames& f, const Join
   }
   const ThumbPoints t = thumb_points(model, f, q);
   const Vec3 u_cmc_flex_W = -f.R_WH.col(0);
-  const Vec3 u_mcp_W = -t.T1.col(0);
+  const Vec3 u_mcp_W = -t.T1.col(2);
   pose.segments[kThumbMetacarpal] = SegmentPose{t.base, t.mcp, u_cmc_flex_W, t.base};
   pose.segments[kThumbProximal] = SegmentPose{t.mcp, t.ip, u_mcp_W, t.mcp};
   pose.segments[kThumbDistal] = SegmentPose{t.ip, t.tip, u_mcp_W, t.ip};

@@ -196,18 +196,66 @@ TEST_F(Kinematics, ThumbJoints) {
   q[kThumbCmcFlex] = 90 * kDeg;  // out of the palm plane toward p: metacarpal points down
   EXPECT_VEC_NEAR(point(q, HandPoint::kThumb0), base + Vec3(0, 0, -98), kPosTol);
   EXPECT_VEC_NEAR(point(q, HandPoint::kThumb2), base + Vec3(0, 0, -98 - 90 - 50), kPosTol);
-  q[kThumbMcp] = 90 * kDeg;  // then MCP curls toward the ulnar side (−y), IP by as much again
-  EXPECT_VEC_NEAR(point(q, HandPoint::kThumb1), base + Vec3(0, -90, -98), kPosTol);
-  EXPECT_VEC_NEAR(point(q, HandPoint::kThumb2), base + Vec3(0, -90, -98 + 50), kPosTol);
+  // Then MCP curls the pad toward the fingers (+x, distal), IP by as much again. (The first
+  // version curled it toward the ulnar side −y, under the palm; this test encoded that.)
+  q[kThumbMcp] = 90 * kDeg;
+  EXPECT_VEC_NEAR(point(q, HandPoint::kThumb1), base + Vec3(90, 0, -98), kPosTol);
+  EXPECT_VEC_NEAR(point(q, HandPoint::kThumb2), base + Vec3(90, 0, -98 + 50), kPosTol);
 
   q = start;
   q[kThumbCmcAbd] = 90 * kDeg;  // in the palm plane toward the fingers (+x); geometry only
   EXPECT_VEC_NEAR(point(q, HandPoint::kThumb0), base + Vec3(98, 0, 0), kPosTol);
   q = start;
   q[kThumbMcp] =
-      90 * kDeg;  // flat thumb: proximal phalanx toward p, distal (MCP+IP=180°) back to −y
-  EXPECT_VEC_NEAR(point(q, HandPoint::kThumb1), base + Vec3(0, 98, -90), kPosTol);
-  EXPECT_VEC_NEAR(point(q, HandPoint::kThumb2), base + Vec3(0, 98 - 50, -90), kPosTol);
+      90 * kDeg;  // flat thumb: proximal phalanx toward d, distal (MCP+IP=180°) back to −y
+  EXPECT_VEC_NEAR(point(q, HandPoint::kThumb1), base + Vec3(90, 98, 0), kPosTol);
+  EXPECT_VEC_NEAR(point(q, HandPoint::kThumb2), base + Vec3(90, 98 - 50, 0), kPosTol);
+}
+
+// Opposition (MODEL.md §2, §6): closing the hand at the grasp reflex's rates brings the thumb
+// pad to the index and middle pads. Identity: along the closing motion, the thumb's distal
+// segment comes within two phalanx radii of the index (or middle) distal segment, i.e. the two
+// pads would meet, while at the open hand they are far apart.
+TEST_F(Kinematics, ClosingBringsTheThumbPadToTheIndexAndMiddlePads) {
+  const double step = config.enclose_step;
+  const double radius = config.phalanx_radius;
+  auto segment_distance = [](const SegmentPose& a, const SegmentPose& b) {
+    // Sampled segment–segment distance (fine enough for a 2-radius criterion).
+    double best = 1e300;
+    for (int i = 0; i <= 50; ++i)
+      for (int j = 0; j <= 50; ++j) {
+        const Vec3 pa = a.p_start_W + (i / 50.0) * (a.p_end_W - a.p_start_W);
+        const Vec3 pb = b.p_start_W + (j / 50.0) * (b.p_end_W - b.p_start_W);
+        best = std::min(best, (pa - pb).norm());
+      }
+    return best;
+  };
+  JointVector q = start;
+  const double open_index = segment_distance(hand_pose(model, q).segments[kThumbDistal],
+                                             hand_pose(model, q).segments[kIndexDistalSeg]);
+  double closest_index = open_index, closest_middle = 1e300;
+  const auto& t = config.enclose_rates_thumb;
+  const auto& ix = config.enclose_rates_index;
+  const auto& o = config.enclose_rates_other;
+  const JointVector& hi = model.upper_limits_rad();
+  for (int k = 0; k < static_cast<int>(config.enclose_max_steps); ++k) {
+    q[kThumbCmcFlex] += t[0] * step;
+    q[kThumbCmcAbd] += t[1] * step;
+    q[kThumbMcp] += t[2] * step;
+    q[kIndexMcp] += ix[0] * step;
+    q[kIndexDistal] += ix[1] * step;
+    q[kMiddleMcp] += o[0] * step;
+    q[kMiddleDistal] += o[1] * step;
+    for (int j = kThumbCmcFlex; j < kNumJoints; ++j) q[j] = std::min(q[j], hi[j]);
+    const HandPose pose = hand_pose(model, q);
+    closest_index = std::min(closest_index, segment_distance(pose.segments[kThumbDistal],
+                                                             pose.segments[kIndexDistalSeg]));
+    closest_middle = std::min(closest_middle, segment_distance(pose.segments[kThumbDistal],
+                                                               pose.segments[kMiddleDistalSeg]));
+  }
+  EXPECT_GT(open_index, 4.0 * radius);
+  EXPECT_LT(std::min(closest_index, closest_middle), 2.0 * radius)
+      << "index " << closest_index << " middle " << closest_middle;
 }
 
 // ---- identities at random postures ------------------------------------------------------------
@@ -328,12 +376,17 @@ TEST_F(Kinematics, OwnJointAxesPredictFlexionMotion) {
 }
 
 TEST_F(Kinematics, FlexionClosesTowardThePalm) {
-  // From the open hand every phalanx's own joint moves its end toward p.
+  // From the open hand every long-finger phalanx's own joint and the thumb's CMC flexion move
+  // the segment's end toward p; the thumb's MCP and IP curl it toward d, the fingers (its pad
+  // faces them: opposition). The thumb part of this test used to require p for MCP/IP too,
+  // which encoded the first version's thumb that curled under the palm.
   const HandPose pose = hand_pose(model, start);
   for (int s = 0; s < kNumSegments; ++s) {
     const SegmentPose& seg = pose.segments[s];
     const Vec3 motion = seg.u_joint_axis_W.cross(seg.p_end_W - seg.p_joint_W);
-    EXPECT_GT(motion.normalized().dot(pose.palm.n_palmar_W), 0.99) << "segment " << s;
+    const bool thumb_curl = s == kThumbProximal || s == kThumbDistal;
+    const Vec3& toward = thumb_curl ? pose.palm.u_distal_W : pose.palm.n_palmar_W;
+    EXPECT_GT(motion.normalized().dot(toward), 0.99) << "segment " << s;
   }
 }
 

@@ -24,7 +24,7 @@
 //   R_WH = R_WF · Rx(−bank) · Rz(−heading) · Ry(pitch)  wrist (centre: p_wrist_W)
 //   long finger: proximal phalanx along Ry(mcp)·x_H, distal segment along Ry(mcp + distal)·x_H
 //   thumb: T0 = R_WH · Rx(−cmc_flex), T1 = T0 · Rz(−cmc_abd); metacarpal along y_T1, proximal
-//          phalanx along T1·Rx(−mcp)·y, distal along T1·Rx(−2·mcp)·y (IP = MCP)
+//          phalanx along T1·Rz(−mcp)·y, distal along T1·Rz(−2·mcp)·y (IP = MCP)
 // so each joint turns right-handedly by +q about the axis below:
 //   joint           axis                          + means
 //   shoulder flex   −y_W                          arm swings forward and up (90°: horizontal
@@ -41,8 +41,14 @@
 //   finger distal   +r = y_H                      flexion toward p (centre: the PIP joint)
 //   thumb CMC flex  −d = −x_H                     thumb swings out of the palm plane toward p
 //   thumb CMC abd   −z_T0                         thumb turns toward the fingers (d)
-//   thumb MCP, IP   −x_T1                         curls toward −z_T1 (toward p at zero CMC
-//                                                 flexion, toward −r at 90°); centres MCP, IP
+//   thumb MCP, IP   −z_T1                         curls toward x_T1 (toward d, the fingers:
+//                                                 opposition); centres MCP, IP
+// Opposition (MODEL.md §2, §6): CMC flexion swings the abducted thumb out of the palm plane to
+// the palmar side (90°: pointing along p below the radial palm edge), and MCP/IP then curl its
+// pad toward d, where the flexing index and middle pads arrive (they curl toward p, then −d).
+// The first version curled MCP/IP toward −z_T1 (−r at 90° CMC: under the palm toward the
+// little finger), so the thumb pad never met a finger pad and precision/side grips could not
+// form.
 // The thumb's segments point along y of their frame: at zero thumb angles along +r, i.e.
 // radially outward in the palm plane (MODEL.md §2). A "+" rotation of every hand joint about
 // its documented axis closes the hand, so SegmentPose::u_joint_axis_W × (p − p_joint_W) is the

@@ -380,7 +380,13 @@ ContactList contact_list(const ContactModel& model, ContactData& data, const Han
     c.part = s;
     c.p_W = p.p_surface_W;
     c.n_W = p.n_outward_W;
-    const Vec3 lever = c.p_W - seg.p_joint_W;
+    // The lever runs from the joint to the contact's point on the phalanx's skeleton (the
+    // capsule axis), not to the object surface: the capsule radius is thickness "for contact
+    // purposes" only (MODEL.md §2), the finger's kinematics is its axis. Measured to the
+    // surface point, a pad contact near the joint had a lever pointing mostly across the
+    // finger, so u_i came out nearly tangential and the slip ratio exploded (an artefact of
+    // the 16 mu radius, absent from the original's line-segment fingers).
+    const Vec3 lever = p.p_part_W - seg.p_joint_W;
     const Vec3 u = seg.u_joint_axis_W.cross(lever);
     c.u_force_W = u.norm() > 1e-9 * (1.0 + lever.norm()) ? Vec3(u.normalized()) : Vec3(-c.n_W);
     c.min_magnitude = 1.0;

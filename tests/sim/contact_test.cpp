@@ -454,12 +454,18 @@ TEST(ContactList, EnclosedSphereContactsAreGeometricallyConsistent) {
     ++fingers_touching;
     const SegmentPose& seg = h.segments[c.part];
     EXPECT_NEAR(c.u_force_W.dot(seg.u_joint_axis_W), 0, 1e-12);
-    EXPECT_NEAR(c.u_force_W.dot(c.p_W - seg.p_joint_W), 0, 1e-9);
-    // Finite rotation about the joint axis moves the point along u.
+    // The lever ends on the phalanx's skeleton: for a sphere, the axis point nearest the
+    // centre. (This test used to check the lever to the surface point c.p_W, which encoded a
+    // fault: see ContactList.PadContactNearTheJointPushesAlongTheNormal.)
+    const Vec3 e = seg.p_end_W - seg.p_start_W;
+    const double t = std::clamp((w.o() - seg.p_start_W).dot(e) / e.squaredNorm(), 0.0, 1.0);
+    const Vec3 p_axis = seg.p_start_W + t * e;
+    EXPECT_NEAR(c.u_force_W.dot(p_axis - seg.p_joint_W), 0, 1e-9);
+    // Finite rotation about the joint axis moves the skeleton point along u.
     const double dq = 1e-6;
     const Vec3 moved =
-        seg.p_joint_W + Eigen::AngleAxisd(dq, seg.u_joint_axis_W) * (c.p_W - seg.p_joint_W);
-    EXPECT_GT((moved - c.p_W).normalized().dot(c.u_force_W), 1 - 1e-6);
+        seg.p_joint_W + Eigen::AngleAxisd(dq, seg.u_joint_axis_W) * (p_axis - seg.p_joint_W);
+    EXPECT_GT((moved - p_axis).normalized().dot(c.u_force_W), 1 - 1e-6);
     // Flexion pushes into the sphere.
     EXPECT_LT(c.u_force_W.dot(c.n_W), 0);
     if (finger_of(static_cast<Segment>(c.part)) != Finger::kThumb) {
@@ -483,9 +489,29 @@ HandPose one_finger_under(const World& w, double palm_gap, double axis_sign) {
   const Vec3 bottom = w.o() - Vec3(0, 0, 110 + 16 + 0.5);
   seg.p_start_W = bottom - Vec3(30, 0, 0);
   seg.p_end_W = bottom + Vec3(30, 0, 0);
-  seg.p_joint_W = w.o() - Vec3(50, 0, 110);         // level with the contact point
+  seg.p_joint_W = bottom - Vec3(50, 0, 0);          // level with the touching axis point
   seg.u_joint_axis_W = axis_sign * -Vec3::UnitY();  // (−y) × x = +z: pushes up, toward the palm
   return h;
+}
+
+// A phalanx lying on the sphere with its pad, the touch point near its joint: flexing the
+// joint pushes the pad straight into the object, u = −n (MODEL.md §4.8). With the lever
+// measured to the object surface point (16 mu off the axis), u tilted by atan(16 / 10) ≈ 58°
+// toward the tangent and the contact "slipped" (ratio 1.6; near the joint, ratios of 10^6).
+TEST(ContactList, PadContactNearTheJointPushesAlongTheNormal) {
+  World w("sphere");
+  HandPose h = one_finger_under(w, 100 - 15, +1);
+  SegmentPose& seg = h.segments[kMiddleDistalSeg];
+  const Vec3 bottom = w.o() - Vec3(0, 0, 110 + 16 + 0.5);
+  seg.p_start_W = seg.p_joint_W = bottom - Vec3(10, 0, 0);  // the touch is 10 mu from the joint
+  seg.p_end_W = bottom + Vec3(80, 0, 0);
+  const ContactList list = contact_list(w.model, w.data, h);
+  ASSERT_GE(list.count, 1);
+  const Contact& c = list.contacts[0];
+  ASSERT_EQ(c.part, kMiddleDistalSeg);
+  EXPECT_TRUE(c.n_W.isApprox(-Vec3::UnitZ(), 1e-12));
+  EXPECT_TRUE(c.u_force_W.isApprox(Vec3::UnitZ(), 1e-12)) << c.u_force_W.transpose();
+  EXPECT_EQ(c.side, ContactSide::kPalmar);
 }
 
 TEST(ContactList, PalmBecomesAVirtualFingerWhenTheFingersPushTowardIt) {

@@ -152,8 +152,10 @@ struct ContactList {
 /// * the object centre o behind the palm plane ((o − palm centre)·n_palmar < 0) is a failure:
 ///   object_behind_palm, no contacts;
 /// * every touching phalanx gives a contact at its nearest object surface point p_i with the
-///   analytic normal n_i and the force direction u_i = normalize(axis × (p_i − joint centre))
-///   of its own joint (if p_i lies on the joint axis, u_i = −n_i);
+///   analytic normal n_i and the force direction u_i = normalize(axis × (a_i − joint centre))
+///   of its own joint, a_i the point of the phalanx's axis nearest the object (the capsule
+///   radius is thickness for contact detection only, MODEL.md §2; if a_i lies on the joint
+///   axis, u_i = −n_i);
 /// * the palm: if the slab touches, a contact at its nearest object point; otherwise, as a
 ///   virtual finger, if the ray from the palm centre along n_palmar enters the object within
 ///   palmThreshold and the net finger force with unit magnitudes, sum of (n_i·u_i) n_i, pushes

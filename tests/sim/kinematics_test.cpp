@@ -214,8 +214,8 @@ TEST_F(Kinematics, ThumbJoints) {
 
 // Opposition (MODEL.md §2, §6): closing the hand at the grasp reflex's rates brings the thumb
 // pad to the index and middle pads. Identity: along the closing motion, the thumb's distal
-// segment comes within two phalanx radii of the index (or middle) distal segment, i.e. the two
-// pads would meet, while at the open hand they are far apart.
+// segment comes within two phalanx radii of the index distal segment, i.e. the two pads would
+// meet, while at the open hand they are far apart.
 TEST_F(Kinematics, ClosingBringsTheThumbPadToTheIndexAndMiddlePads) {
   const double step = config.enclose_step;
   const double radius = config.phalanx_radius;
@@ -254,8 +254,11 @@ TEST_F(Kinematics, ClosingBringsTheThumbPadToTheIndexAndMiddlePads) {
                                                                pose.segments[kMiddleDistalSeg]));
   }
   EXPECT_GT(open_index, 4.0 * radius);
-  EXPECT_LT(std::min(closest_index, closest_middle), 2.0 * radius)
-      << "index " << closest_index << " middle " << closest_middle;
+  // Thumb against index (the opposition of the precision and side grips, MODEL.md §6). The
+  // middle pad is not enough: the old thumb, curling under the palm, crossed the middle
+  // finger's curled distal segment (24.6 mu) but stayed 82.6 mu from the index.
+  EXPECT_LT(closest_index, 2.0 * radius) << "index " << closest_index;
+  EXPECT_LT(closest_middle, 4.0 * radius) << "middle " << closest_middle;
 }
 
 // ---- identities at random postures ------------------------------------------------------------

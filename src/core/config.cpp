@@ -74,6 +74,13 @@ std::vector<KeySpec> build_keys() {
   k.push_back(real_key("costThreshold", "session", &C::costThreshold, 0, 1e3, "", "E threshold: a grasp succeeds when E < costThreshold; reward reward_base - E"));
   k.push_back(real_key("reward_base", "session", &C::reward_base, -1e6, 1e6, "", "reward of a stable grasp is reward_base - E (MODEL.md 4.10: 1.5)"));
   k.push_back(string_key("sampler", "session", &C::sampler, {"categorical", "firing"}, "how a unit is drawn from a layer's distribution"));
+  // MODEL.md §5.4 says "every row uniform and L2-normalized". Read as each post-synaptic unit's
+  // incoming row ("fan_in", the first implementation), every A->H/V weight is 1 (A has one unit
+  // in SE1/SE2): normalization does nothing, a success's 0.5*(1.5-E) is lost among 1000 H units
+  // of weight 1, and SE1a needed ~10000 attempts to rise from 11% to 62%. Read as the row a
+  // one-hot input unit projects onto the layer ("fan_out", as stored pre x post), the initial
+  // drive W a is a unit vector and SE1a learns within its 1000 attempts as the paper reports.
+  k.push_back(string_key("initial_weights", "session", &C::initial_weights, {"fan_out", "fan_in"}, "initial weight rows, uniform and L2-normalized over: fan_out = each pre-synaptic unit's weights onto the layer (1/sqrt(post units)); fan_in = each post-synaptic unit's inputs (1/sqrt(pre units))"));
   k.push_back(int_key("firing_max_tries", "session", &C::firing_max_tries, 1, 1000, "'firing' sampler: rounds before a uniform pick"));
   k.push_back(bool_key("use_VR", "session", &C::use_VR, "V->R connection conditions the wrist rotation"));
   k.push_back(bool_key("auto_hand_orientation", "session", &C::auto_hand_orientation, "no R layer: automatic palm orientation during the approach (SE1a)"));

@@ -66,6 +66,14 @@ CircuitModel build_circuit_model(const Config& c) {
                      "unknown sampler '" + c.sampler + "' (categorical, firing)");
   }
   m.firing_max_tries = static_cast<int>(c.firing_max_tries);
+  if (c.initial_weights == "fan_out") {
+    m.init_fan_out = true;
+  } else if (c.initial_weights == "fan_in") {
+    m.init_fan_out = false;
+  } else {
+    throw InputError(SourceLocation{"", 0, "initial_weights"},
+                     "unknown initial_weights '" + c.initial_weights + "' (fan_out, fan_in)");
+  }
   m.rot_gaussian_var = c.rot_gaussian_var;
   const double per_rotate = c.eta / static_cast<double>(std::max<std::int64_t>(1, c.MAXROTATE));
   m.eta.AH = per_rotate * c.eta_AH_factor;
@@ -76,9 +84,10 @@ CircuitModel build_circuit_model(const Config& c) {
 }
 
 CircuitWeights initial_weights(const CircuitModel& m) {
-  auto uniform_rows = [](int post, int pre) {
+  auto uniform_rows = [&m](int post, int pre) {
     Eigen::MatrixXd W(post, pre);
-    W.setConstant(pre > 0 ? 1.0 / std::sqrt(static_cast<double>(pre)) : 0.0);
+    const int n = m.init_fan_out ? post : pre;
+    W.setConstant(n > 0 ? 1.0 / std::sqrt(static_cast<double>(n)) : 0.0);
     return W;
   };
   const int A = m.A_size(), H = m.H.size(), V = m.V.size(), R = m.R.size();

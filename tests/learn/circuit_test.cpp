@@ -314,28 +314,37 @@ TEST(Activations, SparseInputDriveEqualsTheDenseProduct) {
 }
 
 TEST(Activations, InitialWeightsAreUniformRowsAndGiveUniformDistributions) {
-  for (const char* name : {"SE1b", "SE3b", "SE4"}) {
-    const CircuitModel m = build_circuit_model(preset(name));
-    const CircuitWeights w = initial_weights(m);
-    for (const auto* W : {&w.W_AH, &w.W_AV, &w.W_AR, &w.W_HR, &w.W_VR}) {
-      for (Eigen::Index i = 0; i < W->rows(); ++i) {
-        EXPECT_NEAR(W->row(i).norm(), 1.0, kTol);
-        EXPECT_EQ(W->row(i).maxCoeff(), W->row(i).minCoeff());
+  for (const char* name : {"SE1b", "SE3b", "SE4"})
+    for (const char* init : {"fan_out", "fan_in"}) {
+      Config c = preset(name);
+      c.initial_weights = init;
+      const CircuitModel m = build_circuit_model(c);
+      const CircuitWeights w = initial_weights(m);
+      const bool fan_out = std::string(init) == "fan_out";
+      for (const auto* W : {&w.W_AH, &w.W_AV, &w.W_AR, &w.W_HR, &w.W_VR}) {
+        // fan_out: each pre-synaptic unit's weights onto the layer (a column of post x pre W)
+        // have norm 1; fan_in: each post-synaptic unit's incoming row.
+        const Eigen::Index n = fan_out ? W->cols() : W->rows();
+        for (Eigen::Index i = 0; i < n; ++i) {
+          const Eigen::VectorXd v =
+              fan_out ? Eigen::VectorXd(W->col(i)) : Eigen::VectorXd(W->row(i).transpose());
+          EXPECT_NEAR(v.norm(), 1.0, kTol);
+          EXPECT_EQ(v.maxCoeff(), v.minCoeff());
+        }
+      }
+      CircuitBuffers b(m);
+      for (int cond : {0, m.conditions.size() - 1}) {
+        const SparseCode& a = m.conditions.affordance_codes[cond];
+        hand_position_distribution(m, w, a, b);
+        EXPECT_LT((b.p_H.array() - 1.0 / m.H.size()).abs().maxCoeff(), kTol) << name;
+        virtual_finger_distribution(m, w, a, b);
+        EXPECT_LT((b.p_V.array() - 1.0 / m.V.size()).abs().maxCoeff(), kTol) << name;
+        for (int h : {0, m.H.size() - 1}) {
+          wrist_rotation_distribution(m, w, a, h, m.V.size() / 2, b);
+          EXPECT_LT((b.p_R.array() - 1.0 / m.R.size()).abs().maxCoeff(), kTol) << name;
+        }
       }
     }
-    CircuitBuffers b(m);
-    for (int cond : {0, m.conditions.size() - 1}) {
-      const SparseCode& a = m.conditions.affordance_codes[cond];
-      hand_position_distribution(m, w, a, b);
-      EXPECT_LT((b.p_H.array() - 1.0 / m.H.size()).abs().maxCoeff(), kTol) << name;
-      virtual_finger_distribution(m, w, a, b);
-      EXPECT_LT((b.p_V.array() - 1.0 / m.V.size()).abs().maxCoeff(), kTol) << name;
-      for (int h : {0, m.H.size() - 1}) {
-        wrist_rotation_distribution(m, w, a, h, m.V.size() / 2, b);
-        EXPECT_LT((b.p_R.array() - 1.0 / m.R.size()).abs().maxCoeff(), kTol) << name;
-      }
-    }
-  }
 }
 
 // ---- picking (MODEL.md §5.3) ---------------------------------------------------------------

@@ -37,6 +37,9 @@ struct Config {
   double reward_base = 1.5;          ///< reward of a stable grasp: rs = reward_base − E (§4.10)
   std::string sampler = "categorical";  ///< "categorical" or "firing" (§5.3)
   std::int64_t firing_max_tries = 5;    ///< "firing" sampler: rounds before a uniform pick
+  /// "fan_out" (each pre-synaptic unit's weights onto a layer L2-normalized: 1/sqrt(post)) or
+  /// "fan_in" (each post-synaptic unit's incoming weights: 1/sqrt(pre)); MODEL.md §5.4
+  std::string initial_weights = "fan_out";
   bool use_VR = true;                ///< V→R connection on (§5.2)
   bool auto_hand_orientation = false;  ///< SE1a: no R layer, Appendix 2 palm orientation
   double rot_gaussian_var = 0.75;    ///< GVAR of R's Gaussian-ball output code (grid steps²)

@@ -58,6 +58,7 @@ struct CircuitModel {
   double alpha = 0.0;  ///< Randomness α of H and R picks during babbling
   Sampler sampler = Sampler::kCategorical;
   int firing_max_tries = 5;
+  bool init_fan_out = true;        ///< initial_weights: "fan_out" (1/sqrt(post)) or "fan_in"
   double rot_gaussian_var = 0.75;  ///< GVAR, grid steps²
   LearningRates eta;
   double reach_fail_reward = -1.0;  ///< reach_fail_factor · negReinforcement, to A→H only
@@ -76,8 +77,10 @@ struct CircuitWeights {
   Eigen::MatrixXd W_AH, W_AV, W_AR, W_HR, W_VR;
 };
 
-/// Initial weights (MODEL.md §5.4): every row uniform and L2-normalized, i.e. each entry is
-/// 1/sqrt(pre units), so every layer's distribution starts uniform.
+/// Initial weights (MODEL.md §5.4): uniform and L2-normalized, so every layer's distribution
+/// starts uniform. initial_weights "fan_out" (default): each pre-synaptic unit's weights onto the
+/// layer have norm 1, each entry 1/sqrt(post units); "fan_in": each post-synaptic unit's
+/// incoming weights have norm 1, each entry 1/sqrt(pre units). See the key's note in config.cpp.
 CircuitWeights initial_weights(const CircuitModel& model);
 
 /// Scratch of one learner, sized once for `model`.

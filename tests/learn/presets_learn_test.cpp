@@ -4,19 +4,19 @@
 // off) is clearly above the test success of the untrained network at attempt 0, the random
 // baseline the learner reports as its first TestPoint.
 //
-// Measured on this branch (Release, `ilgm learn --preset P --seed S --set test_attempts=200`,
+// Measured on branch science (Release, `ilgm learn --preset P --seed S --set test_attempts=200`,
 // seeds 1-3, paper-sized MAXBABBLE): test success at attempt 0 -> at the end
-//   SE1a (1000)   1-2%  -> 1-2.5%    (learns only with more attempts: 5000 -> 3.5-6%, 10000 -> 11%)
-//   SE1b (10000)  0.5-1% -> 0%       does not learn
-//   SE2  (45000)  0.5-1.5% -> 41-60% learns (6000 attempts: 3-7%)
-//   SE3a (20000)  0%    -> 0.5-2%    barely
-//   SE3b (20000)  0%    -> 3-4.5%    a little, more than SE3a as the paper says
-//   SE4  (10000)  0-0.5% -> 0-0.5%   does not learn
-// Why the others do not learn at CI size: the random success rate of the world is ~0.2-1% (a
-// plan grid over H x R on the SE1 sphere gives 41 stable grasps in 17424 attempts); rewards are
-// positive in those attempts only, and most failures are E above costThreshold from the slip
-// term (a phalanx pushing tangentially), or the object behind the palm. Those presets' tests are
-// DISABLED_ below until the world's success density is raised; see the branch report.
+//   SE1a (1000)   7.5-9%  -> 83.5-91%
+//   SE1b (10000)  0.5-1.5% -> 29.5-41%
+//   SE2  (45000)  2-2.5%  -> 5.5-41.5% (peaks near 45% around 9000 attempts, then declines)
+//   SE3a (20000)  9-11.5% -> 40-51%
+//   SE3b (20000)  9-11.5% -> 34.5-35.5% (not above SE3a, unlike the paper)
+//   SE4  (10000)  0.5-1%  -> 0.5-3.5%   does not learn clearly
+// CI size here: SE1a 1000, SE1b 10000, SE3a/SE3b 20000 (the paper's), SE2 6000.
+// (Before the thumb-opposition, force-lever and initial-weight fixes: SE1a 1-2% -> 1-2.5%,
+// SE1b 0.5-1% -> 0%, SE3a 0% -> 0.5-2%, SE3b 0% -> 3-4.5%, SE4 0-0.5% -> 0-0.5%.)
+// SE4 stays DISABLED_: ~1.5% babbling success spread over 100 object locations gives too few
+// rewarded attempts in 10000 for the location-specific weights; see docs/EXPERIMENTS.md.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -79,17 +79,11 @@ void expect_learned(const std::string& name, const Pooled& p) {
   EXPECT_GT(f - b, 2.0 * se) << name << ": baseline " << b << ", final " << f << ", se " << se;
 }
 
-TEST(PresetsLearn, SE1a) { expect_learned("SE1a", learn_preset("SE1a", 5000, 200, {1, 2, 3})); }
+TEST(PresetsLearn, SE1a) { expect_learned("SE1a", learn_preset("SE1a", 1000, 200, {1, 2, 3})); }
 TEST(PresetsLearn, SE2) { expect_learned("SE2", learn_preset("SE2", 6000, 200, {1, 2, 3})); }
-TEST(PresetsLearn, DISABLED_SE1b) {
-  expect_learned("SE1b", learn_preset("SE1b", 10000, 200, {1, 2, 3}));
-}
-TEST(PresetsLearn, DISABLED_SE3a) {
-  expect_learned("SE3a", learn_preset("SE3a", 10000, 200, {1, 2, 3}));
-}
-TEST(PresetsLearn, DISABLED_SE3b) {
-  expect_learned("SE3b", learn_preset("SE3b", 10000, 200, {1, 2, 3}));
-}
+TEST(PresetsLearn, SE1b) { expect_learned("SE1b", learn_preset("SE1b", 10000, 200, {1, 2, 3})); }
+TEST(PresetsLearn, SE3a) { expect_learned("SE3a", learn_preset("SE3a", 20000, 200, {1, 2, 3})); }
+TEST(PresetsLearn, SE3b) { expect_learned("SE3b", learn_preset("SE3b", 20000, 200, {1, 2, 3})); }
 TEST(PresetsLearn, DISABLED_SE4) {
   expect_learned("SE4", learn_preset("SE4", 10000, 200, {1, 2, 3}));
 }

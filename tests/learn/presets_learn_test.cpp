@@ -15,8 +15,8 @@
 // CI size here: SE1a 1000, SE1b 10000, SE3a/SE3b 20000 (the paper's), SE2 6000.
 // (Before the thumb-opposition, force-lever and initial-weight fixes: SE1a 1-2% -> 1-2.5%,
 // SE1b 0.5-1% -> 0%, SE3a 0% -> 0.5-2%, SE3b 0% -> 3-4.5%, SE4 0-0.5% -> 0-0.5%.)
-// SE4 stays DISABLED_: ~1.5% babbling success spread over 100 object locations gives too few
-// rewarded attempts in 10000 for the location-specific weights; see docs/EXPERIMENTS.md.
+// SE4 stays DISABLED_: it does not learn, not even at 40000 attempts (0.5-4% at every
+// snapshot, seeds 1-2); the cause is not established, see docs/EXPERIMENTS.md.
 #include <gtest/gtest.h>
 
 #include <algorithm>

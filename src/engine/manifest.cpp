@@ -29,7 +29,10 @@ ordered_json run_json(const RunSpec& run) {
   j["seed"] = run.seed;
   j["config_hash"] = run.config_hash;
   ordered_json varied = ordered_json::object();
-  for (const auto& [k, v] : run.varied) std::visit([&](const auto& x) { varied[k] = x; }, v);
+  for (const auto& entry : run.varied) {
+    const std::string& k = entry.first;  // clang 14 cannot capture a structured binding
+    std::visit([&](const auto& x) { varied[k] = x; }, entry.second);
+  }
   j["varied"] = std::move(varied);
   j["config"] = ordered_json::parse(run.config_json);
   return j;

@@ -9,7 +9,7 @@ left, z up; lengths in mu, angles in rad.
     R_WH = R_WF · Rx(−bank) · Rz(−heading) · Ry(pitch)  wrist; x_H = d, y_H = r, z_H = −p
     long finger: proximal along Ry(mcp)·x_H, distal along Ry(mcp + distal)·x_H
     thumb: T1 = R_WH · Rx(−cmc_flex) · Rz(−cmc_abd); metacarpal along y_T1, proximal along
-           T1·Rx(−mcp)·y, distal along T1·Rx(−2·mcp)·y (IP = MCP)
+           T1·Rz(−mcp)·y, distal along T1·Rz(−2·mcp)·y (IP = MCP; the thumb opposes the fingers)
 
 The start posture (shoulder 0, elbow 90°, wrist 0) puts the elbow at (0, 0, −800), the wrist
 at (700, 0, −800), d = +x, r = +y and the palm normal p = −z (palm down).
@@ -186,8 +186,8 @@ def forward_kinematics(q, geometry: HandGeometry = None) -> Pose:
         segments[f"{f}_distal"] = (mid, tip)
     T1 = R_WH @ rot_x(-J["thumb_cmc_flex"]) @ rot_z(-J["thumb_cmc_abd"])
 
-    def thumb_dir(a):  # y of T1·Rx(−a)
-        return np.cos(a) * T1[:, 1] - np.sin(a) * T1[:, 2]
+    def thumb_dir(a):  # y of T1·Rz(−a): MCP and IP turn about −z_T1, curling toward the fingers
+        return np.cos(a) * T1[:, 1] + np.sin(a) * T1[:, 0]
 
     base = in_hand(g.thumb_base_H)
     l0, l1, l2 = g.thumb_lengths

@@ -5,8 +5,9 @@
 #   bench/engine/sweep_bench.sh [REPS]     (default 5; needs build/src/app/ilgm, /usr/bin/time)
 #
 # 1. parallel efficiency: 8 SE1b learners, --threads 1 vs --threads 2: T1 / (2 T2)
-# 2. HDF5 overhead: the same 8 learners with full output (weights, per-attempt table, postures)
-#    vs output disabled, both with 2 threads: T_full / T_off - 1
+# 2. HDF5 overhead: the same 8 learners with output disabled vs the default output (curves,
+#    tests, weight snapshots, postures) vs everything (plus the optional per-attempt table), all
+#    with 2 threads: T_out / T_off - 1
 # 3. peak memory (max RSS): 8 vs 32 runs, and MAXBABBLE x1 vs x4
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -14,7 +15,7 @@ ILGM=${ILGM:-build/src/app/ilgm}
 REPS=${1:-5}
 work=$(mktemp -d /tmp/ilgm-bench.XXXXXX)
 trap 'rm -rf "$work"' EXIT
-attempts=${ATTEMPTS:-3000}
+attempts=${ATTEMPTS:-10000}  # SE1b's own MAXBABBLE; its snapshot_every, curve_block, ... as in the preset
 
 sweep() {  # sweep FILE REPLICATES ENABLED RECORD MAXBABBLE
   cat > "$1" <<TOML
@@ -23,9 +24,7 @@ base = "SE1b"
 master_seed = 1
 [set]
 MAXBABBLE = $5
-snapshot_every = $(( $5 / 4 ))
-curve_block = $(( $5 / 10 ))
-test_attempts = 100
+snapshot_every = $(( $5 / 10 ))
 record_attempts = $4
 [seeds]
 replicates = $2
@@ -47,25 +46,40 @@ elapsed() {  # elapsed SWEEP THREADS -> wall seconds of one fresh run
 median() { sort -g | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
 
 sweep "$work/off.toml" 8 false false "$attempts"
+sweep "$work/default.toml" 8 true false "$attempts"
 sweep "$work/full.toml" 8 true true "$attempts"
-t1=(); t2=(); tfull=()
-for r in $(seq "$REPS"); do
-  t1+=("$(elapsed "$work/off.toml" 1)")
-  t2+=("$(elapsed "$work/off.toml" 2)")
-  tfull+=("$(elapsed "$work/full.toml" 2)")
+t1=(); t2=(); tdef=(); tfull=()
+for r in $(seq "$REPS"); do  # order alternates, so a drifting load favours no variant
+  if (( r % 2 )); then
+    t1+=("$(elapsed "$work/off.toml" 1)"); t2+=("$(elapsed "$work/off.toml" 2)")
+    tdef+=("$(elapsed "$work/default.toml" 2)"); tfull+=("$(elapsed "$work/full.toml" 2)")
+  else
+    tfull+=("$(elapsed "$work/full.toml" 2)"); tdef+=("$(elapsed "$work/default.toml" 2)")
+    t2+=("$(elapsed "$work/off.toml" 2)"); t1+=("$(elapsed "$work/off.toml" 1)")
+  fi
 done
-m1=$(printf '%s\n' "${t1[@]}" | median)
-m2=$(printf '%s\n' "${t2[@]}" | median)
-mf=$(printf '%s\n' "${tfull[@]}" | median)
+med() { printf '%s\n' "$@" | median; }
+m1=$(med "${t1[@]}"); m2=$(med "${t2[@]}"); md=$(med "${tdef[@]}"); mf=$(med "${tfull[@]}")
 echo "8 x SE1b (MAXBABBLE=$attempts), medians of $REPS:"
-echo "  1 thread, output off:  ${m1} s   (all: ${t1[*]})"
-echo "  2 threads, output off: ${m2} s   (all: ${t2[*]})"
-echo "  2 threads, full output: ${mf} s  (all: ${tfull[*]})"
-printf '  parallel efficiency T1/(2 T2) = %.3f\n' "$(echo "$m1 / (2 * $m2)" | bc -l)"
-printf '  HDF5 overhead T_full/T_off - 1 = %+.2f %%\n' "$(echo "($mf / $m2 - 1) * 100" | bc -l)"
-# per-repetition ratios, paired (robust to drifting load)
-for i in "${!t1[@]}"; do printf '%.3f ' "$(echo "${t1[$i]} / (2 * ${t2[$i]})" | bc -l)"; done | sed 's/^/  paired efficiencies: /'; echo
-for i in "${!t2[@]}"; do printf '%+.2f%% ' "$(echo "(${tfull[$i]} / ${t2[$i]} - 1) * 100" | bc -l)"; done | sed 's/^/  paired overheads: /'; echo
+echo "  1 thread, output off:     ${m1} s   (all: ${t1[*]})"
+echo "  2 threads, output off:    ${m2} s   (all: ${t2[*]})"
+echo "  2 threads, default output: ${md} s  (all: ${tdef[*]})"
+echo "  2 threads, + attempt table: ${mf} s (all: ${tfull[*]})"
+# Ratios per repetition, paired (the runs of one repetition are seconds apart, so they share
+# the machine's load), then their median: robust to load that drifts between repetitions.
+ratio() { echo "$1" | bc -l; }
+eff=(); odef=(); ofull=()
+for i in "${!t1[@]}"; do
+  eff+=("$(ratio "${t1[$i]} / (2 * ${t2[$i]})")")
+  odef+=("$(ratio "(${tdef[$i]} / ${t2[$i]} - 1) * 100")")
+  ofull+=("$(ratio "(${tfull[$i]} / ${t2[$i]} - 1) * 100")")
+done
+printf '  parallel efficiency T1/(2 T2):   median of paired %.3f (of medians %.3f)\n' \
+  "$(med "${eff[@]}")" "$(ratio "$m1 / (2 * $m2)")"
+printf '  overhead, default output:        median of paired %+.2f %% (of medians %+.2f %%)\n' \
+  "$(med "${odef[@]}")" "$(ratio "($md / $m2 - 1) * 100")"
+printf '  overhead, with attempt table:    median of paired %+.2f %% (of medians %+.2f %%)\n' \
+  "$(med "${ofull[@]}")" "$(ratio "($mf / $m2 - 1) * 100")"
 
 rss() {  # rss SWEEP -> max RSS in MiB of one run with 2 threads and full output
   local out=$work/rss-$RANDOM

@@ -51,7 +51,8 @@ std::string manifest_text(const Manifest& m) {
   sweep["output"] = {{"dir", s.output.dir},
                      {"enabled", s.output.enabled},
                      {"weights", s.output.write_weights},
-                     {"compression", s.output.compression}};
+                     {"compression", s.output.compression},
+                     {"weights_compression", s.output.weights_compression}};
   std::ostringstream out;
   out << "{\n \"format\": \"" << kFormat << "\",\n \"format_version\": " << kFormatVersion
       << ",\n \"sweep\": " << sweep.dump() << ",\n \"run_count\": " << s.runs.size()
@@ -169,6 +170,7 @@ Manifest read_manifest(const std::filesystem::path& dir) {
     m.sweep.output.enabled = o.at("enabled").get<bool>();
     m.sweep.output.write_weights = o.at("weights").get<bool>();
     m.sweep.output.compression = o.at("compression").get<int>();
+    m.sweep.output.weights_compression = o.value("weights_compression", 0);  // absent in older manifests
     for (const auto& r : j.at("runs"))
       m.sweep.runs.push_back(run_from_json(r, m.sweep.master_seed, where));
     for (const auto& r : j.at("earlier_runs"))

@@ -457,6 +457,8 @@ RunFileWriter::RunFileWriter(const std::string& results_dir, const RunSpec& spec
   ILGM_DEMAND(!spec.key.empty(), "RunFileWriter: run without a key");
   ILGM_DEMAND(output.compression >= 0 && output.compression <= 9,
               "RunFileWriter: compression level outside 0..9");
+  ILGM_DEMAND(output.weights_compression >= 0 && output.weights_compression <= 9,
+              "RunFileWriter: weights_compression level outside 0..9");
   m.spec = spec;
   m.sweep_name = sweep_name;
   m.output = output;
@@ -520,7 +522,7 @@ void RunFileWriter::on_snapshot(const learn::WeightSnapshot& s) {
       const layout::ColumnDef def =
           layout::weight_column(wt.name, wt.post_layer, wt.pre_layer, static_cast<hsize_t>(wt.rows),
                                 static_cast<hsize_t>(wt.cols));
-      wt.column.emplace(m.weights_group, w, def, m.output.compression, 1);
+      wt.column.emplace(m.weights_group, w, def, m.output.weights_compression, 1);
       h5::write_attr(wt.column->dataset(), "post_layer", wt.post_layer, w);
       h5::write_attr(wt.column->dataset(), "pre_layer", wt.pre_layer, w);
     }

@@ -24,26 +24,42 @@ struct Abort {};
 struct Fail {
   std::string reason;
 };
+/// Rows of the per-attempt table travel in batches: one queue message (a lock, a wake-up of the
+/// writer) per attempt cost more than the attempt itself (bench/README.md, "engine: sweeps").
+using AttemptBatch = std::vector<learn::AttemptRecord>;
+constexpr std::size_t kAttemptBatchRows = 256;  // 256 x 48 bytes: 12 KiB per message
 using Payload = std::variant<Begin, learn::BlockStats, learn::TestPoint, learn::WeightSnapshot,
-                             learn::AttemptRecord, learn::PostureSample, End, Abort, Fail>;
+                             AttemptBatch, learn::PostureSample, End, Abort, Fail>;
 struct Message {
   std::size_t slot = 0;  ///< index into the runs vector
   Payload payload;
 };
 
-/// The sink a learner writes to: it only enqueues.
+/// The sink a learner writes to: it only enqueues. Attempt rows are batched; flush() sends the
+/// last partial batch and must be called before the run's End message. Each table's rows keep
+/// their order, which is all the file depends on (tables are independent datasets).
 class QueueSink final : public learn::ResultSink {
  public:
   QueueSink(BoundedQueue<Message>& queue, std::size_t slot) : queue_(queue), slot_(slot) {}
   void on_block(const learn::BlockStats& b) override { queue_.push({slot_, b}); }
   void on_test(const learn::TestPoint& t) override { queue_.push({slot_, t}); }
   void on_snapshot(const learn::WeightSnapshot& s) override { queue_.push({slot_, s}); }
-  void on_attempt(const learn::AttemptRecord& a) override { queue_.push({slot_, a}); }
+  void on_attempt(const learn::AttemptRecord& a) override {
+    if (pending_.capacity() == 0) pending_.reserve(kAttemptBatchRows);
+    pending_.push_back(a);
+    if (pending_.size() == kAttemptBatchRows) flush();
+  }
   void on_posture(const learn::PostureSample& p) override { queue_.push({slot_, p}); }
+  void flush() {
+    if (pending_.empty()) return;
+    queue_.push({slot_, std::move(pending_)});
+    pending_ = AttemptBatch();
+  }
 
  private:
   BoundedQueue<Message>& queue_;
   std::size_t slot_;
+  AttemptBatch pending_;
 };
 
 class NullOutput final : public RunOutput {
@@ -114,7 +130,9 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
               if constexpr (std::is_same_v<T, learn::BlockStats>) it->second->on_block(p);
               if constexpr (std::is_same_v<T, learn::TestPoint>) it->second->on_test(p);
               if constexpr (std::is_same_v<T, learn::WeightSnapshot>) it->second->on_snapshot(p);
-              if constexpr (std::is_same_v<T, learn::AttemptRecord>) it->second->on_attempt(p);
+              if constexpr (std::is_same_v<T, AttemptBatch>) {
+                for (const auto& row : p) it->second->on_attempt(row);
+              }
               if constexpr (std::is_same_v<T, learn::PostureSample>) it->second->on_posture(p);
             }
           },
@@ -198,6 +216,7 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
     try {
       QueueSink sink(queue, slot);
       learner(run, sink, stop, count);
+      sink.flush();
       if (stop.load()) status = RunEnd::kInterrupted;
     } catch (const std::exception& e) {
       status = RunEnd::kFailed;

@@ -30,6 +30,7 @@ use_VR = [true, false]
 replicates = 2
 [output]
 compression = 2
+weights_compression = 3
 weights = false
 )";
 
@@ -67,6 +68,7 @@ TEST(Manifest, RoundTrip) {
   EXPECT_EQ(m.sweep.axes, sweep.axes);
   EXPECT_EQ(m.sweep.output.dir, "results/m");
   EXPECT_EQ(m.sweep.output.compression, 2);
+  EXPECT_EQ(m.sweep.output.weights_compression, 3);
   EXPECT_FALSE(m.sweep.output.write_weights);
   EXPECT_TRUE(m.sweep.output.enabled);
   expect_same_runs(m.sweep.runs, sweep.runs);

@@ -452,6 +452,45 @@ TEST(RunFile, WeightsOffAndNoAttemptTable) {
   EXPECT_THROW(writer.on_attempt(learn::AttemptRecord{}), InternalError);
 }
 
+/// The deflate level of one dataset (0 if it has no deflate filter).
+int deflate_level(hid_t file, const char* name) {
+  Id dset(H5Dopen2(file, name, H5P_DEFAULT), H5Dclose);
+  Id plist(H5Dget_create_plist(dset), H5Pclose);
+  for (int i = 0; i < H5Pget_nfilters(plist); ++i) {
+    unsigned flags = 0, values[4] = {0, 0, 0, 0};
+    std::size_t n_values = 4;
+    unsigned config = 0;
+    char filter_name[32];
+    if (H5Pget_filter2(plist, static_cast<unsigned>(i), &flags, &n_values, values,
+                       sizeof filter_name, filter_name, &config) == H5Z_FILTER_DEFLATE) {
+      return static_cast<int>(values[0]);
+    }
+  }
+  return 0;
+}
+
+TEST(RunFile, WeightsAndTablesHaveTheirOwnCompressionLevels) {
+  const Config config = small_config();
+  const RunSpec spec = make_spec(config, 0);
+  const SyntheticRun run = synthesize(config, 5);
+  for (const auto& [tables, weights] : {std::pair{4, 0}, std::pair{0, 6}}) {
+    TempDir dir("levels");
+    OutputSettings output;
+    output.compression = tables;
+    output.weights_compression = weights;
+    const std::string path = write_run(dir.str(), spec, run, output);
+    Id f(open_ro(path), H5Fclose);
+    EXPECT_EQ(deflate_level(f, "/curve/success_rate"), tables);
+    EXPECT_EQ(deflate_level(f, "/attempts/outcome"), tables);
+    EXPECT_EQ(deflate_level(f, "/weights/attempt"), tables);
+    EXPECT_EQ(deflate_level(f, "/weights/W_HR"), weights);
+    EXPECT_EQ(deflate_level(f, "/weights/W_AH"), weights);
+  }
+  OutputSettings default_output;
+  EXPECT_EQ(default_output.compression, 4);
+  EXPECT_EQ(default_output.weights_compression, 0);
+}
+
 TEST(RunFile, MatricesThatDoNotExistAreLeftOut) {
   TempDir dir("nor");
   const Config config = small_config();

@@ -32,7 +32,10 @@ struct OutputSettings {
   std::string dir;              ///< results directory (default results/<sweep name>)
   bool enabled = true;          ///< false: run without writing run files (benchmarks only)
   bool write_weights = true;    ///< weight snapshots in the run files
-  int compression = 4;          ///< deflate level 0..9 for chunked datasets
+  int compression = 4;          ///< deflate level 0..9 for the tables (curve, test, attempts, ...)
+  /// Deflate level 0..9 for weight snapshots. Default 0: weights are doubles that deflate only
+  /// to ~66 % of their size while the deflate took ~7 % of a sweep's CPU (bench/README.md).
+  int weights_compression = 0;
 };
 
 /// A sweep expanded into its runs.

@@ -61,7 +61,8 @@ using LearnerFn = std::function<void(const RunSpec& run, learn::ResultSink& sink
 struct RunnerOptions {
   int threads = 0;               ///< worker threads; 0 = all cores (omp_get_num_procs)
   bool fail_fast = false;        ///< stop the sweep at the first failed run
-  std::size_t queue_capacity = 1024;  ///< records in flight between learners and the writer
+  std::size_t queue_capacity = 256;  ///< messages in flight to the writer (a message: one block,
+                                     ///< test point, snapshot, posture, or 256 attempt rows)
   bool live_progress = false;    ///< rewrite one progress line (a terminal)
   double log_interval_s = 10.0;  ///< plain progress lines this often when not live
   std::ostream* progress_out = nullptr;  ///< where progress goes (nullptr: none)

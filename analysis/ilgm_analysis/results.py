@@ -36,7 +36,7 @@ STATUS_NAMES = ["complete", "incomplete", "failed", "corrupt", "missing"]
 CURVE_METRICS = [c for c in CURVE_COLUMNS if c != "block"]
 TEST_METRICS = list(TEST_COLUMNS)
 _INTEGER_METRICS = {"block", "first_attempt", "attempts", "successes", "reach1_failures",
-                    "no_contact", "grasp_power", "grasp_precision", "grasp_side", "grasp_other",
+                    "no_contact", "hand_in_object", "grasp_power", "grasp_precision", "grasp_side", "grasp_other",
                     "attempt", "trials"}
 _RUN_READ_SLICE = 256  # runs per read of a virtual dataset (each opens its source files)
 

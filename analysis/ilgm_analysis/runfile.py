@@ -28,12 +28,15 @@ from .errors import ResultsError
 
 RUN_FORMAT = "ilgm-run"
 INDEX_FORMAT = "ilgm-index"
-KNOWN_FORMAT_VERSIONS = (1,)
+#: format_version values this package reads, per format (run files: 2 added the hand_in_object
+#: outcome and curve column; version 1 came from an engine whose results differ).
+KNOWN_FORMAT_VERSIONS = {"ilgm-run": (2,), "ilgm-index": (1,)}
 
 #: Datasets of ``/curve`` (docs/HDF5.md), in file order.
 CURVE_COLUMNS = [
     "block", "first_attempt", "attempts", "successes", "success_rate", "mean_reward", "mean_E",
-    "reach1_failures", "no_contact", "grasp_power", "grasp_precision", "grasp_side", "grasp_other",
+    "reach1_failures", "no_contact", "hand_in_object", "grasp_power", "grasp_precision",
+    "grasp_side", "grasp_other",
 ]
 #: Datasets of ``/test``, in file order.
 TEST_COLUMNS = [
@@ -58,9 +61,9 @@ WEIGHT_LAYERS = {"W_AH": ("H", "A"), "W_AV": ("V", "A"), "W_AR": ("R", "A"),
 
 #: Grasp types of MODEL.md §6 in code order 0..3 (code -1 = none).
 GRASP_TYPES = ["power", "precision", "side", "other"]
-#: Outcomes of one attempt in code order 0..5.
+#: Outcomes of one attempt in code order 0..6.
 OUTCOMES = ["success", "reach1_failed", "no_contact", "too_few_contacts", "object_behind_palm",
-            "unstable"]
+            "unstable", "hand_in_object"]
 #: Joint order of ``/postures/joints`` (sim::JointVector order).
 JOINT_NAMES = [
     "shoulder_flex", "shoulder_abd", "shoulder_rot", "elbow", "wrist_pitch", "wrist_heading",
@@ -119,10 +122,11 @@ def check_format(f: h5py.File, path, expected: str) -> int:
     if fmt != expected:
         raise ResultsError(path, f"foreign file: format = '{fmt}', expected '{expected}'")
     version = f.attrs.get("format_version")
-    if version is None or int(version) not in KNOWN_FORMAT_VERSIONS:
+    known = KNOWN_FORMAT_VERSIONS.get(expected, ())
+    if version is None or int(version) not in known:
         raise ResultsError(path, f"format_version {version!r} is not one this package knows "
-                                 f"({', '.join(map(str, KNOWN_FORMAT_VERSIONS))}); update "
-                                 f"ilgm_analysis")
+                                 f"({', '.join(map(str, known))}); update ilgm_analysis, or "
+                                 f"rerun with this ilgm if the file is older")
     return int(version)
 
 

@@ -106,11 +106,6 @@ def test_objects_rest_orientation():
     assert obj.signed_distance(box, b, [500 + 75 + 3, 75 + 4, 0]) == pytest.approx(5)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known engine defect (issue #2, open): when reach 1 already ends with the hand inside the "
-    "object (SE1a via points of radius 100 around a sphere of radius 110), the world encloses "
-    "from there instead of failing the attempt, so some stored successful postures have the "
-    "opposing thumb deep inside the sphere. strict: this test must pass again once fixed."))
 def test_engine_postures_touch_their_object(se1a):
     """Cross-check of this module and objects.py against the engine: a successful grasp has at
     least 2 contacts (palm included), the fingers stopped closing at contact, so some phalanx

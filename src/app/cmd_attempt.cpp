@@ -177,7 +177,11 @@ int cmd_attempt(const Args& args) {
       << " deg (after clipping); v = " << v << '\n';
   out << "reach 2: " << trace.approach_steps << " steps toward the object with "
       << config.Reach2Target << ", ";
-  if (trace.contact_at_via_point) {
+  if (trace.via_inside_depth_mu > 0.0) {
+    out << "the hand is inside the object already at the via point ("
+        << parts(trace.first_contact_parts) << ", " << trace.via_inside_depth_mu
+        << " mu deeper than touching allows): no approach, no enclosure\n";
+  } else if (trace.contact_at_via_point) {
     out << "touching already at the via point (" << parts(trace.first_contact_parts)
         << "), no back-off\n";
   } else if (trace.contact) {

@@ -171,6 +171,9 @@ std::vector<KeySpec> build_keys() {
   k.push_back(int_key("reach2_max_iter", "reach", &C::reach2_max_iter, 1, 1e6, "IK iterations of reach 2 (the approach)"));
   k.push_back(real_key("ik_dls_damping", "reach", &C::ik_dls_damping, 0, 1e6, "mu", "damped-least-squares damping lambda"));
   k.push_back(int_key("backoff_steps", "reach", &C::backoff_steps, 1, 1000, "blended steps of the back-off to the last contact-free pose"));
+  k.push_back(string_key("via_inside", "reach", &C::via_inside, {"retreat", "fail"}, "hand inside the object at the via point: retreat outward until free, or fail (hand_in_object)"));
+  k.push_back(real_key("via_retreat_step", "reach", &C::via_retreat_step, 1e-3, 1e5, "mu", "wrist step of the retreat from inside the object"));
+  k.push_back(real_key("via_retreat_max", "reach", &C::via_retreat_max, 0, 1e6, "mu", "farthest retreat beyond the via point before hand_in_object"));
   // enclosure
   k.push_back(list_key("enclose_rates_thumb", "enclosure", &C::enclose_rates_thumb, 0, 100, "", "closing rates: thumb CMC flex, CMC abd, MCP"));
   k.push_back(list_key("enclose_rates_index", "enclosure", &C::enclose_rates_index, 0, 100, "", "closing rates: index MCP, distal"));

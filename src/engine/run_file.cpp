@@ -47,6 +47,8 @@ const std::vector<ColumnInfo>& curve_columns() {
        false},
       {"reach1_failures", "count", "attempts whose reach 1 to the via point failed", true},
       {"no_contact", "count", "approaches that touched nothing", true},
+      {"hand_in_object", "count",
+       "attempts that failed because the hand was inside the object at the via point", true},
       {"grasp_power", "count", "successful power grasps (palm plus >= 3 fingers; MODEL.md 6)",
        true},
       {"grasp_precision", "count",
@@ -494,7 +496,7 @@ void RunFileWriter::on_block(const learn::BlockStats& b) {
   ++impl_->next_block;
   const auto& g = b.grasp_counts;
   impl_->curve.put(b.block, b.first_attempt, b.attempts, b.successes, b.success_rate, b.mean_reward,
-                   b.mean_E, b.reach1_failures, b.no_contact, g[0], g[1], g[2], g[3]);
+                   b.mean_E, b.reach1_failures, b.no_contact, b.hand_in_object, g[0], g[1], g[2], g[3]);
 }
 
 void RunFileWriter::on_test(const learn::TestPoint& t) {

@@ -133,10 +133,13 @@ RunStatus inspect_run_file(const std::string& path, const std::string& expected_
       return {RunState::kCorrupt, path + ": not an ilgm run file (format '" + format + "')"};
     }
     const std::int64_t version = h5::read_attr_int64(file, "format_version", path);
-    if (version < 1 || version > kRunFormatVersion) {
-      return {RunState::kCorrupt, path + ": unsupported format_version " + std::to_string(version) +
-                                      " (this ilgm reads 1.." + std::to_string(kRunFormatVersion) +
-                                      ")"};
+    if (version != kRunFormatVersion) {
+      // Older files come from an engine whose results differ (format 1: before the
+      // hand_in_object outcome), so resume reruns them rather than mixing the two.
+      return {RunState::kCorrupt,
+              path + ": format_version " + std::to_string(version) + " (this ilgm writes and reads " +
+                  std::to_string(kRunFormatVersion) +
+                  (version < kRunFormatVersion ? "; written by an older ilgm, rerun it)" : ")")};
     }
     const std::string key = h5::read_attr_string(file, "key", path);
     if (!expected_key.empty() && key != expected_key) {

@@ -24,14 +24,15 @@ std::string format_curves(const std::vector<BlockStats>& blocks,
                           const std::vector<TestPoint>& tests) {
   std::string out;
   out += "learning curve (babbling)\n";
-  appendf(out, "%6s %10s %8s %8s %8s %8s %8s %8s %6s %9s %6s %6s\n", "block", "first", "attempts",
-          "success", "reward", "mean_E", "reach1_f", "no_cont", "power", "precision", "side",
-          "other");
+  appendf(out, "%6s %10s %8s %8s %8s %8s %8s %8s %8s %6s %9s %6s %6s\n", "block", "first",
+          "attempts", "success", "reward", "mean_E", "reach1_f", "no_cont", "inside", "power",
+          "precision", "side", "other");
   for (const auto& b : blocks) {
-    appendf(out, "%6lld %10lld %8lld %8.4f %8.4f %8.4f %8lld %8lld %6lld %9lld %6lld %6lld\n",
+    appendf(out, "%6lld %10lld %8lld %8.4f %8.4f %8.4f %8lld %8lld %8lld %6lld %9lld %6lld %6lld\n",
             static_cast<long long>(b.block), static_cast<long long>(b.first_attempt),
             static_cast<long long>(b.attempts), b.success_rate, b.mean_reward, b.mean_E,
             static_cast<long long>(b.reach1_failures), static_cast<long long>(b.no_contact),
+            static_cast<long long>(b.hand_in_object),
             static_cast<long long>(b.grasp_counts[0]), static_cast<long long>(b.grasp_counts[1]),
             static_cast<long long>(b.grasp_counts[2]), static_cast<long long>(b.grasp_counts[3]));
   }

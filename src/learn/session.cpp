@@ -34,7 +34,8 @@ void count_grasp(GraspCounts& counts, sim::GraspType type) {
 
 /// Sums of one learning-curve block.
 struct BlockAccumulator {
-  std::int64_t attempts = 0, successes = 0, reach1_failures = 0, no_contact = 0, n_E = 0;
+  std::int64_t attempts = 0, successes = 0, reach1_failures = 0, no_contact = 0,
+               hand_in_object = 0, n_E = 0;
   double reward_sum = 0.0, E_sum = 0.0;
   GraspCounts grasp_counts{};
 
@@ -52,6 +53,8 @@ struct BlockAccumulator {
       ++reach1_failures;
     } else if (outcome == sim::Outcome::kNoContact) {
       ++no_contact;
+    } else if (outcome == sim::Outcome::kHandInObject) {
+      ++hand_in_object;
     }
   }
   BlockStats stats(std::int64_t block, std::int64_t first_attempt) const {
@@ -65,6 +68,7 @@ struct BlockAccumulator {
     s.mean_E = n_E > 0 ? E_sum / double(n_E) : kNaN;
     s.reach1_failures = reach1_failures;
     s.no_contact = no_contact;
+    s.hand_in_object = hand_in_object;
     s.grasp_counts = grasp_counts;
     return s;
   }

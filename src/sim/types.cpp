@@ -21,6 +21,7 @@ const char* outcome_name(Outcome outcome) {
     case Outcome::kTooFewContacts: return "too_few_contacts";
     case Outcome::kObjectBehindPalm: return "object_behind_palm";
     case Outcome::kUnstable: return "unstable";
+    case Outcome::kHandInObject: return "hand_in_object";
   }
   return "?";
 }

@@ -60,6 +60,13 @@ WorldModel::WorldModel(const Config& config)
   enclosure_mode_ = parse_enclosure_mode(config.enclosure_mode);
   preshape_gain_ = config.preshape_gain;
   reach_fail_reward_ = config.reach_fail_factor * config.negReinforcement;
+  if (config.via_inside != "retreat" && config.via_inside != "fail") {
+    throw InputError(SourceLocation{"", 0, "via_inside"},
+                     "expected 'retreat' or 'fail', got '" + config.via_inside + "'");
+  }
+  via_retreat_ = config.via_inside == "retreat";
+  via_retreat_step_mu_ = config.via_retreat_step;
+  via_retreat_max_mu_ = config.via_retreat_max;
   default_condition_.tilt_rad = deg_to_rad(config.object_tilt_deg);
   default_condition_.azimuth_rad = deg_to_rad(config.object_azimuth_deg);
   default_condition_.elevation_rad = deg_to_rad(config.object_elevation_deg);
@@ -106,6 +113,35 @@ double GraspWorld::deepest_penetration_mu(TouchMask parts) {
     deepest = std::max(deepest, -p.distance_mu);
   }
   return deepest;
+}
+
+double GraspWorld::inside_depth_mu(TouchMask touching) {
+  const ContactModel& c = model_->contact();
+  double excess = deepest_penetration_mu(touching & kAllSegmentsMask) - c.phalanx_radius_mu;
+  if ((touching & part_bit(kPalm)) != 0) {
+    const PartProximity palm = palm_proximity(c, data_, pose_.palm);
+    excess = std::max(excess, -palm.distance_mu - c.palm_half_thickness_mu);
+  }
+  return std::max(excess, 0.0);
+}
+
+bool GraspWorld::retreat_until_free(JointVector& q, ArmFrames& frames) {
+  const WorldModel& m = *model_;
+  const Vec3& o = data_.object_pose().p_centre_W;
+  const Vec3 from_centre = frames.p_wrist_W - o;
+  const double r0 = from_centre.norm();
+  // A wrist at the very centre retreats toward the shoulder (the origin).
+  const Vec3 dir = r0 > 1e-9 ? Vec3(from_centre / r0) : Vec3(-o.normalized());
+  const int max_steps = static_cast<int>(std::floor(m.via_retreat_max_mu() / m.via_retreat_step_mu()));
+  for (int k = 1; k <= max_steps; ++k) {
+    const Vec3 target = o + (r0 + k * m.via_retreat_step_mu()) * dir;
+    const ReachResult r = reach_wrist_to(m.arm(), target, q);  // arm joints only
+    if (trace_ != nullptr) trace_->retreat_steps = k;
+    if (!r.converged) return false;
+    compute_arm_frames(m.arm(), q, frames);
+    if (touches(q, frames) == 0) return true;
+  }
+  return false;
 }
 
 void GraspWorld::update_blocked(const JointVector& q, TouchMask touching, std::uint32_t& blocked,
@@ -216,6 +252,34 @@ AttemptResult GraspWorld::grasp(const std::optional<WristPlan>& wrist, double v,
     trace_->contact_at_via_point = true;
     trace_->first_contact_step = 0;
     trace_->first_contact_parts = touching;
+  }
+  if (contact) {
+    // Touching at the via point is fine (the enclosure starts there); being inside is not: no
+    // contact-free posture exists to back off to, and enclosing would close the fingers inside.
+    const double inside = inside_depth_mu(touching);
+    if (inside > 0.0) {
+      if (trace_ != nullptr) trace_->via_inside_depth_mu = inside;
+      if (m.via_retreat() && retreat_until_free(q, frames)) {
+        touching = 0;  // free now: the approach below starts from here
+        contact = false;
+        if (trace_ != nullptr) {
+          trace_->retreat_succeeded = true;
+          trace_->contact_at_via_point = false;
+          trace_->first_contact_step = -1;
+          trace_->first_contact_parts = 0;
+        }
+      } else {
+        if (trace_ != nullptr) {
+          trace_->contact = true;
+          trace_->q_stop = q;
+        }
+        result.outcome = Outcome::kHandInObject;
+        result.E = std::numeric_limits<double>::quiet_NaN();
+        result.reward = m.reward().neg_reinforcement;
+        result.final_joints = q;
+        return result;
+      }
+    }
   }
   if (!contact) {
     JointVector q_free = q;

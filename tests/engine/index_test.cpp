@@ -63,6 +63,7 @@ double curve_value(const learn::BlockStats& b, const std::string& metric) {
   if (metric == "mean_E") return b.mean_E;
   if (metric == "reach1_failures") return static_cast<double>(b.reach1_failures);
   if (metric == "no_contact") return static_cast<double>(b.no_contact);
+  if (metric == "hand_in_object") return static_cast<double>(b.hand_in_object);
   if (metric == "grasp_power") return static_cast<double>(b.grasp_counts[0]);
   if (metric == "grasp_precision") return static_cast<double>(b.grasp_counts[1]);
   if (metric == "grasp_side") return static_cast<double>(b.grasp_counts[2]);

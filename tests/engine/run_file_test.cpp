@@ -109,6 +109,7 @@ TEST(RunFile, EveryRecordAndAttributeRoundTrips) {
   const auto block = i64_col("block"), first = i64_col("first_attempt"),
              attempts = i64_col("attempts"), successes = i64_col("successes"),
              reach1 = i64_col("reach1_failures"), no_contact = i64_col("no_contact"),
+             inside = i64_col("hand_in_object"),
              power = i64_col("grasp_power"), precision = i64_col("grasp_precision"),
              side = i64_col("grasp_side"), other = i64_col("grasp_other");
   const auto rate = f64_col("success_rate"), reward = f64_col("mean_reward"), E = f64_col("mean_E");
@@ -124,6 +125,7 @@ TEST(RunFile, EveryRecordAndAttributeRoundTrips) {
     EXPECT_TRUE(same(E[i], b.mean_E)) << i;
     EXPECT_EQ(reach1[i], b.reach1_failures);
     EXPECT_EQ(no_contact[i], b.no_contact);
+    EXPECT_EQ(inside[i], b.hand_in_object);
     EXPECT_EQ(power[i], b.grasp_counts[0]);
     EXPECT_EQ(precision[i], b.grasp_counts[1]);
     EXPECT_EQ(side[i], b.grasp_counts[2]);
@@ -402,6 +404,20 @@ TEST(RunFile, ForeignAndDamagedFilesAreCorrupt) {
   EXPECT_EQ(s.state, RunState::kCorrupt);
   EXPECT_NE(s.reason.find("holds run " + other.key), std::string::npos) << s.reason;
 
+  // a complete file of an older format version (an older ilgm, whose results differ): rerun
+  fs::remove(run_file_path(dir.str(), spec.key));
+  const std::string mine = write_run(dir.str(), spec, synthesize(config, 7));
+  ASSERT_TRUE(run_status(dir.str(), spec.key).complete());
+  {
+    Id f(H5Fopen(mine.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
+    Id a(H5Aopen(f, "format_version", H5P_DEFAULT), H5Aclose);
+    const std::int64_t old_version = kRunFormatVersion - 1;
+    ASSERT_GE(H5Awrite(a, H5T_NATIVE_INT64, &old_version), 0);
+  }
+  s = run_status(dir.str(), spec.key);
+  EXPECT_EQ(s.state, RunState::kCorrupt);
+  EXPECT_NE(s.reason.find("written by an older ilgm, rerun it"), std::string::npos) << s.reason;
+
   // a complete file cut short (a copy that did not finish)
   const auto size = fs::file_size(other_path);
   fs::resize_file(other_path, size / 2);
@@ -566,7 +582,7 @@ TEST(RunFile, HashesAreEqualForIdenticalRunsWhateverTheProvenance) {
   }
   std::size_t datasets = 0;
   for (const auto& [path, hash] : ha) datasets += path.find('@') == std::string::npos ? 1 : 0;
-  EXPECT_EQ(datasets, 1u + 13u + 9u + 6u + 10u + 9u);  // config_json, curve, test, weights, ...
+  EXPECT_EQ(datasets, 1u + 14u + 9u + 6u + 10u + 9u);  // config_json, curve, test, weights, ...
 }
 
 TEST(RunFile, HashesSeeASingleChangedValue) {

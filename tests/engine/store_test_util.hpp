@@ -102,6 +102,7 @@ inline SyntheticRun synthesize(const Config& config, std::uint64_t seed, const S
     s.mean_E = (b == 1) ? std::nan("") : rng.uniform(0.0, 2.0);  // a block without any E
     s.reach1_failures = rng.uniform_int(5);
     s.no_contact = rng.uniform_int(7);
+    s.hand_in_object = rng.uniform_int(4);
     for (auto& g : s.grasp_counts) g = rng.uniform_int(3);
     run.blocks.push_back(s);
   }

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <optional>
@@ -128,6 +129,105 @@ TEST(GraspWorld, ObjectBehindThePalmIsReportedAsSuch) {
     ++checked;
   }
   EXPECT_EQ(checked, 5);
+}
+
+/// Distance from point c to the segment a–b.
+double point_segment_distance(const Vec3& c, const Vec3& a, const Vec3& b) {
+  const Vec3 ab = b - a;
+  const double t = std::clamp((c - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+  return (a + t * ab - c).norm();
+}
+
+/// Whether the hand at q is inside a sphere (centre o, radius R) beyond touching: some phalanx
+/// axis, or the palm's mid-plane rectangle (over the wrist and the index and little knuckles,
+/// along d and r), comes nearer to o than R. Independent of the engine's distance code.
+bool hand_inside_sphere(const ArmHandModel& arm, const JointVector& q, const Vec3& o, double R) {
+  const HandPose hand = hand_pose(arm, q);
+  for (const SegmentPose& s : hand.segments) {
+    if (point_segment_distance(o, s.p_start_W, s.p_end_W) < R) return true;
+  }
+  const PalmPose& p = hand.palm;
+  double d_lo = 1e300, d_hi = -1e300, r_lo = 1e300, r_hi = -1e300;
+  for (const Vec3& corner : {p.p_wrist_W, p.p_index_knuckle_W, p.p_little_knuckle_W}) {
+    const Vec3 rel = corner - p.p_centre_W;
+    d_lo = std::min(d_lo, rel.dot(p.u_distal_W));
+    d_hi = std::max(d_hi, rel.dot(p.u_distal_W));
+    r_lo = std::min(r_lo, rel.dot(p.u_radial_W));
+    r_hi = std::max(r_hi, rel.dot(p.u_radial_W));
+  }
+  const Vec3 rel = o - p.p_centre_W;  // nearest point of the rectangle, in closed form
+  const double dd = std::clamp(rel.dot(p.u_distal_W), d_lo, d_hi);
+  const double rr = std::clamp(rel.dot(p.u_radial_W), r_lo, r_hi);
+  return (p.p_centre_W + dd * p.u_distal_W + rr * p.u_radial_W - o).norm() < R;
+}
+
+/// Random SE1a attempts with via points over the whole H radius range 100..400 mu around the
+/// sphere of radius 110: the nearest ones start with the hand inside the sphere.
+struct InsideCounts {
+  int inside = 0, retreated = 0, touching_only = 0, attempts = 0;
+};
+InsideCounts run_inside_cases(const std::string& via_inside) {
+  Config c = preset("SE1a");
+  c.via_inside = via_inside;
+  const WorldModel model(c);
+  GraspWorld world(model);
+  AttemptTrace trace;
+  world.set_trace(&trace);
+  Rng plans(3), rng(4);
+  InsideCounts n;
+  for (int i = 0; i < 600; ++i) {
+    Plan p = random_plan(c, plans);
+    p.h.radius_mu = plans.uniform(c.hand_locRAD_range[0], c.hand_locRAD_range[1]);
+    if (!world.reach_via_point(p.h)) continue;
+    ++n.attempts;
+    const AttemptResult r = world.grasp(std::nullopt, p.v, rng);  // SE1a: automatic orientation
+    const Vec3 o = world.object_pose().p_centre_W;
+    const bool began_inside = hand_inside_sphere(model.arm(), trace.q_via, o, c.sphere_radius);
+    EXPECT_EQ(began_inside, trace.via_inside_depth_mu > 0.0) << i;
+    if (r.outcome == Outcome::kHandInObject) {
+      ++n.inside;
+      EXPECT_TRUE(began_inside) << i;
+      EXPECT_FALSE(trace.retreat_succeeded);
+      EXPECT_EQ(trace.enclose_steps, 0);  // never an enclosure from inside the object
+      EXPECT_TRUE(std::isnan(r.E));
+      EXPECT_DOUBLE_EQ(r.reward, c.negReinforcement);
+      EXPECT_EQ(r.n_contacts, 0);
+      if (via_inside == "fail") {
+        EXPECT_TRUE(r.final_joints == trace.q_via);
+      }
+    } else if (began_inside) {
+      // retreated until free, then approached as usual: never enclosed from inside
+      ++n.retreated;
+      EXPECT_EQ(via_inside, "retreat");
+      EXPECT_TRUE(trace.retreat_succeeded);
+      EXPECT_GT(trace.retreat_steps, 0);
+      EXPECT_FALSE(trace.contact_at_via_point);
+      EXPECT_FALSE(hand_inside_sphere(model.arm(), trace.q_stop, o, c.sphere_radius)) << i;
+    } else if (trace.contact_at_via_point) {
+      ++n.touching_only;  // touching but outside: the enclosure starts at the via point
+      EXPECT_EQ(trace.retreat_steps, 0);
+    }
+  }
+  return n;
+}
+
+TEST(GraspWorld, HandInsideTheObjectAtTheViaPointFailsWhenToldTo) {
+  const InsideCounts n = run_inside_cases("fail");
+  // Both cases are common in SE1a (255 and 32 of these attempts), so both checks ran.
+  EXPECT_GE(n.inside, 20);
+  EXPECT_GE(n.touching_only, 5);
+  EXPECT_EQ(n.retreated, 0);
+  EXPECT_STREQ(outcome_name(Outcome::kHandInObject), "hand_in_object");
+}
+
+TEST(GraspWorld, HandInsideTheObjectAtTheViaPointRetreatsUntilFree) {
+  const InsideCounts fail = run_inside_cases("fail");
+  const InsideCounts n = run_inside_cases("retreat");  // the default
+  EXPECT_EQ(preset("SE1a").via_inside, "retreat");
+  EXPECT_EQ(n.attempts, fail.attempts);  // the same plans
+  EXPECT_EQ(n.inside + n.retreated, fail.inside);
+  EXPECT_GE(n.retreated, 20);
+  EXPECT_LT(n.inside, n.retreated / 4);  // the retreat almost always frees the hand
 }
 
 TEST(GraspWorld, NoApproachBudgetMeansNoContact) {

@@ -134,6 +134,17 @@ struct Config {
   std::int64_t reach2_max_iter = 80;
   double ik_dls_damping = 50.0;     ///< DLS damping λ, mu
   std::int64_t backoff_steps = 8;   ///< blended steps of the back-off to the last free pose
+  /// When the hand is inside the object at the via point (wrist set) — MODEL.md is silent:
+  /// "retreat": move the wrist outward, away from the object centre, in steps of
+  /// via_retreat_step until the hand is free, then approach as usual (kHandInObject only if
+  /// that fails within via_retreat_max); "fail": end the attempt with kHandInObject. Reason for
+  /// "retreat" (docs/EXPERIMENTS.md): the H radii 100..400 put the wrist so near the objects
+  /// that in SE1a 35 % and in SE3 53 % of attempts start inside; failing them all leaves SE3 no
+  /// room to learn, while enclosing from inside (the engine before) counted fingers closed
+  /// inside the object as grasps.
+  std::string via_inside = "retreat";
+  double via_retreat_step = 25.0;   ///< mu per retreat step
+  double via_retreat_max = 600.0;   ///< mu: retreat at most this far beyond the via point
 
   // ---- enclosure (MODEL.md §4.7) -------------------------------------------------------------
   std::array<double, 3> enclose_rates_thumb{1.0, 0.34, 0.30};  ///< CMC flex, CMC abd, MCP

@@ -26,7 +26,7 @@
 namespace ilgm::engine {
 
 inline constexpr const char* kRunFormat = "ilgm-run";  ///< root attribute `format`
-inline constexpr std::int64_t kRunFormatVersion = 1;   ///< root attribute `format_version`
+inline constexpr std::int64_t kRunFormatVersion = 2;   ///< root attribute `format_version`
 
 /// `<results_dir>/runs/<key>.h5`, the published run file.
 std::string run_file_path(const std::string& results_dir, const std::string& key);

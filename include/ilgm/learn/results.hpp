@@ -29,6 +29,7 @@ struct BlockStats {
   double mean_E = 0.0;              ///< over attempts where E was computed (NaN if none)
   std::int64_t reach1_failures = 0;
   std::int64_t no_contact = 0;      ///< approaches that touched nothing
+  std::int64_t hand_in_object = 0;  ///< attempts that began with the hand inside the object
   GraspCounts grasp_counts{};       ///< of successful grasps
 };
 

@@ -98,8 +98,12 @@ enum class Outcome : std::int8_t {
   kTooFewContacts = 3,    ///< fewer than 2 contacts (palm included)
   kObjectBehindPalm = 4,  ///< object centre behind the palm plane
   kUnstable = 5,          ///< E >= costThreshold
+  /// At the via point (wrist set) the hand is already inside the object: a phalanx's axis or the
+  /// palm's mid-plane lies inside it. There is no contact-free posture to back off to, so the
+  /// attempt fails with rs_neg to all connections (like kNoContact) instead of enclosing.
+  kHandInObject = 6,
 };
-inline constexpr int kNumOutcomes = 6;
+inline constexpr int kNumOutcomes = 7;
 const char* outcome_name(Outcome outcome);
 
 }  // namespace ilgm::sim

@@ -78,6 +78,10 @@ class WorldModel {
   double preshape_gain() const {
     return preshape_gain_;
   }  ///< enclose steps per approach step at v = 1
+  /// Hand inside the object at the via point: retreat outward (true) or fail (via_inside).
+  bool via_retreat() const { return via_retreat_; }
+  double via_retreat_step_mu() const { return via_retreat_step_mu_; }
+  double via_retreat_max_mu() const { return via_retreat_max_mu_; }
   /// Reward of a failed reach 1: reach_fail_factor · negReinforcement (MODEL.md §4.4).
   double reach_fail_reward() const { return reach_fail_reward_; }
   /// The object placement of the configuration's default condition (object_* keys).
@@ -95,6 +99,9 @@ class WorldModel {
   EnclosureMode enclosure_mode_ = EnclosureMode::kPreshape;
   double preshape_gain_ = 0.1;
   double reach_fail_reward_ = -1.0;
+  bool via_retreat_ = true;
+  double via_retreat_step_mu_ = 25.0;
+  double via_retreat_max_mu_ = 600.0;
   Condition default_condition_;
 };
 
@@ -111,6 +118,11 @@ struct AttemptTrace {
   ReachStatus approach_end = ReachStatus::kMoved;  ///< kMoved: stopped by a contact
   bool contact = false;                            ///< the approach touched the object
   bool contact_at_via_point = false;               ///< touching before the first approach step
+  /// At the via point: how far (mu) the hand was inside the object beyond touching (see
+  /// Outcome::kHandInObject); > 0 ends the attempt there.
+  double via_inside_depth_mu = 0.0;
+  int retreat_steps = 0;          ///< retreat steps taken from inside the object (via_inside)
+  bool retreat_succeeded = false;  ///< the retreat ended with the hand free
   int first_contact_step = -1;        ///< approach step after which the first contact was seen
   TouchMask first_contact_parts = 0;  ///< parts touching at the first contact
   double approach_residual_mu = 0.0;  ///< Reach2Target point to o, at the end of the approach
@@ -159,6 +171,14 @@ class GraspWorld final : public Environment {
                     TouchMask& touching, std::uint32_t& blocked, int step);
   void update_blocked(const JointVector& q, TouchMask touching, std::uint32_t& blocked, int step);
   double deepest_penetration_mu(TouchMask parts);
+  /// Depth (mu, >= 0) by which the hand of pose_ is inside the object beyond what touching
+  /// allows: a touching phalanx deeper than its radius, or the palm slab deeper than its half
+  /// thickness, by the excess. 0: every touching part has its axis (mid-plane) outside.
+  double inside_depth_mu(TouchMask touching);
+  /// Moves the wrist (arm joints only) outward along the line from the object centre through
+  /// it, via_retreat_step at a time, until the hand touches nothing; updates q and frames.
+  /// False if it is still touching after via_retreat_max or an IK step failed.
+  bool retreat_until_free(JointVector& q, ArmFrames& frames);
 
   const WorldModel* model_;
   ContactData data_;

@@ -143,7 +143,7 @@ void BM_WriteSE1bRun(benchmark::State& state) {
   for (auto _ : state) path = write(dir.path, records, out);
   state.counters["file_MB"] = static_cast<double>(fs::file_size(path)) / 1e6;
 }
-BENCHMARK(BM_WriteSE1bRun)->Arg(0)->Arg(4)->Arg(9)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WriteSE1bRun)->Arg(0)->Arg(1)->Arg(4)->Arg(9)->Unit(benchmark::kMillisecond);
 
 /// The resume check of one complete run file.
 void BM_InspectRunFile(benchmark::State& state) {

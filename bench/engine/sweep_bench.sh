@@ -2,10 +2,11 @@
 # Whole-program benchmarks of the sweep engine with real ILGM learners (bench/README.md,
 # "engine: sweeps"). Medians over REPS alternating repetitions (the machine is shared and noisy).
 #
-#   bench/engine/sweep_bench.sh [REPS]     (default 5; needs build/src/app/ilgm, /usr/bin/time)
+#   [RUNS=8] [ATTEMPTS=10000] bench/engine/sweep_bench.sh [REPS]   (default 5; needs build/src/app/ilgm,
+#                                                                   /usr/bin/time)
 #
-# 1. parallel efficiency: 8 SE1b learners, --threads 1 vs --threads 2: T1 / (2 T2)
-# 2. HDF5 overhead: the same 8 learners with output disabled vs the default output (curves,
+# 1. parallel efficiency: RUNS SE1b learners, --threads 1 vs --threads 2: T1 / (2 T2)
+# 2. HDF5 overhead: the same RUNS learners with output disabled vs the default output (curves,
 #    tests, weight snapshots, postures) vs everything (plus the optional per-attempt table), all
 #    with 2 threads: T_out / T_off - 1
 # 3. peak memory (max RSS): 8 vs 32 runs, and MAXBABBLE x1 vs x4
@@ -15,6 +16,7 @@ ILGM=${ILGM:-build/src/app/ilgm}
 REPS=${1:-5}
 work=$(mktemp -d /tmp/ilgm-bench.XXXXXX)
 trap 'rm -rf "$work"' EXIT
+runs=${RUNS:-8}  # learners in the sweep (replicates of SE1b)
 attempts=${ATTEMPTS:-10000}  # SE1b's own MAXBABBLE; its snapshot_every, curve_block, ... as in the preset
 
 sweep() {  # sweep FILE REPLICATES ENABLED RECORD MAXBABBLE
@@ -45,9 +47,9 @@ elapsed() {  # elapsed SWEEP THREADS -> wall seconds of one fresh run
 
 median() { sort -g | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
 
-sweep "$work/off.toml" 8 false false "$attempts"
-sweep "$work/default.toml" 8 true false "$attempts"
-sweep "$work/full.toml" 8 true true "$attempts"
+sweep "$work/off.toml" "$runs" false false "$attempts"
+sweep "$work/default.toml" "$runs" true false "$attempts"
+sweep "$work/full.toml" "$runs" true true "$attempts"
 t1=(); t2=(); tdef=(); tfull=()
 for r in $(seq "$REPS"); do  # order alternates, so a drifting load favours no variant
   if (( r % 2 )); then
@@ -60,7 +62,7 @@ for r in $(seq "$REPS"); do  # order alternates, so a drifting load favours no v
 done
 med() { printf '%s\n' "$@" | median; }
 m1=$(med "${t1[@]}"); m2=$(med "${t2[@]}"); md=$(med "${tdef[@]}"); mf=$(med "${tfull[@]}")
-echo "8 x SE1b (MAXBABBLE=$attempts), medians of $REPS:"
+echo "$runs x SE1b (MAXBABBLE=$attempts), medians of $REPS:"
 echo "  1 thread, output off:     ${m1} s   (all: ${t1[*]})"
 echo "  2 threads, output off:    ${m2} s   (all: ${t2[*]})"
 echo "  2 threads, default output: ${md} s  (all: ${tdef[*]})"

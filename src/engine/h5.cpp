@@ -309,7 +309,10 @@ void write_string_dataset(hid_t loc, const std::string& name, const std::string&
   Handle dset = dataset_handle(
       H5Dcreate2(loc, name.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), w, "create");
   const char* text = value.c_str();
-  check(H5Dwrite(dset, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, &text), w, "write");
+  // One element needs no 1 MiB conversion buffer (the default, cleared on every write).
+  Handle dxpl = plist_handle(H5Pcreate(H5P_DATASET_XFER), w, "H5Pcreate");
+  check(H5Pset_buffer(dxpl, 4096, nullptr, nullptr), w, "H5Pset_buffer");
+  check(H5Dwrite(dset, type, H5S_ALL, H5S_ALL, dxpl, &text), w, "write");
 }
 
 std::string read_string_dataset(hid_t loc, const std::string& name, const std::string& where) {

@@ -142,6 +142,10 @@ class AppendColumn {
     if (!def.codes.empty()) h5::write_attr(dataset_, "codes", def.codes, where_);
     capacity_ = chunk_rows;
     if (capacity_ > 1) buffer_.resize(static_cast<std::size_t>(capacity_) * row_bytes_);
+    // Whole-chunk rows without filters whose memory layout is the file's (native = little-endian
+    // IEEE here) go to disk with H5Dwrite_chunk: no chunk buffer, fill or conversion (each
+    // H5Dwrite of a weight matrix cleared three chunk-sized buffers; bench/README.md).
+    direct_ = capacity_ == 1 && compression == 0 && H5Tequal(mem_type_, def.file_type) > 0;
   }
 
   hid_t dataset() const { return dataset_; }
@@ -176,6 +180,14 @@ class AppendColumn {
     std::vector<hsize_t> dims{written_ + count};
     dims.insert(dims.end(), row_shape_.begin(), row_shape_.end());
     check(H5Dset_extent(dataset_, dims.data()), where_, "extend");
+    if (direct_) {
+      std::vector<hsize_t> offset(dims.size(), 0);
+      offset[0] = written_;
+      check(H5Dwrite_chunk(dataset_, H5P_DEFAULT, 0, offset.data(), row_bytes_, data), where_,
+            "write chunk");
+      written_ += count;
+      return;
+    }
     h5::Handle file_space = h5::space_handle(H5Dget_space(dataset_), where_, "H5Dget_space");
     std::vector<hsize_t> start(dims.size(), 0), counts = dims;
     start[0] = written_;
@@ -199,6 +211,7 @@ class AppendColumn {
   std::vector<unsigned char> buffer_;
   hsize_t buffered_ = 0;
   hsize_t written_ = 0;
+  bool direct_ = false;
 };
 
 /// Columns of one group that grow together, one value per column per row.
@@ -369,7 +382,10 @@ void RunFileWriter::Impl::create() {
     write_static_provenance(prov);
   }
 
-  const int level = output.compression;
+  // Curves, tests, postures and the snapshot attempts are a few hundred bytes per column: deflate
+  // would save nothing there and cost a zlib state (~256 KB cleared) per chunk written, so only
+  // the per-attempt table uses `compression` (bench/README.md, "engine: sweeps").
+  const int level = 0;
   auto defs_of = [](const std::vector<ColumnInfo>& infos) {
     std::vector<layout::ColumnDef> defs;
     for (const auto& c : infos) defs.push_back(layout::scalar_column(c));
@@ -419,8 +435,8 @@ void RunFileWriter::Impl::create() {
     attempts_group = h5::create_group(file, "attempts", w);
     h5::write_attr(attempts_group, "description",
                    "per-attempt table (record_attempts = true): one row per attempt", w);
-    attempts = Table(attempts_group, w + ": /attempts", layout::attempt_columns(), level,
-                     kAttemptChunkRows);
+    attempts = Table(attempts_group, w + ": /attempts", layout::attempt_columns(),
+                     output.compression, kAttemptChunkRows);
   }
 
   postures_group = h5::create_group(file, "postures", w);

@@ -485,7 +485,7 @@ int deflate_level(hid_t file, const char* name) {
   return 0;
 }
 
-TEST(RunFile, WeightsAndTablesHaveTheirOwnCompressionLevels) {
+TEST(RunFile, AttemptTableAndWeightsHaveTheirOwnCompressionLevels) {
   const Config config = small_config();
   const RunSpec spec = make_spec(config, 0);
   const SyntheticRun run = synthesize(config, 5);
@@ -496,9 +496,13 @@ TEST(RunFile, WeightsAndTablesHaveTheirOwnCompressionLevels) {
     output.weights_compression = weights;
     const std::string path = write_run(dir.str(), spec, run, output);
     Id f(open_ro(path), H5Fclose);
-    EXPECT_EQ(deflate_level(f, "/curve/success_rate"), tables);
     EXPECT_EQ(deflate_level(f, "/attempts/outcome"), tables);
-    EXPECT_EQ(deflate_level(f, "/weights/attempt"), tables);
+    EXPECT_EQ(deflate_level(f, "/attempts/E"), tables);
+    // small tables are never deflated: nothing to gain
+    EXPECT_EQ(deflate_level(f, "/curve/success_rate"), 0);
+    EXPECT_EQ(deflate_level(f, "/test/success_rate"), 0);
+    EXPECT_EQ(deflate_level(f, "/postures/joints"), 0);
+    EXPECT_EQ(deflate_level(f, "/weights/attempt"), 0);
     EXPECT_EQ(deflate_level(f, "/weights/W_HR"), weights);
     EXPECT_EQ(deflate_level(f, "/weights/W_AH"), weights);
   }

@@ -83,9 +83,17 @@ RunSpec run_from_json(const json& j, std::uint64_t master_seed, const SourceLoca
   RunSpec run = make_run(config, j.at("replicate").get<std::int64_t>(), master_seed);
   const std::string key = j.at("key").get<std::string>();
   if (run.key != key || run.seed != j.at("seed").get<std::uint64_t>()) {
+    const std::size_t stored_keys = j.at("config").size();
+    const std::string why =
+        stored_keys != config_keys().size()
+            ? "the manifest was written by an ilgm with other configuration keys (" +
+                  std::to_string(stored_keys) + " there, " +
+                  std::to_string(config_keys().size()) +
+                  " in this one): use a new --output directory, or rerun with that ilgm"
+            : "the manifest was edited or damaged";
     throw InputError(where, "run " + key +
                                 ": its configuration, replicate and master seed do not "
-                                "give its key and seed (the manifest was edited or damaged)");
+                                "give its key and seed (" + why + ")");
   }
   for (const auto& [name, x] : j.at("varied").items()) {
     const KeySpec* spec = find_key(name);

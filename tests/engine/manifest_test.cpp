@@ -171,6 +171,25 @@ TEST(Manifest, MissingOrDamagedManifestIsAnInputError) {
     FAIL();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find(sweep.runs[0].key), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("edited or damaged"), std::string::npos) << e.what();
+  }
+  // a manifest of an ilgm with one configuration key less (an older version): said so
+  write_or_check_manifest(tmp.path("out2"), sweep);
+  text = slurp(manifest_path(tmp.path("out2")).string());
+  const std::string key_entry = "\"via_retreat_max\":600.0,";
+  ASSERT_NE(text.find(key_entry), std::string::npos);
+  for (std::size_t at; (at = text.find(key_entry)) != std::string::npos;) {
+    text.erase(at, key_entry.size());
+  }
+  // (its keys hashed another canonical JSON; here the seed stands in for that mismatch)
+  text.replace(text.find(seed), seed.size(), "\"seed\":1");
+  tmp.write("out2/manifest.json", text);
+  try {
+    read_manifest(tmp.path("out2"));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("other configuration keys"), std::string::npos)
+        << e.what();
   }
   tmp.write("out/manifest.json", "{ not json");
   EXPECT_THROW(read_manifest(dir), InputError);

@@ -4,19 +4,14 @@
 // off) is clearly above the test success of the untrained network at attempt 0, the random
 // baseline the learner reports as its first TestPoint.
 //
-// Measured on branch science (Release, `ilgm learn --preset P --seed S --set test_attempts=200`,
-// seeds 1-3, paper-sized MAXBABBLE): test success at attempt 0 -> at the end
-//   SE1a (1000)   7.5-9%  -> 83.5-91%
-//   SE1b (10000)  0.5-1.5% -> 29.5-41%
-//   SE2  (45000)  2-2.5%  -> 5.5-41.5% (peaks near 45% around 9000 attempts, then declines)
-//   SE3a (20000)  9-11.5% -> 40-51%
-//   SE3b (20000)  9-11.5% -> 34.5-35.5% (not above SE3a, unlike the paper)
-//   SE4  (10000)  0.5-1%  -> 0.5-3.5%   does not learn clearly
-// CI size here: SE1a 1000, SE1b 10000, SE3a/SE3b 20000 (the paper's), SE2 6000.
-// (Before the thumb-opposition, force-lever and initial-weight fixes: SE1a 1-2% -> 1-2.5%,
-// SE1b 0.5-1% -> 0%, SE3a 0% -> 0.5-2%, SE3b 0% -> 3-4.5%, SE4 0-0.5% -> 0-0.5%.)
-// SE4 stays DISABLED_: it does not learn, not even at 40000 attempts (0.5-4% at every
-// snapshot, seeds 1-2); the cause is not established, see docs/EXPERIMENTS.md.
+// Full-length numbers (5 seeds, docs/EXPERIMENTS.md, after the via-point fix 9bf1ff7): test
+// success at attempt 0 -> at the end
+//   SE1a (1000)   2.6% -> 72.4%      SE1b (10000)  2.2% -> 21.8%    SE2 (45000)  1.8% -> 18.4%
+//   SE3a (20000)  1.0% -> 4.7%       SE3b (20000)  1.4% -> 3.8%     SE4 (10000)  1.3% -> 2.2%
+// CI size here: SE1a 1000, SE1b 10000, SE3a/SE3b 20000 (the paper's), SE2 6000, 3 seeds, 200
+// test trials. SE3a/SE3b pass, but by small margins (a few percentage points over a ~1%
+// baseline). SE4 stays DISABLED_: it does not learn; docs/EXPERIMENTS.md gives the measured
+// reasons (each run trains on ~27 of its 100 locations; ~1% random success where it trains).
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -465,18 +465,13 @@ OutputSettings read_output(const std::string& file, const toml::table& t) {
     } else if (field == "enabled") {
       expect(v->is_boolean(), "a boolean");
       out.enabled = *v->value<bool>();
-    } else if (field == "compression") {
+    } else if (field == "compression" || field == "weights_compression") {
       expect(v->is_integer(), "an integer");
       const std::int64_t level = *v->value<std::int64_t>();
       if (level < 0 || level > 9)
         throw InputError(kw, "value " + std::to_string(level) + " out of range [0, 9]");
-      out.compression = static_cast<int>(level);
-    } else if (field == "weights_compression") {
-      expect(v->is_integer(), "an integer");
-      const std::int64_t level = *v->value<std::int64_t>();
-      if (level < 0 || level > 9)
-        throw InputError(kw, "value " + std::to_string(level) + " out of range [0, 9]");
-      out.weights_compression = static_cast<int>(level);
+      (field == "compression" ? out.compression : out.weights_compression) =
+          static_cast<int>(level);
     } else {
       unknown_word(kw, "[output] key", field,
                    {"dir", "weights", "compression", "weights_compression", "enabled"});

@@ -385,7 +385,7 @@ void RunFileWriter::Impl::create() {
   // Curves, tests, postures and the snapshot attempts are a few hundred bytes per column: deflate
   // would save nothing there and cost a zlib state (~256 KB cleared) per chunk written, so only
   // the per-attempt table uses `compression` (bench/README.md, "engine: sweeps").
-  const int level = 0;
+  constexpr int kSmallTableLevel = 0;
   auto defs_of = [](const std::vector<ColumnInfo>& infos) {
     std::vector<layout::ColumnDef> defs;
     for (const auto& c : infos) defs.push_back(layout::scalar_column(c));
@@ -395,7 +395,7 @@ void RunFileWriter::Impl::create() {
   h5::write_attr(curve_group, "description",
                  "learning (babbling) curve: one row per block of curve_block attempts", w);
   h5::write_attr(curve_group, "curve_block", spec.config.curve_block, w);
-  curve = Table(curve_group, w + ": /curve", defs_of(curve_columns()), level, kCurveChunkRows);
+  curve = Table(curve_group, w + ": /curve", defs_of(curve_columns()), kSmallTableLevel, kCurveChunkRows);
 
   test_group = h5::create_group(file, "test", w);
   h5::write_attr(test_group, "description",
@@ -403,7 +403,7 @@ void RunFileWriter::Impl::create() {
                  "learning off)",
                  w);
   h5::write_attr(test_group, "test_attempts", spec.config.test_attempts, w);
-  test = Table(test_group, w + ": /test", defs_of(test_columns()), level, kCurveChunkRows);
+  test = Table(test_group, w + ": /test", defs_of(test_columns()), kSmallTableLevel, kCurveChunkRows);
 
   if (output.write_weights) {
     weights_group = h5::create_group(file, "weights", w);
@@ -426,7 +426,7 @@ void RunFileWriter::Impl::create() {
     }
     // Created now (the matrices wait for the first snapshot to know their shapes), so that a
     // run without snapshots still has a valid, empty /weights/attempt.
-    weight_attempt.emplace(weights_group, w + ": /weights", layout::weight_attempt_column(), level,
+    weight_attempt.emplace(weights_group, w + ": /weights", layout::weight_attempt_column(), kSmallTableLevel,
                            kCurveChunkRows);
   }
 
@@ -445,7 +445,8 @@ void RunFileWriter::Impl::create() {
                  "pictures",
                  w);
   postures =
-      Table(postures_group, w + ": /postures", layout::posture_columns(), level, kPostureChunkRows);
+      Table(postures_group, w + ": /postures", layout::posture_columns(), kSmallTableLevel,
+            kPostureChunkRows);
   {
     h5::write_attr(postures.column(layout::kPostureJointsColumn).dataset(), "joint_names",
                    joint_names(), w + ": /postures/joints");

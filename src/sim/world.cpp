@@ -115,6 +115,15 @@ double GraspWorld::deepest_penetration_mu(TouchMask parts) {
   return deepest;
 }
 
+AttemptResult GraspWorld::failed_approach(Outcome outcome, const JointVector& q) const {
+  AttemptResult result;
+  result.outcome = outcome;
+  result.E = std::numeric_limits<double>::quiet_NaN();
+  result.reward = model_->reward().neg_reinforcement;
+  result.final_joints = q;
+  return result;
+}
+
 double GraspWorld::inside_depth_mu(TouchMask touching) {
   const ContactModel& c = model_->contact();
   double excess = deepest_penetration_mu(touching & kAllSegmentsMask) - c.phalanx_radius_mu;
@@ -273,11 +282,7 @@ AttemptResult GraspWorld::grasp(const std::optional<WristPlan>& wrist, double v,
           trace_->contact = true;
           trace_->q_stop = q;
         }
-        result.outcome = Outcome::kHandInObject;
-        result.E = std::numeric_limits<double>::quiet_NaN();
-        result.reward = m.reward().neg_reinforcement;
-        result.final_joints = q;
-        return result;
+        return failed_approach(Outcome::kHandInObject, q);
       }
     }
   }
@@ -330,13 +335,7 @@ AttemptResult GraspWorld::grasp(const std::optional<WristPlan>& wrist, double v,
     trace_->approach_residual_mu = approach.residual_mu(q);
     trace_->q_stop = q;
   }
-  if (!contact) {
-    result.outcome = Outcome::kNoContact;
-    result.E = std::numeric_limits<double>::quiet_NaN();
-    result.reward = m.reward().neg_reinforcement;
-    result.final_joints = q;
-    return result;
-  }
+  if (!contact) return failed_approach(Outcome::kNoContact, q);
 
   // Step 7: enclosure from the stop (arm and wrist fixed from here on).
   compute_arm_frames(arm, q, frames);

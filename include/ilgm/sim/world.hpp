@@ -175,6 +175,9 @@ class GraspWorld final : public Environment {
   /// allows: a touching phalanx deeper than its radius, or the palm slab deeper than its half
   /// thickness, by the excess. 0: every touching part has its axis (mid-plane) outside.
   double inside_depth_mu(TouchMask touching);
+  /// An approach that ended before any grasp (no contact, hand in the object): E not computed,
+  /// reward rs_neg to all connections, the posture where it ended.
+  AttemptResult failed_approach(Outcome outcome, const JointVector& q) const;
   /// Moves the wrist (arm joints only) outward along the line from the object centre through
   /// it, via_retreat_step at a time, until the hand touches nothing; updates q and frames.
   /// False if it is still touching after via_retreat_max or an IK step failed.

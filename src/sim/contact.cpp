@@ -81,6 +81,13 @@ ContactModel make_contact_model(const Config& config, ContactEngine engine) {
   m.palm_half_thickness_mu = 0.5 * config.palm_thickness;
   m.contact_tolerance_mu = config.contact_tolerance;
   m.palm_threshold_mu = config.palmThreshold;
+  if (config.palm_rule == "counteract")
+    m.palm_rule = PalmRule::kCounteract;
+  else if (config.palm_rule == "push")
+    m.palm_rule = PalmRule::kPush;
+  else
+    throw InputError(SourceLocation{"", 0, "palm_rule"},
+                     "expected 'counteract' or 'push', got '" + config.palm_rule + "'");
   m.engine = engine;
   return m;
 }
@@ -395,10 +402,13 @@ ContactList contact_list(const ContactModel& model, ContactData& data, const Han
     list.touching |= part_bit(s);
     net_finger_force_W += c.n_W.dot(c.u_force_W) * c.n_W;
   }
-  // The palm: touching slab, or virtual finger.
+  // The palm: touching slab, or virtual finger (see PalmRule).
+  const double push_along_normal = net_finger_force_W.dot(palm.n_palmar_W);
+  const bool counteract = model.palm_rule == PalmRule::kCounteract;
   Contact palm_contact;
   palm_contact.part = kPalm;
-  palm_contact.u_force_W = palm.n_palmar_W;
+  palm_contact.u_force_W =
+      counteract && push_along_normal > 0.0 ? Vec3(-palm.n_palmar_W) : palm.n_palmar_W;
   palm_contact.min_magnitude = 0.0;
   palm_contact.slips = false;
   if (palm_touches(model, data, palm)) {
@@ -407,7 +417,7 @@ ContactList contact_list(const ContactModel& model, ContactData& data, const Han
     palm_contact.n_W = pp.n_outward_W;
     list.touching |= part_bit(kPalm);
     list.palm_contact = true;
-  } else if (net_finger_force_W.dot(palm.n_palmar_W) < 0.0) {
+  } else if (push_along_normal < 0.0 || (counteract && push_along_normal > 0.0)) {
     const auto t =
         ray_entry_distance(model.object, data.object_pose(), palm.p_centre_W, palm.n_palmar_W);
     if (t && *t <= model.palm_threshold_mu) {

@@ -442,12 +442,18 @@ TEST(ContactList, EnclosedSphereContactsAreGeometricallyConsistent) {
   EXPECT_EQ(list.touching, touching_parts(w.model, w.data, h));  // same decision as per step
   EXPECT_GE(list.count, 4);
   int fingers_touching = 0;
+  Vec3 net_finger_push = Vec3::Zero();
+  for (const Contact& c : list)
+    if (c.part != kPalm) net_finger_push += c.n_W.dot(c.u_force_W) * c.n_W;
+  // The fingers close on the sphere's upper half and press it away from the palm...
+  EXPECT_GT(net_finger_push.dot(h.palm.n_palmar_W), 0.0);
   for (const Contact& c : list) {
     EXPECT_NEAR((c.p_W - w.o()).norm(), 110, 1e-9);
     EXPECT_TRUE(c.n_W.isApprox((c.p_W - w.o()).normalized(), 1e-9));
     EXPECT_NEAR(c.u_force_W.norm(), 1, 1e-12);
     if (c.part == kPalm) {
-      EXPECT_TRUE(c.u_force_W.isApprox(h.palm.n_palmar_W));
+      // ...so the palm (palm_rule "counteract", the default) holds against that push.
+      EXPECT_TRUE(c.u_force_W.isApprox(-h.palm.n_palmar_W));
       EXPECT_EQ(c.min_magnitude, 0.0);
       continue;
     }
@@ -535,11 +541,53 @@ TEST(ContactList, PalmBecomesAVirtualFingerWhenTheFingersPushTowardIt) {
   EXPECT_TRUE(palm.u_force_W.isApprox(-Vec3::UnitZ()));
 }
 
-TEST(ContactList, NoVirtualPalmWhenFingersPushAwayOrTheObjectIsFar) {
-  World w("sphere");
+Config with_palm_rule(const std::string& rule) {
+  Config c = config_for("sphere");
+  c.palm_rule = rule;
+  return c;
+}
+
+TEST(ContactList, PalmRulePushAddsNoVirtualPalmWhenFingersPushAway) {
+  World w(with_palm_rule("push"));
   const ContactList away = contact_list(w.model, w.data, one_finger_under(w, 100 - 15, -1));
   EXPECT_EQ(away.count, 1);
   EXPECT_FALSE(away.palm_contact);
+  // Toward the palm, "push" adds it as the default rule does, pushing back along n_palmar.
+  const ContactList toward = contact_list(w.model, w.data, one_finger_under(w, 100 - 15, +1));
+  ASSERT_EQ(toward.count, 2);
+  EXPECT_TRUE(toward.contacts[1].virtual_palm);
+  EXPECT_TRUE(toward.contacts[1].u_force_W.isApprox(-Vec3::UnitZ()));
+}
+
+// palm_rule "counteract": a finger pressing the object away from the palm (along n_palmar = −z)
+// gets the virtual palm too, its force against that push (+z); nothing else changes.
+TEST(ContactList, PalmRuleCounteractHoldsAgainstFingersPushingAway) {
+  World w(with_palm_rule("counteract"));
+  const HandPose h = one_finger_under(w, 100 - 15, -1);
+  const ContactList away = contact_list(w.model, w.data, h);
+  ASSERT_EQ(away.count, 2);
+  const Contact& finger = away.contacts[0];
+  EXPECT_GT(finger.n_W.dot(finger.u_force_W) * finger.n_W.dot(h.palm.n_palmar_W), 0.0);
+  const Contact& palm = away.contacts[1];
+  EXPECT_EQ(palm.part, kPalm);
+  EXPECT_TRUE(palm.virtual_palm);
+  EXPECT_TRUE(palm.u_force_W.isApprox(Vec3::UnitZ(), 1e-12));
+  EXPECT_NEAR((palm.p_W - h.palm.p_centre_W).norm(), 100, 1e-9);  // the same ray entry
+  EXPECT_EQ(palm.min_magnitude, 0.0);
+  EXPECT_FALSE(palm.slips);
+  // Beyond palmThreshold there is no palm under either rule.
+  EXPECT_EQ(contact_list(w.model, w.data, one_finger_under(w, 130 - 15, -1)).count, 1);
+  // An unknown rule names its key.
+  try {
+    make_contact_model(with_palm_rule("pull"));
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("palm_rule"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ContactList, NoVirtualPalmWhenTheObjectIsFar) {
+  World w("sphere");
   // Ray entry 130 > palmThreshold 125.
   const ContactList far = contact_list(w.model, w.data, one_finger_under(w, 130 - 15, +1));
   EXPECT_EQ(far.count, 1);

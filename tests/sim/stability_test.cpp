@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 
 #include "hand_fixture.hpp"
 #include "ilgm/core/rng.hpp"
@@ -382,12 +383,14 @@ TEST(GraspType, HandBuiltContactSets) {
 
 // End to end on the fixture hand: the palm on top of the sphere, the fingers closed on it by
 // the reflex, then the contact list, both searches and the grasp type. The fingers touch the
-// sphere's upper half and press it away from the palm, so the palm takes no force. (This test
+// sphere's upper half and press it away from the palm: under palm_rule "push" the palm takes no
+// force; under "counteract" (the default) it holds against that push and E drops. (This test
 // used to assert E ≈ 0.79 > costThreshold, a value of the old force directions whose lever ended
 // on the object surface; with the lever on the phalanx axis E is ≈ 0.70. Whether it passes the
 // threshold is not an identity; the reward's consistency with E is.)
-TEST(GraspType, EnclosedSphereEndToEnd) {
+double enclosed_sphere_end_to_end(const std::string& palm_rule) {
   Config c;
+  c.palm_rule = palm_rule;
   const ContactModel cm = make_contact_model(c);
   ContactData data(cm);
   data.set_object_pose(ObjectPose{Vec3(900, 0, -300), Mat3::Identity()});
@@ -414,7 +417,10 @@ TEST(GraspType, EnclosedSphereEndToEnd) {
     h = test::make_hand(c, wrist, test::palm_down(), q);
   }
   const ContactList l = contact_list(cm, data, h);
-  ASSERT_TRUE(l.palm_contact);
+  if (!l.palm_contact) {
+    ADD_FAILURE() << "no palm contact";
+    return std::numeric_limits<double>::quiet_NaN();
+  }
   EXPECT_EQ(classify_grasp(l), GraspType::kPower);
   const StabilityModel m = model_with(ForceSearch::kDeterministic);
   const ForceSystem s = make_force_system(m, l, o);
@@ -425,7 +431,14 @@ TEST(GraspType, EnclosedSphereEndToEnd) {
       pressing_away += s.force_per_unit.col(i).dot(h.palm.n_palmar_W) > 0;
   EXPECT_GE(pressing_away, l.count - 2);
   const StabilityResult det = deterministic_force_search(m, s);
-  EXPECT_NEAR(det.magnitudes[l.count - 1], 0.0, 1e-9);  // the palm force would only add
+  const Vec3& palm_u = l.contacts[l.count - 1].u_force_W;
+  if (palm_rule == "push") {
+    EXPECT_TRUE(palm_u.isApprox(h.palm.n_palmar_W));
+    EXPECT_NEAR(det.magnitudes[l.count - 1], 0.0, 1e-9);  // the palm force would only add
+  } else {
+    EXPECT_TRUE(palm_u.isApprox(-h.palm.n_palmar_W));
+    EXPECT_GT(det.magnitudes[l.count - 1], 0.5);  // it carries the fingers' push
+  }
   Rng rng(8);
   const StabilityResult sto = stochastic_force_search(model_with(ForceSearch::kStochastic), s, rng);
   EXPECT_LE(det.cost.E, sto.cost.E + 1e-9);
@@ -434,6 +447,13 @@ TEST(GraspType, EnclosedSphereEndToEnd) {
     EXPECT_EQ(grasp_is_stable(rm, E), E < c.costThreshold);
     EXPECT_EQ(grasp_reward(rm, E), E < c.costThreshold ? c.reward_base - E : c.negReinforcement);
   }
+  return det.cost.E;
+}
+
+TEST(GraspType, EnclosedSphereEndToEnd) {
+  const double E_push = enclosed_sphere_end_to_end("push");
+  const double E_counteract = enclosed_sphere_end_to_end("counteract");
+  EXPECT_LT(E_counteract, E_push - 0.05) << E_push << " vs " << E_counteract;
 }
 
 }  // namespace

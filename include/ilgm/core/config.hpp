@@ -158,6 +158,16 @@ struct Config {
   // ---- contacts and stability (MODEL.md §4.8–4.10) -------------------------------------------
   double contact_tolerance = 1.0;    ///< mu: a segment within this distance touches
   double palmThreshold = 125.0;      ///< mu
+  /// The palm as a virtual finger (MODEL.md §4.8). "push", MODEL.md's text: only when the
+  /// fingers' net normal force pushes the object toward the palm, the palm pushing back along
+  /// its normal. "counteract", the paper's words ("the palm is used as a virtual finger to
+  /// counteract the force exerted by the fingers"): within palmThreshold the palm's force is
+  /// along its normal against the fingers' net push, whichever way that points. Reason for
+  /// "counteract" (docs/EXPERIMENTS.md section 3, measured with `ilgm babble`): in MODEL.md's
+  /// hand no phalanx reaches past the equator of the 110-mu sphere, so flexion pushes the
+  /// sphere away from the palm at every contact; under "push" the palm joined 0 of 2178
+  /// evaluated random SE1a grasps, making the power grasps MODEL.md §6 expects impossible.
+  std::string palm_rule = "counteract";
   double torque_scale = 100.0;
   double slipCost = 0.1;
   double friction_coeff = 1.0;

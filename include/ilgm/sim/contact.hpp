@@ -56,6 +56,12 @@ TouchMask blocking_mask(Joint joint);
 /// exact analytic searches and FCL only where they do not decide (see the file comment).
 enum class ContactEngine : std::int8_t { kAnalytic = 0, kFcl = 1 };
 
+/// How the palm joins the contact list as a virtual finger (Config::palm_rule).
+enum class PalmRule : std::int8_t {
+  kCounteract = 0,  ///< within palmThreshold, against the fingers' net push along n_palmar
+  kPush = 1,        ///< only when the fingers push toward the palm; the palm pushes back
+};
+
 /// Immutable contact model built from Config.
 struct ContactModel {
   ObjectModel object;
@@ -63,10 +69,12 @@ struct ContactModel {
   double palm_half_thickness_mu = 15.0;
   double contact_tolerance_mu = 1.0;
   double palm_threshold_mu = 125.0;  ///< palmThreshold
+  PalmRule palm_rule = PalmRule::kCounteract;
   ContactEngine engine = ContactEngine::kAnalytic;
 };
 
-/// Reads object, phalanx_radius, palm_thickness, contact_tolerance and palmThreshold.
+/// Reads object, phalanx_radius, palm_thickness, contact_tolerance, palmThreshold and
+/// palm_rule (InputError naming the key for an unknown rule).
 ContactModel make_contact_model(const Config& config,
                                 ContactEngine engine = ContactEngine::kAnalytic);
 
@@ -156,11 +164,16 @@ struct ContactList {
 ///   of its own joint, a_i the point of the phalanx's axis nearest the object (the capsule
 ///   radius is thickness for contact detection only, MODEL.md §2; if a_i lies on the joint
 ///   axis, u_i = −n_i);
-/// * the palm: if the slab touches, a contact at its nearest object point; otherwise, as a
-///   virtual finger, if the ray from the palm centre along n_palmar enters the object within
-///   palmThreshold and the net finger force with unit magnitudes, sum of (n_i·u_i) n_i, pushes
-///   the object toward the palm (its component along n_palmar is < 0), a contact where the ray
-///   enters. Either way its force is along n_palmar with a free magnitude >= 0.
+/// * the palm. Let N = sum of (n_i·u_i) n_i, the fingers' net normal force at unit magnitudes.
+///   - kPush (MODEL.md's text): if the slab touches, a contact at its nearest object point;
+///     otherwise, as a virtual finger, if the ray from the palm centre along n_palmar enters
+///     the object within palmThreshold and N pushes the object toward the palm
+///     (N·n_palmar < 0), a contact where the ray enters. Its force is along n_palmar.
+///   - kCounteract (the paper's "to counteract the force exerted by the fingers"): the same
+///     contact, touching or virtual, whenever N·n_palmar != 0 (touching: always), with its
+///     force along −sign(N·n_palmar)·n_palmar, against the fingers' push (n_palmar when
+///     N·n_palmar <= 0, as kPush).
+///   Either way the palm's magnitude is free, >= 0, and it never slips.
 ContactList contact_list(const ContactModel& model, ContactData& data, const HandPose& hand);
 
 }  // namespace ilgm::sim

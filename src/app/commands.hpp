@@ -16,5 +16,6 @@ int cmd_index(const Args& args);
 int cmd_run(const Args& args);
 int cmd_attempt(const Args& args);
 int cmd_learn(const Args& args);
+int cmd_babble(const Args& args);
 
 }  // namespace ilgm::app

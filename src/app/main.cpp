@@ -21,6 +21,7 @@ const std::map<std::string, Command>& commands() {
       {"run", {cmd_run, "run a sweep: one learner per run, HDF5 results, index and summary"}},
       {"attempt", {cmd_attempt, "one grasp attempt from given plan values, with what happened"}},
       {"learn", {cmd_learn, "one learner in memory: its learning and test curves"}},
+      {"babble", {cmd_babble, "random attempts without learning: what they end in, and why"}},
       {"presets", {cmd_presets, "list every configuration key with default, range and meaning"}},
       {"plan", {cmd_plan, "expand a sweep file and list its runs (key, values, seed) without running"}},
       {"status", {cmd_status, "done / failed / pending runs of a results directory"}},

@@ -1,2 +1,3 @@
-ilgm_add_test(learn_tests SOURCES circuit_test.cpp session_test.cpp reward_map_test.cpp LIBS ilgm_learn)
+ilgm_add_test(learn_tests SOURCES circuit_test.cpp session_test.cpp reward_map_test.cpp babble_test.cpp
+  LIBS ilgm_learn)
 ilgm_add_test(learn_presets_tests SOURCES presets_learn_test.cpp LIBS ilgm_learn ilgm_sim)

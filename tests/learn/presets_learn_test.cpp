@@ -4,14 +4,13 @@
 // off) is clearly above the test success of the untrained network at attempt 0, the random
 // baseline the learner reports as its first TestPoint.
 //
-// Full-length numbers (5 seeds, docs/EXPERIMENTS.md, after the via-point fix 9bf1ff7): test
-// success at attempt 0 -> at the end
-//   SE1a (1000)   2.6% -> 72.4%      SE1b (10000)  2.2% -> 21.8%    SE2 (45000)  1.8% -> 18.4%
-//   SE3a (20000)  1.0% -> 4.7%       SE3b (20000)  1.4% -> 3.8%     SE4 (10000)  1.3% -> 2.2%
-// CI size here: SE1a 1000, SE1b 10000, SE3a/SE3b 20000 (the paper's), SE2 6000, 3 seeds, 200
-// test trials. SE3a/SE3b pass, but by small margins (a few percentage points over a ~1%
-// baseline). SE4 stays DISABLED_: it does not learn; docs/EXPERIMENTS.md gives the measured
-// reasons (each run trains on ~27 of its 100 locations; ~1% random success where it trains).
+// Full-length numbers (5 seeds, docs/EXPERIMENTS.md, with palm_rule "counteract"): test success
+// at attempt 0 -> at the end
+//   SE1a (1000)   8.0% -> 86.0%      SE1b (10000)  5.0% -> 67.8%    SE2 (45000)  3.2% -> 55.0%
+//   SE3a (20000)  4.6% -> 43.1%      SE3b (20000)  3.3% -> 37.0%    SE4 (10000)  5.9% -> 19.0%
+// CI size here: SE1a 1000, SE1b 10000, SE3a/SE3b 20000 and SE4 10000 (the paper's), SE2 6000,
+// 3 seeds, 200 test trials. (Under MODEL.md's literal palm rule, palm_rule "push", SE4 did not
+// learn: 1.3% -> 2.2%; see docs/EXPERIMENTS.md section 3.)
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -79,7 +78,7 @@ TEST(PresetsLearn, SE2) { expect_learned("SE2", learn_preset("SE2", 6000, 200, {
 TEST(PresetsLearn, SE1b) { expect_learned("SE1b", learn_preset("SE1b", 10000, 200, {1, 2, 3})); }
 TEST(PresetsLearn, SE3a) { expect_learned("SE3a", learn_preset("SE3a", 20000, 200, {1, 2, 3})); }
 TEST(PresetsLearn, SE3b) { expect_learned("SE3b", learn_preset("SE3b", 20000, 200, {1, 2, 3})); }
-TEST(PresetsLearn, DISABLED_SE4) {
+TEST(PresetsLearn, SE4) {
   expect_learned("SE4", learn_preset("SE4", 10000, 200, {1, 2, 3}));
 }
 

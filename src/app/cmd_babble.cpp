@@ -1,0 +1,118 @@
+// `ilgm babble [--preset NAME] [--attempts N] [--seed S] [--set KEY=VALUE ...]`: random
+// babbling attempts without learning, and what they end in (learn::babble).
+#include <cstdlib>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "commands.hpp"
+#include "config_args.hpp"
+#include "ilgm/core/error.hpp"
+#include "ilgm/learn/babble.hpp"
+
+namespace ilgm::app {
+namespace {
+
+std::uint64_t integer_flag(const std::string& flag, const std::string& text, std::uint64_t min) {
+  char* end = nullptr;
+  const std::uint64_t v = std::strtoull(text.c_str(), &end, 10);
+  if (text.empty() || text[0] == '-' || *end != '\0' || v < min) {
+    throw InputError(SourceLocation{flag, 0, ""},
+                     "expected an integer >= " + std::to_string(min) + ", got '" + text + "'");
+  }
+  return v;
+}
+
+std::string percent(std::int64_t part, std::int64_t whole) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(1) << std::setw(5)
+    << (whole > 0 ? 100.0 * double(part) / double(whole) : 0.0) << " %";
+  return s.str();
+}
+
+}  // namespace
+
+int cmd_babble(const Args& args) {
+  std::string preset_name;
+  std::vector<std::string> overrides;
+  std::uint64_t seed = 1;
+  std::int64_t attempts = 10000;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--help" || a == "-h") {
+      std::cout
+          << "usage: ilgm babble [--preset NAME] [--attempts N] [--seed S] [--set KEY=VALUE ...]\n"
+             "Runs N (default 10000) random babbling attempts: every H, V and R unit and the\n"
+             "input condition drawn uniformly (as Randomness 1), no learning. Prints what they\n"
+             "end in (outcomes), and for the grasps whose stability E was computed: contacts per\n"
+             "grasp, the palm's part, the fingers' net push relative to the palm, the three parts\n"
+             "of E, how many the slip term alone makes unstable, and the finger contacts whose\n"
+             "force direction lies outside the friction cone, by side. The learner can only\n"
+             "reinforce what babbling finds: this says where a preset's random success goes.\n";
+      return 0;
+    }
+    if (i + 1 >= args.size()) throw InputError(SourceLocation{a, 0, ""}, "missing value");
+    const std::string& value = args[++i];
+    if (a == "--preset")
+      preset_name = value;
+    else if (a == "--set")
+      overrides.push_back(value);
+    else if (a == "--seed")
+      seed = integer_flag(a, value, 0);
+    else if (a == "--attempts")
+      attempts = static_cast<std::int64_t>(integer_flag(a, value, 1));
+    else
+      throw InputError("unknown argument '" + a + "' (see 'ilgm babble --help')");
+  }
+  const Config config = config_from_flags(preset_name, overrides);
+  const learn::BabbleStats s = learn::babble(config, attempts, seed);
+
+  std::ostream& out = std::cout;
+  out << (preset_name.empty() ? "defaults" : preset_name) << ": " << s.attempts
+      << " random babbling attempts (every unit uniform, no learning), seed " << seed << "\n";
+  out << "outcomes:\n";
+  for (int o = 0; o < sim::kNumOutcomes; ++o) {
+    out << "  " << std::left << std::setw(20) << sim::outcome_name(static_cast<sim::Outcome>(o))
+        << std::right << percent(s.outcomes[o], s.attempts) << '\n';
+  }
+  const std::int64_t n = s.evaluated;
+  out << "grasps whose E was computed (success or unstable): " << n << '\n';
+  if (n > 0) {
+    std::vector<double> counts(s.contacts_per_grasp.begin(), s.contacts_per_grasp.end());
+    out << std::fixed << std::setprecision(0) << "  contacts per grasp (palm included): median "
+        << learn::quantile(counts, 0.5) << ", 10..90 % " << learn::quantile(counts, 0.1) << ".."
+        << learn::quantile(counts, 0.9) << '\n';
+    auto row = [&out](const std::string& label, const std::string& value, const char* note = "") {
+      out << "  " << std::left << std::setw(44) << label << std::right << value << note << '\n';
+    };
+    row("with a thumb contact:", percent(s.with_thumb, n));
+    row("palm touching:", percent(s.palm_touching, n));
+    row("palm as a virtual finger (" + config.palm_rule + "):", percent(s.palm_virtual, n));
+    row("fingers push the object away from the palm:", percent(s.fingers_push_away, n),
+        "  (net normal force at unit magnitudes)");
+    const double f = learn::quantile(s.force_part, 0.5), t = learn::quantile(s.torque_part, 0.5),
+                 sl = learn::quantile(s.slip_part, 0.5);
+    out << std::setprecision(2) << "  E = |F|/N + |T|/N + slipCost*s, medians: " << f << " + " << t
+        << " + " << sl << " (costThreshold " << config.costThreshold << ")\n";
+    row("stable without the slip term:", percent(s.stable_without_slip, n),
+        "  (E - slipCost*s < costThreshold)");
+    out << "  finger contacts by side, and outside the friction cone (tangential/normal > "
+        << config.friction_coeff << "):\n";
+    static const char* side_names[learn::kNumContactSides] = {"palmar", "dorsal", "radial",
+                                                               "ulnar", "tip"};
+    for (int k = 0; k < learn::kNumContactSides; ++k) {
+      out << "    " << std::left << std::setw(8) << side_names[k] << std::right << std::setw(9)
+          << s.side_contacts[k] << " contacts, " << percent(s.side_outside_cone[k], s.side_contacts[k])
+          << " outside\n";
+    }
+  }
+  const std::int64_t successes = s.outcomes[static_cast<int>(sim::Outcome::kSuccess)];
+  out << "grasp types of the " << successes << " successes:";
+  for (int g = 0; g < sim::kNumGraspTypes; ++g) {
+    out << ' ' << sim::grasp_type_name(static_cast<sim::GraspType>(g)) << ' ' << s.grasp_types[g];
+  }
+  out << '\n';
+  return 0;
+}
+
+}  // namespace ilgm::app

@@ -163,10 +163,11 @@ struct Config {
   /// its normal. "counteract", the paper's words ("the palm is used as a virtual finger to
   /// counteract the force exerted by the fingers"): within palmThreshold the palm's force is
   /// along its normal against the fingers' net push, whichever way that points. Reason for
-  /// "counteract" (docs/EXPERIMENTS.md section 3, measured with `ilgm babble`): in MODEL.md's
-  /// hand no phalanx reaches past the equator of the 110-mu sphere, so flexion pushes the
-  /// sphere away from the palm at every contact; under "push" the palm joined 0 of 2178
-  /// evaluated random SE1a grasps, making the power grasps MODEL.md §6 expects impossible.
+  /// "counteract" (docs/EXPERIMENTS.md section 3): in MODEL.md's hand no phalanx reaches past the
+  /// equator of the 110-mu sphere, so the fingers press the sphere away from the palm (in 98 % of
+  /// evaluated random SE1a grasps); under "push" the palm joined 0.1 % of them (`ilgm babble
+  /// --preset SE1a --attempts 10000 --set palm_rule=push`), making the power grasps MODEL.md §6
+  /// expects impossible.
   std::string palm_rule = "counteract";
   double torque_scale = 100.0;
   double slipCost = 0.1;

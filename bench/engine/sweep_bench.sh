@@ -35,14 +35,12 @@ enabled = $3
 TOML
 }
 
-elapsed() {  # elapsed SWEEP THREADS -> wall seconds of one fresh run
+elapsed() {  # elapsed SWEEP THREADS -> "wall cpu" seconds of one fresh run (cpu = user + sys)
   local out=$work/out-$RANDOM
-  local t0 t1
-  t0=$(date +%s.%N)
-  "$ILGM" run "$1" --output "$out" --threads "$2" --no-index >/dev/null 2>&1
-  t1=$(date +%s.%N)
+  /usr/bin/time -f '%e %U %S' -o "$work/time" "$ILGM" run "$1" --output "$out" --threads "$2" \
+    --no-index >/dev/null 2>&1
   rm -rf "$out"
-  echo "$t1 - $t0" | bc -l
+  awk '{printf "%s %.2f\n", $1, $2 + $3}' "$work/time"
 }
 
 median() { sort -g | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
@@ -50,38 +48,45 @@ median() { sort -g | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a
 sweep "$work/off.toml" "$runs" false false "$attempts"
 sweep "$work/default.toml" "$runs" true false "$attempts"
 sweep "$work/full.toml" "$runs" true true "$attempts"
-t1=(); t2=(); tdef=(); tfull=()
+t1=(); t2=(); tdef=(); tfull=(); c2=(); cdef=(); cfull=()
+run() {  # run VAR SWEEP THREADS: appends wall to VAR and, for 2 threads, cpu to the c-array
+  local r; r=$(elapsed "$2" "$3")
+  eval "$1+=(${r%% *})"
+  case $1 in t2) c2+=("${r##* }") ;; tdef) cdef+=("${r##* }") ;; tfull) cfull+=("${r##* }") ;; esac
+}
 for r in $(seq "$REPS"); do  # order alternates, so a drifting load favours no variant
   if (( r % 2 )); then
-    t1+=("$(elapsed "$work/off.toml" 1)"); t2+=("$(elapsed "$work/off.toml" 2)")
-    tdef+=("$(elapsed "$work/default.toml" 2)"); tfull+=("$(elapsed "$work/full.toml" 2)")
+    run t1 "$work/off.toml" 1; run t2 "$work/off.toml" 2
+    run tdef "$work/default.toml" 2; run tfull "$work/full.toml" 2
   else
-    tfull+=("$(elapsed "$work/full.toml" 2)"); tdef+=("$(elapsed "$work/default.toml" 2)")
-    t2+=("$(elapsed "$work/off.toml" 2)"); t1+=("$(elapsed "$work/off.toml" 1)")
+    run tfull "$work/full.toml" 2; run tdef "$work/default.toml" 2
+    run t2 "$work/off.toml" 2; run t1 "$work/off.toml" 1
   fi
 done
 med() { printf '%s\n' "$@" | median; }
 m1=$(med "${t1[@]}"); m2=$(med "${t2[@]}"); md=$(med "${tdef[@]}"); mf=$(med "${tfull[@]}")
 echo "$runs x SE1b (MAXBABBLE=$attempts), medians of $REPS:"
 echo "  1 thread, output off:     ${m1} s   (all: ${t1[*]})"
-echo "  2 threads, output off:    ${m2} s   (all: ${t2[*]})"
-echo "  2 threads, default output: ${md} s  (all: ${tdef[*]})"
-echo "  2 threads, + attempt table: ${mf} s (all: ${tfull[*]})"
+echo "  2 threads, output off:    ${m2} s   (all: ${t2[*]}; cpu ${c2[*]})"
+echo "  2 threads, default output: ${md} s  (all: ${tdef[*]}; cpu ${cdef[*]})"
+echo "  2 threads, + attempt table: ${mf} s (all: ${tfull[*]}; cpu ${cfull[*]})"
 # Ratios per repetition, paired (the runs of one repetition are seconds apart, so they share
 # the machine's load), then their median: robust to load that drifts between repetitions.
 ratio() { echo "$1" | bc -l; }
-eff=(); odef=(); ofull=()
+eff=(); odef=(); ofull=(); cpu_def=(); cpu_full=()
 for i in "${!t1[@]}"; do
   eff+=("$(ratio "${t1[$i]} / (2 * ${t2[$i]})")")
   odef+=("$(ratio "(${tdef[$i]} / ${t2[$i]} - 1) * 100")")
   ofull+=("$(ratio "(${tfull[$i]} / ${t2[$i]} - 1) * 100")")
+  cpu_def+=("$(ratio "(${cdef[$i]} / ${c2[$i]} - 1) * 100")")
+  cpu_full+=("$(ratio "(${cfull[$i]} / ${c2[$i]} - 1) * 100")")
 done
 printf '  parallel efficiency T1/(2 T2):   median of paired %.3f (of medians %.3f)\n' \
   "$(med "${eff[@]}")" "$(ratio "$m1 / (2 * $m2)")"
-printf '  overhead, default output:        median of paired %+.2f %% (of medians %+.2f %%)\n' \
-  "$(med "${odef[@]}")" "$(ratio "($md / $m2 - 1) * 100")"
-printf '  overhead, with attempt table:    median of paired %+.2f %% (of medians %+.2f %%)\n' \
-  "$(med "${ofull[@]}")" "$(ratio "($mf / $m2 - 1) * 100")"
+printf '  overhead, default output:        median of paired %+.2f %% (of medians %+.2f %%); CPU time %+.2f %%\n' \
+  "$(med "${odef[@]}")" "$(ratio "($md / $m2 - 1) * 100")" "$(med "${cpu_def[@]}")"
+printf '  overhead, with attempt table:    median of paired %+.2f %% (of medians %+.2f %%); CPU time %+.2f %%\n' \
+  "$(med "${ofull[@]}")" "$(ratio "($mf / $m2 - 1) * 100")" "$(med "${cpu_full[@]}")"
 
 rss() {  # rss SWEEP -> max RSS in MiB of one run with 2 threads and full output
   local out=$work/rss-$RANDOM

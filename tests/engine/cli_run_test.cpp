@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -245,6 +246,46 @@ TEST_F(CliRun, BadInputNamesFileLineAndKeyAndRunsNothing) {
   EXPECT_EQ(clash.status, 2) << clash.output;
   EXPECT_NE(clash.output.find("cli-small"), std::string::npos) << clash.output;
   EXPECT_NE(clash.output.find("other"), std::string::npos) << clash.output;
+}
+
+// `ilgm babble`: random attempts of a preset, no learning; the outcome shares add up to 100 %
+// and bad flags are named (exit 2).
+TEST(CliBabble, PrintsOutcomesThatAddUpAndNamesBadFlags) {
+  const Result r = run_ilgm({"babble", "--preset", "SE1b", "--attempts", "300", "--seed", "2"});
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("SE1b: 300 random babbling attempts"), std::string::npos) << r.output;
+  std::istringstream lines(r.output);
+  std::string line;
+  double total = 0.0;
+  int outcomes = 0;
+  bool in_outcomes = false;
+  while (std::getline(lines, line)) {
+    if (line == "outcomes:") {
+      in_outcomes = true;
+      continue;
+    }
+    if (in_outcomes && line.rfind("  ", 0) == 0 && line.find(" %") != std::string::npos) {
+      std::istringstream row(line);
+      std::string name;
+      double share = 0.0;
+      row >> name >> share;
+      total += share;
+      ++outcomes;
+    } else {
+      in_outcomes = false;
+    }
+  }
+  EXPECT_EQ(outcomes, 7) << r.output;
+  EXPECT_NEAR(total, 100.0, 0.5) << r.output;
+  EXPECT_NE(r.output.find("palm as a virtual finger (counteract)"), std::string::npos);
+  EXPECT_NE(r.output.find("grasp types of the"), std::string::npos);
+
+  const Result bad = run_ilgm({"babble", "--attempts", "0"});
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--attempts"), std::string::npos) << bad.output;
+  const Result key = run_ilgm({"babble", "--set", "palm_rule=pull"});
+  EXPECT_EQ(key.status, 2) << key.output;
+  EXPECT_NE(key.output.find("palm_rule"), std::string::npos) << key.output;
 }
 
 }  // namespace

@@ -85,34 +85,23 @@ void print_joints(const sim::JointVector& q, std::ostream& out) {
 }  // namespace
 
 int cmd_attempt(const Args& args) {
-  std::string preset_name;
-  std::vector<std::string> overrides;
+  static const char* const kUsage =
+      "usage: ilgm attempt [--preset NAME] --azimuth A --elevation B [--bank K --pitch P]\n"
+      "                    [--heading H] [--radius R] [--v V] [--tilt T] [--seed S]\n"
+      "                    [--set KEY=VALUE ...]\n"
+      "Runs one grasp attempt (MODEL.md §4 steps 3-10) with the given plan and prints\n"
+      "reach 1, reach 2 (first contact, back-off), the enclosure, the contact list, E,\n"
+      "reward, outcome and grasp type. Angles in degrees: azimuth/elevation/radius (mu) of\n"
+      "the via point around the object (H), bank/pitch/heading of the wrist (R; ignored\n"
+      "with auto_hand_orientation, e.g. SE1a), v in [0, 1] (V), tilt of the object.\n"
+      "radius defaults to hand_locRAD_single, the seed (stochastic force search) to 1.\n";
+  ConfigFlags flags;
   double azimuth = 0, elevation = 0, bank = 0, pitch = 0, heading = 0, v = 0.5;
   std::optional<double> radius, tilt;
   std::uint64_t seed = 1;
   bool have_bank = false, have_pitch = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--help" || a == "-h") {
-      std::cout
-          << "usage: ilgm attempt [--preset NAME] --azimuth A --elevation B [--bank K --pitch P]\n"
-             "                    [--heading H] [--radius R] [--v V] [--tilt T] [--seed S]\n"
-             "                    [--set KEY=VALUE ...]\n"
-             "Runs one grasp attempt (MODEL.md §4 steps 3-10) with the given plan and prints\n"
-             "reach 1, reach 2 (first contact, back-off), the enclosure, the contact list, E,\n"
-             "reward, outcome and grasp type. Angles in degrees: azimuth/elevation/radius (mu) of\n"
-             "the via point around the object (H), bank/pitch/heading of the wrist (R; ignored\n"
-             "with auto_hand_orientation, e.g. SE1a), v in [0, 1] (V), tilt of the object.\n"
-             "radius defaults to hand_locRAD_single, the seed (stochastic force search) to 1.\n";
-      return 0;
-    }
-    if (i + 1 >= args.size()) throw InputError(SourceLocation{a, 0, ""}, "missing value");
-    const std::string& value = args[++i];
-    if (a == "--preset")
-      preset_name = value;
-    else if (a == "--set")
-      overrides.push_back(value);
-    else if (a == "--azimuth")
+  const bool go = parse_command_flags(args, kUsage, flags, [&](const auto& a, const auto& value) {
+    if (a == "--azimuth")
       azimuth = number_flag(a, value);
     else if (a == "--elevation")
       elevation = number_flag(a, value);
@@ -131,10 +120,11 @@ int cmd_attempt(const Args& args) {
     else if (a == "--seed")
       seed = static_cast<std::uint64_t>(number_flag(a, value));
     else
-      throw InputError("unknown argument '" + a + "' (see 'ilgm attempt --help')");
-  }
+      unknown_flag(a, "attempt");
+  });
+  if (!go) return 0;
   if (v < 0.0 || v > 1.0) throw InputError(SourceLocation{"--v", 0, ""}, "v must be in [0, 1]");
-  const Config config = config_from_flags(preset_name, overrides);
+  const Config config = flags.config();
   const sim::WorldModel model(config);
   sim::GraspWorld world(model);
   sim::Condition condition = model.default_condition();

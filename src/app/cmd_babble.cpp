@@ -33,38 +33,29 @@ std::string percent(std::int64_t part, std::int64_t whole) {
 }  // namespace
 
 int cmd_babble(const Args& args) {
-  std::string preset_name;
-  std::vector<std::string> overrides;
+  static const char* const kUsage =
+      "usage: ilgm babble [--preset NAME] [--attempts N] [--seed S] [--set KEY=VALUE ...]\n"
+      "Runs N (default 10000) random babbling attempts: every H, V and R unit and the\n"
+      "input condition drawn uniformly (as Randomness 1), no learning. Prints what they\n"
+      "end in (outcomes), and for the grasps whose stability E was computed: contacts per\n"
+      "grasp, the palm's part, the fingers' net push relative to the palm, the three parts\n"
+      "of E, how many the slip term alone makes unstable, and the finger contacts whose\n"
+      "force direction lies outside the friction cone, by side. The learner can only\n"
+      "reinforce what babbling finds: this says where a preset's random success goes.\n";
+  ConfigFlags flags;
   std::uint64_t seed = 1;
   std::int64_t attempts = 10000;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--help" || a == "-h") {
-      std::cout
-          << "usage: ilgm babble [--preset NAME] [--attempts N] [--seed S] [--set KEY=VALUE ...]\n"
-             "Runs N (default 10000) random babbling attempts: every H, V and R unit and the\n"
-             "input condition drawn uniformly (as Randomness 1), no learning. Prints what they\n"
-             "end in (outcomes), and for the grasps whose stability E was computed: contacts per\n"
-             "grasp, the palm's part, the fingers' net push relative to the palm, the three parts\n"
-             "of E, how many the slip term alone makes unstable, and the finger contacts whose\n"
-             "force direction lies outside the friction cone, by side. The learner can only\n"
-             "reinforce what babbling finds: this says where a preset's random success goes.\n";
-      return 0;
-    }
-    if (i + 1 >= args.size()) throw InputError(SourceLocation{a, 0, ""}, "missing value");
-    const std::string& value = args[++i];
-    if (a == "--preset")
-      preset_name = value;
-    else if (a == "--set")
-      overrides.push_back(value);
-    else if (a == "--seed")
-      seed = integer_flag(a, value, 0);
-    else if (a == "--attempts")
-      attempts = static_cast<std::int64_t>(integer_flag(a, value, 1));
+  const bool go = parse_command_flags(args, kUsage, flags, [&](const auto& flag, const auto& value) {
+    if (flag == "--seed")
+      seed = integer_flag(flag, value, 0);
+    else if (flag == "--attempts")
+      attempts = static_cast<std::int64_t>(integer_flag(flag, value, 1));
     else
-      throw InputError("unknown argument '" + a + "' (see 'ilgm babble --help')");
-  }
-  const Config config = config_from_flags(preset_name, overrides);
+      unknown_flag(flag, "babble");
+  });
+  if (!go) return 0;
+  const std::string& preset_name = flags.preset;
+  const Config config = flags.config();
   const learn::BabbleStats s = learn::babble(config, attempts, seed);
 
   std::ostream& out = std::cout;

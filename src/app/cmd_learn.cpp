@@ -15,37 +15,24 @@
 namespace ilgm::app {
 
 int cmd_learn(const Args& args) {
-  std::string preset_name;
-  std::vector<std::string> overrides;
+  static const char* const kUsage =
+      "usage: ilgm learn [--preset NAME] [--seed S] [--set KEY=VALUE ...]\n"
+      "Runs one learning session (MODEL.md §5.5) in memory and prints its learning\n"
+      "curve (babbling, per block), its test curve (alpha = 0, learning off, per\n"
+      "snapshot; the first row is the untrained network) and the attempts per second.\n";
+  ConfigFlags flags;
   std::uint64_t seed = 1;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--help" || a == "-h") {
-      std::cout
-          << "usage: ilgm learn [--preset NAME] [--seed S] [--set KEY=VALUE ...]\n"
-             "Runs one learning session (MODEL.md §5.5) in memory and prints its learning\n"
-             "curve (babbling, per block), its test curve (alpha = 0, learning off, per\n"
-             "snapshot; the first row is the untrained network) and the attempts per second.\n";
-      return 0;
+  const bool go = parse_command_flags(args, kUsage, flags, [&](const auto& flag, const auto& value) {
+    if (flag != "--seed") unknown_flag(flag, "learn");
+    char* end = nullptr;
+    seed = std::strtoull(value.c_str(), &end, 10);
+    if (value.empty() || *end != '\0') {
+      throw InputError(SourceLocation{"--seed", 0, ""}, "expected an integer, got '" + value + "'");
     }
-    if (i + 1 >= args.size()) throw InputError(SourceLocation{a, 0, ""}, "missing value");
-    const std::string& value = args[++i];
-    if (a == "--preset") {
-      preset_name = value;
-    } else if (a == "--set") {
-      overrides.push_back(value);
-    } else if (a == "--seed") {
-      char* end = nullptr;
-      seed = std::strtoull(value.c_str(), &end, 10);
-      if (value.empty() || *end != '\0') {
-        throw InputError(SourceLocation{"--seed", 0, ""},
-                         "expected an integer, got '" + value + "'");
-      }
-    } else {
-      throw InputError("unknown argument '" + a + "' (see 'ilgm learn --help')");
-    }
-  }
-  const Config config = config_from_flags(preset_name, overrides);
+  });
+  if (!go) return 0;
+  const std::string& preset_name = flags.preset;
+  const Config config = flags.config();
   const sim::WorldModel model(config);
   sim::GraspWorld world(model);
   learn::Learner learner(config, seed);

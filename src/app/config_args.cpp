@@ -1,5 +1,7 @@
 #include "config_args.hpp"
 
+#include <iostream>
+
 #include "ilgm/core/error.hpp"
 
 namespace ilgm::app {
@@ -22,6 +24,30 @@ Config config_from_flags(const std::string& preset_name,
   }
   validate(config, SourceLocation{"--set", 0, ""});
   return config;
+}
+
+bool parse_command_flags(const std::vector<std::string>& args, const char* usage, ConfigFlags& flags,
+                         const std::function<void(const std::string&, const std::string&)>& other) {
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--help" || a == "-h") {
+      std::cout << usage;
+      return false;
+    }
+    if (i + 1 >= args.size()) throw InputError(SourceLocation{a, 0, ""}, "missing value");
+    const std::string& value = args[++i];
+    if (a == "--preset")
+      flags.preset = value;
+    else if (a == "--set")
+      flags.overrides.push_back(value);
+    else
+      other(a, value);
+  }
+  return true;
+}
+
+void unknown_flag(const std::string& flag, const std::string& command) {
+  throw InputError("unknown argument '" + flag + "' (see 'ilgm " + command + " --help')");
 }
 
 }  // namespace ilgm::app

@@ -158,16 +158,19 @@ struct Config {
   // ---- contacts and stability (MODEL.md §4.8–4.10) -------------------------------------------
   double contact_tolerance = 1.0;    ///< mu: a segment within this distance touches
   double palmThreshold = 125.0;      ///< mu
-  /// The palm as a virtual finger (MODEL.md §4.8). "push", MODEL.md's text: only when the
-  /// fingers' net normal force pushes the object toward the palm, the palm pushing back along
-  /// its normal. "counteract", the paper's words ("the palm is used as a virtual finger to
-  /// counteract the force exerted by the fingers"): within palmThreshold the palm's force is
-  /// along its normal against the fingers' net push, whichever way that points. Reason for
-  /// "counteract" (docs/EXPERIMENTS.md section 3): in MODEL.md's hand no phalanx reaches past the
-  /// equator of the 110-mu sphere, so the fingers press the sphere away from the palm (in 98 % of
-  /// evaluated random SE1a grasps); under "push" the palm joined 0.1 % of them (`ilgm babble
-  /// --preset SE1a --attempts 10000 --set palm_rule=push`), making the power grasps MODEL.md §6
-  /// expects impossible.
+  /// The palm as a virtual finger (MODEL.md §4.8). "push", the text of MODEL.md and of the
+  /// paper ("the movement of the object due to finger contact is towards the palm"): only when
+  /// the fingers' net normal force pushes the object toward the palm, the palm pushing back along
+  /// its normal. "counteract": within palmThreshold the palm's force is along its normal against
+  /// the fingers' net push, whichever way that points ("to counteract the force exerted by the
+  /// fingers", the paper); where the fingers push toward the palm this is "push" unchanged.
+  /// Reason for "counteract" (docs/EXPERIMENTS.md section 3): in MODEL.md's hand no phalanx
+  /// reaches past the equator of the 110-mu sphere, so the fingers press the sphere away from the
+  /// palm (in 98 % of evaluated random SE1a grasps); under "push" the palm joined 0.1 % of them
+  /// (`ilgm babble --preset SE1a --attempts 10000 --set palm_rule=push`), making the power grasps
+  /// that MODEL.md §6 and the paper report for SE1a impossible. Had the original taken "the
+  /// movement due to finger contact" along the contacts' outward normals (a sign convention that
+  /// cannot be checked here), its rule would add the palm in exactly these grasps.
   std::string palm_rule = "counteract";
   double torque_scale = 100.0;
   double slipCost = 0.1;

@@ -170,7 +170,8 @@ struct Config {
   /// (`ilgm babble --preset SE1a --attempts 10000 --set palm_rule=push`), making the power grasps
   /// that MODEL.md §6 and the paper report for SE1a impossible. Had the original taken "the
   /// movement due to finger contact" along the contacts' outward normals (a sign convention that
-  /// cannot be checked here), its rule would add the palm in exactly these grasps.
+  /// cannot be checked here), its rule would add the palm in these grasps (in exactly them when
+  /// every finger force points into the object).
   std::string palm_rule = "counteract";
   double torque_scale = 100.0;
   double slipCost = 0.1;

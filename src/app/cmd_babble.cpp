@@ -45,14 +45,15 @@ int cmd_babble(const Args& args) {
   ConfigFlags flags;
   std::uint64_t seed = 1;
   std::int64_t attempts = 10000;
-  const bool go = parse_command_flags(args, kUsage, flags, [&](const auto& flag, const auto& value) {
-    if (flag == "--seed")
-      seed = integer_flag(flag, value, 0);
-    else if (flag == "--attempts")
-      attempts = static_cast<std::int64_t>(integer_flag(flag, value, 1));
-    else
-      unknown_flag(flag, "babble");
-  });
+  const bool go =
+      parse_command_flags(args, kUsage, flags, [&](const auto& flag, const auto& value) {
+        if (flag == "--seed")
+          seed = integer_flag(flag, value, 0);
+        else if (flag == "--attempts")
+          attempts = static_cast<std::int64_t>(integer_flag(flag, value, 1));
+        else
+          unknown_flag(flag, "babble");
+      });
   if (!go) return 0;
   const std::string& preset_name = flags.preset;
   const Config config = flags.config();
@@ -89,12 +90,12 @@ int cmd_babble(const Args& args) {
         "  (E - slipCost*s < costThreshold)");
     out << "  finger contacts by side, and outside the friction cone (tangential/normal > "
         << config.friction_coeff << "):\n";
-    static const char* side_names[learn::kNumContactSides] = {"palmar", "dorsal", "radial",
-                                                               "ulnar", "tip"};
+    static const char* side_names[learn::kNumContactSides] = {"palmar", "dorsal", "radial", "ulnar",
+                                                              "tip"};
     for (int k = 0; k < learn::kNumContactSides; ++k) {
       out << "    " << std::left << std::setw(8) << side_names[k] << std::right << std::setw(9)
-          << s.side_contacts[k] << " contacts, " << percent(s.side_outside_cone[k], s.side_contacts[k])
-          << " outside\n";
+          << s.side_contacts[k] << " contacts, "
+          << percent(s.side_outside_cone[k], s.side_contacts[k]) << " outside\n";
     }
   }
   const std::int64_t successes = s.outcomes[static_cast<int>(sim::Outcome::kSuccess)];

@@ -26,9 +26,9 @@ struct BabbleStats {
   std::array<std::int64_t, sim::kNumOutcomes> outcomes{};  ///< by sim::Outcome
   /// Grasps whose E was computed (outcome success or unstable).
   std::int64_t evaluated = 0;
-  std::int64_t with_thumb = 0;          ///< evaluated grasps with a thumb contact
-  std::int64_t palm_touching = 0;       ///< evaluated grasps whose palm slab touches
-  std::int64_t palm_virtual = 0;        ///< evaluated grasps with the palm as a virtual finger
+  std::int64_t with_thumb = 0;     ///< evaluated grasps with a thumb contact
+  std::int64_t palm_touching = 0;  ///< evaluated grasps whose palm slab touches
+  std::int64_t palm_virtual = 0;   ///< evaluated grasps with the palm as a virtual finger
   /// Evaluated grasps whose fingers' net normal force at unit magnitudes, sum of (n_i·u_i) n_i,
   /// points away from the palm (its component along the palm normal is > 0).
   std::int64_t fingers_push_away = 0;

@@ -506,10 +506,25 @@ def grasp_type_mix(results: Results) -> Figure:
 
 # ---- 3D grasp picture -----------------------------------------------------------------------
 
+def representative_sample(post: pd.DataFrame) -> int:
+    """Position of the posture to picture among ``post`` (one run's stored postures): the
+    lowest-E one of the grasp type stored most often (ties: the type listed first in
+    GRASP_TYPES), so the picture shows the kind of grasp the run learned rather than one rare
+    grasp that happened to be the most stable."""
+    types = post["grasp_type"].astype(str).to_numpy()
+    counts = {t: int((types == t).sum()) for t in GRASP_TYPES}
+    common = max(GRASP_TYPES, key=lambda t: (counts[t], -GRASP_TYPES.index(t)))
+    positions = np.flatnonzero(types == common)
+    if positions.size == 0:  # no typed grasp: fall back to the lowest E overall
+        return int(post["E"].to_numpy().argmin())
+    return int(positions[post["E"].to_numpy()[positions].argmin()])
+
+
 def best_posture(results: Results) -> Tuple[RunFile, int]:
     """A run and posture sample to picture: the configuration with the highest mean final test
-    success, its run with postures, its lowest-E posture. Raises ValueError when no run holds
-    a posture (no successful grasp was recorded)."""
+    success, its first run with postures, and in it the lowest-E posture of its most frequent
+    grasp type (representative_sample). Raises ValueError when no run holds a posture (no
+    successful grasp was recorded)."""
     ft = results.final_test()
     order = (ft.groupby("config")["success_rate"].mean().sort_values(ascending=False).index
              if not ft.empty else results.configs["config"])
@@ -517,7 +532,7 @@ def best_posture(results: Results) -> Tuple[RunFile, int]:
         for key in results.complete_runs[results.complete_runs["config"] == cfg]["key"]:
             rf = results.run(key)
             if rf.n_postures > 0:
-                return rf, int(rf.postures()["E"].to_numpy().argmin())
+                return rf, representative_sample(rf.postures())
     raise ValueError("no run holds a final posture (no successful grasp was recorded)")
 
 

@@ -120,9 +120,11 @@ def make_report(path, out_dir: "os.PathLike[str] | str | None" = None,
         rf, sample = F.best_posture(results)
         label = results.configs.set_index("config")["label"].get(rf.config_hash, "")
         _save(F.grasp_picture(rf, sample, label=label), out, "grasp_posture", figs)
+        kind = str(rf.postures()["grasp_type"].iloc[sample])
         notes["grasp_posture"] = (f"run {rf.key} ({label}), posture sample {sample}: the "
-                                  f"lowest-E stored grasp of the configuration with the highest "
-                                  f"final test success")
+                                  f"lowest-E stored {kind} grasp (the type this run stored most "
+                                  f"often) of the configuration with the highest final test "
+                                  f"success")
     except ValueError as e:
         notes["grasp_posture"] = f"skipped: {e}"
 

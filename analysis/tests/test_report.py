@@ -98,3 +98,27 @@ def test_report_with_nothing_swept(sweeps, tmp_path):
         expected.remove("grasp_posture")  # a tiny SE4 run may not grasp at all
         skipped["grasp_posture"] = "no run holds a final posture"
     check_report(html_path, expected, skipped)
+
+
+def test_the_pictured_grasp_is_of_the_most_frequent_type(se1a):
+    """The report pictures the lowest-E posture of the grasp type stored most often, not the
+    lowest-E posture overall (which may be a rare type)."""
+    import pandas as pd
+    cats = ["none", "power", "precision", "side", "other"]
+    post = pd.DataFrame({
+        "E": [0.20, 0.60, 0.50, 0.70, 0.40],
+        "grasp_type": pd.Categorical(["other", "power", "power", "power", "precision"],
+                                     categories=cats),
+    })
+    assert figures.representative_sample(post) == 2  # power, E 0.50; not "other" at 0.20
+    # A tie between types goes to the first in GRASP_TYPES (power before other).
+    tie = post.iloc[[0, 1]].reset_index(drop=True)
+    assert figures.representative_sample(tie) == 1
+    # On a real sweep the pictured sample has its run's most frequent type and, among those,
+    # the lowest E.
+    rf, sample = figures.best_posture(se1a)
+    stored = rf.postures()
+    types = stored["grasp_type"].astype(str)
+    counts = types.value_counts()
+    assert counts[types.iloc[sample]] == counts.max()
+    assert stored["E"].iloc[sample] == stored.loc[types == types.iloc[sample], "E"].min()

@@ -57,23 +57,11 @@ CircuitModel build_circuit_model(const Config& c) {
   }
   m.use_VR = c.use_VR;
   m.alpha = c.Randomness;
-  if (c.sampler == "categorical") {
-    m.sampler = Sampler::kCategorical;
-  } else if (c.sampler == "firing") {
-    m.sampler = Sampler::kFiring;
-  } else {
-    throw InputError(SourceLocation{"", 0, "sampler"},
-                     "unknown sampler '" + c.sampler + "' (categorical, firing)");
-  }
+  m.sampler = config_choice<Sampler>(
+      "sampler", c.sampler, {{"categorical", Sampler::kCategorical}, {"firing", Sampler::kFiring}});
   m.firing_max_tries = static_cast<int>(c.firing_max_tries);
-  if (c.initial_weights == "fan_out") {
-    m.init_fan_out = true;
-  } else if (c.initial_weights == "fan_in") {
-    m.init_fan_out = false;
-  } else {
-    throw InputError(SourceLocation{"", 0, "initial_weights"},
-                     "unknown initial_weights '" + c.initial_weights + "' (fan_out, fan_in)");
-  }
+  m.init_fan_out = config_choice<bool>("initial_weights", c.initial_weights,
+                                       {{"fan_out", true}, {"fan_in", false}});
   m.rot_gaussian_var = c.rot_gaussian_var;
   const double per_rotate = c.eta / static_cast<double>(std::max<std::int64_t>(1, c.MAXROTATE));
   m.eta.AH = per_rotate * c.eta_AH_factor;

@@ -81,13 +81,9 @@ ContactModel make_contact_model(const Config& config, ContactEngine engine) {
   m.palm_half_thickness_mu = 0.5 * config.palm_thickness;
   m.contact_tolerance_mu = config.contact_tolerance;
   m.palm_threshold_mu = config.palmThreshold;
-  if (config.palm_rule == "counteract")
-    m.palm_rule = PalmRule::kCounteract;
-  else if (config.palm_rule == "push")
-    m.palm_rule = PalmRule::kPush;
-  else
-    throw InputError(SourceLocation{"", 0, "palm_rule"},
-                     "expected 'counteract' or 'push', got '" + config.palm_rule + "'");
+  m.palm_rule = config_choice<PalmRule>(
+      "palm_rule", config.palm_rule,
+      {{"counteract", PalmRule::kCounteract}, {"push", PalmRule::kPush}});
   m.engine = engine;
   return m;
 }

@@ -136,14 +136,9 @@ StabilityModel make_stability_model(const Config& config) {
   m.torque_scale_mu = config.torque_scale;
   m.slip_cost = config.slipCost;
   m.friction_coeff = config.friction_coeff;
-  if (config.force_search == "stochastic")
-    m.search = ForceSearch::kStochastic;
-  else if (config.force_search == "deterministic")
-    m.search = ForceSearch::kDeterministic;
-  else
-    throw InputError(SourceLocation{"", 0, "force_search"},
-                     "unknown force_search '" + config.force_search +
-                         "' (expected stochastic or deterministic)");
+  m.search = config_choice<ForceSearch>(
+      "force_search", config.force_search,
+      {{"stochastic", ForceSearch::kStochastic}, {"deterministic", ForceSearch::kDeterministic}});
   m.max_iterations = config.newton_MAX_IT;
   m.target = config.force_search_target;
   m.init_range = config.force_init_range;

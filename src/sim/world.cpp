@@ -20,13 +20,6 @@ constexpr std::uint32_t joint_bit(int j) { return std::uint32_t{1} << j; }
 constexpr std::uint32_t kAllFingerJoints =
     ((std::uint32_t{1} << kNumJoints) - 1) & ~((std::uint32_t{1} << kThumbCmcFlex) - 1);
 
-EnclosureMode parse_enclosure_mode(const std::string& text) {
-  if (text == "preshape") return EnclosureMode::kPreshape;
-  if (text == "none") return EnclosureMode::kNone;
-  throw InputError(SourceLocation{"", 0, "enclosure_mode"},
-                   "expected 'preshape' or 'none', got '" + text + "'");
-}
-
 }  // namespace
 
 // ---- WorldModel -----------------------------------------------------------------------------
@@ -57,14 +50,13 @@ WorldModel::WorldModel(const Config& config)
   enclose_max_steps_ = static_cast<int>(config.enclose_max_steps);
   reach2_target_ = parse_hand_point(config.Reach2Target);
   auto_orient_ = config.auto_hand_orientation;
-  enclosure_mode_ = parse_enclosure_mode(config.enclosure_mode);
+  enclosure_mode_ = config_choice<EnclosureMode>(
+      "enclosure_mode", config.enclosure_mode,
+      {{"preshape", EnclosureMode::kPreshape}, {"none", EnclosureMode::kNone}});
   preshape_gain_ = config.preshape_gain;
   reach_fail_reward_ = config.reach_fail_factor * config.negReinforcement;
-  if (config.via_inside != "retreat" && config.via_inside != "fail") {
-    throw InputError(SourceLocation{"", 0, "via_inside"},
-                     "expected 'retreat' or 'fail', got '" + config.via_inside + "'");
-  }
-  via_retreat_ = config.via_inside == "retreat";
+  via_retreat_ =
+      config_choice<bool>("via_inside", config.via_inside, {{"retreat", true}, {"fail", false}});
   via_retreat_step_mu_ = config.via_retreat_step;
   via_retreat_max_mu_ = config.via_retreat_max;
   default_condition_.tilt_rad = deg_to_rad(config.object_tilt_deg);

@@ -111,3 +111,18 @@ TEST(Validate, CrossKeyErrorsNameTheKey) {
 
 }  // namespace
 }  // namespace ilgm
+
+// config_choice: the value for a listed name; otherwise an error naming the key and the names.
+TEST(ConfigChoice, PicksTheNamedValueOrNamesKeyAndChoices) {
+  enum class Kind { kA, kB };
+  EXPECT_EQ(ilgm::config_choice<Kind>("k", "b", {{"a", Kind::kA}, {"b", Kind::kB}}), Kind::kB);
+  try {
+    ilgm::config_choice<Kind>("palm_rule", "pull", {{"counteract", Kind::kA}, {"push", Kind::kB}});
+    ADD_FAILURE() << "no error";
+  } catch (const ilgm::InputError& e) {
+    EXPECT_EQ(e.where().key, "palm_rule");
+    const std::string what = e.what();
+    EXPECT_NE(what.find("'pull'"), std::string::npos) << what;
+    EXPECT_NE(what.find("counteract, push"), std::string::npos) << what;
+  }
+}

@@ -14,8 +14,10 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <initializer_list>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -222,6 +224,22 @@ Value parse_value_text(const KeySpec& spec, std::string_view text, const SourceL
 /// A value as it would be written in a sweep file.
 std::string format_value(const Value& value);
 std::string type_name(ValueType type);
+
+/// The value named by `text`, the Config field of string key `key`, among `choices` (name,
+/// value). Otherwise InputError naming the key and listing the names. The key registry already
+/// rejects other texts where a Config is read from a file or --set; this guards the model
+/// builders against a Config made in code.
+template <class T>
+T config_choice(std::string_view key, const std::string& text,
+                std::initializer_list<std::pair<std::string_view, T>> choices) {
+  std::string names;
+  for (const auto& [name, value] : choices) {
+    if (text == name) return value;
+    names += (names.empty() ? "" : ", ") + std::string(name);
+  }
+  throw InputError(SourceLocation{"", 0, std::string(key)},
+                   "unknown " + std::string(key) + " '" + text + "' (" + names + ")");
+}
 
 /// Cross-key checks a single value cannot make (e.g. snapshot_every <= MAXBABBLE). Throws
 /// InputError whose location is `where` with the offending key filled in.

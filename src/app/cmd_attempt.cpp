@@ -118,7 +118,7 @@ int cmd_attempt(const Args& args) {
     else if (a == "--tilt")
       tilt = number_flag(a, value);
     else if (a == "--seed")
-      seed = static_cast<std::uint64_t>(number_flag(a, value));
+      seed = integer_flag(a, value, 0);
     else
       unknown_flag(a, "attempt");
   });

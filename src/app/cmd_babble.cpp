@@ -13,16 +13,6 @@
 namespace ilgm::app {
 namespace {
 
-std::uint64_t integer_flag(const std::string& flag, const std::string& text, std::uint64_t min) {
-  char* end = nullptr;
-  const std::uint64_t v = std::strtoull(text.c_str(), &end, 10);
-  if (text.empty() || text[0] == '-' || *end != '\0' || v < min) {
-    throw InputError(SourceLocation{flag, 0, ""},
-                     "expected an integer >= " + std::to_string(min) + ", got '" + text + "'");
-  }
-  return v;
-}
-
 std::string percent(std::int64_t part, std::int64_t whole) {
   std::ostringstream s;
   s << std::fixed << std::setprecision(1) << std::setw(5)

@@ -24,11 +24,7 @@ int cmd_learn(const Args& args) {
   std::uint64_t seed = 1;
   const bool go = parse_command_flags(args, kUsage, flags, [&](const auto& flag, const auto& value) {
     if (flag != "--seed") unknown_flag(flag, "learn");
-    char* end = nullptr;
-    seed = std::strtoull(value.c_str(), &end, 10);
-    if (value.empty() || *end != '\0') {
-      throw InputError(SourceLocation{"--seed", 0, ""}, "expected an integer, got '" + value + "'");
-    }
+    seed = integer_flag(flag, value, 0);
   });
   if (!go) return 0;
   const std::string& preset_name = flags.preset;

@@ -1,5 +1,7 @@
 #include "config_args.hpp"
 
+#include <cerrno>
+#include <cstdlib>
 #include <iostream>
 
 #include "ilgm/core/error.hpp"
@@ -44,6 +46,18 @@ bool parse_command_flags(const std::vector<std::string>& args, const char* usage
       other(a, value);
   }
   return true;
+}
+
+std::uint64_t integer_flag(const std::string& flag, const std::string& text, std::uint64_t min) {
+  char* end = nullptr;
+  errno = 0;
+  const std::uint64_t v = std::strtoull(text.c_str(), &end, 10);
+  const bool digits = !text.empty() && text.find_first_not_of("0123456789") == std::string::npos;
+  if (!digits || *end != '\0' || errno == ERANGE || v < min) {
+    throw InputError(SourceLocation{flag, 0, ""},
+                     "expected an integer >= " + std::to_string(min) + ", got '" + text + "'");
+  }
+  return v;
 }
 
 void unknown_flag(const std::string& flag, const std::string& command) {

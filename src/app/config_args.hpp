@@ -2,6 +2,7 @@
 // commands (`ilgm attempt`, `ilgm learn`).
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -28,6 +29,10 @@ struct ConfigFlags {
 /// returns false; a flag without a value throws InputError naming it.
 bool parse_command_flags(const std::vector<std::string>& args, const char* usage, ConfigFlags& flags,
                          const std::function<void(const std::string&, const std::string&)>& other);
+
+/// The value of an integer flag such as --seed: decimal digits only, at least `min`; otherwise
+/// InputError naming the flag.
+std::uint64_t integer_flag(const std::string& flag, const std::string& text, std::uint64_t min);
 
 /// InputError "unknown argument 'FLAG' (see 'ilgm COMMAND --help')".
 [[noreturn]] void unknown_flag(const std::string& flag, const std::string& command);

@@ -7,7 +7,7 @@
 
 #include "ilgm/core/rng.hpp"
 #include "ilgm/learn/circuit.hpp"
-#include "ilgm/sim/kinematics.hpp"
+#include "ilgm/sim/stability.hpp"
 #include "ilgm/sim/world.hpp"
 
 namespace ilgm::learn {
@@ -17,22 +17,7 @@ int uniform_unit(int n, Rng& rng) {
   return static_cast<int>(rng.uniform_int(static_cast<std::uint32_t>(n)));
 }
 
-/// The fingers' net normal force at unit magnitudes along the palm normal of `q`'s hand.
-double fingers_push_along_palm_normal(const sim::WorldModel& model, const sim::ContactList& list,
-                                      const sim::JointVector& q) {
-  sim::ArmFrames frames;
-  sim::compute_arm_frames(model.arm(), q, frames);
-  sim::HandPose hand;
-  sim::compute_hand_pose(model.arm(), frames, q, hand);
-  sim::Vec3 net = sim::Vec3::Zero();
-  for (const sim::Contact& c : list)
-    if (c.part != sim::kPalm) net += c.n_W.dot(c.u_force_W) * c.n_W;
-  return net.dot(hand.palm.n_palmar_W);
-}
-
-void count_evaluated(const Config& config, const sim::WorldModel& model,
-                     const sim::AttemptTrace& trace, const sim::AttemptResult& result,
-                     BabbleStats& s) {
+void count_evaluated(const Config& config, const sim::AttemptTrace& trace, BabbleStats& s) {
   const sim::ContactList& list = trace.contacts;
   const sim::StabilityCost& cost = trace.evaluation.stability.cost;
   const int n = list.count;
@@ -51,12 +36,10 @@ void count_evaluated(const Config& config, const sim::WorldModel& model,
     thumb |= sim::finger_of(static_cast<sim::Segment>(c.part)) == sim::Finger::kThumb;
     const int side = static_cast<int>(c.side);
     ++s.side_contacts[side];
-    const double normal = std::abs(c.n_W.dot(c.u_force_W));
-    const double tangential = (c.u_force_W - c.n_W.dot(c.u_force_W) * c.n_W).norm();
-    if (tangential > config.friction_coeff * normal) ++s.side_outside_cone[side];
+    if (sim::slip_ratio(c) > config.friction_coeff) ++s.side_outside_cone[side];
   }
   s.with_thumb += thumb;
-  s.fingers_push_away += fingers_push_along_palm_normal(model, list, result.final_joints) > 0.0;
+  s.fingers_push_away += list.finger_push_along_palm > 0.0;
 }
 
 }  // namespace
@@ -89,7 +72,7 @@ BabbleStats babble(const Config& config, std::int64_t attempts, std::uint64_t se
     const sim::AttemptResult r = world.grasp(wrist, virtual_finger_value(m, v), rng);
     ++s.outcomes[static_cast<int>(r.outcome)];
     if (r.outcome == sim::Outcome::kSuccess || r.outcome == sim::Outcome::kUnstable)
-      count_evaluated(config, model, trace, r, s);
+      count_evaluated(config, trace, s);
     if (r.outcome == sim::Outcome::kSuccess && r.grasp_type != sim::GraspType::kNone)
       ++s.grasp_types[static_cast<int>(r.grasp_type)];
   }

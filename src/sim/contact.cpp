@@ -400,6 +400,7 @@ ContactList contact_list(const ContactModel& model, ContactData& data, const Han
   }
   // The palm: touching slab, or virtual finger (see PalmRule).
   const double push_along_normal = net_finger_force_W.dot(palm.n_palmar_W);
+  list.finger_push_along_palm = push_along_normal;
   const bool counteract = model.palm_rule == PalmRule::kCounteract;
   Contact palm_contact;
   palm_contact.part = kPalm;

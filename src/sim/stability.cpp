@@ -146,6 +146,12 @@ StabilityModel make_stability_model(const Config& config) {
   return m;
 }
 
+double slip_ratio(const Contact& c) {
+  const double un = c.n_W.dot(c.u_force_W);
+  const double tangential = (c.u_force_W - un * c.n_W).norm();
+  return std::abs(un) * kMaxSlipRatio > tangential ? tangential / std::abs(un) : kMaxSlipRatio;
+}
+
 ForceSystem make_force_system(const StabilityModel& model, const ContactList& contacts,
                               const Vec3& p_object_centre_W) {
   ForceSystem s;
@@ -158,9 +164,7 @@ ForceSystem make_force_system(const StabilityModel& model, const ContactList& co
     s.torque_per_unit.col(i) = u.cross(c.p_W - p_object_centre_W) / model.torque_scale_mu;
     s.lower[i] = c.min_magnitude;
     if (c.slips) {
-      const double tangential = (u - un * c.n_W).norm();
-      const double ratio =
-          std::abs(un) * kMaxSlipRatio > tangential ? tangential / std::abs(un) : kMaxSlipRatio;
+      const double ratio = slip_ratio(c);
       if (ratio > model.friction_coeff) s.slip = std::max(s.slip, ratio);
     }
   }

@@ -288,5 +288,18 @@ TEST(CliBabble, PrintsOutcomesThatAddUpAndNamesBadFlags) {
   EXPECT_NE(key.output.find("palm_rule"), std::string::npos) << key.output;
 }
 
+// The single-learner commands share one integer parse for --seed: a negative or fractional
+// seed is an error naming the flag (it used to wrap around or be truncated).
+TEST(CliSingleLearner, SeedMustBeANonNegativeInteger) {
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"learn", "--seed", "-1"},
+        std::vector<std::string>{"attempt", "--azimuth", "0", "--elevation", "0", "--seed", "1.5"},
+        std::vector<std::string>{"babble", "--seed", "x"}}) {
+    const Result r = run_ilgm(args);
+    EXPECT_EQ(r.status, 2) << args[0] << ": " << r.output;
+    EXPECT_NE(r.output.find("--seed"), std::string::npos) << r.output;
+  }
+}
+
 }  // namespace
 }  // namespace ilgm::engine

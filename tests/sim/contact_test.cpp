@@ -568,6 +568,9 @@ TEST(ContactList, PalmRuleCounteractHoldsAgainstFingersPushingAway) {
   ASSERT_EQ(away.count, 2);
   const Contact& finger = away.contacts[0];
   EXPECT_GT(finger.n_W.dot(finger.u_force_W) * finger.n_W.dot(h.palm.n_palmar_W), 0.0);
+  EXPECT_NEAR(away.finger_push_along_palm, 1.0, 1e-12);  // (n·u) n·n_palmar = 1 · 1
+  EXPECT_NEAR(contact_list(w.model, w.data, one_finger_under(w, 100 - 15, +1)).finger_push_along_palm,
+              -1.0, 1e-12);
   const Contact& palm = away.contacts[1];
   EXPECT_EQ(palm.part, kPalm);
   EXPECT_TRUE(palm.virtual_palm);

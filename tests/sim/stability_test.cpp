@@ -100,6 +100,11 @@ TEST(Stability, CostMatchesHandComputation) {
       list_of({finger_contact(kIndexDistalSeg, Vec3::UnitX(), Vec3(-1, 0.5, 0)),
                finger_contact(kThumbDistal, Vec3::UnitY(), -Vec3::UnitY())});
   EXPECT_EQ(make_force_system(m, gentle, Vec3::Zero()).slip, 0.0);
+  // Per contact: tangential/normal of u; a tangent u has the capped ratio.
+  EXPECT_NEAR(slip_ratio(l.contacts[0]), 2.0, 1e-12);
+  EXPECT_NEAR(slip_ratio(gentle.contacts[0]), 0.5, 1e-12);
+  EXPECT_NEAR(slip_ratio(l.contacts[1]), 0.0, 1e-12);
+  EXPECT_EQ(slip_ratio(finger_contact(kIndexDistalSeg, Vec3::UnitX(), Vec3::UnitY())), 1e6);
   // torque_scale divides the torque.
   StabilityModel m2 = m;
   m2.torque_scale_mu = 200;

@@ -152,6 +152,9 @@ struct ContactList {
   TouchMask touching = 0;           ///< parts that touch the object (palm bit: slab touches)
   bool palm_contact = false;        ///< the list holds a palm contact (touching or virtual)
   bool object_behind_palm = false;  ///< failure (kObjectBehindPalm); then count == 0
+  /// N·n_palmar, N the fingers' net normal force at unit magnitudes (see contact_list): > 0
+  /// when the fingers push the object away from the palm. 0 when object_behind_palm.
+  double finger_push_along_palm = 0.0;
   const Contact* begin() const { return contacts.data(); }
   const Contact* end() const { return contacts.data() + count; }
 };

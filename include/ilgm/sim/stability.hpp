@@ -67,6 +67,11 @@ struct ForceSystem {
   double slip = 0.0;                      ///< s (independent of the magnitudes)
 };
 
+/// Tangential / normal part of contact `c`'s force direction u (|u − (n·u)n| / |n·u|), capped
+/// at 10^6 where u is tangent to the surface: the contact's slip ratio of MODEL.md §4.9, which
+/// counts where it exceeds the friction coefficient.
+double slip_ratio(const Contact& c);
+
 /// Builds the force system of `contacts` about the object centre p_object_centre_W (mu).
 ForceSystem make_force_system(const StabilityModel& model, const ContactList& contacts,
                               const Vec3& p_object_centre_W);

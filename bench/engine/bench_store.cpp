@@ -145,6 +145,17 @@ void BM_WriteSE1bRun(benchmark::State& state) {
 }
 BENCHMARK(BM_WriteSE1bRun)->Arg(0)->Arg(1)->Arg(4)->Arg(9)->Unit(benchmark::kMillisecond);
 
+/// One SE1b run file with the default output (no per-attempt table): what `ilgm run` writes for
+/// a preset as it is.
+void BM_WriteSE1bRunDefault(benchmark::State& state) {
+  const Records records = make_records(0, false);
+  Dir dir("write_default");
+  std::string path;
+  for (auto _ : state) path = write(dir.path, records, {});
+  state.counters["file_MB"] = static_cast<double>(fs::file_size(path)) / 1e6;
+}
+BENCHMARK(BM_WriteSE1bRunDefault)->Unit(benchmark::kMillisecond);
+
 /// The resume check of one complete run file.
 void BM_InspectRunFile(benchmark::State& state) {
   Dir dir("inspect");

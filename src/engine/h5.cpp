@@ -166,29 +166,64 @@ std::string attr_where(const std::string& where, const std::string& name) {
   return where + ": attribute '" + name + "'";
 }
 
-/// Creates attribute `name` (deleting an existing one) and writes `data` of `type`.
+/// Types and the scalar space every attribute write uses, made once and shared: a run file
+/// has ~230 attributes, and making a string or bool type and a space for each was a third of
+/// their API calls (bench/README.md, "engine: sweeps"). The types are locked (read-only, closed
+/// by the library at exit); the space is never modified. Callers hold the library lock.
+hid_t shared_string_type() {
+  static const hid_t type = [] {
+    const hid_t t = check_id(H5Tcopy(H5T_C_S1), "string type", "H5Tcopy");
+    check(H5Tset_size(t, H5T_VARIABLE), "string type", "H5Tset_size");
+    check(H5Tset_cset(t, H5T_CSET_UTF8), "string type", "H5Tset_cset");
+    check(H5Tlock(t), "string type", "H5Tlock");
+    return t;
+  }();
+  return type;
+}
+hid_t shared_bool_type() {
+  static const hid_t type = [] {
+    Handle t = bool_type();
+    check(H5Tlock(t), "bool type", "H5Tlock");
+    return t.release();
+  }();
+  return type;
+}
+hid_t shared_scalar_space() {
+  static const hid_t space = check_id(H5Screate(H5S_SCALAR), "scalar space", "H5Screate");
+  return space;
+}
+
+/// Creates attribute `name` (replacing an existing one) and writes `data` of `type`. The create
+/// comes first: on a new object, as for every attribute of a run file, the name is free and
+/// H5Acreate2 checks that itself, so the existence check and delete run only when it fails.
 void put_attr(hid_t loc, const std::string& name, hid_t file_type, hid_t mem_type,
               const std::vector<hsize_t>& dims, const void* data, const std::string& where) {
-  const std::string w = attr_where(where, name);
-  if (attribute_exists(loc, name)) check(H5Adelete(loc, name.c_str()), w, "delete");
-  Handle space = simple_space(dims, w);
-  Handle attr = attribute_handle(
-      H5Acreate2(loc, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT), w, "create");
+  Handle own_space;
+  if (!dims.empty()) own_space = simple_space(dims, attr_where(where, name));
+  const hid_t space = dims.empty() ? shared_scalar_space() : own_space.get();
+  hid_t id = H5Acreate2(loc, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT);
+  if (id < 0) {
+    H5Eclear2(H5E_DEFAULT);
+    const std::string w = attr_where(where, name);
+    if (attribute_exists(loc, name)) check(H5Adelete(loc, name.c_str()), w, "delete");
+    id = check_id(H5Acreate2(loc, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT), w,
+                  "create");
+  }
+  Handle attr(id, H5Aclose);
   std::size_t count = 1;
   for (hsize_t d : dims) count *= static_cast<std::size_t>(d);
-  if (count > 0) check(H5Awrite(attr, mem_type, data), w, "write");  // else: an empty array
+  if (count > 0 && H5Awrite(attr, mem_type, data) < 0) fail(attr_where(where, name), "write");
 }
 
 }  // namespace
 
 void write_attr(hid_t loc, const std::string& name, const std::string& value,
                 const std::string& where) {
-  Handle type = string_type();
   const char* text = value.c_str();
-  put_attr(loc, name, type, type, {}, &text, where);
+  put_attr(loc, name, shared_string_type(), shared_string_type(), {}, &text, where);
 }
 void write_attr(hid_t loc, const std::string& name, const char* value, const std::string& where) {
-  write_attr(loc, name, std::string(value), where);
+  put_attr(loc, name, shared_string_type(), shared_string_type(), {}, &value, where);
 }
 void write_attr(hid_t loc, const std::string& name, std::int64_t value, const std::string& where) {
   put_attr(loc, name, H5T_STD_I64LE, H5T_NATIVE_INT64, {}, &value, where);
@@ -204,9 +239,8 @@ void write_attr_int8(hid_t loc, const std::string& name, std::int8_t value,
   put_attr(loc, name, H5T_STD_I8LE, H5T_NATIVE_INT8, {}, &value, where);
 }
 void write_attr_bool(hid_t loc, const std::string& name, bool value, const std::string& where) {
-  Handle type = bool_type();
   const std::int8_t v = value ? 1 : 0;
-  put_attr(loc, name, type, type, {}, &v, where);
+  put_attr(loc, name, shared_bool_type(), shared_bool_type(), {}, &v, where);
 }
 void write_attr(hid_t loc, const std::string& name, const std::vector<double>& values,
                 const std::string& where) {
@@ -214,10 +248,10 @@ void write_attr(hid_t loc, const std::string& name, const std::vector<double>& v
 }
 void write_attr(hid_t loc, const std::string& name, const std::vector<std::string>& values,
                 const std::string& where) {
-  Handle type = string_type();
   std::vector<const char*> texts;
   for (const auto& v : values) texts.push_back(v.c_str());
-  put_attr(loc, name, type, type, {values.size()}, texts.data(), where);
+  put_attr(loc, name, shared_string_type(), shared_string_type(), {values.size()}, texts.data(),
+           where);
 }
 
 namespace {

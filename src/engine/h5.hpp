@@ -57,6 +57,12 @@ class Handle {
   hid_t get() const { return id_; }
   operator hid_t() const { return id_; }  // NOLINT: handles are passed straight to H5 calls
   bool valid() const { return id_ >= 0; }
+  /// Gives up ownership: returns the identifier, which is no longer closed by this handle.
+  hid_t release() noexcept {
+    const hid_t id = id_;
+    id_ = H5I_INVALID_HID;
+    return id;
+  }
   /// Closes now, ignoring a failure (destructor path).
   void reset() noexcept;
   /// Closes now and throws on failure (a failing H5Fclose means data may not be on disk).

@@ -2,8 +2,10 @@
 # Whole-program benchmarks of the sweep engine with real ILGM learners (bench/README.md,
 # "engine: sweeps"). Medians over REPS alternating repetitions (the machine is shared and noisy).
 #
-#   [RUNS=8] [ATTEMPTS=10000] bench/engine/sweep_bench.sh [REPS]   (default 5; needs build/src/app/ilgm,
-#                                                                   /usr/bin/time)
+#   [RUNS=8] [PRESET=SE1b] [ATTEMPTS=<the preset's MAXBABBLE>] [PARTS="efficiency overhead memory"]
+#     bench/engine/sweep_bench.sh [REPS]          (default 5; needs build/src/app/ilgm, /usr/bin/time)
+#
+# snapshot_every is ATTEMPTS / 10, which is every preset's own at its own MAXBABBLE.
 #
 # 1. parallel efficiency: RUNS SE1b learners, --threads 1 vs --threads 2: T1 / (2 T2)
 # 2. HDF5 overhead: the same RUNS learners with output disabled vs the default output (curves,
@@ -16,13 +18,18 @@ ILGM=${ILGM:-build/src/app/ilgm}
 REPS=${1:-5}
 work=$(mktemp -d /tmp/ilgm-bench.XXXXXX)
 trap 'rm -rf "$work"' EXIT
-runs=${RUNS:-8}  # learners in the sweep (replicates of SE1b)
-attempts=${ATTEMPTS:-10000}  # SE1b's own MAXBABBLE; its snapshot_every, curve_block, ... as in the preset
+runs=${RUNS:-8}  # learners in the sweep (replicates of PRESET)
+preset=${PRESET:-SE1b}
+parts=${PARTS:-efficiency overhead memory}
+# The preset's own MAXBABBLE unless ATTEMPTS is given; curve_block, tests, ... as in the preset.
+attempts=${ATTEMPTS:-$("$ILGM" presets --preset "$preset" | awk '$1 == "MAXBABBLE" {print $2}')}
+[[ $attempts =~ ^[0-9]+$ ]] || { echo "sweep_bench: no MAXBABBLE for preset '$preset'" >&2; exit 2; }
+has() { [[ " $parts " == *" $1 "* ]]; }
 
 sweep() {  # sweep FILE REPLICATES ENABLED RECORD MAXBABBLE
   cat > "$1" <<TOML
 name = "bench"
-base = "SE1b"
+base = "$preset"
 master_seed = 1
 [set]
 MAXBABBLE = $5
@@ -56,37 +63,48 @@ run() {  # run VAR SWEEP THREADS: appends wall to VAR and, for 2 threads, cpu to
 }
 for r in $(seq "$REPS"); do  # order alternates, so a drifting load favours no variant
   if (( r % 2 )); then
-    run t1 "$work/off.toml" 1; run t2 "$work/off.toml" 2
-    run tdef "$work/default.toml" 2; run tfull "$work/full.toml" 2
+    if has efficiency; then run t1 "$work/off.toml" 1; fi
+    run t2 "$work/off.toml" 2
+    if has overhead; then run tdef "$work/default.toml" 2; run tfull "$work/full.toml" 2; fi
   else
-    run tfull "$work/full.toml" 2; run tdef "$work/default.toml" 2
-    run t2 "$work/off.toml" 2; run t1 "$work/off.toml" 1
+    if has overhead; then run tfull "$work/full.toml" 2; run tdef "$work/default.toml" 2; fi
+    run t2 "$work/off.toml" 2
+    if has efficiency; then run t1 "$work/off.toml" 1; fi
   fi
 done
 med() { printf '%s\n' "$@" | median; }
-m1=$(med "${t1[@]}"); m2=$(med "${t2[@]}"); md=$(med "${tdef[@]}"); mf=$(med "${tfull[@]}")
-echo "$runs x SE1b (MAXBABBLE=$attempts), medians of $REPS:"
-echo "  1 thread, output off:     ${m1} s   (all: ${t1[*]})"
+echo "$runs x $preset (MAXBABBLE=$attempts), medians of $REPS:"
+m2=$(med "${t2[@]}")
+if has efficiency; then m1=$(med "${t1[@]}"); echo "  1 thread, output off:     ${m1} s   (all: ${t1[*]})"; fi
 echo "  2 threads, output off:    ${m2} s   (all: ${t2[*]}; cpu ${c2[*]})"
-echo "  2 threads, default output: ${md} s  (all: ${tdef[*]}; cpu ${cdef[*]})"
-echo "  2 threads, + attempt table: ${mf} s (all: ${tfull[*]}; cpu ${cfull[*]})"
+if has overhead; then
+  md=$(med "${tdef[@]}"); mf=$(med "${tfull[@]}")
+  echo "  2 threads, default output: ${md} s  (all: ${tdef[*]}; cpu ${cdef[*]})"
+  echo "  2 threads, + attempt table: ${mf} s (all: ${tfull[*]}; cpu ${cfull[*]})"
+fi
 # Ratios per repetition, paired (the runs of one repetition are seconds apart, so they share
 # the machine's load), then their median: robust to load that drifts between repetitions.
 ratio() { echo "$1" | bc -l; }
 eff=(); odef=(); ofull=(); cpu_def=(); cpu_full=()
-for i in "${!t1[@]}"; do
-  eff+=("$(ratio "${t1[$i]} / (2 * ${t2[$i]})")")
+for i in "${!t2[@]}"; do
+  if has efficiency; then eff+=("$(ratio "${t1[$i]} / (2 * ${t2[$i]})")"); fi
+  has overhead || continue
   odef+=("$(ratio "(${tdef[$i]} / ${t2[$i]} - 1) * 100")")
   ofull+=("$(ratio "(${tfull[$i]} / ${t2[$i]} - 1) * 100")")
   cpu_def+=("$(ratio "(${cdef[$i]} / ${c2[$i]} - 1) * 100")")
   cpu_full+=("$(ratio "(${cfull[$i]} / ${c2[$i]} - 1) * 100")")
 done
-printf '  parallel efficiency T1/(2 T2):   median of paired %.3f (of medians %.3f)\n' \
-  "$(med "${eff[@]}")" "$(ratio "$m1 / (2 * $m2)")"
+if has efficiency; then
+  printf '  parallel efficiency T1/(2 T2):   median of paired %.3f (of medians %.3f)\n' \
+    "$(med "${eff[@]}")" "$(ratio "$m1 / (2 * $m2)")"
+fi
+if has overhead; then
 printf '  overhead, default output:        median of paired %+.2f %% (of medians %+.2f %%); CPU time %+.2f %%\n' \
   "$(med "${odef[@]}")" "$(ratio "($md / $m2 - 1) * 100")" "$(med "${cpu_def[@]}")"
 printf '  overhead, with attempt table:    median of paired %+.2f %% (of medians %+.2f %%); CPU time %+.2f %%\n' \
   "$(med "${ofull[@]}")" "$(ratio "($mf / $m2 - 1) * 100")" "$(med "${cpu_full[@]}")"
+fi
+has memory || exit 0
 
 rss() {  # rss SWEEP -> max RSS in MiB of one run with 2 threads and full output
   local out=$work/rss-$RANDOM

@@ -167,9 +167,10 @@ std::string attr_where(const std::string& where, const std::string& name) {
 }
 
 /// Types and the scalar space every attribute write uses, made once and shared: a run file
-/// has ~230 attributes, and making a string or bool type and a space for each was a third of
-/// their API calls (bench/README.md, "engine: sweeps"). The types are locked (read-only, closed
-/// by the library at exit); the space is never modified. Callers hold the library lock.
+/// has ~230 attributes, and a scalar string attribute took 10 library calls (type, space,
+/// existence check, create, write, three closes), a number 6; each now takes 3 (bench/README.md,
+/// "engine: sweeps", session 6). The types are locked (read-only; the library closes them at
+/// exit) and the space is never modified, so they stay valid for the life of the process.
 hid_t shared_string_type() {
   static const hid_t type = [] {
     const hid_t t = check_id(H5Tcopy(H5T_C_S1), "string type", "H5Tcopy");

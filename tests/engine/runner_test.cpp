@@ -168,12 +168,49 @@ TEST(EngineRunner, AFailingRunIsIsolatedAndRecordedWithItsReason) {
 
 TEST(EngineRunner, FailFastStartsNoFurtherRuns) {
   auto runs = make_runs(6);
-  runs[0].config.fail_at_attempt = 0;
+  runs[5].config.fail_at_attempt = 0;  // the longest run: it starts first
   MemoryStore store;
   const auto report = run_with(runs, store, 1, /*fail_fast=*/true);
   EXPECT_EQ(report.failed, 1);
   EXPECT_EQ(report.not_started, 5);
   EXPECT_TRUE(store.complete.empty());
+}
+
+TEST(EngineRunner, ExpectedAttemptsCountBabblingAndEveryTest) {
+  Config c;
+  c.MAXBABBLE = 1000;
+  c.snapshot_every = 300;  // tests at 0, 300, 600, 900 and the end
+  c.test_attempts = 10;
+  EXPECT_EQ(expected_attempts(c), 1000 + 5 * 10);
+  c.snapshot_every = 250;  // 0, 250, 500, 750, 1000 (the end is a multiple)
+  EXPECT_EQ(expected_attempts(c), 1000 + 5 * 10);
+}
+
+TEST(EngineRunner, LongestRunsStartFirstTiesInListOrder) {
+  auto runs = make_runs(5);
+  const std::int64_t lengths[] = {300, 900, 300, 600, 900};
+  for (std::size_t i = 0; i < runs.size(); ++i) runs[i].config.MAXBABBLE = lengths[i];
+  std::vector<std::string> started;
+  std::mutex mutex;
+  const LearnerFn recording = [&](const RunSpec& run, learn::ResultSink& sink,
+                                  const std::atomic<bool>& stop,
+                                  const std::function<void(std::int64_t)>& progress) {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      started.push_back(run.key);
+    }
+    stand_in_learner(run, sink, stop, progress);
+  };
+  MemoryStore store;
+  std::atomic<bool> stop{false};
+  RunnerOptions options;
+  options.threads = 1;
+  const auto report = run_all(runs, store, recording, options, stop);
+  EXPECT_EQ(report.done, 5);
+  EXPECT_EQ(started, (std::vector<std::string>{"run1", "run4", "run3", "run0", "run2"}));
+  // The report keeps the list order whatever the order the runs ran in.
+  ASSERT_EQ(report.runs.size(), 5u);
+  for (std::size_t i = 0; i < runs.size(); ++i) EXPECT_EQ(report.runs[i].key, runs[i].key);
 }
 
 TEST(EngineRunner, CompleteRunsAreSkippedAndARerunDoesNothing) {

@@ -1,6 +1,7 @@
 // ilgm/engine/runner.hpp — runs many learners concurrently (../shared/ENGINE.md "Execution").
 //
-// Learners run on OpenMP worker threads, one learner per thread, dynamic scheduling. Each learner
+// Learners run on OpenMP worker threads, one learner per thread, dynamic scheduling, the runs
+// expected to be longest first (expected_attempts). Each learner
 // reports through a ResultSink that only pushes onto one bounded queue; a single writer thread
 // pops the queue and owns all output (HDF5) calls, so a file is never shared by two writers and
 // memory stays bounded. Runs that are already complete are skipped (resume is the default); a
@@ -47,6 +48,11 @@ class RunStore {
   /// A run that succeeded clears an earlier failure record.
   virtual void clear_failure(const RunSpec& run) = 0;
 };
+
+/// The attempts a run is expected to make, babbling plus test trials (a test at attempt 0, every
+/// snapshot_every attempts and at the end): the order in which run_all starts runs, longest
+/// first. It ignores what one attempt costs, which depends on the preset and layer sizes.
+std::int64_t expected_attempts(const Config& config);
 
 /// A store that writes nothing (output disabled; benchmarks of the learners alone).
 std::unique_ptr<RunStore> make_null_store();

@@ -11,7 +11,8 @@
 # 2. HDF5 overhead: the same RUNS learners with output disabled vs the default output (curves,
 #    tests, weight snapshots, postures) vs everything (plus the optional per-attempt table), all
 #    with 2 threads: T_out / T_off - 1
-# 3. peak memory (max RSS): 8 vs 32 runs, and MAXBABBLE x1 vs x4
+# 3. peak memory (max RSS): 8 vs 32 runs, and MAXBABBLE x1 vs x4; `ilgm index` alone over 16,
+#    64 and 256 short runs (the index grows with the runs: docs/HDF5.md, "index.h5")
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 ILGM=${ILGM:-build/src/app/ilgm}
@@ -106,15 +107,36 @@ printf '  overhead, with attempt table:    median of paired %+.2f %% (of medians
 fi
 has memory || exit 0
 
-rss() {  # rss SWEEP -> max RSS in MiB of one run with 2 threads and full output
+rss() {  # rss SWEEP -> max RSS in MiB of the run loop (2 threads, full output, no index)
   local out=$work/rss-$RANDOM
-  /usr/bin/time -f %M "$ILGM" run "$1" --output "$out" --threads 2 2>&1 >/dev/null | tail -n 1 | awk '{printf "%.1f", $1/1024}'
+  /usr/bin/time -f %M "$ILGM" run "$1" --output "$out" --threads 2 --no-index 2>&1 >/dev/null | tail -n 1 | awk '{printf "%.1f", $1/1024}'
   rm -rf "$out"
 }
 sweep "$work/m8.toml" 8 true true "$attempts"
 sweep "$work/m32.toml" 32 true true "$attempts"
 sweep "$work/m8x4.toml" 8 true true "$(( attempts * 4 ))"
-echo "peak memory (max RSS, 2 threads, full output):"
+echo "peak memory of the run loop (max RSS, 2 threads, full output, --no-index):"
 echo "  8 runs x $attempts attempts:  $(rss "$work/m8.toml") MiB"
 echo "  32 runs x $attempts attempts: $(rss "$work/m32.toml") MiB"
 echo "  8 runs x $(( attempts * 4 )) attempts: $(rss "$work/m8x4.toml") MiB"
+
+index_rss() {  # index_rss N -> max RSS in MiB of `ilgm index` over N short runs of PRESET
+  local dir=$work/ix-$1
+  cat > "$work/ix.toml" <<TOML
+name = "ix"
+base = "$preset"
+master_seed = 1
+[set]
+MAXBABBLE = 200
+snapshot_every = 100
+curve_block = 50
+test_attempts = 5
+[seeds]
+replicates = $1
+TOML
+  "$ILGM" run "$work/ix.toml" --output "$dir" --threads 2 --no-index >/dev/null 2>&1
+  /usr/bin/time -f %M "$ILGM" index "$dir" 2>&1 >/dev/null | tail -n 1 | awk '{printf "%.1f", $1/1024}'
+  rm -rf "$dir"
+}
+echo "peak memory of ilgm index alone (short runs: MAXBABBLE 200):"
+for n in 16 64 256; do echo "  $n runs: $(index_rss "$n") MiB"; done

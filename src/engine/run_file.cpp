@@ -134,8 +134,15 @@ class AppendColumn {
       check(H5Pset_deflate(dcpl, static_cast<unsigned>(compression)), where_, "H5Pset_deflate");
     }
     check(H5Pset_obj_track_times(dcpl, false), where_, "H5Pset_obj_track_times");
+    // No chunk cache: rows are buffered here and written a whole chunk at a time, never read
+    // back. libhdf5's default cache (1 MB per dataset) kept written chunks in memory until the
+    // file closed, so a long run's per-attempt table grew the writer by up to 1 MB per column
+    // (bench/README.md, "engine: sweeps", session 6).
+    h5::Handle dapl = h5::plist_handle(H5Pcreate(H5P_DATASET_ACCESS), where_, "H5Pcreate");
+    check(H5Pset_chunk_cache(dapl, 0, 0, H5D_CHUNK_CACHE_W0_DEFAULT), where_,
+          "H5Pset_chunk_cache");
     dataset_ = h5::dataset_handle(
-        H5Dcreate2(group, def.name.c_str(), def.file_type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT),
+        H5Dcreate2(group, def.name.c_str(), def.file_type, space, H5P_DEFAULT, dcpl, dapl),
         where_, "create dataset");
     h5::write_attr(dataset_, "description", def.description, where_);
     h5::write_attr(dataset_, "units", def.units, where_);

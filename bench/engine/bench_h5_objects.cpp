@@ -84,6 +84,7 @@ void BM_ColumnDatasets(benchmark::State& state) {
     H5Gclose(group);
     H5Fclose(file);
   }
+  std::filesystem::remove(kPath);
 }
 BENCHMARK(BM_ColumnDatasets)
     ->ArgsProduct({{0, 1, 2}, {38}})

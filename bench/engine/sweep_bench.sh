@@ -62,6 +62,8 @@ run() {  # run VAR SWEEP THREADS: appends wall to VAR and, for 2 threads, cpu to
   eval "$1+=(${r%% *})"
   case $1 in t2) c2+=("${r##* }") ;; tdef) cdef+=("${r##* }") ;; tfull) cfull+=("${r##* }") ;; esac
 }
+timed() { has efficiency || has overhead; }
+timed || REPS=0  # memory alone: no timed sweeps and no timing report
 for r in $(seq "$REPS"); do  # order alternates, so a drifting load favours no variant
   if (( r % 2 )); then
     if has efficiency; then run t1 "$work/off.toml" 1; fi
@@ -74,6 +76,7 @@ for r in $(seq "$REPS"); do  # order alternates, so a drifting load favours no v
   fi
 done
 med() { printf '%s\n' "$@" | median; }
+if timed; then
 echo "$runs x $preset (MAXBABBLE=$attempts), medians of $REPS:"
 m2=$(med "${t2[@]}")
 if has efficiency; then m1=$(med "${t1[@]}"); echo "  1 thread, output off:     ${m1} s   (all: ${t1[*]})"; fi
@@ -105,6 +108,7 @@ printf '  overhead, default output:        median of paired %+.2f %% (of medians
 printf '  overhead, with attempt table:    median of paired %+.2f %% (of medians %+.2f %%); CPU time %+.2f %%\n' \
   "$(med "${ofull[@]}")" "$(ratio "($mf / $m2 - 1) * 100")" "$(med "${cpu_full[@]}")"
 fi
+fi  # timed
 has memory || exit 0
 
 rss() {  # rss SWEEP -> max RSS in MiB of the run loop (2 threads, full output, no index)

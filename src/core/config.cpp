@@ -421,6 +421,11 @@ Value parse_value_text(const KeySpec& spec, std::string_view text_in, const Sour
   return false;
 }
 
+std::int64_t snapshot_count(const Config& c) {
+  const std::int64_t every = std::max<std::int64_t>(c.snapshot_every, 1);
+  return c.MAXBABBLE / every + 1 + (c.MAXBABBLE % every != 0 ? 1 : 0);
+}
+
 void validate(const Config& c, SourceLocation where) {
   auto fail = [&](const char* key, const std::string& message) {
     where.key = key;

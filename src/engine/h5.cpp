@@ -171,22 +171,16 @@ std::string attr_where(const std::string& where, const std::string& name) {
 /// existence check, create, write, three closes), a number 6; each now takes 3 (bench/README.md,
 /// "engine: sweeps", session 6). The types are locked (read-only; the library closes them at
 /// exit) and the space is never modified, so they stay valid for the life of the process.
+hid_t locked(Handle type, const char* what) {
+  check(H5Tlock(type), what, "H5Tlock");
+  return type.release();
+}
 hid_t shared_string_type() {
-  static const hid_t type = [] {
-    const hid_t t = check_id(H5Tcopy(H5T_C_S1), "string type", "H5Tcopy");
-    check(H5Tset_size(t, H5T_VARIABLE), "string type", "H5Tset_size");
-    check(H5Tset_cset(t, H5T_CSET_UTF8), "string type", "H5Tset_cset");
-    check(H5Tlock(t), "string type", "H5Tlock");
-    return t;
-  }();
+  static const hid_t type = locked(string_type(), "string type");
   return type;
 }
 hid_t shared_bool_type() {
-  static const hid_t type = [] {
-    Handle t = bool_type();
-    check(H5Tlock(t), "bool type", "H5Tlock");
-    return t.release();
-  }();
+  static const hid_t type = locked(bool_type(), "bool type");
   return type;
 }
 hid_t shared_scalar_space() {

@@ -153,9 +153,7 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
 }  // namespace
 
 std::int64_t expected_attempts(const Config& c) {
-  const std::int64_t every = std::max<std::int64_t>(c.snapshot_every, 1);
-  const std::int64_t tests = c.MAXBABBLE / every + 1 + (c.MAXBABBLE % every != 0 ? 1 : 0);
-  return c.MAXBABBLE + tests * c.test_attempts;
+  return c.MAXBABBLE + snapshot_count(c) * c.test_attempts;
 }
 
 const char* run_end_name(RunEnd status) {
@@ -191,9 +189,10 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
   // Longest runs first, ties in list order: with dynamic scheduling, a long run that starts
   // last keeps one thread busy while the others are idle (a sweep over MAXBABBLE in list order:
   // bench/README.md, "engine: sweeps", session 6). Results do not depend on the order.
-  std::stable_sort(todo.begin(), todo.end(), [&](std::size_t a, std::size_t b) {
-    return expected_attempts(runs[a].config) > expected_attempts(runs[b].config);
-  });
+  std::vector<std::int64_t> cost(runs.size(), 0);
+  for (const std::size_t i : todo) cost[i] = expected_attempts(runs[i].config);
+  std::stable_sort(todo.begin(), todo.end(),
+                   [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
 
   BoundedQueue<Message> queue(options.queue_capacity);
   std::mutex outcomes_mutex;

@@ -79,6 +79,7 @@ TEST(Session, ReportsBlocksSnapshotsAndTestsAtTheRightAttempts) {
   ASSERT_EQ(sink.snapshots.size(), moments.size());
   ASSERT_EQ(sink.tests.size(), moments.size());
   EXPECT_EQ(summary.snapshots, std::int64_t(moments.size()));
+  EXPECT_EQ(snapshot_count(c), std::int64_t(moments.size()));  // the count the runner orders by
   for (std::size_t i = 0; i < moments.size(); ++i) {
     EXPECT_EQ(sink.snapshots[i].attempt, moments[i]);
     EXPECT_EQ(sink.tests[i].attempt, moments[i]);

@@ -241,6 +241,10 @@ T config_choice(std::string_view key, const std::string& text,
                    "unknown " + std::string(key) + " '" + text + "' (" + names + ")");
 }
 
+/// Weight snapshots (each with its test) a learner of `config` makes: at attempt 0, every
+/// snapshot_every attempts and at the end (learn::Learner::run; its test pins this count).
+std::int64_t snapshot_count(const Config& config);
+
 /// Cross-key checks a single value cannot make (e.g. snapshot_every <= MAXBABBLE). Throws
 /// InputError whose location is `where` with the offending key filled in.
 void validate(const Config& config, SourceLocation where = {});

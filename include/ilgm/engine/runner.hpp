@@ -49,9 +49,9 @@ class RunStore {
   virtual void clear_failure(const RunSpec& run) = 0;
 };
 
-/// The attempts a run is expected to make, babbling plus test trials (a test at attempt 0, every
-/// snapshot_every attempts and at the end): the order in which run_all starts runs, longest
-/// first. It ignores what one attempt costs, which depends on the preset and layer sizes.
+/// The attempts a run is expected to make, babbling plus test trials (snapshot_count tests of
+/// test_attempts): the order in which run_all starts runs, longest first. It ignores what one
+/// attempt costs, which depends on the preset and layer sizes.
 std::int64_t expected_attempts(const Config& config);
 
 /// A store that writes nothing (output disabled; benchmarks of the learners alone).

@@ -32,8 +32,8 @@ Eigen::MatrixXd uniform_rows(Eigen::Index post, Eigen::Index pre) {
   return Eigen::MatrixXd::Constant(post, pre, 1.0 / std::sqrt(static_cast<double>(pre)));
 }
 
-Records make_records(std::int64_t replicate, bool with_attempts) {
-  Config c = preset("SE1b");
+Records make_records(std::int64_t replicate, bool with_attempts, const std::string& name = "SE1b") {
+  Config c = preset(name);
   c.record_attempts = with_attempts;
   Records r;
   r.spec.config = c;
@@ -45,8 +45,11 @@ Records make_records(std::int64_t replicate, bool with_attempts) {
 
   const Eigen::Index A = 1, V = c.virtual_finger_code_len;
   const Eigen::Index H = c.hand_locMER_code_len * c.hand_locPAR_code_len * c.hand_locRAD_code_len;
+  // No R layer with automatic hand orientation (SE1a): its matrices are empty and not written.
   const Eigen::Index R =
-      c.hand_rotBANK_code_len * c.hand_rotPITCH_code_len * c.hand_rotHEADING_code_len;
+      c.auto_hand_orientation
+          ? 0
+          : c.hand_rotBANK_code_len * c.hand_rotPITCH_code_len * c.hand_rotHEADING_code_len;
   learn::WeightSnapshot w;
   w.W_AH = uniform_rows(H, A);
   w.W_AV = uniform_rows(V, A);
@@ -72,7 +75,8 @@ Records make_records(std::int64_t replicate, bool with_attempts) {
     rec.attempt = a;
     rec.h_unit = static_cast<std::int32_t>(rng.uniform_int(static_cast<std::uint32_t>(H)));
     rec.v_unit = static_cast<std::int32_t>(rng.uniform_int(static_cast<std::uint32_t>(V)));
-    rec.r_unit = static_cast<std::int32_t>(rng.uniform_int(static_cast<std::uint32_t>(R)));
+    rec.r_unit = R > 0 ? static_cast<std::int32_t>(rng.uniform_int(static_cast<std::uint32_t>(R)))
+                       : -1;
     const bool success = rng.bernoulli(0.2);
     rec.outcome = success ? sim::Outcome::kSuccess : sim::Outcome::kUnstable;
     rec.E = rng.uniform(0, 2);
@@ -83,9 +87,11 @@ Records make_records(std::int64_t replicate, bool with_attempts) {
     const double dw = c.eta * rec.reward;
     w.W_AH(rec.h_unit, 0) += dw;
     w.W_AV(rec.v_unit, 0) += dw;
-    w.W_AR(rec.r_unit, 0) += dw;
-    w.W_HR(rec.r_unit, rec.h_unit) += dw;
-    w.W_VR(rec.r_unit, rec.v_unit) += dw;
+    if (R > 0) {
+      w.W_AR(rec.r_unit, 0) += dw;
+      w.W_HR(rec.r_unit, rec.h_unit) += dw;
+      w.W_VR(rec.r_unit, rec.v_unit) += dw;
+    }
     if (a % c.curve_block == 0) {
       block = {};
       block.block = a / c.curve_block;
@@ -155,6 +161,17 @@ void BM_WriteSE1bRunDefault(benchmark::State& state) {
   state.counters["file_MB"] = static_cast<double>(fs::file_size(path)) / 1e6;
 }
 BENCHMARK(BM_WriteSE1bRunDefault)->Unit(benchmark::kMillisecond);
+
+/// One SE1a run file with the default output: the shortest runs (90 ms of learner CPU), where
+/// the per-file cost weighs most (bench/README.md, "engine: sweeps").
+void BM_WriteSE1aRunDefault(benchmark::State& state) {
+  const Records records = make_records(0, false, "SE1a");
+  Dir dir("write_se1a");
+  std::string path;
+  for (auto _ : state) path = write(dir.path, records, {});
+  state.counters["file_MB"] = static_cast<double>(fs::file_size(path)) / 1e6;
+}
+BENCHMARK(BM_WriteSE1aRunDefault)->Unit(benchmark::kMillisecond);
 
 /// The resume check of one complete run file.
 void BM_InspectRunFile(benchmark::State& state) {

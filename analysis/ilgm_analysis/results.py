@@ -32,7 +32,7 @@ from .runfile import (CURVE_COLUMNS, INDEX_FORMAT, TEST_COLUMNS, RunFile, check_
                       enum_names, open_h5, read_column)
 
 STATUS_NAMES = ["complete", "incomplete", "failed", "corrupt", "missing"]
-#: Metrics of ``/curves`` (``/curve`` datasets except ``block``) and of ``/test_curves``.
+#: Metrics of ``/curves`` (``/curve`` columns except ``block``) and of ``/test_curves``.
 CURVE_METRICS = [c for c in CURVE_COLUMNS if c != "block"]
 TEST_METRICS = list(TEST_COLUMNS)
 _INTEGER_METRICS = {"block", "first_attempt", "attempts", "successes", "reach1_failures",

@@ -1,9 +1,10 @@
 """One run file ``runs/<key>.h5``, checked before it is trusted (layout: docs/HDF5.md).
 
 A :class:`RunFile` is opened once to check it (format, version, completion marker, every table
-of the layout with consistent lengths) and to read its identity and configuration; every later
-read opens the file again for the duration of that read, so a notebook never holds hundreds of
-HDF5 handles open.
+of the layout: the 2-D tables ``/curve``, ``/test`` and ``/postures`` with the expected
+``metrics``, the per-attempt columns with consistent lengths) and to read its identity and
+configuration; every later read opens the file again for the duration of that read, so a
+notebook never holds hundreds of HDF5 handles open.
 
 Example::
 
@@ -28,17 +29,19 @@ from .errors import ResultsError
 
 RUN_FORMAT = "ilgm-run"
 INDEX_FORMAT = "ilgm-index"
-#: format_version values this package reads, per format (run files: 2 added the hand_in_object
-#: outcome and curve column; version 1 came from an engine whose results differ).
-KNOWN_FORMAT_VERSIONS = {"ilgm-run": (2,), "ilgm-index": (1,)}
+#: format_version values this package reads, per format (run files: 3 stores the small tables
+#: ``/curve``, ``/test`` and ``/postures`` as one 2-D float64 dataset ``[row, metric]`` each; 2
+#: had one dataset per column and added the hand_in_object outcome; version 1 came from an
+#: engine whose results differ. ``ilgm run`` reruns files of older versions).
+KNOWN_FORMAT_VERSIONS = {"ilgm-run": (3,), "ilgm-index": (1,)}
 
-#: Datasets of ``/curve`` (docs/HDF5.md), in file order.
+#: Columns of ``/curve`` (float64 ``[block, metric]``, docs/HDF5.md), in file order.
 CURVE_COLUMNS = [
     "block", "first_attempt", "attempts", "successes", "success_rate", "mean_reward", "mean_E",
     "reach1_failures", "no_contact", "hand_in_object", "grasp_power", "grasp_precision",
     "grasp_side", "grasp_other",
 ]
-#: Datasets of ``/test``, in file order.
+#: Columns of ``/test`` (float64 ``[snapshot, metric]``), in file order.
 TEST_COLUMNS = [
     "attempt", "trials", "successes", "success_rate", "mean_E",
     "grasp_power", "grasp_precision", "grasp_side", "grasp_other",
@@ -47,11 +50,6 @@ TEST_COLUMNS = [
 ATTEMPT_COLUMNS = [
     "attempt", "condition", "h_unit", "v_unit", "r_unit", "outcome", "E", "reward",
     "n_contacts", "grasp_type",
-]
-#: Columns of ``/postures`` (``joints`` is ``[sample, 18]``).
-POSTURE_COLUMNS = [
-    "attempt", "condition", "object_tilt", "object_azimuth", "object_elevation",
-    "object_distance", "joints", "E", "grasp_type",
 ]
 #: Connection matrices of ``/weights``, each ``[snapshot, post units, pre units]``.
 WEIGHT_NAMES = ["W_AH", "W_AV", "W_AR", "W_HR", "W_VR"]
@@ -64,12 +62,36 @@ GRASP_TYPES = ["power", "precision", "side", "other"]
 #: Outcomes of one attempt in code order 0..6.
 OUTCOMES = ["success", "reach1_failed", "no_contact", "too_few_contacts", "object_behind_palm",
             "unstable", "hand_in_object"]
-#: Joint order of ``/postures/joints`` (sim::JointVector order).
+#: Joint order of the joint columns of ``/postures`` (sim::JointVector order).
 JOINT_NAMES = [
     "shoulder_flex", "shoulder_abd", "shoulder_rot", "elbow", "wrist_pitch", "wrist_heading",
     "wrist_bank", "thumb_cmc_flex", "thumb_cmc_abd", "thumb_mcp", "index_mcp", "index_distal",
     "middle_mcp", "middle_distal", "ring_mcp", "ring_distal", "little_mcp", "little_distal",
 ]
+#: Columns of ``/postures`` (float64 ``[sample, metric]``), in file order: the placement, E and
+#: grasp type of each stored posture, then one column per joint (rad).
+POSTURE_COLUMNS = [
+    "attempt", "condition", "object_tilt", "object_azimuth", "object_elevation",
+    "object_distance", "E", "grasp_type",
+] + JOINT_NAMES
+
+#: The 2-D tables of a run file: name -> (columns, required).
+METRIC_TABLES = {"curve": (CURVE_COLUMNS, True), "test": (TEST_COLUMNS, True),
+                 "postures": (POSTURE_COLUMNS, False)}
+#: Columns of the 2-D tables that hold integers (counts, indices, codes), stored as exact
+#: float64 values and returned as these dtypes (as the typed datasets of format 2 were read);
+#: every other column is float64. ``grasp_type`` (code -1..3) becomes a categorical.
+INTEGER_COLUMNS = {
+    "curve": {c: np.int64 for c in ("block", "first_attempt", "attempts", "successes",
+                                    "reach1_failures", "no_contact", "hand_in_object",
+                                    "grasp_power", "grasp_precision", "grasp_side",
+                                    "grasp_other")},
+    "test": {c: np.int64 for c in ("attempt", "trials", "successes", "grasp_power",
+                                   "grasp_precision", "grasp_side", "grasp_other")},
+    "postures": {"attempt": np.int64, "condition": np.int32, "grasp_type": np.int8},
+}
+#: Code -> name of the ``grasp_type`` column of ``/postures`` (as the enum of ``/attempts``).
+GRASP_TYPE_CODES = {-1: "none", 0: "power", 1: "precision", 2: "side", 3: "other"}
 
 
 def _attr_str(value) -> str:
@@ -131,12 +153,16 @@ def check_format(f: h5py.File, path, expected: str) -> int:
 
 
 def _table_length(f: h5py.File, path, group: str, columns: List[str], required: bool) -> int:
-    """Checks that every column of a table exists and all have the same number of rows."""
+    """Checks that every column of a per-column table (a group of 1-D datasets, ``/attempts``)
+    exists and all have the same number of rows; -1 for an absent optional table."""
     if group not in f:
         if required:
             raise ResultsError(path, f"incomplete or corrupt run file: group /{group} is missing")
         return -1
     g = f[group]
+    if not isinstance(g, h5py.Group):
+        raise ResultsError(path, f"corrupt run file: /{group} is a dataset, expected a group "
+                                 f"of one dataset per column")
     length = None
     for c in columns:
         if c not in g:
@@ -150,13 +176,103 @@ def _table_length(f: h5py.File, path, group: str, columns: List[str], required: 
     return int(length or 0)
 
 
+def _metrics_difference(got: List[str], want: List[str]) -> str:
+    """What differs between a table's ``metrics`` attribute and the expected columns."""
+    missing = [c for c in want if c not in got]
+    extra = [c for c in got if c not in want]
+    parts = []
+    if missing:
+        parts.append("missing " + ", ".join(missing))
+    if extra:
+        parts.append("unexpected " + ", ".join(extra))
+    if not parts:
+        if len(got) != len(want):
+            dup = sorted({c for c in got if got.count(c) > 1})
+            parts.append("repeated " + ", ".join(dup))
+        else:
+            i = next(i for i, (a, b) in enumerate(zip(got, want)) if a != b)
+            parts.append(f"column {i} is {got[i]}, expected {want[i]} (same names in another "
+                         f"order)")
+    return "; ".join(parts)
+
+
+def check_metric_table(f: h5py.File, path, name: str, columns: List[str],
+                       required: bool) -> int:
+    """Checks one 2-D table of format 3 (``/curve``, ``/test``, ``/postures``): a float64
+    dataset ``[row, metric]`` whose attribute ``metrics`` is ``columns``. Returns its number of
+    rows (-1 for an absent optional table)."""
+    if name not in f:
+        if required:
+            raise ResultsError(path, f"incomplete or corrupt run file: dataset /{name} is "
+                                     f"missing")
+        return -1
+    d = f[name]
+    if not isinstance(d, h5py.Dataset):
+        raise ResultsError(path, f"corrupt run file: /{name} is a group, expected one 2-D "
+                                 f"float64 dataset [row, metric] (format_version 3)")
+    if d.ndim != 2 or d.dtype != np.float64:
+        raise ResultsError(path, f"corrupt run file: /{name} is {d.ndim}-D {d.dtype}, expected "
+                                 f"a 2-D float64 dataset [row, metric]")
+    metrics = d.attrs.get("metrics")
+    if metrics is None:
+        raise ResultsError(path, f"corrupt run file: /{name} has no attribute 'metrics' (the "
+                                 f"names of its columns)")
+    got = [_attr_str(m) for m in np.atleast_1d(metrics)]
+    if got != list(columns):
+        raise ResultsError(path, f"corrupt run file: /{name} attribute 'metrics' is not the "
+                                 f"expected {len(columns)} columns: "
+                                 f"{_metrics_difference(got, list(columns))}")
+    if d.shape[1] != len(columns):
+        raise ResultsError(path, f"corrupt run file: /{name} has {d.shape[1]} columns, its "
+                                 f"'metrics' name {len(columns)}")
+    return int(d.shape[0])
+
+
+def metric_table_frame(values: np.ndarray, path, name: str, columns: List[str]) -> pd.DataFrame:
+    """A checked ``[row, metric]`` array of table ``name`` as a DataFrame: integer columns back
+    to their integer dtypes (ResultsError naming the file, dataset and column for a value that
+    is not a finite integer), ``grasp_type`` as a categorical, the rest float64."""
+    integers = INTEGER_COLUMNS.get(name, {})
+    data = {}
+    for j, c in enumerate(columns):
+        v = np.ascontiguousarray(values[:, j], dtype=np.float64)
+        if c in integers:
+            dtype = integers[c]
+            info = np.iinfo(dtype)
+            bad = ~np.isfinite(v)
+            ok = v[~bad]
+            # float(info.max) + 1 is 2^63 for int64 (info.max itself rounds up to it)
+            bad[~bad] = (ok != np.floor(ok)) | (ok < info.min) | (ok >= float(info.max) + 1)
+            if bad.any():
+                row = int(np.nonzero(bad)[0][0])
+                raise ResultsError(path, f"corrupt run file: /{name} column {c} holds "
+                                         f"{float(v[row])!r} in row {row}, not a finite "
+                                         f"{np.dtype(dtype).name} ({int(bad.sum())} such rows)")
+            v = v.astype(dtype)
+            if c == "grasp_type":
+                codes = sorted(GRASP_TYPE_CODES)
+                unknown = ~np.isin(v, codes)
+                if unknown.any():
+                    row = int(np.nonzero(unknown)[0][0])
+                    raise ResultsError(path, f"corrupt run file: /{name} column grasp_type "
+                                             f"holds code {int(v[row])} in row {row}, not one of "
+                                             f"{GRASP_TYPE_CODES}")
+                v = pd.Categorical.from_codes(v.astype(int) - codes[0],
+                                              categories=[GRASP_TYPE_CODES[k] for k in codes])
+        data[c] = v
+    return pd.DataFrame(data, columns=list(columns))
+
+
 class RunFile:
     """A complete, checked run file.
 
     Raises ResultsError (naming the path) for: a missing file; a ``.h5.tmp`` file (a run being
     written or interrupted, never a result); a file that is not HDF5 or is truncated; another
-    format; an unknown format version; ``complete = 0``; a key that differs from
-    ``expected_key`` (or from the file stem); a missing table or inconsistent row counts.
+    format; an unknown format version (older files: ``ilgm run`` reruns them); ``complete = 0``;
+    a key that differs from ``expected_key`` (or from the file stem); a missing table; a 2-D
+    table (``/curve``, ``/test``, ``/postures``) that is not float64 ``[row, metric]`` with the
+    expected ``metrics`` attribute and width; inconsistent row counts in ``/attempts``. Reading
+    a 2-D table also raises for a value of an integer column that is not a finite integer.
 
     Attributes: ``path``, ``key``, ``seed``, ``replicate``, ``sweep``, ``config_hash`` (16 hex
     digits, as in the run table), ``config`` (dict of every configuration key), ``provenance``
@@ -199,10 +315,11 @@ class RunFile:
                 raise ResultsError(path, f"corrupt run file: /config_json is not JSON: {e}")
             self.provenance = {k: _attr_value(v) for k, v in f["provenance"].attrs.items()} \
                 if "provenance" in f else {}
-            self.n_blocks = _table_length(f, path, "curve", CURVE_COLUMNS, True)
-            self.n_tests = _table_length(f, path, "test", TEST_COLUMNS, True)
+            self.n_blocks = check_metric_table(f, path, "curve", CURVE_COLUMNS, True)
+            self.n_tests = check_metric_table(f, path, "test", TEST_COLUMNS, True)
             self.n_attempts = _table_length(f, path, "attempts", ATTEMPT_COLUMNS, False)
-            self.n_postures = max(0, _table_length(f, path, "postures", POSTURE_COLUMNS, False))
+            self.n_postures = max(0, check_metric_table(f, path, "postures", POSTURE_COLUMNS,
+                                                        False))
             self.n_snapshots = 0
             self.weight_shapes = {}
             if "weights" in f:
@@ -247,13 +364,21 @@ class RunFile:
                 data[c] = values
         return pd.DataFrame(data)
 
+    def _metric_table(self, name: str) -> pd.DataFrame:
+        columns = METRIC_TABLES[name][0]
+        with open_h5(self.path, "an ilgm run file") as f:
+            # Checked when the file was opened; checked again in case it changed since.
+            check_metric_table(f, self.path, name, columns, True)
+            values = f[name][...]
+        return metric_table_frame(values, self.path, name, columns)
+
     def curve(self) -> pd.DataFrame:
         """The learning (babbling) curve: one row per block of ``curve_block`` attempts."""
-        return self._table("curve", CURVE_COLUMNS)
+        return self._metric_table("curve")
 
     def test(self) -> pd.DataFrame:
         """The test curve: one row per test-mode evaluation (weights as at ``attempt``)."""
-        return self._table("test", TEST_COLUMNS)
+        return self._metric_table("test")
 
     @property
     def has_attempts(self) -> bool:
@@ -270,22 +395,11 @@ class RunFile:
         """Final postures of successful grasps: one row per sample with the object placement
         (``object_tilt``/``_azimuth``/``_elevation`` in rad, ``object_distance`` in mu), ``E``,
         ``grasp_type`` and one column per joint (rad, names as in JOINT_NAMES)."""
-        cols = [c for c in POSTURE_COLUMNS if c != "joints"]
         if self.n_postures == 0:
-            df = pd.DataFrame({c: [] for c in cols + JOINT_NAMES})
+            df = pd.DataFrame({c: [] for c in POSTURE_COLUMNS})
             df["grasp_type"] = pd.Categorical([], categories=["none"] + GRASP_TYPES)
             return df
-        df = self._table("postures", cols)
-        with open_h5(self.path, "an ilgm run file") as f:
-            joints = f["postures/joints"][...]
-            names = f["postures/joints"].attrs.get("joint_names")
-        names = [_attr_str(n) for n in names] if names is not None else JOINT_NAMES
-        if len(names) != joints.shape[1]:
-            raise ResultsError(self.path, f"/postures/joints has {joints.shape[1]} columns but "
-                                          f"{len(names)} joint names")
-        for j, n in enumerate(names):
-            df[n] = joints[:, j]
-        return df
+        return self._metric_table("postures")
 
     # ---- weights --------------------------------------------------------------------------
 

@@ -90,11 +90,206 @@ def test_renamed_file_is_another_run(run_file):
         RunFile(moved)
 
 
+def rewrite_table(f, name, data=None, metrics=None, dtype=None):
+    """Replaces the 2-D table ``/name`` by a dataset with the given values (default: the same),
+    ``metrics`` attribute (default: the same) and dtype, keeping its other attributes."""
+    d = f[name]
+    attrs = dict(d.attrs)
+    values = d[...] if data is None else data
+    del f[name]
+    new = f.create_dataset(name, data=np.asarray(values, dtype=dtype or np.float64))
+    for k, v in attrs.items():
+        new.attrs[k] = v
+    if metrics is not None:
+        new.attrs.create("metrics", np.array(metrics, dtype=object), dtype=h5py.string_dtype())
+
+
+def to_version_2_layout(f):
+    """Rewrites the 2-D tables as format_version 2 had them: a group of one dataset per
+    column (``/postures/joints`` [sample, 18], integer columns typed)."""
+    for name in ("curve", "test", "postures"):
+        d = f[name]
+        metrics = list(d.attrs["metrics"])
+        values = d[...]
+        del f[name]
+        g = f.create_group(name)
+        joints = []
+        for j, c in enumerate(metrics):
+            if c in ia.JOINT_NAMES:
+                joints.append(values[:, j])
+            elif c == "success_rate" or c.startswith(("mean_", "object_")) or c == "E":
+                g[c] = values[:, j]
+            else:
+                g[c] = values[:, j].astype(np.int64)
+        if joints:
+            g["joints"] = np.stack(joints, axis=1)
+    f.attrs["format_version"] = np.int64(2)
+
+
+def test_version_2_file_is_refused(run_file):
+    """A run file of format_version 2 (one dataset per column) is refused by its version,
+    with what to do; the engine's `ilgm run` reruns such files."""
+    with h5py.File(run_file, "r+") as f:
+        to_version_2_layout(f)
+    with pytest.raises(ResultsError, match=r"format_version 2 is not one this package knows "
+                                           r"\(3\).*rerun with this ilgm") as e:
+        RunFile(run_file)
+    assert e.value.path == str(run_file) and str(run_file) in str(e.value)
+
+
+def test_version_2_layout_under_version_3(run_file):
+    """Per-column groups in a file that claims format_version 3: named as the wrong layout."""
+    with h5py.File(run_file, "r+") as f:
+        to_version_2_layout(f)
+        f.attrs["format_version"] = np.int64(3)
+    with pytest.raises(ResultsError, match=r"/curve is a group, expected one 2-D float64 "
+                                           r"dataset \[row, metric\]") as e:
+        RunFile(run_file)
+    assert str(run_file) in str(e.value)
+
+
 def test_missing_dataset(run_file):
     with h5py.File(run_file, "r+") as f:
-        del f["curve/success_rate"]
-    with pytest.raises(ResultsError, match="/curve/success_rate is missing"):
+        del f["curve"]
+    with pytest.raises(ResultsError, match="corrupt run file: dataset /curve is missing") as e:
         RunFile(run_file)
+    assert str(run_file) in str(e.value)
+    with h5py.File(run_file, "r+") as f:
+        f.create_group("curve")
+    with pytest.raises(ResultsError, match="/curve is a group") as e:
+        RunFile(run_file)
+    assert str(run_file) in str(e.value)
+
+
+def test_missing_test_table_and_optional_postures(run_file):
+    with h5py.File(run_file, "r+") as f:
+        del f["postures"]
+    rf = RunFile(run_file)  # /postures is optional: no postures
+    assert rf.n_postures == 0 and rf.postures().empty
+    assert list(rf.postures().columns) == ia.runfile.POSTURE_COLUMNS
+    with h5py.File(run_file, "r+") as f:
+        del f["test"]
+    with pytest.raises(ResultsError, match="dataset /test is missing") as e:
+        RunFile(run_file)
+    assert str(run_file) in str(e.value)
+
+
+def test_wrong_metrics_attribute(run_file):
+    """A table whose column names are not the expected ones: the message names the file, the
+    dataset and the difference."""
+    with h5py.File(run_file, "r+") as f:
+        names = list(f["curve"].attrs["metrics"])
+        renamed = ["succes_rate" if n == "success_rate" else n for n in names]
+        rewrite_table(f, "curve", metrics=renamed)
+    with pytest.raises(ResultsError, match=r"/curve attribute 'metrics' is not the expected 14 "
+                                           r"columns: missing success_rate; unexpected "
+                                           r"succes_rate") as e:
+        RunFile(run_file)
+    assert e.value.path == str(run_file) and str(run_file) in str(e.value)
+    # the same names in another order
+    with h5py.File(run_file, "r+") as f:
+        swapped = list(names)
+        swapped[2], swapped[3] = swapped[3], swapped[2]
+        rewrite_table(f, "curve", metrics=swapped)
+    with pytest.raises(ResultsError, match=r"/curve attribute 'metrics' .*column 2 is "
+                                           r"successes, expected attempts"):
+        RunFile(run_file)
+    # one column fewer (named and stored)
+    with h5py.File(run_file, "r+") as f:
+        values = f["curve"][...]
+        rewrite_table(f, "curve", data=values[:, :-1], metrics=names[:-1])
+    with pytest.raises(ResultsError, match=r"/curve attribute 'metrics' .*missing grasp_other"):
+        RunFile(run_file)
+    # no metrics attribute at all (postures)
+    with h5py.File(run_file, "r+") as f:
+        rewrite_table(f, "curve", data=values, metrics=names)
+        del f["postures"].attrs["metrics"]
+    with pytest.raises(ResultsError, match=r"/postures has no attribute 'metrics'"):
+        RunFile(run_file)
+
+
+def test_wrong_width_and_type(run_file):
+    with h5py.File(run_file, "r+") as f:
+        values = f["test"][...]
+        rewrite_table(f, "test", data=np.hstack([values, values[:, :1]]))
+    with pytest.raises(ResultsError, match=r"corrupt run file: /test has 10 columns, its "
+                                           r"'metrics' name 9") as e:
+        RunFile(run_file)
+    assert str(run_file) in str(e.value)
+    with h5py.File(run_file, "r+") as f:
+        rewrite_table(f, "test", data=values, dtype=np.int64)
+    with pytest.raises(ResultsError, match=r"/test is 2-D int64, expected a 2-D float64 "
+                                           r"dataset \[row, metric\]"):
+        RunFile(run_file)
+    with h5py.File(run_file, "r+") as f:
+        rewrite_table(f, "test", data=values[:, 0])
+    with pytest.raises(ResultsError, match=r"/test is 1-D float64, expected a 2-D"):
+        RunFile(run_file)
+
+
+def test_non_integral_value_in_an_integer_column(run_file):
+    """Integer columns are stored as exact float64 values: anything else is named when the
+    table is read (file, dataset, column, row, value)."""
+    with h5py.File(run_file, "r+") as f:
+        col = list(f["curve"].attrs["metrics"]).index("successes")
+        f["curve"][1, col] = 2.5
+    rf = RunFile(run_file)  # the structure is fine
+    with pytest.raises(ResultsError, match=r"corrupt run file: /curve column successes holds "
+                                           r"2.5 in row 1, not a finite int64") as e:
+        rf.curve()
+    assert e.value.path == str(run_file) and str(run_file) in str(e.value)
+    with h5py.File(run_file, "r+") as f:
+        f["curve"][1, col] = 2.0
+        t = list(f["test"].attrs["metrics"]).index("trials")
+        f["test"][0, t] = np.nan
+    assert rf.curve()["successes"].iloc[1] == 2
+    with pytest.raises(ResultsError, match=r"/test column trials holds nan in row 0"):
+        rf.test()
+    with h5py.File(run_file, "r+") as f:
+        f["test"][0, t] = np.inf
+    with pytest.raises(ResultsError, match=r"/test column trials holds inf in row 0"):
+        rf.test()
+    with h5py.File(run_file, "r+") as f:
+        f["test"][0, t] = 2.0 ** 63  # beyond int64
+    with pytest.raises(ResultsError, match=r"/test column trials holds 9.22.*e\+18 in row 0"):
+        rf.test()
+
+
+def test_bad_posture_codes(run_file):
+    rf = RunFile(run_file)
+    assert rf.n_postures > 0, "the test sweep stored no posture"
+    with h5py.File(run_file, "r+") as f:
+        g = list(f["postures"].attrs["metrics"]).index("grasp_type")
+        f["postures"][0, g] = 7
+    with pytest.raises(ResultsError, match=r"/postures column grasp_type holds code 7 in row "
+                                           r"0") as e:
+        rf.postures()
+    assert str(run_file) in str(e.value)
+    with h5py.File(run_file, "r+") as f:
+        f["postures"][0, g] = 0
+        c = list(f["postures"].attrs["metrics"]).index("condition")
+        f["postures"][0, c] = 0.5
+    with pytest.raises(ResultsError, match=r"/postures column condition holds 0.5 in row 0, "
+                                           r"not a finite int32"):
+        rf.postures()
+
+
+def test_damaged_table_in_a_directory_without_index(se1a, tmp_path):
+    """Without index.h5 a run whose table has the wrong columns is listed as corrupt, with
+    the reason naming the dataset."""
+    copy = tmp_path / "res"
+    shutil.copytree(se1a.dir, copy)
+    (copy / "index.h5").unlink()
+    key = se1a.runs["key"].iloc[0]
+    with h5py.File(copy / "runs" / f"{key}.h5", "r+") as f:
+        names = list(f["test"].attrs["metrics"])
+        rewrite_table(f, "test", metrics=names[::-1])
+    res = open_results(copy)
+    row = res.runs[res.runs["key"] == key].iloc[0]
+    assert row["status"] == "corrupt"
+    assert "/test attribute 'metrics'" in row["reason"]
+    assert key not in set(res.test_curves()["key"])
+    assert len(set(res.test_curves()["key"])) == len(se1a.runs) - 1
 
 
 def test_results_directory_errors(tmp_path, se1a):

@@ -15,12 +15,26 @@ from ilgm_analysis import layers as lay
 from ilgm_analysis import stats
 
 
+def by_hand(f, table, metric):
+    """One column of a run file's 2-D table (``/curve``, ``/test``, ``/postures``: float64
+    ``[row, metric]``, columns named by the attribute ``metrics``), read with h5py alone."""
+    d = f[table]
+    return d[:, list(d.attrs["metrics"]).index(metric)]
+
+
+def by_hand_int(f, table, metric):
+    """An integer column read by hand: every value an exact integer, returned as int64."""
+    v = by_hand(f, table, metric)
+    assert np.all(np.isfinite(v)) and np.all(v == np.floor(v)), (table, metric, v)
+    return v.astype(np.int64)
+
+
 def by_hand_final_test(results_dir):
     """Final test success of every run read straight from the run files: key -> value."""
     out = {}
     for path in sorted((results_dir / "runs").glob("*.h5")):
         with h5py.File(path, "r") as f:
-            out[path.stem] = float(f["test/success_rate"][-1])
+            out[path.stem] = float(by_hand(f, "test", "success_rate")[-1])
     return out
 
 
@@ -60,20 +74,73 @@ def test_tidy_curves_equal_the_run_files(se1a, se1a_dir):
     for _, r in se1a.runs.iterrows():
         with h5py.File(se1a_dir / r["file"], "r") as f:
             c = curves[curves["key"] == r["key"]]
-            assert list(c["block"]) == list(f["curve/block"][...])
+            assert list(c["block"]) == list(by_hand_int(f, "curve", "block"))
             for m in ("successes", "attempts", "first_attempt", "grasp_power"):
-                assert list(c[m]) == list(f[f"curve/{m}"][...]), m
-            np.testing.assert_array_equal(c["success_rate"], f["curve/success_rate"][...])
+                assert list(c[m]) == list(by_hand_int(f, "curve", m)), m
+            np.testing.assert_array_equal(c["success_rate"], by_hand(f, "curve", "success_rate"))
             t = tests[tests["key"] == r["key"]]
-            assert list(t["snapshot"]) == list(range(f["test/attempt"].shape[0]))
-            assert list(t["attempt"]) == list(f["test/attempt"][...])
-            np.testing.assert_array_equal(t["success_rate"], f["test/success_rate"][...])
+            assert list(t["snapshot"]) == list(range(f["test"].shape[0]))
+            assert list(t["attempt"]) == list(by_hand_int(f, "test", "attempt"))
+            np.testing.assert_array_equal(t["success_rate"], by_hand(f, "test", "success_rate"))
     # 200 attempts in blocks of 50; a test at every snapshot (50, 100, ...) and at the end.
     assert (curves.groupby("key")["attempts"].sum() == 200).all()
     assert (curves["success_rate"] == curves["successes"] / curves["attempts"]).all()
     assert (tests["success_rate"] == tests["successes"] / tests["trials"]).all()
     assert (tests.groupby("key")["attempt"].max() == 200).all()
     assert curves["block"].dtype == np.int64 and tests["attempt"].dtype == np.int64
+
+
+def test_run_file_tables_are_2d_float64_with_named_columns(se1a, se1a_dir):
+    """format_version 3: /curve, /test and /postures are each one float64 [row, metric]
+    dataset whose attributes name and describe the columns; the tables read by the package
+    are exactly these values, integer columns as int64 (condition int32, grasp_type codes)."""
+    from ilgm_analysis import runfile
+    for _, r in se1a.runs.iterrows():
+        rf = se1a.run(r["key"])
+        with h5py.File(se1a_dir / r["file"], "r") as f:
+            assert int(f.attrs["format_version"]) == 3
+            for name, columns, frame, rows in (
+                    ("curve", runfile.CURVE_COLUMNS, rf.curve(), rf.n_blocks),
+                    ("test", runfile.TEST_COLUMNS, rf.test(), rf.n_tests),
+                    ("postures", runfile.POSTURE_COLUMNS, rf.postures(), rf.n_postures)):
+                d = f[name]
+                assert isinstance(d, h5py.Dataset), name
+                assert d.dtype == np.float64 and d.shape == (rows, len(columns)), name
+                assert list(d.attrs["metrics"]) == columns, name
+                assert len(d.attrs["metric_units"]) == len(columns), name
+                assert len(d.attrs["metric_descriptions"]) == len(columns), name
+                assert isinstance(d.attrs["description"], str) and d.attrs["description"]
+                assert isinstance(d.attrs["units"], str)
+                assert list(frame.columns) == columns, name
+                values = d[...]
+                for j, c in enumerate(columns):
+                    if c == "grasp_type":
+                        codes = {-1: "none", 0: "power", 1: "precision", 2: "side", 3: "other"}
+                        assert list(frame[c].astype(str)) == [codes[int(v)] for v in values[:, j]]
+                    elif c in runfile.INTEGER_COLUMNS[name]:
+                        assert frame[c].dtype == runfile.INTEGER_COLUMNS[name][c], (name, c)
+                        np.testing.assert_array_equal(frame[c].to_numpy(dtype=np.float64),
+                                                      values[:, j])
+                    else:
+                        assert frame[c].dtype == np.float64, (name, c)
+                        np.testing.assert_array_equal(frame[c], values[:, j])
+            units = dict(zip(f["curve"].attrs["metrics"], f["curve"].attrs["metric_units"]))
+            assert units["success_rate"] == "1" and units["successes"] == "count"
+            assert units["block"] == "index"
+            assert int(f["curve"].attrs["curve_block"]) == rf.config["curve_block"] == 50
+            assert int(f["test"].attrs["test_attempts"]) == rf.config["test_attempts"] == 20
+            post = f["postures"]
+            assert list(post.attrs["joint_names"]) == ia.JOINT_NAMES
+            assert list(post.attrs["metrics"])[-18:] == ia.JOINT_NAMES
+            assert post.attrs["grasp_type_codes"] == "-1=none, 0=power, 1=precision, 2=side, 3=other"
+            pu = dict(zip(post.attrs["metrics"], post.attrs["metric_units"]))
+            assert pu["object_distance"] == "mu" and pu["elbow"] == "rad"
+            assert pu["grasp_type"] == "code"
+        assert rf.postures()["condition"].dtype == np.int32
+        # /attempts keeps one typed dataset per column
+        with h5py.File(se1a_dir / r["file"], "r") as f:
+            assert isinstance(f["attempts"], h5py.Group)
+            assert f["attempts/attempt"].dtype == np.int64
 
 
 def test_index_and_manifest_paths_agree(se1a, se1a_dir, tmp_path):
@@ -251,6 +318,6 @@ def test_two_directories_read_together(sweeps):
     final_a = []
     for f in one.runs["file"]:
         with h5py.File(a / f, "r") as h:
-            final_a.append(float(h["test/success_rate"][-1]))
+            final_a.append(float(by_hand(h, "test", "success_rate")[-1]))
     assert cmp["mean_a"].iloc[0] == pytest.approx(sum(final_a) / len(final_a))
     assert ia.open_many([a]).__class__ is ia.Results

@@ -301,6 +301,32 @@ std::string read_attr_string(hid_t loc, const std::string& name, const std::stri
   return value;
 }
 
+std::vector<std::string> read_attr_strings(hid_t loc, const std::string& name,
+                                           const std::string& where) {
+  const std::string w = attr_where(where, name);
+  Handle attr = open_attr(loc, name, where);
+  Handle type = type_handle(H5Aget_type(attr), w, "H5Aget_type");
+  if (H5Tget_class(type) != H5T_STRING) throw RunError(w + ": not a string");
+  const htri_t variable = H5Tis_variable_str(type);
+  check(variable, w, "H5Tis_variable_str");
+  if (variable <= 0) throw RunError(w + ": not a variable-length string");
+  Handle space = space_handle(H5Aget_space(attr), w, "H5Aget_space");
+  const int rank = check(H5Sget_simple_extent_ndims(space), w, "H5Sget_simple_extent_ndims");
+  if (rank != 1) throw RunError(w + ": not a 1-D array of strings");
+  const hssize_t n = H5Sget_simple_extent_npoints(space);
+  check(static_cast<herr_t>(n < 0 ? -1 : 0), w, "H5Sget_simple_extent_npoints");
+  std::vector<char*> texts(static_cast<std::size_t>(n), nullptr);
+  Handle mem = string_type();
+  if (n > 0) check(H5Aread(attr, mem, texts.data()), w, "read");
+  std::vector<std::string> values;
+  values.reserve(texts.size());
+  for (char* text : texts) {
+    values.emplace_back(text != nullptr ? text : "");
+    H5free_memory(text);
+  }
+  return values;
+}
+
 std::int64_t read_attr_int64(hid_t loc, const std::string& name, const std::string& where) {
   return read_scalar<std::int64_t>(loc, name, H5T_NATIVE_INT64, H5T_INTEGER, where);
 }

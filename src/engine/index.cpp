@@ -60,12 +60,12 @@ void read_run_shape(const std::string& path, RunEntry& entry) {
   h5::Handle fapl = h5::file_access(H5F_LIBVER_EARLIEST, path);
   h5::Handle file = h5::file_handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl), path, "open");
   {
-    h5::Handle d = h5::open_dataset(file, "/curve/block", path);
-    entry.blocks = h5::dataset_dims(d, path + ": /curve/block").at(0);
+    h5::Handle d = h5::open_dataset(file, "/curve", path);
+    entry.blocks = h5::dataset_dims(d, path + ": /curve").at(0);
   }
   {
-    h5::Handle d = h5::open_dataset(file, "/test/attempt", path);
-    entry.snapshots = h5::dataset_dims(d, path + ": /test/attempt").at(0);
+    h5::Handle d = h5::open_dataset(file, "/test", path);
+    entry.snapshots = h5::dataset_dims(d, path + ": /test").at(0);
   }
   h5::Handle prov = h5::open_group(file, "provenance", path);
   if (h5::attribute_exists(prov, "wall_time_s")) {
@@ -149,16 +149,23 @@ void write_varied_column(hid_t group, const std::string& where, const std::strin
   }
 }
 
-/// The units attribute of dataset `/<group>/<name>` of a run file.
-std::string column_units(const std::string& group, const std::string& name) {
-  for (const auto& c : group == "curve" ? curve_columns() : test_columns()) {
-    if (name == c.name) return c.units;
-  }
-  ILGM_DEMAND(false, "index: no column " + group + "/" + name);
-  return "";
+const std::vector<ColumnInfo>& table_columns(const std::string& table) {
+  return table == "curve" ? curve_columns() : test_columns();
 }
 
-/// A virtual dataset [run, step, metric] mapping `/<group>/<metric>` of every complete run.
+/// Position of column `name` in the run file's table `/<table>`.
+std::size_t column_index(const std::string& table, const std::string& name) {
+  const auto& columns = table_columns(table);
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    if (name == columns[i].name) return i;
+  }
+  ILGM_DEMAND(false, "index: no column " + table + ":" + name);
+  return 0;
+}
+
+/// A virtual dataset [run, step, metric] mapping the columns `metrics` of the table
+/// `/<group>` [step, column] of every complete run: one mapping per run (the metrics are
+/// consecutive columns of the table), so libhdf5 holds one mapping per run, not one per metric.
 void write_stack(hid_t file, const std::string& where, const std::string& name,
                  const std::string& group, const std::vector<std::string>& metrics,
                  const std::vector<RunSpec>& runs, const std::vector<RunEntry>& entries,
@@ -173,22 +180,31 @@ void write_stack(hid_t file, const std::string& where, const std::string& name,
   h5::check(H5Pset_obj_track_times(dcpl, false), w, "H5Pset_obj_track_times");
   const double fill = kNaN;
   h5::check(H5Pset_fill_value(dcpl, H5T_NATIVE_DOUBLE, &fill), w, "H5Pset_fill_value");
+  const hsize_t first_column = column_index(group, metrics.at(0));
+  const hsize_t columns = table_columns(group).size();
+  for (std::size_t m = 0; m < metrics.size(); ++m) {
+    ILGM_DEMAND(column_index(group, metrics[m]) == first_column + m,
+                "index: the metrics of /" + name + " are not consecutive columns of /" + group);
+  }
   h5::Handle selection = h5::simple_space(dims, w);
+  const std::string source_dataset = "/" + group;
   for (std::size_t r = 0; r < runs.size(); ++r) {
     const hsize_t n = entries[r].*steps;
     if (!entries[r].status.complete() || n == 0) continue;
     const std::string source_file = relative_run_file(runs[r].key);
-    h5::Handle source = h5::simple_space({n}, w);
-    for (std::size_t m = 0; m < metrics.size(); ++m) {
-      const hsize_t start[3] = {r, 0, m};
-      const hsize_t count[3] = {1, n, 1};
-      h5::check(H5Sselect_hyperslab(selection, H5S_SELECT_SET, start, nullptr, count, nullptr), w,
-                "select mapping");
-      const std::string source_dataset = "/" + group + "/" + metrics[m];
-      h5::check(
-          H5Pset_virtual(dcpl, selection, source_file.c_str(), source_dataset.c_str(), source), w,
-          "H5Pset_virtual");
-    }
+    const hsize_t start[3] = {r, 0, 0};
+    const hsize_t count[3] = {1, n, metrics.size()};
+    h5::check(H5Sselect_hyperslab(selection, H5S_SELECT_SET, start, nullptr, count, nullptr), w,
+              "select mapping");
+    h5::Handle source = h5::simple_space({n, columns}, w);
+    const hsize_t source_start[2] = {0, first_column};
+    const hsize_t source_count[2] = {n, metrics.size()};
+    h5::check(H5Sselect_hyperslab(source, H5S_SELECT_SET, source_start, nullptr, source_count,
+                                  nullptr),
+              w, "select source columns");
+    h5::check(
+        H5Pset_virtual(dcpl, selection, source_file.c_str(), source_dataset.c_str(), source), w,
+        "H5Pset_virtual");
   }
   h5::Handle dset = h5::dataset_handle(
       H5Dcreate2(file, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), w,
@@ -198,7 +214,7 @@ void write_stack(hid_t file, const std::string& where, const std::string& name,
   h5::write_attr(dset, "dims", std::vector<std::string>{"run", step_name, "metric"}, w);
   h5::write_attr(dset, "metrics", metrics, w);
   std::vector<std::string> units;
-  for (const auto& m : metrics) units.emplace_back(column_units(group, m));
+  for (const auto& m : metrics) units.emplace_back(table_columns(group)[column_index(group, m)].units);
   h5::write_attr(dset, "metric_units", units, w);
 }
 
@@ -221,16 +237,22 @@ std::string number(double value) {
   return std::string(text, result.ptr);
 }
 
-/// Reads the float64 values of `/<group>/<metric>` for every metric: [metric][step].
+/// Reads the columns `metrics` of the table `/<group>` [step, column]: [metric][step].
 std::vector<std::vector<double>> read_curve(const std::string& path, const std::string& group,
                                             const std::vector<std::string>& metrics) {
   h5::Handle fapl = h5::file_access(H5F_LIBVER_EARLIEST, path);
   h5::Handle file = h5::file_handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl), path, "open");
+  const std::string object = "/" + group;
+  h5::Handle d = h5::open_dataset(file, object, path);
+  const std::vector<double> table = h5::read_doubles(d, path + ": " + object);
+  const std::size_t columns = table_columns(group).size();
+  const std::size_t steps = table.size() / columns;
   std::vector<std::vector<double>> values;
   for (const auto& m : metrics) {
-    const std::string object = "/" + group + "/" + m;
-    h5::Handle d = h5::open_dataset(file, object, path);
-    values.push_back(h5::read_doubles(d, path + ": " + object));
+    const std::size_t c = column_index(group, m);
+    std::vector<double> column(steps);
+    for (std::size_t i = 0; i < steps; ++i) column[i] = table[i * columns + c];
+    values.push_back(std::move(column));
   }
   return values;
 }
@@ -434,11 +456,11 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
     write_stack(file, w, "curves", "curve", curve_metric_names(), runs, entries, &RunEntry::blocks,
                 "block",
                 "learning curves of every run [run, block, metric] (virtual: maps "
-                "runs/<key>.h5:/curve/<metric>; NaN where the run is not complete or shorter)");
+                "runs/<key>.h5:/curve [block, metric] without its block column; NaN where the run is not complete or shorter)");
     write_stack(file, w, "test_curves", "test", test_metric_names(), runs, entries,
                 &RunEntry::snapshots, "snapshot",
                 "test curves of every run [run, snapshot, metric] (virtual: maps "
-                "runs/<key>.h5:/test/<metric>; NaN where the run is not complete or shorter)");
+                "runs/<key>.h5:/test [snapshot, metric]; NaN where the run is not complete or shorter)");
 
     // ---- external links to the complete run files
     {

@@ -6,6 +6,7 @@
 #include <unistd.h>
 #include <Eigen/Core>
 
+#include <array>
 #include <cerrno>
 #include <cstring>
 #include <ctime>
@@ -72,6 +73,27 @@ const std::vector<ColumnInfo>& test_columns() {
       {"grasp_side", "count", "successful side grasps in the test", true},
       {"grasp_other", "count", "successful grasps of no other type in the test", true},
   };
+  return columns;
+}
+
+const std::vector<ColumnInfo>& posture_columns() {
+  static const std::vector<ColumnInfo> columns = [] {
+    std::vector<ColumnInfo> c{
+        {"attempt", "index", "attempt that ended in this posture", true},
+        {"condition", "index", "A unit of the input condition (MODEL.md 5.1)", true},
+        {"object_tilt", "rad", "object tilt about the forward axis x", false},
+        {"object_azimuth", "rad", "object centre azimuth from the shoulder", false},
+        {"object_elevation", "rad", "object centre elevation from the shoulder", false},
+        {"object_distance", "mu", "object centre distance from the shoulder", false},
+        {"E", "1", "stability cost E of the grasp (MODEL.md 4.9)", false},
+        {"grasp_type", "code",
+         "grasp type (MODEL.md 6): -1=none, 0=power, 1=precision, 2=side, 3=other", true},
+    };
+    for (const auto& joint : joint_names()) {
+      c.push_back({joint.c_str(), "rad", "final joint angle (MODEL.md 2)", false});
+    }
+    return c;
+  }();
   return columns;
 }
 
@@ -251,7 +273,42 @@ class Table {
 std::int8_t code(sim::Outcome outcome) { return static_cast<std::int8_t>(outcome); }
 std::int8_t code(sim::GraspType type) { return static_cast<std::int8_t>(type); }
 
-// Chunk sizes in rows (each table buffers at most one chunk per column). Curves have tens to
+/// The dataset of a small table: float64 rows of one value per column.
+layout::ColumnDef metric_table(const char* name, const std::vector<ColumnInfo>& columns,
+                               const std::string& description) {
+  layout::ColumnDef def;
+  def.name = name;
+  def.file_type = H5T_IEEE_F64LE;
+  def.mem_type = H5T_NATIVE_DOUBLE;
+  def.floating = true;
+  def.units = "per column: metric_units";
+  def.description = description + "; columns in the attribute metrics";
+  def.row_shape = {static_cast<hsize_t>(columns.size())};
+  return def;
+}
+
+/// The attributes that name a small table's columns: metrics, metric_units,
+/// metric_descriptions (one entry per column, in column order).
+void name_metrics(hid_t dataset, const std::vector<ColumnInfo>& columns, const std::string& where) {
+  std::vector<std::string> names, units, descriptions;
+  for (const auto& c : columns) {
+    names.emplace_back(c.name);
+    units.emplace_back(c.units);
+    descriptions.emplace_back(c.description);
+  }
+  h5::write_attr(dataset, "metrics", names, where);
+  h5::write_attr(dataset, "metric_units", units, where);
+  h5::write_attr(dataset, "metric_descriptions", descriptions, where);
+}
+
+template <std::size_t N>
+void append_row(AppendColumn& table, const std::array<double, N>& row,
+                const std::vector<ColumnInfo>& columns) {
+  ILGM_DEMAND(N == columns.size(), "table row with the wrong column count");
+  table.append(row.data(), sizeof row, true);
+}
+
+// Chunk sizes in rows (each dataset buffers at most one chunk). Curves have tens to
 // hundreds of rows; the attempt table one row per attempt (4096 rows of ~40 bytes: 160 KiB of
 // buffer); postures a few per run; weight snapshots are one matrix per chunk, written at once.
 constexpr hsize_t kCurveChunkRows = 64;
@@ -271,8 +328,9 @@ struct RunFileWriter::Impl {
   State state = State::kOpen;
 
   h5::Handle file;
-  h5::Handle curve_group, test_group, weights_group, attempts_group, postures_group;
-  Table curve, test, attempts, postures;
+  h5::Handle weights_group, attempts_group;
+  std::optional<AppendColumn> curve, test, postures;  // float64 [row, metric] each
+  Table attempts;
   bool record_attempts = false;
 
   struct Weight {
@@ -389,28 +447,27 @@ void RunFileWriter::Impl::create() {
     write_static_provenance(prov);
   }
 
-  // Curves, tests, postures and the snapshot attempts are a few hundred bytes per column: deflate
-  // would save nothing there and cost a zlib state (~256 KB cleared) per chunk written, so only
-  // the per-attempt table uses `compression` (bench/README.md, "engine: sweeps").
+  // The small tables (curve, test, postures) are one float64 [row, metric] dataset each: every
+  // dataset costs libhdf5 30-50 us to create and close, which made one dataset per column the
+  // main per-file cost of short runs (bench/README.md, "engine: sweeps", session 7). They and
+  // the snapshot attempts are a few hundred bytes: deflate would save nothing there and cost a
+  // zlib state (~256 KB cleared) per chunk written, so only the per-attempt table uses
+  // `compression`.
   constexpr int kSmallTableLevel = 0;
-  auto defs_of = [](const std::vector<ColumnInfo>& infos) {
-    std::vector<layout::ColumnDef> defs;
-    for (const auto& c : infos) defs.push_back(layout::scalar_column(c));
-    return defs;
-  };
-  curve_group = h5::create_group(file, "curve", w);
-  h5::write_attr(curve_group, "description",
-                 "learning (babbling) curve: one row per block of curve_block attempts", w);
-  h5::write_attr(curve_group, "curve_block", spec.config.curve_block, w);
-  curve = Table(curve_group, w + ": /curve", defs_of(curve_columns()), kSmallTableLevel, kCurveChunkRows);
+  // (An AppendColumn names itself `where/name`: "<temp path>: /curve" in messages.)
+  curve.emplace(file, w + ": ", metric_table("curve", curve_columns(),
+                                      "learning (babbling) curve [block, metric]: one row per "
+                                      "block of curve_block attempts"),
+                kSmallTableLevel, kCurveChunkRows);
+  name_metrics(curve->dataset(), curve_columns(), w + ": /curve");
+  h5::write_attr(curve->dataset(), "curve_block", spec.config.curve_block, w + ": /curve");
 
-  test_group = h5::create_group(file, "test", w);
-  h5::write_attr(test_group, "description",
-                 "test curve: one row per test-mode evaluation of saved weights (alpha = 0, "
-                 "learning off)",
-                 w);
-  h5::write_attr(test_group, "test_attempts", spec.config.test_attempts, w);
-  test = Table(test_group, w + ": /test", defs_of(test_columns()), kSmallTableLevel, kCurveChunkRows);
+  test.emplace(file, w + ": ", metric_table("test", test_columns(),
+                                     "test curve [snapshot, metric]: one row per test-mode "
+                                     "evaluation of saved weights (alpha = 0, learning off)"),
+               kSmallTableLevel, kCurveChunkRows);
+  name_metrics(test->dataset(), test_columns(), w + ": /test");
+  h5::write_attr(test->dataset(), "test_attempts", spec.config.test_attempts, w + ": /test");
 
   if (output.write_weights) {
     weights_group = h5::create_group(file, "weights", w);
@@ -446,31 +503,26 @@ void RunFileWriter::Impl::create() {
                      output.compression, kAttemptChunkRows);
   }
 
-  postures_group = h5::create_group(file, "postures", w);
-  h5::write_attr(postures_group, "description",
-                 "final hand postures of successful grasps (at most posture_samples), for "
-                 "pictures",
-                 w);
-  postures =
-      Table(postures_group, w + ": /postures", layout::posture_columns(), kSmallTableLevel,
-            kPostureChunkRows);
-  {
-    h5::write_attr(postures.column(layout::kPostureJointsColumn).dataset(), "joint_names",
-                   joint_names(), w + ": /postures/joints");
-  }
+  postures.emplace(file, w + ": ", metric_table("postures", posture_columns(),
+                                         "final hand postures of successful grasps (at most "
+                                         "posture_samples) [sample, metric], for pictures"),
+                   kSmallTableLevel, kPostureChunkRows);
+  name_metrics(postures->dataset(), posture_columns(), w + ": /postures");
+  h5::write_attr(postures->dataset(), "joint_names", joint_names(), w + ": /postures");
+  h5::write_attr(postures->dataset(), "grasp_type_codes", layout::grasp_type_codes(),
+                 w + ": /postures");
 }
 
 void RunFileWriter::Impl::close_all() {
-  curve.close();
-  test.close();
+  for (auto* table : {&curve, &test, &postures}) {
+    if (*table) (*table)->close();
+  }
   if (record_attempts) attempts.close();
-  postures.close();
   for (auto& wt : weights) {
     if (wt.column) wt.column->close();
   }
   if (weight_attempt) weight_attempt->close();
-  for (h5::Handle* g :
-       {&curve_group, &test_group, &weights_group, &attempts_group, &postures_group}) {
+  for (h5::Handle* g : {&weights_group, &attempts_group}) {
     g->close(temp_path);
   }
 }
@@ -519,16 +571,24 @@ void RunFileWriter::on_block(const learn::BlockStats& b) {
                                                 std::to_string(impl_->next_block));
   ++impl_->next_block;
   const auto& g = b.grasp_counts;
-  impl_->curve.put(b.block, b.first_attempt, b.attempts, b.successes, b.success_rate, b.mean_reward,
-                   b.mean_E, b.reach1_failures, b.no_contact, b.hand_in_object, g[0], g[1], g[2], g[3]);
+  using F = double;  // integers are exact in float64 (counts below 2^53)
+  const std::array<double, 14> row{F(b.block),           F(b.first_attempt),  F(b.attempts),
+                                   F(b.successes),       b.success_rate,      b.mean_reward,
+                                   b.mean_E,             F(b.reach1_failures), F(b.no_contact),
+                                   F(b.hand_in_object),  F(g[0]),             F(g[1]),
+                                   F(g[2]),              F(g[3])};
+  append_row(*impl_->curve, row, curve_columns());
 }
 
 void RunFileWriter::on_test(const learn::TestPoint& t) {
   auto lock = h5::enter();
   ILGM_DEMAND(impl_->state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
   const auto& g = t.grasp_counts;
-  impl_->test.put(t.attempt, t.trials, t.successes, t.success_rate, t.mean_E, g[0], g[1], g[2],
-                  g[3]);
+  using F = double;
+  const std::array<double, 9> row{F(t.attempt), F(t.trials), F(t.successes), t.success_rate,
+                                  t.mean_E,     F(g[0]),     F(g[1]),       F(g[2]),
+                                  F(g[3])};
+  append_row(*impl_->test, row, test_columns());
 }
 
 void RunFileWriter::on_snapshot(const learn::WeightSnapshot& s) {
@@ -578,18 +638,13 @@ void RunFileWriter::on_posture(const learn::PostureSample& p) {
   auto lock = h5::enter();
   Impl& m = *impl_;
   ILGM_DEMAND(m.state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
-  // Columns: attempt, condition, object_tilt/azimuth/elevation/distance, joints, E, grasp_type.
-  m.postures.column(0).append(&p.attempt, sizeof p.attempt, false);
-  m.postures.column(1).append(&p.condition, sizeof p.condition, false);
-  m.postures.column(2).append(&p.placement.tilt_rad, sizeof(double), true);
-  m.postures.column(3).append(&p.placement.azimuth_rad, sizeof(double), true);
-  m.postures.column(4).append(&p.placement.elevation_rad, sizeof(double), true);
-  m.postures.column(5).append(&p.placement.distance_mu, sizeof(double), true);
-  m.postures.column(layout::kPostureJointsColumn)
-      .append(p.joints.data(), sizeof(double) * sim::kNumJoints, true);
-  m.postures.column(7).append(&p.E, sizeof p.E, true);
-  const std::int8_t grasp = code(p.grasp_type);
-  m.postures.column(8).append(&grasp, sizeof grasp, false);
+  std::array<double, kPostureFirstJoint + sim::kNumJoints> row{
+      static_cast<double>(p.attempt),  static_cast<double>(p.condition),
+      p.placement.tilt_rad,            p.placement.azimuth_rad,
+      p.placement.elevation_rad,       p.placement.distance_mu,
+      p.E,                             static_cast<double>(code(p.grasp_type))};
+  for (int j = 0; j < sim::kNumJoints; ++j) row[kPostureFirstJoint + j] = p.joints[j];
+  append_row(*m.postures, row, posture_columns());
 }
 
 void RunFileWriter::finish(const RunTimes& times) {
@@ -631,16 +686,15 @@ void RunFileWriter::abort() noexcept {
   Impl& m = *impl_;
   if (m.state == Impl::State::kFinished) return;
   try {
-    m.curve = Table();
-    m.test = Table();
+    m.curve.reset();
+    m.test.reset();
     m.attempts = Table();
-    m.postures = Table();
+    m.postures.reset();
     m.weights.clear();
     m.weight_attempt.reset();
   } catch (...) {
   }
-  for (h5::Handle* h : {&m.curve_group, &m.test_group, &m.weights_group, &m.attempts_group,
-                        &m.postures_group, &m.file}) {
+  for (h5::Handle* h : {&m.weights_group, &m.attempts_group, &m.file}) {
     h->reset();
   }
   if (m.state != Impl::State::kFinished) {

@@ -66,11 +66,6 @@ std::vector<std::pair<std::string, int>> grasp_members() {
 
 }  // namespace
 
-ColumnDef scalar_column(const ColumnInfo& info) {
-  return info.integer ? i64(info.name, info.units, info.description)
-                      : f64(info.name, info.units, info.description);
-}
-
 std::vector<ColumnDef> attempt_columns() {
   std::vector<ColumnDef> c;
   c.push_back(i64("attempt", "index", "0-based attempt index in the learning session"));
@@ -88,22 +83,8 @@ std::vector<ColumnDef> attempt_columns() {
   return c;
 }
 
-std::vector<ColumnDef> posture_columns() {
-  std::vector<ColumnDef> c;
-  c.push_back(i64("attempt", "index", "attempt that ended in this posture"));
-  c.push_back(i32("condition", "index", "A unit of the input condition"));
-  c.push_back(f64("object_tilt", "rad", "object tilt about the forward axis x"));
-  c.push_back(f64("object_azimuth", "rad", "object centre azimuth from the shoulder"));
-  c.push_back(f64("object_elevation", "rad", "object centre elevation from the shoulder"));
-  c.push_back(f64("object_distance", "mu", "object centre distance from the shoulder"));
-  ColumnDef joints = f64("joints", "rad",
-                         "final joint angles [sample, joint], joint order in attribute "
-                         "joint_names (MODEL.md 2)");
-  joints.row_shape = {static_cast<hsize_t>(sim::kNumJoints)};
-  c.push_back(std::move(joints));
-  c.push_back(f64("E", "1", "stability cost E of the grasp"));
-  c.push_back(enum_column("grasp_type", grasp_members(), "grasp type (MODEL.md 6)"));
-  return c;
+std::string grasp_type_codes() {
+  return enum_column("grasp_type", grasp_members(), "").codes;
 }
 
 ColumnDef weight_column(const std::string& name, const std::string& post, const std::string& pre,

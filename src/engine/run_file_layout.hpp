@@ -23,15 +23,12 @@ struct ColumnDef {
   std::string codes;  ///< enum columns: "0=success, 1=..." written as attribute `codes`
 };
 
-/// int64 or float64 column from a ColumnInfo (curve and test tables).
-ColumnDef scalar_column(const ColumnInfo& info);
 /// `/attempts`: attempt, condition, h_unit, v_unit, r_unit, outcome, E, reward, n_contacts,
 /// grasp_type.
 std::vector<ColumnDef> attempt_columns();
-/// `/postures`: attempt, condition, object_tilt, object_azimuth, object_elevation,
-/// object_distance, joints [n, 18], E, grasp_type.
-std::vector<ColumnDef> posture_columns();
-inline constexpr std::size_t kPostureJointsColumn = 6;
+/// "-1=none, 0=power, 1=precision, 2=side, 3=other": the grasp-type codes (attribute
+/// `grasp_type_codes` of `/postures`, `codes` of `/attempts/grasp_type`).
+std::string grasp_type_codes();
 /// `/weights/W_XY`: float64 rows of [post, pre].
 ColumnDef weight_column(const std::string& name, const std::string& post, const std::string& pre,
                         hsize_t post_units, hsize_t pre_units);

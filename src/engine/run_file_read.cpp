@@ -68,6 +68,41 @@ hsize_t check_table(hid_t file, const std::string& path, const std::string& grou
   return rows.value_or(0);
 }
 
+/// Checks a small table: a float64 `[row, metric]` dataset whose attribute `metrics` names
+/// exactly `columns`, in order; returns its number of rows.
+hsize_t check_metric_table(hid_t file, const std::string& path, const std::string& name,
+                           const std::vector<ColumnInfo>& columns) {
+  if (!h5::link_exists(file, name)) throw RunError(path + ": dataset " + name + " is missing");
+  const std::string w = path + ": " + name;
+  h5::Handle dset = h5::open_dataset(file, name, path);
+  h5::Handle type = h5::type_handle(H5Dget_type(dset), w, "H5Dget_type");
+  if (H5Tget_class(type) != H5T_FLOAT || H5Tget_size(type) != 8) {
+    throw RunError(path + ": dataset " + name + " is not float64");
+  }
+  const auto dims = h5::dataset_dims(dset, w);
+  if (dims.size() != 2 || dims[1] != columns.size()) {
+    throw RunError(path + ": dataset " + name + " is not [row, " +
+                   std::to_string(columns.size()) + " metrics]");
+  }
+  if (!h5::attribute_exists(dset, "metrics")) {
+    throw RunError(path + ": dataset " + name + " has no attribute 'metrics'");
+  }
+  const std::vector<std::string> metrics = h5::read_attr_strings(dset, "metrics", w);
+  if (metrics.size() != columns.size()) {
+    throw RunError(path + ": dataset " + name + ": attribute 'metrics' names " +
+                   std::to_string(metrics.size()) + " columns, expected " +
+                   std::to_string(columns.size()));
+  }
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    if (metrics[i] != columns[i].name) {
+      throw RunError(path + ": dataset " + name + ": column " + std::to_string(i) + " is '" +
+                     metrics[i] + "', expected '" +
+                     columns[i].name + "' (attribute 'metrics')");
+    }
+  }
+  return dims[0];
+}
+
 template <class Defs>
 std::vector<std::string> names_of(const Defs& defs) {
   std::vector<std::string> names;
@@ -82,8 +117,9 @@ void check_structure(hid_t file, const std::string& path) {
   for (const char* group : {"/config", "/provenance"}) {
     if (!h5::link_exists(file, group)) throw RunError(path + ": group " + group + " is missing");
   }
-  check_table(file, path, "/curve", names_of(curve_columns()));
-  check_table(file, path, "/test", names_of(test_columns()));
+  check_metric_table(file, path, "/curve", curve_columns());
+  check_metric_table(file, path, "/test", test_columns());
+  check_metric_table(file, path, "/postures", posture_columns());
   if (h5::link_exists(file, "/weights")) {
     const hsize_t snapshots = check_table(file, path, "/weights", {"attempt"});
     for (const auto& name : layout::weight_names()) {
@@ -99,13 +135,6 @@ void check_structure(hid_t file, const std::string& path) {
   }
   if (h5::link_exists(file, "/attempts")) {
     check_table(file, path, "/attempts", names_of(layout::attempt_columns()));
-  }
-  check_table(file, path, "/postures", names_of(layout::posture_columns()));
-  h5::Handle joints = h5::open_dataset(file, "/postures/joints", path);
-  const auto dims = h5::dataset_dims(joints, path + ": /postures/joints");
-  if (dims.size() != 2 || dims[1] != joint_names().size()) {
-    throw RunError(path + ": dataset /postures/joints is not [sample, " +
-                   std::to_string(joint_names().size()) + "]");
   }
 }
 
@@ -134,8 +163,9 @@ RunStatus inspect_run_file(const std::string& path, const std::string& expected_
     }
     const std::int64_t version = h5::read_attr_int64(file, "format_version", path);
     if (version != kRunFormatVersion) {
-      // Older files come from an engine whose results differ (format 1: before the
-      // hand_in_object outcome), so resume reruns them rather than mixing the two.
+      // Older files are rerun rather than read: format 1 came from an engine whose results
+      // differ (before the hand_in_object outcome), format 2 stored the small tables as one
+      // dataset per column.
       return {RunState::kCorrupt,
               path + ": format_version " + std::to_string(version) + " (this ilgm writes and reads " +
                   std::to_string(kRunFormatVersion) +

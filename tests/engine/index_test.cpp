@@ -144,7 +144,7 @@ TEST(Index, VirtualStacksEqualThePerRunCurvesWithNanPadding) {
     EXPECT_EQ(H5Pget_layout(dcpl), H5D_VIRTUAL);  // no copy of the data
     std::size_t mappings = 0;
     H5Pget_virtual_count(dcpl, &mappings);
-    EXPECT_EQ(mappings, 6u * curve_metric_names().size());
+    EXPECT_EQ(mappings, 6u);  // one per run: the metrics are one slab of its /curve table
   }
 }
 

@@ -1,7 +1,8 @@
 """Reads an ilgm index.h5 and one run file with h5py and prints what it saw as JSON.
 
 Used by the C++ storage tests (index_test.cpp) to check that Python readers see exactly what
-was written: usage `python3 read_with_h5py.py INDEX_H5 RUN_KEY`.
+was written: usage `python3 read_with_h5py.py INDEX_H5 RUN_KEY`. Run files of format_version 3:
+`/curve`, `/test` and `/postures` are 2-D float64 datasets [row, metric] (docs/HDF5.md).
 """
 import json
 import math
@@ -28,6 +29,18 @@ def plain(value):
     return value
 
 
+def table_column(table, metric):
+    """Column `metric` of a run file's 2-D table (format_version 3: `/curve`, `/test` and
+    `/postures` are float64 [row, metric], the columns named by the attribute `metrics`)."""
+    if not isinstance(table, h5py.Dataset) or table.ndim != 2:
+        raise SystemExit(f"{table.name} is not a 2-D dataset [row, metric]")
+    metrics = list(table.attrs["metrics"])
+    if table.shape[1] != len(metrics):
+        raise SystemExit(f"{table.name} has {table.shape[1]} columns but {len(metrics)} metrics")
+    i = metrics.index(metric)
+    return i, table[:, i]
+
+
 def main(index_path, key):
     out = {}
     with h5py.File(index_path, "r") as index:
@@ -48,11 +61,13 @@ def main(index_path, key):
         out["linked_key"] = run.attrs["key"]
         out["complete"] = plain(run.attrs["complete"])
         out["seed"] = int(run.attrs["seed"])
-        out["success_rate"] = plain(run["curve/success_rate"][...])
-        out["mean_E"] = plain(run["curve/mean_E"][...])
+        curve = run["curve"]
+        rate_column, success_rate = table_column(curve, "success_rate")
+        out["success_rate"] = plain(success_rate)
+        out["mean_E"] = plain(table_column(curve, "mean_E")[1])
         out["W_HR_shape"] = list(run["weights/W_HR"].shape)
         out["W_HR_first"] = plain(run["weights/W_HR"][0, 0, :3])
-        out["joint_names"] = list(run["postures/joints"].attrs["joint_names"])
+        out["joint_names"] = [str(n) for n in run["postures"].attrs["joint_names"]]
         out["config_json_randomness"] = json.loads(run["config_json"].asstr()[()])["Randomness"]
         out["config_Randomness"] = plain(run["config"].attrs["Randomness"])
         out["config_use_VR_type"] = type(run["config"].attrs["use_VR"]).__name__
@@ -60,7 +75,7 @@ def main(index_path, key):
         out["config_list"] = plain(run["config"].attrs["hand_locMER_range_deg"])
         outcome = h5py.check_enum_dtype(run["attempts/outcome"].dtype)
         out["outcome_codes"] = {k: int(v) for k, v in outcome.items()}
-        out["units"] = run["curve/success_rate"].attrs["units"]
+        out["units"] = str(curve.attrs["metric_units"][rate_column])
     print(json.dumps(out))
 
 

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 
 #include <fstream>
+#include <functional>
 #include <thread>
 
 #include "ilgm/build_info.hpp"
@@ -104,8 +105,9 @@ TEST(RunFile, EveryRecordAndAttributeRoundTrips) {
   const std::size_t nb = run.blocks.size();
   ASSERT_EQ(nb, 10u);
   EXPECT_EQ(attr_i64(f, "/curve", "curve_block"), 100);
-  auto i64_col = [&](const std::string& name) { return read_i64(f, "/curve/" + name); };
-  auto f64_col = [&](const std::string& name) { return read_f64(f, "/curve/" + name); };
+  EXPECT_EQ(dims_of(f, "/curve"), (std::vector<hsize_t>{nb, curve_columns().size()}));
+  auto i64_col = [&](const std::string& name) { return table_i64(f, "/curve", name); };
+  auto f64_col = [&](const std::string& name) { return table_f64(f, "/curve", name); };
   const auto block = i64_col("block"), first = i64_col("first_attempt"),
              attempts = i64_col("attempts"), successes = i64_col("successes"),
              reach1 = i64_col("reach1_failures"), no_contact = i64_col("no_contact"),
@@ -137,9 +139,12 @@ TEST(RunFile, EveryRecordAndAttributeRoundTrips) {
   // test curve
   const std::size_t nt = run.tests.size();
   ASSERT_EQ(nt, 4u);
-  const auto t_attempt = read_i64(f, "/test/attempt"), t_trials = read_i64(f, "/test/trials"),
-             t_succ = read_i64(f, "/test/successes"), t_side = read_i64(f, "/test/grasp_side");
-  const auto t_rate = read_f64(f, "/test/success_rate"), t_E = read_f64(f, "/test/mean_E");
+  EXPECT_EQ(attr_i64(f, "/test", "test_attempts"), 40);
+  const auto t_attempt = table_i64(f, "/test", "attempt"),
+             t_trials = table_i64(f, "/test", "trials"),
+             t_succ = table_i64(f, "/test", "successes"),
+             t_side = table_i64(f, "/test", "grasp_side");
+  const auto t_rate = table_f64(f, "/test", "success_rate"), t_E = table_f64(f, "/test", "mean_E");
   ASSERT_EQ(t_attempt.size(), nt);
   for (std::size_t i = 0; i < nt; ++i) {
     EXPECT_EQ(t_attempt[i], run.tests[i].attempt);
@@ -206,26 +211,52 @@ TEST(RunFile, EveryRecordAndAttributeRoundTrips) {
   EXPECT_EQ(enum_members(f, "/attempts/grasp_type").at(-1), "none");
 
   // postures
-  const auto p_attempt = read_i64(f, "/postures/attempt");
-  const auto joints = read_f64(f, "/postures/joints");
-  const auto p_tilt = read_f64(f, "/postures/object_tilt"),
-             p_dist = read_f64(f, "/postures/object_distance"), p_E = read_f64(f, "/postures/E");
-  const auto p_gt = read_codes(f, "/postures/grasp_type");
+  const auto p_attempt = table_i64(f, "/postures", "attempt"),
+             p_cond = table_i64(f, "/postures", "condition"),
+             p_gt = table_i64(f, "/postures", "grasp_type");
+  const auto p_tilt = table_f64(f, "/postures", "object_tilt"),
+             p_az = table_f64(f, "/postures", "object_azimuth"),
+             p_el = table_f64(f, "/postures", "object_elevation"),
+             p_dist = table_f64(f, "/postures", "object_distance"),
+             p_E = table_f64(f, "/postures", "E");
   ASSERT_EQ(p_attempt.size(), run.postures.size());
-  EXPECT_EQ(dims_of(f, "/postures/joints"),
-            (std::vector<hsize_t>{run.postures.size(), static_cast<hsize_t>(sim::kNumJoints)}));
+  EXPECT_EQ(dims_of(f, "/postures"),
+            (std::vector<hsize_t>{run.postures.size(), kPostureFirstJoint + sim::kNumJoints}));
+  EXPECT_EQ(attr_strings(f, "/postures", "joint_names"), joint_names());
   for (std::size_t i = 0; i < run.postures.size(); ++i) {
     const auto& p = run.postures[i];
     EXPECT_EQ(p_attempt[i], p.attempt);
+    EXPECT_EQ(p_cond[i], p.condition);
     EXPECT_EQ(p_tilt[i], p.placement.tilt_rad);
+    EXPECT_EQ(p_az[i], p.placement.azimuth_rad);
+    EXPECT_EQ(p_el[i], p.placement.elevation_rad);
     EXPECT_EQ(p_dist[i], p.placement.distance_mu);
     EXPECT_EQ(p_E[i], p.E);
     EXPECT_EQ(p_gt[i], static_cast<std::int8_t>(p.grasp_type));
-    for (int j = 0; j < sim::kNumJoints; ++j)
-      EXPECT_EQ(joints[i * sim::kNumJoints + j], p.joints[j]);
+    for (int j = 0; j < sim::kNumJoints; ++j) {
+      EXPECT_EQ(table_f64(f, "/postures", joint_names()[j])[i], p.joints[j]);
+    }
   }
-  EXPECT_EQ(attr_strings(f, "/postures/joints", "joint_names"), joint_names());
-  EXPECT_EQ(attr_string(f, "/postures/joints", "units"), "rad");
+  EXPECT_EQ(attr_string(f, "/postures", "grasp_type_codes"),
+            "-1=none, 0=power, 1=precision, 2=side, 3=other");
+
+  // every small table names, types and describes its columns
+  for (const auto& [table, columns] :
+       std::vector<std::pair<std::string, std::vector<ColumnInfo>>>{
+           {"/curve", curve_columns()}, {"/test", test_columns()},
+           {"/postures", posture_columns()}}) {
+    SCOPED_TRACE(table);
+    std::vector<std::string> names, units, descriptions;
+    for (const auto& c : columns) {
+      names.emplace_back(c.name);
+      units.emplace_back(c.units);
+      descriptions.emplace_back(c.description);
+    }
+    EXPECT_EQ(attr_strings(f, table, "metrics"), names);
+    EXPECT_EQ(attr_strings(f, table, "metric_units"), units);
+    EXPECT_EQ(attr_strings(f, table, "metric_descriptions"), descriptions);
+  }
+  EXPECT_EQ(attr_strings(f, "/postures", "metric_units").at(kPostureFirstJoint), "rad");
 }
 
 /// Every dataset of the file carries a non-empty `description` and a `units` attribute.
@@ -245,7 +276,8 @@ TEST(RunFile, EveryDatasetDocumentsItself) {
         return 0;
       },
       &datasets);
-  EXPECT_GE(datasets.size(), 13u + 9u + 6u + 10u + 9u + 1u);
+  // config_json, curve, test, postures, the weights and their attempts, the attempt table
+  EXPECT_EQ(datasets.size(), 1u + 3u + 6u + 10u) << ::testing::PrintToString(datasets);
   for (const auto& d : datasets) {
     SCOPED_TRACE(d);
     EXPECT_FALSE(attr_string(f, d, "description").empty());
@@ -260,17 +292,20 @@ TEST(RunFile, StandardToolsReadIt) {
   const std::string path = write_run(dir.str(), make_spec(config, 0), synthesize(config, 2));
   const auto [ls_status, ls] = run_command("h5ls -r '" + path + "'");
   EXPECT_EQ(ls_status, 0) << ls;
-  for (const char* name : {"/curve/success_rate", "/test/success_rate", "/weights/W_HR",
-                           "/attempts/outcome", "/postures/joints", "/config_json"}) {
+  for (const char* name : {"/curve ", "/test ", "/weights/W_HR", "/attempts/outcome",
+                           "/postures ", "/config_json"}) {
     EXPECT_NE(ls.find(name), std::string::npos) << name << " not in\n" << ls;
   }
   const auto [dump_status, dump] = run_command("h5dump -A '" + path + "'");
   EXPECT_EQ(dump_status, 0) << dump.substr(0, 2000);
   EXPECT_NE(dump.find("\"ilgm-run\""), std::string::npos);
-  const auto [data_status, data] = run_command("h5dump -d /curve/attempts '" + path + "'");
+  // column 2 of /curve is `attempts`: 100 per block, 50 in the last
+  const auto [data_status, data] =
+      run_command("h5dump -y -w 0 -d '/curve[0,2;1,1;10,1;1,1]' '" + path + "'");
   EXPECT_EQ(data_status, 0) << data;
-  EXPECT_NE(data.find("100, 100, 100, 100, 100, 100, 100, 100, 100, 50"), std::string::npos)
-      << data;
+  std::string values = data.substr(data.find("DATA {"));  // one value per line: join them
+  values.erase(std::remove_if(values.begin(), values.end(), ::isspace), values.end());
+  EXPECT_NE(values.find("{100,100,100,100,100,100,100,100,100,50}"), std::string::npos) << data;
 }
 
 // ---- interrupted, foreign and damaged files ---------------------------------------------------
@@ -355,21 +390,77 @@ TEST(RunFile, CompletionMarkerAndStructureAreChecked) {
 
   const RunSpec spec2 = make_spec(config, 1);
   const std::string path2 = write_run(dir.str(), spec2, run);
-  damage(path2, [](hid_t f) { H5Ldelete(f, "/curve/mean_E", H5P_DEFAULT); });
+  damage(path2, [](hid_t f) { H5Ldelete(f, "/curve", H5P_DEFAULT); });
   RunStatus s = inspect_run_file(path2, spec2.key);
   EXPECT_EQ(s.state, RunState::kCorrupt);
-  EXPECT_NE(s.reason.find("/curve/mean_E"), std::string::npos) << s.reason;
+  EXPECT_NE(s.reason.find("dataset /curve is missing"), std::string::npos) << s.reason;
 
-  const RunSpec spec3 = make_spec(config, 2);
+  // a table whose columns are not the layout's: renamed, one missing, the wrong width or type
+  const auto damaged_table = [&](std::int64_t replicate, const std::function<void(hid_t)>& how) {
+    const RunSpec sp = make_spec(config, replicate);
+    const std::string p = write_run(dir.str(), sp, run);
+    damage(p, how);
+    return inspect_run_file(p, sp.key);
+  };
+  const auto write_metrics = [](hid_t f, const char* table, std::vector<std::string> names) {
+    Id d(H5Dopen2(f, table, H5P_DEFAULT), H5Dclose);
+    H5Adelete(d, "metrics");
+    Id t(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(t, H5T_VARIABLE);
+    const hsize_t n = names.size();
+    Id space(H5Screate_simple(1, &n, nullptr), H5Sclose);
+    Id a(H5Acreate2(d, "metrics", t, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+    std::vector<const char*> text;
+    for (const auto& name : names) text.push_back(name.c_str());
+    H5Awrite(a, t, text.data());
+  };
+  std::vector<std::string> renamed;
+  for (const auto& c : test_columns()) renamed.emplace_back(c.name);
+  renamed[1] = "tries";
+  s = damaged_table(2, [&](hid_t f) { write_metrics(f, "/test", renamed); });
+  EXPECT_EQ(s.state, RunState::kCorrupt);
+  EXPECT_NE(s.reason.find("/test: column 1 is 'tries', expected 'trials'"), std::string::npos)
+      << s.reason;
+  renamed.pop_back();
+  renamed[1] = "trials";
+  s = damaged_table(3, [&](hid_t f) { write_metrics(f, "/test", renamed); });
+  EXPECT_NE(s.reason.find("/test: attribute 'metrics' names 8 columns, expected 9"),
+            std::string::npos)
+      << s.reason;
+  s = damaged_table(4, [&](hid_t f) {
+    Id d(H5Dopen2(f, "/postures", H5P_DEFAULT), H5Dclose);
+    H5Adelete(d, "metrics");
+  });
+  EXPECT_NE(s.reason.find("/postures has no attribute 'metrics'"), std::string::npos) << s.reason;
+  s = damaged_table(5, [&](hid_t f) {
+    H5Ldelete(f, "/test", H5P_DEFAULT);
+    const hsize_t dims[2] = {4, 8};
+    Id space(H5Screate_simple(2, dims, nullptr), H5Sclose);
+    Id d(H5Dcreate2(f, "/test", H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+         H5Dclose);
+  });
+  EXPECT_EQ(s.state, RunState::kCorrupt);
+  EXPECT_NE(s.reason.find("/test is not [row, 9 metrics]"), std::string::npos) << s.reason;
+  s = damaged_table(6, [&](hid_t f) {
+    H5Ldelete(f, "/curve", H5P_DEFAULT);
+    const hsize_t dims[2] = {10, curve_columns().size()};
+    Id space(H5Screate_simple(2, dims, nullptr), H5Sclose);
+    Id d(H5Dcreate2(f, "/curve", H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+         H5Dclose);
+  });
+  EXPECT_NE(s.reason.find("/curve is not float64"), std::string::npos) << s.reason;
+
+  // the weights' snapshot count no longer matches /weights/attempt
+  const RunSpec spec3 = make_spec(config, 7);
   const std::string path3 = write_run(dir.str(), spec3, run);
   damage(path3, [](hid_t f) {
-    Id d(H5Dopen2(f, "/test/trials", H5P_DEFAULT), H5Dclose);
+    Id d(H5Dopen2(f, "/weights/attempt", H5P_DEFAULT), H5Dclose);
     const hsize_t longer[1] = {99};
     H5Dset_extent(d, longer);
   });
   s = inspect_run_file(path3, spec3.key);
   EXPECT_EQ(s.state, RunState::kCorrupt);
-  EXPECT_NE(s.reason.find("/test/trials"), std::string::npos) << s.reason;
+  EXPECT_NE(s.reason.find("/weights/W_AH"), std::string::npos) << s.reason;
 }
 
 TEST(RunFile, ForeignAndDamagedFilesAreCorrupt) {
@@ -462,7 +553,7 @@ TEST(RunFile, WeightsOffAndNoAttemptTable) {
   Id f(open_ro(path), H5Fclose);
   EXPECT_LE(H5Lexists(f, "weights", H5P_DEFAULT), 0);
   EXPECT_LE(H5Lexists(f, "attempts", H5P_DEFAULT), 0);
-  EXPECT_EQ(read_f64(f, "/curve/success_rate").size(), run.blocks.size());
+  EXPECT_EQ(table_f64(f, "/curve", "success_rate").size(), run.blocks.size());
 
   RunFileWriter writer(dir.str(), make_spec(config, 1), "s", output);
   EXPECT_THROW(writer.on_attempt(learn::AttemptRecord{}), InternalError);
@@ -499,9 +590,9 @@ TEST(RunFile, AttemptTableAndWeightsHaveTheirOwnCompressionLevels) {
     EXPECT_EQ(deflate_level(f, "/attempts/outcome"), tables);
     EXPECT_EQ(deflate_level(f, "/attempts/E"), tables);
     // small tables are never deflated: nothing to gain
-    EXPECT_EQ(deflate_level(f, "/curve/success_rate"), 0);
-    EXPECT_EQ(deflate_level(f, "/test/success_rate"), 0);
-    EXPECT_EQ(deflate_level(f, "/postures/joints"), 0);
+    EXPECT_EQ(deflate_level(f, "/curve"), 0);
+    EXPECT_EQ(deflate_level(f, "/test"), 0);
+    EXPECT_EQ(deflate_level(f, "/postures"), 0);
     EXPECT_EQ(deflate_level(f, "/weights/attempt"), 0);
     EXPECT_EQ(deflate_level(f, "/weights/W_HR"), weights);
     EXPECT_EQ(deflate_level(f, "/weights/W_AH"), weights);
@@ -538,7 +629,8 @@ TEST(RunFile, ARunWithoutRecordsIsStillAValidFile) {
   const RunStatus status = run_status(dir.str(), spec.key);
   EXPECT_TRUE(status.complete()) << status.reason;
   Id f(open_ro(run_file_path(dir.str(), spec.key)), H5Fclose);
-  EXPECT_EQ(dims_of(f, "/curve/success_rate"), std::vector<hsize_t>{0});
+  EXPECT_EQ(dims_of(f, "/curve"), (std::vector<hsize_t>{0, curve_columns().size()}));
+  EXPECT_EQ(dims_of(f, "/postures"), (std::vector<hsize_t>{0, posture_columns().size()}));
   EXPECT_EQ(dims_of(f, "/weights/attempt"), std::vector<hsize_t>{0});
   EXPECT_EQ(dims_of(f, "/attempts/outcome"), std::vector<hsize_t>{0});
 }
@@ -575,9 +667,9 @@ TEST(RunFile, HashesAreEqualForIdenticalRunsWhateverTheProvenance) {
   EXPECT_NE(fs::file_size(pa), fs::file_size(pb));  // compression did change the bytes on disk
 
   // every dataset is covered, provenance is not
-  for (const char* d : {"/config_json", "/curve/success_rate", "/curve/mean_E", "/test/attempt",
-                        "/weights/W_HR", "/weights/attempt", "/attempts/outcome",
-                        "/postures/joints", "/@attrs", "/config@attrs", "/curve/block@attrs"}) {
+  for (const char* d : {"/config_json", "/curve", "/test", "/postures", "/weights/W_HR",
+                        "/weights/attempt", "/attempts/outcome", "/@attrs", "/config@attrs",
+                        "/curve@attrs"}) {
     EXPECT_EQ(ha.count(d), 1u) << d;
   }
   for (const auto& [path, hash] : ha) {
@@ -586,7 +678,7 @@ TEST(RunFile, HashesAreEqualForIdenticalRunsWhateverTheProvenance) {
   }
   std::size_t datasets = 0;
   for (const auto& [path, hash] : ha) datasets += path.find('@') == std::string::npos ? 1 : 0;
-  EXPECT_EQ(datasets, 1u + 14u + 9u + 6u + 10u + 9u);  // config_json, curve, test, weights, ...
+  EXPECT_EQ(datasets, 1u + 3u + 6u + 10u);  // config_json, curve, test, postures, weights, ...
 }
 
 TEST(RunFile, HashesSeeASingleChangedValue) {
@@ -610,7 +702,7 @@ TEST(RunFile, HashesSeeASingleChangedValue) {
   TempDir c("hash_e");
   const auto hc = dataset_hashes(write_run(c.str(), make_spec(config, 1), synthesize(config, 12)));
   EXPECT_NE(hc.at("/@attrs"), ha.at("/@attrs"));
-  EXPECT_EQ(hc.at("/curve/success_rate"), ha.at("/curve/success_rate"));
+  EXPECT_EQ(hc.at("/curve"), ha.at("/curve"));
 }
 
 TEST(RunFile, HashOfAFileThatIsNotHdf5IsAnInputError) {

@@ -2,6 +2,9 @@
 // reader written directly on the HDF5 C API (not on the code under test).
 #pragma once
 
+#include <algorithm>
+#include <cmath>
+
 #include <gtest/gtest.h>
 #include <hdf5.h>
 #include <unistd.h>
@@ -347,6 +350,36 @@ inline std::int8_t attr_code(hid_t file, const std::string& object, const std::s
 inline std::int64_t attr_i64(hid_t f, const std::string& object, const std::string& name) {
   const auto v = attr_values<std::int64_t>(f, object, name, H5T_NATIVE_INT64);
   return v.size() == 1 ? v[0] : -999;
+}
+
+/// Column `metric` of a small table (`/curve`, `/test`, `/postures`: float64 [row, metric], the
+/// column found by name in the attribute `metrics`).
+inline std::vector<double> table_f64(hid_t f, const std::string& table, const std::string& metric) {
+  const auto metrics = attr_strings(f, table, "metrics");
+  const auto it = std::find(metrics.begin(), metrics.end(), metric);
+  EXPECT_NE(it, metrics.end()) << table << " has no column " << metric;
+  if (it == metrics.end()) return {};
+  const auto dims = dims_of(f, table);
+  EXPECT_EQ(dims.size(), 2u) << table;
+  if (dims.size() != 2 || dims[1] != metrics.size()) {
+    ADD_FAILURE() << table << ": width differs from its metrics attribute";
+    return {};
+  }
+  const auto all = read_f64(f, table);
+  const auto c = static_cast<std::size_t>(it - metrics.begin());
+  std::vector<double> column;
+  for (std::size_t r = 0; r < dims[0]; ++r) column.push_back(all[r * dims[1] + c]);
+  return column;
+}
+/// An integer column of a small table: every value must be an exact integer.
+inline std::vector<std::int64_t> table_i64(hid_t f, const std::string& table,
+                                           const std::string& metric) {
+  std::vector<std::int64_t> out;
+  for (double v : table_f64(f, table, metric)) {
+    EXPECT_EQ(v, std::floor(v)) << table << ":" << metric << " holds a non-integer " << v;
+    out.push_back(static_cast<std::int64_t>(v));
+  }
+  return out;
 }
 
 /// Runs a shell command; returns (exit status, stdout).

@@ -26,7 +26,10 @@
 namespace ilgm::engine {
 
 inline constexpr const char* kRunFormat = "ilgm-run";  ///< root attribute `format`
-inline constexpr std::int64_t kRunFormatVersion = 2;   ///< root attribute `format_version`
+/// Root attribute `format_version`. 3: the small tables `/curve`, `/test` and `/postures` are one
+/// 2-D float64 dataset `[row, metric]` each (2: one dataset per column, bench/README.md "engine:
+/// sweeps", session 7); 2: the hand_in_object outcome (1: an engine whose results differ).
+inline constexpr std::int64_t kRunFormatVersion = 3;
 
 /// `<results_dir>/runs/<key>.h5`, the published run file.
 std::string run_file_path(const std::string& results_dir, const std::string& key);
@@ -35,19 +38,29 @@ std::string run_temp_path(const std::string& results_dir, const std::string& key
 /// `<results_dir>/runs/<key>.failed.json`, the failure record.
 std::string run_failure_path(const std::string& results_dir, const std::string& key);
 
-/// One column of a result table: a dataset name, its unit and what it holds. The lists below
-/// are the single description of the curve tables used by the writer, the index and the docs.
+/// One column (metric) of a small result table: its name, unit and what it holds. The lists
+/// below are the single description of the tables used by the writer, the checks, the index and
+/// the docs.
 struct ColumnInfo {
   const char* name;
   const char* units;  ///< "1" dimensionless, "count", "index", "rad", "mu", "code" (enum), "s"
   const char* description;
-  bool integer;  ///< int64 dataset (counts, indices); else float64
+  bool integer;  ///< an integer (count, index, code), stored exactly as float64
 };
-/// Datasets of `/curve` (one row per block of `curve_block` attempts), in file order.
+
+/// Columns of `/curve`, a float64 `[block, metric]` dataset (one row per block of
+/// `curve_block` attempts), in column order.
 const std::vector<ColumnInfo>& curve_columns();
-/// Datasets of `/test` (one row per test-mode evaluation), in file order.
+/// Columns of `/test`, a float64 `[snapshot, metric]` dataset (one row per test-mode
+/// evaluation), in column order.
 const std::vector<ColumnInfo>& test_columns();
-/// Names of the arm and hand joints in the order of sim::JointVector (`/postures/joints`).
+/// Columns of `/postures`, a float64 `[sample, metric]` dataset: attempt, condition, the object
+/// placement, E, grasp_type, then one column per joint (joint_names(), rad).
+const std::vector<ColumnInfo>& posture_columns();
+/// Index of the first joint column in posture_columns().
+inline constexpr std::size_t kPostureFirstJoint = 8;
+/// Names of the arm and hand joints in the order of sim::JointVector (the joint columns of
+/// `/postures`, attribute `joint_names`).
 const std::vector<std::string>& joint_names();
 
 /// When a run ran: recorded as provenance (start/end in ISO 8601 UTC, wall time in seconds).

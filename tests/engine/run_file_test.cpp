@@ -598,7 +598,7 @@ TEST(RunFile, AttemptTableAndWeightsHaveTheirOwnCompressionLevels) {
     EXPECT_EQ(deflate_level(f, "/weights/W_AH"), weights);
   }
   OutputSettings default_output;
-  EXPECT_EQ(default_output.compression, 4);
+  EXPECT_EQ(default_output.compression, 1);
   EXPECT_EQ(default_output.weights_compression, 0);
 }
 

@@ -149,8 +149,8 @@ RunStatus inspect_run_file(const std::string& path, const std::string& expected_
 /// else its failure record, else a temporary left behind (incomplete), else missing.
 RunStatus run_status(const std::string& results_dir, const std::string& key);
 
-/// SHA-256 (lower-case hex) of every dataset of an HDF5 file, keyed by its path ("/curve/
-/// success_rate"), over its datatype signature, its shape and its data bytes (as stored, in
+/// SHA-256 (lower-case hex) of every dataset of an HDF5 file, keyed by its path ("/curve",
+/// "/weights/W_HR"), over its datatype signature, its shape and its data bytes (as stored, in
 /// little-endian order), read in slabs so memory stays bounded. The attributes of each object
 /// are hashed as one more entry "<path>@attrs" (e.g. "/config@attrs"). Excluded, because they
 /// differ between identical runs: the `/provenance` group and the root attribute `sweep`.

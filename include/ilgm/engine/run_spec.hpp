@@ -32,7 +32,10 @@ struct OutputSettings {
   std::string dir;              ///< results directory (default results/<sweep name>)
   bool enabled = true;          ///< false: run without writing run files (benchmarks only)
   bool write_weights = true;    ///< weight snapshots in the run files
-  int compression = 4;          ///< deflate level 0..9 for the tables (curve, test, attempts, ...)
+  /// Deflate level 0..9 of the per-attempt table (the small tables are never filtered). 1:
+  /// on real SE1b tables it stores 6 % more bytes than level 4 (4.64x against 4.92x) for
+  /// about 2 ms less CPU per run (bench/README.md, "engine: sweeps", session 7).
+  int compression = 1;
   /// Deflate level 0..9 for weight snapshots. Default 0: weights are doubles that deflate only
   /// to ~66 % of their size while the deflate took ~7 % of a sweep's CPU (bench/README.md).
   int weights_compression = 0;

@@ -10,9 +10,11 @@
 # 1. parallel efficiency: RUNS SE1b learners, --threads 1 vs --threads 2: T1 / (2 T2)
 # 2. HDF5 overhead: the same RUNS learners with output disabled vs the default output (curves,
 #    tests, weight snapshots, postures) vs everything (plus the optional per-attempt table), all
-#    with 2 threads: T_out / T_off - 1
+#    with 2 threads: T_out / T_off - 1; and, from `ilgm run`'s own report, the writer thread's
+#    CPU time as a share of the learners' (thread CPU clocks: not moved by the machine's drift,
+#    but without what the writer costs the learners through the shared cores and caches)
 # 3. peak memory (max RSS): 8 vs 32 runs, and MAXBABBLE x1 vs x4; `ilgm index` alone over 16,
-#    64 and 256 short runs (the index grows with the runs: docs/HDF5.md, "index.h5")
+#    64 and 256 short runs (docs/HDF5.md, "index.h5")
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 ILGM=${ILGM:-build/src/app/ilgm}
@@ -46,9 +48,12 @@ TOML
 elapsed() {  # elapsed SWEEP THREADS -> "wall cpu" seconds of one fresh run (cpu = user + sys)
   local out=$work/out-$RANDOM
   /usr/bin/time -f '%e %U %S' -o "$work/time" "$ILGM" run "$1" --output "$out" --threads "$2" \
-    --no-index >/dev/null 2>&1
+    --no-index >/dev/null 2>"$work/log"
   rm -rf "$out"
   awk '{printf "%s %.2f\n", $1, $2 + $3}' "$work/time"
+}
+writer_share() {  # the writer's CPU as % of the learners', from the last run's own report
+  sed -n 's/.*writing the results took .* s of CPU, \([0-9.]*\) % of the learners.*/\1/p' "$work/log"
 }
 
 median() { sort -g | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
@@ -56,11 +61,15 @@ median() { sort -g | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a
 sweep "$work/off.toml" "$runs" false false "$attempts"
 sweep "$work/default.toml" "$runs" true false "$attempts"
 sweep "$work/full.toml" "$runs" true true "$attempts"
-t1=(); t2=(); tdef=(); tfull=(); c2=(); cdef=(); cfull=()
+t1=(); t2=(); tdef=(); tfull=(); c2=(); cdef=(); cfull=(); wdef=(); wfull=()
 run() {  # run VAR SWEEP THREADS: appends wall to VAR and, for 2 threads, cpu to the c-array
   local r; r=$(elapsed "$2" "$3")
   eval "$1+=(${r%% *})"
-  case $1 in t2) c2+=("${r##* }") ;; tdef) cdef+=("${r##* }") ;; tfull) cfull+=("${r##* }") ;; esac
+  case $1 in
+    t2) c2+=("${r##* }") ;;
+    tdef) cdef+=("${r##* }"); wdef+=("$(writer_share)") ;;
+    tfull) cfull+=("${r##* }"); wfull+=("$(writer_share)") ;;
+  esac
 }
 timed() { has efficiency || has overhead; }
 timed || REPS=0  # memory alone: no timed sweeps and no timing report
@@ -107,6 +116,9 @@ printf '  overhead, default output:        median of paired %+.2f %% (of medians
   "$(med "${odef[@]}")" "$(ratio "($md / $m2 - 1) * 100")" "$(med "${cpu_def[@]}")"
 printf '  overhead, with attempt table:    median of paired %+.2f %% (of medians %+.2f %%); CPU time %+.2f %%\n' \
   "$(med "${ofull[@]}")" "$(ratio "($mf / $m2 - 1) * 100")" "$(med "${cpu_full[@]}")"
+echo "  writer thread CPU / learners' CPU (ilgm's own report; receiving the records included):"
+echo "    default output: median $(med "${wdef[@]}") % (all: ${wdef[*]})"
+echo "    + attempt table: median $(med "${wfull[@]}") % (all: ${wfull[*]})"
 fi
 fi  # timed
 has memory || exit 0

@@ -2,6 +2,7 @@
 //  [--fail-fast] [--no-index]`: expands the sweep, writes the manifest, runs the learners
 // concurrently, writes one HDF5 file per run, then index.h5 and summary.csv
 // (../shared/ENGINE.md "Execution").
+#include <cstdio>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -189,6 +190,17 @@ int cmd_run(const Args& args) {
     }
     log << " in " << engine::ProgressReporter::format_duration(report.wall_seconds) << " ("
         << report.attempts << " attempts)\n";
+    if (sweep.output.enabled && report.learner_cpu_seconds > 0) {
+      // What the results cost, from the threads' CPU clocks: unaffected by the machine's load.
+      char line[160];
+      std::snprintf(line, sizeof line,
+                    "ilgm run: writing the results took %.2f s of CPU, %.1f %% of the learners' "
+                    "%.2f s\n",
+                    report.writer_cpu_seconds,
+                    100.0 * report.writer_cpu_seconds / report.learner_cpu_seconds,
+                    report.learner_cpu_seconds);
+      log << line;
+    }
   }
   for (const auto& outcome : report.runs) {
     if (outcome.status == engine::RunEnd::kFailed) {

@@ -2,6 +2,8 @@
 
 #include <omp.h>
 
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <map>
@@ -150,6 +152,13 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
   }
 }
 
+/// CPU time consumed so far by the calling thread, in seconds.
+double thread_cpu_seconds() {
+  timespec t{};
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t) != 0) return 0.0;
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 }  // namespace
 
 std::int64_t expected_attempts(const Config& c) {
@@ -196,7 +205,10 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
 
   BoundedQueue<Message> queue(options.queue_capacity);
   std::mutex outcomes_mutex;
-  std::thread writer([&] { writer_loop(queue, runs, store, report.runs, outcomes_mutex); });
+  std::thread writer([&] {
+    writer_loop(queue, runs, store, report.runs, outcomes_mutex);
+    report.writer_cpu_seconds = thread_cpu_seconds();  // read after join()
+  });
 
   std::unique_ptr<ProgressReporter> progress;
   if (options.progress_out != nullptr && !todo.empty()) {
@@ -224,6 +236,7 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
     queue.push({slot, Begin{}});
     const auto start_time = std::chrono::system_clock::now();
     const auto start = std::chrono::steady_clock::now();
+    const double cpu_start = thread_cpu_seconds();
     RunEnd status = RunEnd::kDone;
     std::string reason;
     try {
@@ -239,6 +252,7 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
       reason = "unknown exception";
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double cpu = thread_cpu_seconds() - cpu_start;
     if (status == RunEnd::kDone) {
       queue.push({slot, End{start_time, std::chrono::system_clock::now(), wall}});
     } else if (status == RunEnd::kFailed) {
@@ -255,6 +269,7 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
         report.runs[slot].reason = reason;
       }
       report.runs[slot].wall_seconds = wall;
+      report.runs[slot].cpu_seconds = cpu;
     }
     if (progress) {
       progress->run_finished(status == RunEnd::kFailed, run.config.MAXBABBLE - made);
@@ -266,6 +281,7 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
   if (progress) progress->finish();
 
   for (const auto& outcome : report.runs) {
+    report.learner_cpu_seconds += outcome.cpu_seconds;
     switch (outcome.status) {
       case RunEnd::kDone: ++report.done; break;
       case RunEnd::kSkipped: ++report.skipped; break;

@@ -111,6 +111,10 @@ TEST_F(CliRun, OneTwoThreadsAndThreeShardsGiveBitIdenticalRunFiles) {
   const Result one = run_ilgm({"run", sweep_, "--output", dir("one"), "--threads", "1"});
   ASSERT_EQ(one.status, 0) << one.output;
   EXPECT_NE(one.output.find("final test success"), std::string::npos) << one.output;
+  // what writing the results cost, from the threads' CPU clocks
+  EXPECT_NE(one.output.find("ilgm run: writing the results took "), std::string::npos)
+      << one.output;
+  EXPECT_NE(one.output.find(" % of the learners' "), std::string::npos) << one.output;
   const Result two = run_ilgm({"run", sweep_, "--output", dir("two"), "--threads", "2"});
   ASSERT_EQ(two.status, 0) << two.output;
   for (int k = 1; k <= 3; ++k) {

@@ -3,6 +3,7 @@
 #include "ilgm/engine/runner.hpp"
 
 #include <gtest/gtest.h>
+#include <time.h>
 
 #include <chrono>
 #include <map>
@@ -223,6 +224,72 @@ TEST(EngineRunner, CompleteRunsAreSkippedAndARerunDoesNothing) {
   EXPECT_EQ(again.done, 0);
   EXPECT_EQ(again.attempts, 0);
   EXPECT_EQ(store.complete, before);
+}
+
+/// Burns `seconds` of the calling thread's CPU time (by its own CPU clock, so the amount does
+/// not depend on how loaded the machine is).
+void burn_cpu(double seconds) {
+  auto now = [] {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+  };
+  const double end = now() + seconds;
+  volatile double sink = 0;
+  while (now() < end) sink = sink + 1.0;
+}
+
+/// A store whose every finished run costs the writer 20 ms of CPU.
+class CostlyStore final : public RunStore {
+ public:
+  class Output final : public RunOutput {
+   public:
+    void on_block(const learn::BlockStats&) override {}
+    void on_test(const learn::TestPoint&) override {}
+    void on_snapshot(const learn::WeightSnapshot&) override {}
+    void on_attempt(const learn::AttemptRecord&) override {}
+    void on_posture(const learn::PostureSample&) override {}
+    void finish(std::chrono::system_clock::time_point, std::chrono::system_clock::time_point,
+                double) override {
+      burn_cpu(0.020);
+    }
+    void abort() override {}
+  };
+  bool is_complete(const RunSpec&) override { return false; }
+  std::unique_ptr<RunOutput> open(const RunSpec&) override { return std::make_unique<Output>(); }
+  void record_failure(const RunSpec&, const std::string&) override {}
+  void clear_failure(const RunSpec&) override {}
+};
+
+TEST(EngineRunner, ReportsTheCpuTimeOfTheLearnersAndOfTheWriter) {
+  const auto runs = make_runs(4, 50);
+  const LearnerFn learner = [](const RunSpec& run, learn::ResultSink& sink,
+                               const std::atomic<bool>& stop,
+                               const std::function<void(std::int64_t)>& progress) {
+    burn_cpu(0.010);
+    stand_in_learner(run, sink, stop, progress);
+  };
+  for (const int threads : {1, 2}) {
+    SCOPED_TRACE(threads);
+    CostlyStore store;
+    std::atomic<bool> stop{false};
+    RunnerOptions options;
+    options.threads = threads;
+    const SweepReport report = run_all(runs, store, learner, options, stop);
+    ASSERT_EQ(report.done, 4);
+    double sum = 0;
+    for (const auto& outcome : report.runs) {
+      EXPECT_GE(outcome.cpu_seconds, 0.010) << outcome.key;
+      sum += outcome.cpu_seconds;
+    }
+    EXPECT_DOUBLE_EQ(report.learner_cpu_seconds, sum);
+    EXPECT_GE(report.writer_cpu_seconds, 4 * 0.020);
+  }
+  // with a store that does nothing, the writer only receives the records
+  MemoryStore cheap;
+  const SweepReport report = run_with(runs, cheap, 2);
+  EXPECT_GT(report.writer_cpu_seconds, 0.0);
+  EXPECT_GT(report.learner_cpu_seconds, 0.0);
 }
 
 TEST(EngineRunner, ASuccessfulRerunClearsAnEarlierFailure) {

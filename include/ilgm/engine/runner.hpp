@@ -82,6 +82,7 @@ struct RunOutcome {
   RunEnd status = RunEnd::kNotStarted;
   std::string reason;        ///< why it failed
   double wall_seconds = 0.0;
+  double cpu_seconds = 0.0;  ///< CPU time of the learner's thread during the run
 };
 
 struct SweepReport {
@@ -89,6 +90,11 @@ struct SweepReport {
   int done = 0, skipped = 0, failed = 0, interrupted = 0, not_started = 0;
   double wall_seconds = 0.0;
   std::int64_t attempts = 0;     ///< attempts made by runs that were executed
+  /// CPU time of the learners (the sum of RunOutcome::cpu_seconds) and of the writer thread
+  /// (everything the store does with the results: with output disabled, only receiving them).
+  /// Their ratio is what writing the results costs, measured without the machine's drift.
+  double learner_cpu_seconds = 0.0;
+  double writer_cpu_seconds = 0.0;
 };
 
 /// Runs `runs` (skipping complete ones) and returns what happened to each.

@@ -85,6 +85,11 @@ class NullStore final : public RunStore {
   void clear_failure(const RunSpec&) override {}
 };
 
+/// How long the writer sleeps before taking what has arrived (unless the queue gets half full):
+/// results reach the files at most this late, and the writer wakes ~100 times a second instead
+/// of once per record.
+constexpr std::chrono::milliseconds kWriterLinger{10};
+
 /// The writer thread's loop: owns every RunOutput. Returns when the queue is closed and drained.
 /// A failure of the output itself (e.g. disk full) fails that run, recorded in `outcomes`.
 void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs, RunStore& store,
@@ -106,8 +111,8 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
     outcomes[slot].status = RunEnd::kFailed;
     if (outcomes[slot].reason.empty()) outcomes[slot].reason = reason;
   };
-  while (auto message = queue.pop()) {
-    const std::size_t slot = message->slot;
+  auto handle = [&](Message& message) {
+    const std::size_t slot = message.slot;
     try {
       std::visit(
           [&](auto& p) {
@@ -139,10 +144,16 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
               if constexpr (std::is_same_v<T, learn::PostureSample>) it->second->on_posture(p);
             }
           },
-          message->payload);
+          message.payload);
     } catch (const std::exception& e) {
       fail_run(slot, std::string("writing results failed: ") + e.what());
     }
+  };
+  std::vector<Message> batch;
+  batch.reserve(queue.capacity());
+  while (queue.pop_batch(batch, kWriterLinger)) {
+    for (auto& message : batch) handle(message);
+    batch.clear();  // the records' memory (weight snapshots) is freed here, batch by batch
   }
   for (auto& [slot, output] : open) {  // only after a broken protocol; never publish these
     try {

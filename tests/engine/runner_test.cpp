@@ -367,6 +367,61 @@ TEST(BoundedQueue, KeepsEachProducersOrderAndDeliversEverything) {
   EXPECT_FALSE(queue.push({0, 0})) << "a closed queue accepts nothing";
 }
 
+TEST(BoundedQueue, BatchesKeepEachProducersOrderAndDeliverEverything) {
+  BoundedQueue<std::pair<int, int>> queue(8);
+  const int producers = 3, items = 2000;
+  std::vector<std::thread> threads;
+  for (int p = 0; p < producers; ++p) {
+    threads.emplace_back([&queue, p] {
+      for (int i = 0; i < items; ++i) queue.push({p, i});
+    });
+  }
+  std::vector<int> next(producers, 0);
+  int received = 0;
+  std::size_t largest = 0;
+  std::thread consumer([&] {
+    std::vector<std::pair<int, int>> batch;
+    while (queue.pop_batch(batch, std::chrono::milliseconds(1))) {
+      largest = std::max(largest, batch.size());
+      for (const auto& [producer, i] : batch) {
+        EXPECT_EQ(i, next[producer]);
+        next[producer] = i + 1;
+        ++received;
+      }
+      batch.clear();
+    }
+  });
+  for (auto& t : threads) t.join();
+  queue.close();
+  consumer.join();
+  EXPECT_EQ(received, producers * items);
+  EXPECT_LE(largest, 8u) << "a batch never holds more than the queue's capacity";
+  std::vector<std::pair<int, int>> after;
+  EXPECT_FALSE(queue.pop_batch(after, std::chrono::milliseconds(1)));
+  EXPECT_TRUE(after.empty());
+}
+
+/// A batch consumer sleeping with an hour's linger is woken by a half-full queue (else the
+/// producers, blocked on the full queue, and this test would hang) and by close().
+TEST(BoundedQueue, AHalfFullQueueOrACloseWakesTheBatchConsumer) {
+  BoundedQueue<int> queue(4);
+  std::vector<int> got;
+  std::thread consumer([&] {
+    std::vector<int> batch;
+    while (queue.pop_batch(batch, std::chrono::hours(1))) {
+      got.insert(got.end(), batch.begin(), batch.end());
+      batch.clear();
+    }
+  });
+  for (int i = 0; i < 100; ++i) ASSERT_TRUE(queue.push(i));
+  queue.push(100);  // fewer than half full: delivered by close() below
+  queue.close();
+  consumer.join();
+  std::vector<int> expected(101);
+  for (int i = 0; i <= 100; ++i) expected[i] = i;
+  EXPECT_EQ(got, expected);
+}
+
 TEST(Progress, LineShowsRunsRateEtaAndFailures) {
   std::ostringstream out;
   ProgressReporter progress(out, 4, 1000, /*live=*/false, 3600);

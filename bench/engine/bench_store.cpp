@@ -75,8 +75,8 @@ Records make_records(std::int64_t replicate, bool with_attempts, const std::stri
     rec.attempt = a;
     rec.h_unit = static_cast<std::int32_t>(rng.uniform_int(static_cast<std::uint32_t>(H)));
     rec.v_unit = static_cast<std::int32_t>(rng.uniform_int(static_cast<std::uint32_t>(V)));
-    rec.r_unit = R > 0 ? static_cast<std::int32_t>(rng.uniform_int(static_cast<std::uint32_t>(R)))
-                       : -1;
+    rec.r_unit =
+        R > 0 ? static_cast<std::int32_t>(rng.uniform_int(static_cast<std::uint32_t>(R))) : -1;
     const bool success = rng.bernoulli(0.2);
     rec.outcome = success ? sim::Outcome::kSuccess : sim::Outcome::kUnstable;
     rec.E = rng.uniform(0, 2);

@@ -2,9 +2,9 @@
 //  [--fail-fast] [--no-index]`: expands the sweep, writes the manifest, runs the learners
 // concurrently, writes one HDF5 file per run, then index.h5 and summary.csv
 // (../shared/ENGINE.md "Execution").
-#include <cstdio>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>

@@ -199,12 +199,11 @@ void write_stack(hid_t file, const std::string& where, const std::string& name,
     h5::Handle source = h5::simple_space({n, columns}, w);
     const hsize_t source_start[2] = {0, first_column};
     const hsize_t source_count[2] = {n, metrics.size()};
-    h5::check(H5Sselect_hyperslab(source, H5S_SELECT_SET, source_start, nullptr, source_count,
-                                  nullptr),
-              w, "select source columns");
     h5::check(
-        H5Pset_virtual(dcpl, selection, source_file.c_str(), source_dataset.c_str(), source), w,
-        "H5Pset_virtual");
+        H5Sselect_hyperslab(source, H5S_SELECT_SET, source_start, nullptr, source_count, nullptr),
+        w, "select source columns");
+    h5::check(H5Pset_virtual(dcpl, selection, source_file.c_str(), source_dataset.c_str(), source),
+              w, "H5Pset_virtual");
   }
   h5::Handle dset = h5::dataset_handle(
       H5Dcreate2(file, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), w,
@@ -214,7 +213,8 @@ void write_stack(hid_t file, const std::string& where, const std::string& name,
   h5::write_attr(dset, "dims", std::vector<std::string>{"run", step_name, "metric"}, w);
   h5::write_attr(dset, "metrics", metrics, w);
   std::vector<std::string> units;
-  for (const auto& m : metrics) units.emplace_back(table_columns(group)[column_index(group, m)].units);
+  for (const auto& m : metrics)
+    units.emplace_back(table_columns(group)[column_index(group, m)].units);
   h5::write_attr(dset, "metric_units", units, w);
 }
 
@@ -456,11 +456,13 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
     write_stack(file, w, "curves", "curve", curve_metric_names(), runs, entries, &RunEntry::blocks,
                 "block",
                 "learning curves of every run [run, block, metric] (virtual: maps "
-                "runs/<key>.h5:/curve [block, metric] without its block column; NaN where the run is not complete or shorter)");
-    write_stack(file, w, "test_curves", "test", test_metric_names(), runs, entries,
-                &RunEntry::snapshots, "snapshot",
-                "test curves of every run [run, snapshot, metric] (virtual: maps "
-                "runs/<key>.h5:/test [snapshot, metric]; NaN where the run is not complete or shorter)");
+                "runs/<key>.h5:/curve [block, metric] without its block column; NaN where the run "
+                "is not complete or shorter)");
+    write_stack(
+        file, w, "test_curves", "test", test_metric_names(), runs, entries, &RunEntry::snapshots,
+        "snapshot",
+        "test curves of every run [run, snapshot, metric] (virtual: maps "
+        "runs/<key>.h5:/test [snapshot, metric]; NaN where the run is not complete or shorter)");
 
     // ---- external links to the complete run files
     {

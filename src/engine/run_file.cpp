@@ -455,16 +455,18 @@ void RunFileWriter::Impl::create() {
   // `compression`.
   constexpr int kSmallTableLevel = 0;
   // (An AppendColumn names itself `where/name`: "<temp path>: /curve" in messages.)
-  curve.emplace(file, w + ": ", metric_table("curve", curve_columns(),
-                                      "learning (babbling) curve [block, metric]: one row per "
-                                      "block of curve_block attempts"),
+  curve.emplace(file, w + ": ",
+                metric_table("curve", curve_columns(),
+                             "learning (babbling) curve [block, metric]: one row per "
+                             "block of curve_block attempts"),
                 kSmallTableLevel, kCurveChunkRows);
   name_metrics(curve->dataset(), curve_columns(), w + ": /curve");
   h5::write_attr(curve->dataset(), "curve_block", spec.config.curve_block, w + ": /curve");
 
-  test.emplace(file, w + ": ", metric_table("test", test_columns(),
-                                     "test curve [snapshot, metric]: one row per test-mode "
-                                     "evaluation of saved weights (alpha = 0, learning off)"),
+  test.emplace(file, w + ": ",
+               metric_table("test", test_columns(),
+                            "test curve [snapshot, metric]: one row per test-mode "
+                            "evaluation of saved weights (alpha = 0, learning off)"),
                kSmallTableLevel, kCurveChunkRows);
   name_metrics(test->dataset(), test_columns(), w + ": /test");
   h5::write_attr(test->dataset(), "test_attempts", spec.config.test_attempts, w + ": /test");
@@ -503,9 +505,10 @@ void RunFileWriter::Impl::create() {
                      output.compression, kAttemptChunkRows);
   }
 
-  postures.emplace(file, w + ": ", metric_table("postures", posture_columns(),
-                                         "final hand postures of successful grasps (at most "
-                                         "posture_samples) [sample, metric], for pictures"),
+  postures.emplace(file, w + ": ",
+                   metric_table("postures", posture_columns(),
+                                "final hand postures of successful grasps (at most "
+                                "posture_samples) [sample, metric], for pictures"),
                    kSmallTableLevel, kPostureChunkRows);
   name_metrics(postures->dataset(), posture_columns(), w + ": /postures");
   h5::write_attr(postures->dataset(), "joint_names", joint_names(), w + ": /postures");
@@ -572,11 +575,13 @@ void RunFileWriter::on_block(const learn::BlockStats& b) {
   ++impl_->next_block;
   const auto& g = b.grasp_counts;
   using F = double;  // integers are exact in float64 (counts below 2^53)
-  const std::array<double, 14> row{F(b.block),           F(b.first_attempt),  F(b.attempts),
-                                   F(b.successes),       b.success_rate,      b.mean_reward,
-                                   b.mean_E,             F(b.reach1_failures), F(b.no_contact),
-                                   F(b.hand_in_object),  F(g[0]),             F(g[1]),
-                                   F(g[2]),              F(g[3])};
+  const std::array<double, 14> row{F(b.block),      F(b.first_attempt),
+                                   F(b.attempts),   F(b.successes),
+                                   b.success_rate,  b.mean_reward,
+                                   b.mean_E,        F(b.reach1_failures),
+                                   F(b.no_contact), F(b.hand_in_object),
+                                   F(g[0]),         F(g[1]),
+                                   F(g[2]),         F(g[3])};
   append_row(*impl_->curve, row, curve_columns());
 }
 
@@ -585,9 +590,9 @@ void RunFileWriter::on_test(const learn::TestPoint& t) {
   ILGM_DEMAND(impl_->state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
   const auto& g = t.grasp_counts;
   using F = double;
-  const std::array<double, 9> row{F(t.attempt), F(t.trials), F(t.successes), t.success_rate,
-                                  t.mean_E,     F(g[0]),     F(g[1]),       F(g[2]),
-                                  F(g[3])};
+  const std::array<double, 9> row{F(t.attempt),   F(t.trials), F(t.successes),
+                                  t.success_rate, t.mean_E,    F(g[0]),
+                                  F(g[1]),        F(g[2]),     F(g[3])};
   append_row(*impl_->test, row, test_columns());
 }
 
@@ -639,10 +644,14 @@ void RunFileWriter::on_posture(const learn::PostureSample& p) {
   Impl& m = *impl_;
   ILGM_DEMAND(m.state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
   std::array<double, kPostureFirstJoint + sim::kNumJoints> row{
-      static_cast<double>(p.attempt),  static_cast<double>(p.condition),
-      p.placement.tilt_rad,            p.placement.azimuth_rad,
-      p.placement.elevation_rad,       p.placement.distance_mu,
-      p.E,                             static_cast<double>(code(p.grasp_type))};
+      static_cast<double>(p.attempt),
+      static_cast<double>(p.condition),
+      p.placement.tilt_rad,
+      p.placement.azimuth_rad,
+      p.placement.elevation_rad,
+      p.placement.distance_mu,
+      p.E,
+      static_cast<double>(code(p.grasp_type))};
   for (int j = 0; j < sim::kNumJoints; ++j) row[kPostureFirstJoint + j] = p.joints[j];
   append_row(*m.postures, row, posture_columns());
 }

@@ -83,9 +83,7 @@ std::vector<ColumnDef> attempt_columns() {
   return c;
 }
 
-std::string grasp_type_codes() {
-  return enum_column("grasp_type", grasp_members(), "").codes;
-}
+std::string grasp_type_codes() { return enum_column("grasp_type", grasp_members(), "").codes; }
 
 ColumnDef weight_column(const std::string& name, const std::string& post, const std::string& pre,
                         hsize_t post_units, hsize_t pre_units) {

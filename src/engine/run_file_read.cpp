@@ -81,8 +81,8 @@ hsize_t check_metric_table(hid_t file, const std::string& path, const std::strin
   }
   const auto dims = h5::dataset_dims(dset, w);
   if (dims.size() != 2 || dims[1] != columns.size()) {
-    throw RunError(path + ": dataset " + name + " is not [row, " +
-                   std::to_string(columns.size()) + " metrics]");
+    throw RunError(path + ": dataset " + name + " is not [row, " + std::to_string(columns.size()) +
+                   " metrics]");
   }
   if (!h5::attribute_exists(dset, "metrics")) {
     throw RunError(path + ": dataset " + name + " has no attribute 'metrics'");
@@ -96,8 +96,7 @@ hsize_t check_metric_table(hid_t file, const std::string& path, const std::strin
   for (std::size_t i = 0; i < columns.size(); ++i) {
     if (metrics[i] != columns[i].name) {
       throw RunError(path + ": dataset " + name + ": column " + std::to_string(i) + " is '" +
-                     metrics[i] + "', expected '" +
-                     columns[i].name + "' (attribute 'metrics')");
+                     metrics[i] + "', expected '" + columns[i].name + "' (attribute 'metrics')");
     }
   }
   return dims[0];

@@ -241,9 +241,9 @@ TEST(RunFile, EveryRecordAndAttributeRoundTrips) {
             "-1=none, 0=power, 1=precision, 2=side, 3=other");
 
   // every small table names, types and describes its columns
-  for (const auto& [table, columns] :
-       std::vector<std::pair<std::string, std::vector<ColumnInfo>>>{
-           {"/curve", curve_columns()}, {"/test", test_columns()},
+  for (const auto& [table, columns] : std::vector<std::pair<std::string, std::vector<ColumnInfo>>>{
+           {"/curve", curve_columns()},
+           {"/test", test_columns()},
            {"/postures", posture_columns()}}) {
     SCOPED_TRACE(table);
     std::vector<std::string> names, units, descriptions;
@@ -292,8 +292,8 @@ TEST(RunFile, StandardToolsReadIt) {
   const std::string path = write_run(dir.str(), make_spec(config, 0), synthesize(config, 2));
   const auto [ls_status, ls] = run_command("h5ls -r '" + path + "'");
   EXPECT_EQ(ls_status, 0) << ls;
-  for (const char* name : {"/curve ", "/test ", "/weights/W_HR", "/attempts/outcome",
-                           "/postures ", "/config_json"}) {
+  for (const char* name :
+       {"/curve ", "/test ", "/weights/W_HR", "/attempts/outcome", "/postures ", "/config_json"}) {
     EXPECT_NE(ls.find(name), std::string::npos) << name << " not in\n" << ls;
   }
   const auto [dump_status, dump] = run_command("h5dump -A '" + path + "'");
@@ -667,9 +667,9 @@ TEST(RunFile, HashesAreEqualForIdenticalRunsWhateverTheProvenance) {
   EXPECT_NE(fs::file_size(pa), fs::file_size(pb));  // compression did change the bytes on disk
 
   // every dataset is covered, provenance is not
-  for (const char* d : {"/config_json", "/curve", "/test", "/postures", "/weights/W_HR",
-                        "/weights/attempt", "/attempts/outcome", "/@attrs", "/config@attrs",
-                        "/curve@attrs"}) {
+  for (const char* d :
+       {"/config_json", "/curve", "/test", "/postures", "/weights/W_HR", "/weights/attempt",
+        "/attempts/outcome", "/@attrs", "/config@attrs", "/curve@attrs"}) {
     EXPECT_EQ(ha.count(d), 1u) << d;
   }
   for (const auto& [path, hash] : ha) {

@@ -314,7 +314,7 @@ std::vector<std::string> read_attr_strings(hid_t loc, const std::string& name,
   const int rank = check(H5Sget_simple_extent_ndims(space), w, "H5Sget_simple_extent_ndims");
   if (rank != 1) throw RunError(w + ": not a 1-D array of strings");
   const hssize_t n = H5Sget_simple_extent_npoints(space);
-  check(static_cast<herr_t>(n < 0 ? -1 : 0), w, "H5Sget_simple_extent_npoints");
+  if (n < 0) fail(w, "H5Sget_simple_extent_npoints");
   std::vector<char*> texts(static_cast<std::size_t>(n), nullptr);
   Handle mem = string_type();
   if (n > 0) check(H5Aread(attr, mem, texts.data()), w, "read");

@@ -117,10 +117,10 @@ void write_attr(hid_t loc, const std::string& name, const std::vector<std::strin
 
 /// Reads a scalar string attribute (variable- or fixed-length).
 std::string read_attr_string(hid_t loc, const std::string& name, const std::string& where);
-/// Reads a scalar integer attribute, converted to int64.
 /// A 1-D array attribute of variable-length strings (as write_attr of a vector writes it).
 std::vector<std::string> read_attr_strings(hid_t loc, const std::string& name,
                                            const std::string& where);
+/// Reads a scalar integer attribute, converted to int64.
 std::int64_t read_attr_int64(hid_t loc, const std::string& name, const std::string& where);
 double read_attr_double(hid_t loc, const std::string& name, const std::string& where);
 

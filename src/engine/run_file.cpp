@@ -86,8 +86,8 @@ const std::vector<ColumnInfo>& posture_columns() {
         {"object_elevation", "rad", "object centre elevation from the shoulder", false},
         {"object_distance", "mu", "object centre distance from the shoulder", false},
         {"E", "1", "stability cost E of the grasp (MODEL.md 4.9)", false},
-        {"grasp_type", "code",
-         "grasp type (MODEL.md 6): -1=none, 0=power, 1=precision, 2=side, 3=other", true},
+        {"grasp_type", "code", "grasp type (MODEL.md 6); codes in the attribute grasp_type_codes",
+         true},
     };
     for (const auto& joint : joint_names()) {
       c.push_back({joint.c_str(), "rad", "final joint angle (MODEL.md 2)", false});

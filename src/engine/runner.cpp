@@ -163,14 +163,13 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
   }
 }
 
-/// CPU time consumed so far by the calling thread, in seconds.
+}  // namespace
+
 double thread_cpu_seconds() {
   timespec t{};
   if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t) != 0) return 0.0;
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
-
-}  // namespace
 
 std::int64_t expected_attempts(const Config& c) {
   return c.MAXBABBLE + snapshot_count(c) * c.test_attempts;

@@ -3,7 +3,6 @@
 #include "ilgm/engine/runner.hpp"
 
 #include <gtest/gtest.h>
-#include <time.h>
 
 #include <chrono>
 #include <map>
@@ -229,14 +228,9 @@ TEST(EngineRunner, CompleteRunsAreSkippedAndARerunDoesNothing) {
 /// Burns `seconds` of the calling thread's CPU time (by its own CPU clock, so the amount does
 /// not depend on how loaded the machine is).
 void burn_cpu(double seconds) {
-  auto now = [] {
-    timespec t{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-  };
-  const double end = now() + seconds;
+  const double end = thread_cpu_seconds() + seconds;
   volatile double sink = 0;
-  while (now() < end) sink = sink + 1.0;
+  while (thread_cpu_seconds() < end) sink = sink + 1.0;
 }
 
 /// A store whose every finished run costs the writer 20 ms of CPU.
@@ -342,31 +336,6 @@ TEST(EngineRunner, AStopRequestStartsNoNewRunAndDiscardsRunningOnes) {
   EXPECT_EQ(store.aborted.size(), 2u) << "both running runs are discarded";
 }
 
-TEST(BoundedQueue, KeepsEachProducersOrderAndDeliversEverything) {
-  BoundedQueue<std::pair<int, int>> queue(4);
-  const int producers = 3, items = 2000;
-  std::vector<std::thread> threads;
-  for (int p = 0; p < producers; ++p) {
-    threads.emplace_back([&queue, p] {
-      for (int i = 0; i < items; ++i) queue.push({p, i});
-    });
-  }
-  std::vector<int> next(producers, 0);
-  int received = 0;
-  std::thread consumer([&] {
-    while (auto item = queue.pop()) {
-      EXPECT_EQ(item->second, next[item->first]);
-      next[item->first] = item->second + 1;
-      ++received;
-    }
-  });
-  for (auto& t : threads) t.join();
-  queue.close();
-  consumer.join();
-  EXPECT_EQ(received, producers * items);
-  EXPECT_FALSE(queue.push({0, 0})) << "a closed queue accepts nothing";
-}
-
 TEST(BoundedQueue, BatchesKeepEachProducersOrderAndDeliverEverything) {
   BoundedQueue<std::pair<int, int>> queue(8);
   const int producers = 3, items = 2000;
@@ -399,6 +368,7 @@ TEST(BoundedQueue, BatchesKeepEachProducersOrderAndDeliverEverything) {
   std::vector<std::pair<int, int>> after;
   EXPECT_FALSE(queue.pop_batch(after, std::chrono::milliseconds(1)));
   EXPECT_TRUE(after.empty());
+  EXPECT_FALSE(queue.push({0, 0})) << "a closed queue accepts nothing";
 }
 
 /// A batch consumer sleeping with an hour's linger is woken by a half-full queue (else the

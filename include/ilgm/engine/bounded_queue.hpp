@@ -15,7 +15,6 @@
 #include <cstddef>
 #include <deque>
 #include <mutex>
-#include <optional>
 #include <vector>
 
 namespace ilgm::engine {
@@ -32,28 +31,15 @@ class BoundedQueue {
     not_full_.wait(lock, [&] { return closed_ || items_.size() < capacity_; });
     if (closed_) return false;
     items_.push_back(std::move(item));
-    // A pop() waits for any item; pop_batch() only for the high-water mark (or its time).
-    if (pop_waiting_ || (batch_waiting_ && items_.size() == high_water_)) not_empty_.notify_one();
+    // The consumer waits for the high-water mark (or its time), not for every item.
+    if (batch_waiting_ && items_.size() == high_water_) not_empty_.notify_one();
     return true;
-  }
-
-  /// Blocks until an item is there or the queue is closed and drained (then returns nullopt).
-  std::optional<T> pop() {
-    std::unique_lock<std::mutex> lock(mutex_);
-    pop_waiting_ = true;
-    not_empty_.wait(lock, [&] { return closed_ || !items_.empty(); });
-    pop_waiting_ = false;
-    if (items_.empty()) return std::nullopt;
-    T item = std::move(items_.front());
-    items_.pop_front();
-    not_full_.notify_one();
-    return item;
   }
 
   /// Appends every item to `out`, in order, after waiting until the queue is half full, closed,
   /// or `linger` has passed. Returns false once the queue is closed and drained (then `out` is
   /// unchanged); true otherwise, possibly with nothing appended (the time passed).
-  /// One consumer at a time (pop or pop_batch).
+  /// One consumer at a time.
   bool pop_batch(std::vector<T>& out, std::chrono::microseconds linger) {
     std::unique_lock<std::mutex> lock(mutex_);
     if (!closed_ && items_.size() < high_water_) {
@@ -68,7 +54,7 @@ class BoundedQueue {
     return true;
   }
 
-  /// No further pushes succeed; pop() drains what is left, then returns nullopt.
+  /// No further pushes succeed; pop_batch() drains what is left, then returns false.
   void close() {
     std::lock_guard<std::mutex> lock(mutex_);
     closed_ = true;
@@ -90,7 +76,7 @@ class BoundedQueue {
   std::condition_variable not_full_, not_empty_;
   std::deque<T> items_;
   bool closed_ = false;
-  bool pop_waiting_ = false, batch_waiting_ = false;
+  bool batch_waiting_ = false;
 };
 
 }  // namespace ilgm::engine

@@ -54,6 +54,10 @@ class RunStore {
 /// attempt costs, which depends on the preset and layer sizes.
 std::int64_t expected_attempts(const Config& config);
 
+/// CPU time consumed so far by the calling thread, in seconds (its CPU clock; 0 if the clock
+/// cannot be read). What SweepReport's CPU times are measured with.
+double thread_cpu_seconds();
+
 /// A store that writes nothing (output disabled; benchmarks of the learners alone).
 std::unique_ptr<RunStore> make_null_store();
 

@@ -8,6 +8,7 @@ add_library(ilgm_engine
   signals.cpp
   runner.cpp
   hdf5_store.cpp
+  publisher.cpp
   h5.cpp
   run_file.cpp
   run_file_layout.cpp

@@ -1,7 +1,11 @@
 #include "ilgm/engine/hdf5_store.hpp"
 
+#include <chrono>
 #include <filesystem>
+#include <utility>
+#include <vector>
 
+#include "ilgm/engine/publisher.hpp"
 #include "ilgm/engine/run_file.hpp"
 
 namespace ilgm::engine {
@@ -10,8 +14,8 @@ namespace {
 class Hdf5Output final : public RunOutput {
  public:
   Hdf5Output(const std::string& dir, const RunSpec& run, const std::string& sweep,
-             const OutputSettings& output)
-      : writer_(dir, run, sweep, output) {}
+             const OutputSettings& output, RunPublisher& publisher)
+      : writer_(dir, run, sweep, output), publisher_(publisher) {}
   void on_block(const learn::BlockStats& b) override { writer_.on_block(b); }
   void on_test(const learn::TestPoint& t) override { writer_.on_test(t); }
   void on_snapshot(const learn::WeightSnapshot& s) override { writer_.on_snapshot(s); }
@@ -19,12 +23,13 @@ class Hdf5Output final : public RunOutput {
   void on_posture(const learn::PostureSample& p) override { writer_.on_posture(p); }
   void finish(std::chrono::system_clock::time_point start, std::chrono::system_clock::time_point end,
               double wall_seconds) override {
-    writer_.finish(RunTimes{start, end, wall_seconds});
+    publisher_.add(writer_.close(RunTimes{start, end, wall_seconds}));
   }
   void abort() override { writer_.abort(); }
 
  private:
   RunFileWriter writer_;
+  RunPublisher& publisher_;
 };
 
 class Hdf5Store final : public RunStore {
@@ -33,7 +38,7 @@ class Hdf5Store final : public RunStore {
       : dir_(std::move(dir)), sweep_(std::move(sweep)), output_(std::move(output)) {}
   bool is_complete(const RunSpec& run) override { return run_status(dir_, run.key).complete(); }
   std::unique_ptr<RunOutput> open(const RunSpec& run) override {
-    return std::make_unique<Hdf5Output>(dir_, run, sweep_, output_);
+    return std::make_unique<Hdf5Output>(dir_, run, sweep_, output_, publisher_);
   }
   void record_failure(const RunSpec& run, const std::string& reason) override {
     write_failure(dir_, run, reason);
@@ -42,10 +47,16 @@ class Hdf5Store final : public RunStore {
     std::error_code ignored;
     std::filesystem::remove(run_failure_path(dir_, run.key), ignored);
   }
+  std::vector<PublishFailure> publish(bool all) override {
+    if (all) publisher_.drain();
+    return publisher_.take_failures();
+  }
+  double thread_cpu_seconds() const override { return publisher_.cpu_seconds(); }
 
  private:
   std::string dir_, sweep_;
   OutputSettings output_;
+  RunPublisher publisher_;  // publishes the closed files in groups, on its own thread
 };
 
 }  // namespace

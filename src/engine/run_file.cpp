@@ -6,6 +6,7 @@
 #include <unistd.h>
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstring>
@@ -657,6 +658,11 @@ void RunFileWriter::on_posture(const learn::PostureSample& p) {
 }
 
 void RunFileWriter::finish(const RunTimes& times) {
+  const std::vector<PublishFailure> failures = publish_run_files({close(times)});
+  if (!failures.empty()) throw RunError(failures.front().reason);
+}
+
+ClosedRunFile RunFileWriter::close(const RunTimes& times) {
   auto lock = h5::enter();
   Impl& m = *impl_;
   ILGM_DEMAND(m.state == Impl::State::kOpen, "RunFileWriter: finish after finish/abort");
@@ -678,15 +684,79 @@ void RunFileWriter::finish(const RunTimes& times) {
   }
   h5::check(H5Fflush(m.file, H5F_SCOPE_LOCAL), w, "flush");
   m.file.close(w);
-  fsync_path(m.temp_path, false);
-  if (std::rename(m.temp_path.c_str(), m.final_path.c_str()) != 0) {
-    throw RunError(m.temp_path + ": cannot rename to " + m.final_path + ": " +
-                   std::strerror(errno));
+  m.state = Impl::State::kFinished;  // the temporary is the caller's now
+  return ClosedRunFile{m.spec.key, m.temp_path, m.final_path, m.failure_path};
+}
+
+namespace {
+
+/// syncfs(2) of the file system holding `path`: one writeback and one cache flush for every
+/// file written there, instead of one per file. False if it is not available or fails (the
+/// caller then fsyncs file by file, which also says which file an I/O error hit).
+bool sync_file_system(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) return false;
+  const int rc = ::syncfs(fd);
+  ::close(fd);
+  return rc == 0;
+}
+
+std::string parent_dir(const std::string& path) { return fs::path(path).parent_path().string(); }
+
+}  // namespace
+
+std::vector<PublishFailure> publish_run_files(const std::vector<ClosedRunFile>& files) {
+  std::vector<PublishFailure> failures;
+  std::vector<bool> ok(files.size(), true);
+  auto fail = [&](std::size_t i, const std::string& reason) {
+    ok[i] = false;
+    std::error_code ec;
+    fs::remove(files[i].temp_path, ec);
+    failures.push_back({files[i].key, reason});
+  };
+  // 1. The content on disk before any name is visible: a crash of the machine may lose a
+  // file published in this call, never leave its name on partial content.
+  const bool one_dir = std::all_of(files.begin(), files.end(), [&](const ClosedRunFile& f) {
+    return parent_dir(f.temp_path) == parent_dir(files.front().temp_path);
+  });
+  const bool synced = files.size() >= kSyncFileSystemFrom && one_dir &&
+                      sync_file_system(parent_dir(files.front().temp_path));
+  if (!synced) {
+    for (std::size_t i = 0; i < files.size(); ++i) {
+      try {
+        fsync_path(files[i].temp_path, false);
+      } catch (const std::exception& e) {
+        fail(i, e.what());
+      }
+    }
   }
-  m.state = Impl::State::kFinished;
-  fsync_path(m.runs_dir, true);
-  std::error_code ec;
-  fs::remove(m.failure_path, ec);  // a stale failure record must not outlive a success
+  // 2. The names, each atomically; 3. the directories, once each.
+  std::vector<std::string> dirs;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    if (!ok[i]) continue;
+    const ClosedRunFile& f = files[i];
+    if (std::rename(f.temp_path.c_str(), f.final_path.c_str()) != 0) {
+      fail(i, f.temp_path + ": cannot rename to " + f.final_path + ": " + std::strerror(errno));
+      continue;
+    }
+    std::error_code ec;
+    fs::remove(f.failure_path, ec);  // a stale failure record must not outlive a success
+    const std::string dir = parent_dir(f.final_path);
+    if (std::find(dirs.begin(), dirs.end(), dir) == dirs.end()) dirs.push_back(dir);
+  }
+  for (const std::string& dir : dirs) {
+    try {
+      fsync_path(dir, true);
+    } catch (const std::exception& e) {
+      // In place and complete, but the names may not survive a crash of the machine: reported,
+      // so that the sweep says so (a rerun checks the files again).
+      for (std::size_t i = 0; i < files.size(); ++i) {
+        if (ok[i] && parent_dir(files[i].final_path) == dir)
+          failures.push_back({files[i].key, e.what()});
+      }
+    }
+  }
+  return failures;
 }
 
 void RunFileWriter::abort() noexcept {

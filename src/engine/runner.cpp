@@ -8,6 +8,7 @@
 #include <chrono>
 #include <map>
 #include <thread>
+#include <unordered_map>
 #include <variant>
 
 #include "ilgm/engine/bounded_queue.hpp"
@@ -149,12 +150,25 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
       fail_run(slot, std::string("writing results failed: ") + e.what());
     }
   };
+  std::unordered_map<std::string, std::size_t> slot_of;  // filled at the first publish failure
+  auto publish = [&](bool all) {
+    const std::vector<PublishFailure> failures = store.publish(all);
+    if (failures.empty()) return;
+    if (slot_of.empty()) {
+      for (std::size_t i = 0; i < runs.size(); ++i) slot_of.emplace(runs[i].key, i);
+    }
+    for (const auto& f : failures) {
+      if (auto it = slot_of.find(f.key); it != slot_of.end()) fail_run(it->second, f.reason);
+    }
+  };
   std::vector<Message> batch;
   batch.reserve(queue.capacity());
   while (queue.pop_batch(batch, kWriterLinger)) {
     for (auto& message : batch) handle(message);
     batch.clear();  // the records' memory (weight snapshots) is freed here, batch by batch
+    publish(false);
   }
+  publish(true);
   for (auto& [slot, output] : open) {  // only after a broken protocol; never publish these
     try {
       output->abort();
@@ -217,7 +231,8 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
   std::mutex outcomes_mutex;
   std::thread writer([&] {
     writer_loop(queue, runs, store, report.runs, outcomes_mutex);
-    report.writer_cpu_seconds = thread_cpu_seconds();  // read after join()
+    // Read after join(); the store's publisher has published everything by now.
+    report.writer_cpu_seconds = thread_cpu_seconds() + store.thread_cpu_seconds();
   });
 
   std::unique_ptr<ProgressReporter> progress;

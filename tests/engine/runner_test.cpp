@@ -61,6 +61,12 @@ class MemoryStore final : public RunStore {
     std::lock_guard<std::mutex> lock(mutex);
     failures.erase(run.key);
   }
+  std::vector<PublishFailure> publish(bool all) override {
+    EXPECT_EQ(std::this_thread::get_id(), writer_id()) << "publish() runs on the writer thread";
+    std::lock_guard<std::mutex> lock(mutex);
+    if (all) ++publish_all_calls;
+    return {};
+  }
   std::thread::id writer_id() {
     std::lock_guard<std::mutex> lock(mutex);
     if (writer == std::thread::id()) writer = std::this_thread::get_id();
@@ -72,6 +78,7 @@ class MemoryStore final : public RunStore {
   std::map<std::string, std::string> complete;
   std::map<std::string, std::string> failures;
   std::set<std::string> aborted;
+  int publish_all_calls = 0;
 };
 
 /// A stand-in learner: curves drawn from the run's own seed; fails at fail_at_attempt.
@@ -149,6 +156,9 @@ TEST(EngineRunner, ResultsAreIdenticalWithOneAndTwoThreads) {
   EXPECT_EQ(r1.attempts, r2.attempts);
   // and the runs really differ from each other (seeds are per run)
   EXPECT_NE(one.complete["run0"], one.complete["run2"]);
+  // the writer asked the store to publish everything once, at the end
+  EXPECT_EQ(one.publish_all_calls, 1);
+  EXPECT_EQ(two.publish_all_calls, 1);
 }
 
 TEST(EngineRunner, AFailingRunIsIsolatedAndRecordedWithItsReason) {
@@ -253,6 +263,7 @@ class CostlyStore final : public RunStore {
   std::unique_ptr<RunOutput> open(const RunSpec&) override { return std::make_unique<Output>(); }
   void record_failure(const RunSpec&, const std::string&) override {}
   void clear_failure(const RunSpec&) override {}
+  double thread_cpu_seconds() const override { return 0.5; }  // as if it had a publisher
 };
 
 TEST(EngineRunner, ReportsTheCpuTimeOfTheLearnersAndOfTheWriter) {
@@ -277,7 +288,7 @@ TEST(EngineRunner, ReportsTheCpuTimeOfTheLearnersAndOfTheWriter) {
       sum += outcome.cpu_seconds;
     }
     EXPECT_DOUBLE_EQ(report.learner_cpu_seconds, sum);
-    EXPECT_GE(report.writer_cpu_seconds, 4 * 0.020);
+    EXPECT_GE(report.writer_cpu_seconds, 4 * 0.020 + 0.5);  // the writer's and the store's
   }
   // with a store that does nothing, the writer only receives the records
   MemoryStore cheap;

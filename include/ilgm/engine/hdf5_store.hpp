@@ -1,8 +1,8 @@
 // ilgm/engine/hdf5_store.hpp — the runner's RunStore over HDF5 run files (docs/HDF5.md).
 //
 // is_complete() trusts only a published, valid file with the completion marker (run_status);
-// open() streams into runs/<key>.h5.tmp and publishes atomically on finish; failures go to
-// runs/<key>.failed.json.
+// open() streams into runs/<key>.h5.tmp, closed at the run's end and published atomically in
+// groups by a RunPublisher (publisher.hpp); failures go to runs/<key>.failed.json.
 #pragma once
 
 #include <memory>

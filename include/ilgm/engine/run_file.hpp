@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "ilgm/engine/run_spec.hpp"
+#include "ilgm/engine/runner.hpp"
 #include "ilgm/learn/results.hpp"
 
 namespace ilgm::engine {
@@ -70,6 +71,26 @@ struct RunTimes {
   double wall_time_s = 0.0;  ///< measured on a steady clock by the caller
 };
 
+/// A run file written, complete and closed under its temporary name, not yet published.
+struct ClosedRunFile {
+  std::string key;
+  std::string temp_path;     ///< runs/<key>.h5.tmp
+  std::string final_path;    ///< runs/<key>.h5
+  std::string failure_path;  ///< runs/<key>.failed.json, removed once the file is published
+};
+
+/// From this many files on, publish_run_files() makes them durable with one syncfs(2) of their
+/// file system rather than one fsync(2) each.
+inline constexpr std::size_t kSyncFileSystemFrom = 3;
+
+/// Publishes closed run files. First their content is made durable (one syncfs for several
+/// files in one directory, else an fsync each); then each is renamed to its published name
+/// (atomic on POSIX file systems) and its stale failure record removed; then each directory is
+/// fsynced once. A file that cannot be made durable or renamed is deleted and returned with the
+/// reason, and the others are published even so; a directory that cannot be fsynced fails the
+/// files in it, which stay published. Never throws for a file system error.
+std::vector<PublishFailure> publish_run_files(const std::vector<ClosedRunFile>& files);
+
 /// Streams one run's results into `runs/<key>.h5.tmp` as they arrive (memory stays constant:
 /// rows are buffered at most one chunk at a time) and publishes the file with finish().
 /// Records must arrive in the order the learner produces them (blocks 0, 1, 2, ...).
@@ -95,9 +116,13 @@ class RunFileWriter final : public learn::ResultSink {
 
   /// Writes buffered rows and the run-time provenance, sets the root attribute `complete` = 1
   /// (the last write), closes the file, fsyncs it, renames it to `runs/<key>.h5` (atomic on
-  /// POSIX file systems), fsyncs the directory and removes a stale `<key>.failed.json`.
+  /// POSIX file systems), fsyncs the directory and removes a stale `<key>.failed.json`:
+  /// publish_run_files({close(times)}), throwing its failure.
   /// After a throw the writer is unusable; destroy it (or call abort()) to remove the temporary.
   void finish(const RunTimes& times);
+  /// finish() up to closing the file, which stays complete under its temporary name; the
+  /// temporary is then the caller's, to publish (publish_run_files, RunPublisher) or delete.
+  ClosedRunFile close(const RunTimes& times);
   /// Closes the file and deletes the temporary. Never throws; idempotent; no-op after finish().
   void abort() noexcept;
 

@@ -28,11 +28,18 @@ namespace ilgm::engine {
 /// Where one run's results go; used on the writer thread only.
 class RunOutput : public learn::ResultSink {
  public:
-  /// Publishes the run (e.g. close and rename the file). Wall time on a steady clock.
+  /// Completes the run's output (e.g. closes the file), which the store publishes now or in
+  /// its next publish(). Wall time on a steady clock.
   virtual void finish(std::chrono::system_clock::time_point start,
                       std::chrono::system_clock::time_point end, double wall_seconds) = 0;
   /// Discards everything written (interrupted or failed run).
   virtual void abort() = 0;
+};
+
+/// A finished run whose results could not be published, and why.
+struct PublishFailure {
+  std::string key;
+  std::string reason;
 };
 
 /// The results directory as the runner sees it. Called from the main thread before the workers
@@ -47,6 +54,18 @@ class RunStore {
   virtual void record_failure(const RunSpec& run, const std::string& reason) = 0;
   /// A run that succeeded clears an earlier failure record.
   virtual void clear_failure(const RunSpec& run) = 0;
+  /// A store may publish finished runs in groups (the HDF5 store: one sync of the disk for
+  /// all the files that finished within a second). The writer calls this after every batch of
+  /// records with `all` = false, and once at the end with `all` = true: then everything is
+  /// published before it returns. Returns the runs that could not be published, which the
+  /// runner marks failed; never throws.
+  virtual std::vector<PublishFailure> publish(bool all) {
+    (void)all;
+    return {};
+  }
+  /// CPU time used by the store's own threads so far (the HDF5 store's publisher), counted
+  /// with the writer's in SweepReport::writer_cpu_seconds.
+  virtual double thread_cpu_seconds() const { return 0.0; }
 };
 
 /// The attempts a run is expected to make, babbling plus test trials (snapshot_count tests of
@@ -95,7 +114,8 @@ struct SweepReport {
   double wall_seconds = 0.0;
   std::int64_t attempts = 0;     ///< attempts made by runs that were executed
   /// CPU time of the learners (the sum of RunOutcome::cpu_seconds) and of the writer thread
-  /// (everything the store does with the results: with output disabled, only receiving them).
+  /// plus the store's own threads (everything done with the results: with output disabled,
+  /// only receiving them).
   /// Their ratio is what writing the results costs, measured without the machine's drift.
   double learner_cpu_seconds = 0.0;
   double writer_cpu_seconds = 0.0;

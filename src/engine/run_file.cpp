@@ -318,6 +318,138 @@ constexpr hsize_t kPostureChunkRows = 16;
 
 }  // namespace
 
+// ---- the configuration's attributes -------------------------------------------------------
+
+namespace {
+
+/// Writes `value` as the typed attribute `key.name` of `group` (replacing one of that name).
+void write_config_attr(hid_t group, const KeySpec& key, const Value& value, const std::string& w) {
+  std::visit(
+      [&](const auto& v) {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, bool>) {
+          h5::write_attr_bool(group, key.name, v, w);
+        } else {
+          h5::write_attr(group, key.name, v, w);
+        }
+      },
+      value);
+}
+
+/// An HDF5 file in memory only (the core driver without a backing store), for templates.
+h5::Handle memory_file(const char* name, const std::string& w) {
+  h5::Handle fapl = h5::file_access(H5F_LIBVER_V18, w);
+  h5::check(H5Pset_fapl_core(fapl, 64 * 1024, 0), w, "H5Pset_fapl_core");
+  return h5::file_handle(H5Fcreate(name, H5F_ACC_TRUNC, H5P_DEFAULT, fapl), w,
+                         "create the in-memory template");
+}
+
+/// A group whose attributes are all kept in its object header (compact storage): copied
+/// (H5Ocopy) far faster than the dense storage (a fractal heap and a B-tree) libhdf5 chooses
+/// beyond 8 attributes.
+h5::Handle compact_group(hid_t file, const char* name, unsigned attributes, const std::string& w) {
+  h5::Handle gcpl = h5::plist_handle(H5Pcreate(H5P_GROUP_CREATE), w, "H5Pcreate");
+  h5::check(H5Pset_obj_track_times(gcpl, false), w, "H5Pset_obj_track_times");
+  h5::check(H5Pset_attr_phase_change(gcpl, attributes, 0), w, "H5Pset_attr_phase_change");
+  return h5::group_handle(H5Gcreate2(file, name, H5P_DEFAULT, gcpl, H5P_DEFAULT), w, "create");
+}
+
+/// The provenance that is the same for every run of this process (build, libraries, host).
+void write_static_provenance(hid_t group, const std::string& w) {
+  h5::write_attr(group, "description",
+                 "how and where this file was made; the only content allowed to differ between "
+                 "identical runs",
+                 w);
+  h5::write_attr(group, "engine_version", build_info::kVersion, w);
+  h5::write_attr(group, "git_commit", build_info::kGitCommit, w);
+  h5::write_attr_int8(group, "git_dirty", static_cast<std::int8_t>(build_info::kGitDirty), w);
+  h5::write_attr(group, "compiler", build_info::kCompiler, w);
+  h5::write_attr(group, "build_type", build_info::kBuildType, w);
+  h5::write_attr(group, "cxx_flags", build_info::kCxxFlags, w);
+  h5::write_attr(group, "sanitize", build_info::kSanitize, w);
+  h5::write_attr(group, "eigen_version",
+                 std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) +
+                     "." + std::to_string(EIGEN_MINOR_VERSION),
+                 w);
+  h5::write_attr(group, "fcl_version", FCL_VERSION, w);
+  unsigned major = 0, minor = 0, release = 0;
+  h5::check(H5get_libversion(&major, &minor, &release), w, "H5get_libversion");
+  h5::write_attr(
+      group, "hdf5_version",
+      std::to_string(major) + "." + std::to_string(minor) + "." + std::to_string(release), w);
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0) std::strcpy(host, "unknown");
+  h5::write_attr(group, "host", std::string(host), w);
+}
+
+/// `/provenance` with the static attributes, built once per process and copied into each
+/// run file; the run's times are added when it finishes. Used under h5::enter() only.
+void copy_static_provenance(hid_t file, const std::string& where) {
+  const std::string w = where + ": /provenance";
+  static const h5::Handle templ = [&] {
+    h5::Handle f = memory_file("ilgm-provenance-template", w);
+    h5::Handle group = compact_group(f, "provenance", 32, w);
+    write_static_provenance(group, w);
+    return f;
+  }();
+  h5::check(H5Ocopy(templ, "provenance", file, "provenance", H5P_DEFAULT, H5P_DEFAULT), w,
+            "H5Ocopy");
+}
+
+/// The `/config` group of the last configuration written, built once in an in-memory file and
+/// copied into each run file (H5Ocopy), with the attributes whose values differ rewritten. One
+/// copy costs libhdf5 a fraction of creating the ~110 attributes one by one, which was a
+/// quarter of what a short run's file cost the writer (bench/README.md, "engine: sweeps",
+/// sessions 7 and 8). The attributes are stored compactly (compact_group); a reader sees the
+/// same typed attributes either way. Used under h5::enter() only.
+class ConfigTemplate {
+ public:
+  void copy_into(hid_t file, const Config& config, const std::string& where) {
+    const std::string w = where + ": /config";
+    std::vector<const KeySpec*> differ;
+    if (file_.valid()) {
+      for (const auto& key : config_keys()) {
+        if (key.get(config) != key.get(config_)) differ.push_back(&key);
+      }
+    }
+    // A sweep varies a few keys; a configuration far from the template becomes the template.
+    if (!file_.valid() || differ.size() > kMaxRewritten) {
+      build(config, w);
+      differ.clear();
+    }
+    h5::check(H5Ocopy(file_, "config", file, "config", H5P_DEFAULT, H5P_DEFAULT), w, "H5Ocopy");
+    if (differ.empty()) return;
+    h5::Handle group = h5::open_group(file, "config", where);
+    for (const KeySpec* key : differ) write_config_attr(group, *key, key->get(config), w);
+  }
+
+ private:
+  static constexpr std::size_t kMaxRewritten = 8;
+
+  void build(const Config& config, const std::string& w) {
+    file_.reset();
+    file_ = memory_file("ilgm-config-template", w);
+    h5::Handle group =
+        compact_group(file_, "config", static_cast<unsigned>(config_keys().size()) + 8, w);
+    h5::write_attr(group, "description",
+                   "the resolved configuration, one typed attribute per key (units: `ilgm "
+                   "presets`)",
+                   w);
+    for (const auto& key : config_keys()) write_config_attr(group, key, key.get(config), w);
+    config_ = config;
+  }
+
+  h5::Handle file_;
+  Config config_;
+};
+
+ConfigTemplate& config_template() {
+  static ConfigTemplate instance;
+  return instance;
+}
+
+}  // namespace
+
 // ---- the writer ------------------------------------------------------------------------------
 
 struct RunFileWriter::Impl {
@@ -353,7 +485,6 @@ struct RunFileWriter::Impl {
   void create();
   void write_identity(hid_t root);
   void write_config();
-  void write_static_provenance(hid_t group);
   void close_all();
 };
 
@@ -384,51 +515,7 @@ void RunFileWriter::Impl::write_config() {
                    w);
     h5::write_attr(dset, "units", "", w);
   }
-  h5::Handle group = h5::create_group(file, "config", temp_path);
-  h5::write_attr(group, "description",
-                 "the resolved configuration, one typed attribute per key (units: `ilgm presets`)",
-                 w);
-  for (const auto& key : config_keys()) {
-    const Value value = key.get(spec.config);
-    std::visit(
-        [&](const auto& v) {
-          using T = std::decay_t<decltype(v)>;
-          if constexpr (std::is_same_v<T, bool>) {
-            h5::write_attr_bool(group, key.name, v, w);
-          } else {
-            h5::write_attr(group, key.name, v, w);
-          }
-        },
-        value);
-  }
-}
-
-void RunFileWriter::Impl::write_static_provenance(hid_t group) {
-  const std::string w = temp_path + ": /provenance";
-  h5::write_attr(group, "description",
-                 "how and where this file was made; the only content allowed to differ between "
-                 "identical runs",
-                 w);
-  h5::write_attr(group, "engine_version", build_info::kVersion, w);
-  h5::write_attr(group, "git_commit", build_info::kGitCommit, w);
-  h5::write_attr_int8(group, "git_dirty", static_cast<std::int8_t>(build_info::kGitDirty), w);
-  h5::write_attr(group, "compiler", build_info::kCompiler, w);
-  h5::write_attr(group, "build_type", build_info::kBuildType, w);
-  h5::write_attr(group, "cxx_flags", build_info::kCxxFlags, w);
-  h5::write_attr(group, "sanitize", build_info::kSanitize, w);
-  h5::write_attr(group, "eigen_version",
-                 std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) +
-                     "." + std::to_string(EIGEN_MINOR_VERSION),
-                 w);
-  h5::write_attr(group, "fcl_version", FCL_VERSION, w);
-  unsigned major = 0, minor = 0, release = 0;
-  h5::check(H5get_libversion(&major, &minor, &release), w, "H5get_libversion");
-  h5::write_attr(
-      group, "hdf5_version",
-      std::to_string(major) + "." + std::to_string(minor) + "." + std::to_string(release), w);
-  char host[256] = {};
-  if (gethostname(host, sizeof host - 1) != 0) std::strcpy(host, "unknown");
-  h5::write_attr(group, "host", std::string(host), w);
+  config_template().copy_into(file, spec.config, temp_path);
 }
 
 void RunFileWriter::Impl::create() {
@@ -443,10 +530,7 @@ void RunFileWriter::Impl::create() {
   h5::Handle root = h5::open_group(file, "/", w);
   write_identity(root);
   write_config();
-  {
-    h5::Handle prov = h5::create_group(file, "provenance", w);
-    write_static_provenance(prov);
-  }
+  copy_static_provenance(file, w);
 
   // The small tables (curve, test, postures) are one float64 [row, metric] dataset each: every
   // dataset costs libhdf5 30-50 us to create and close, which made one dataset per column the

@@ -28,6 +28,38 @@ Config small_config() {
   return c;
 }
 
+/// `/config` holds exactly one typed attribute per key of `config`, with its value, and its
+/// description (read with the HDF5 C API, not with the code under test).
+void expect_config_attributes(hid_t f, const Config& config) {
+  for (const auto& k : config_keys()) {
+    SCOPED_TRACE(k.name);
+    const Value v = k.get(config);
+    switch (k.type) {
+      case ValueType::Bool:
+        EXPECT_EQ(attr_code(f, "/config", k.name), std::get<bool>(v) ? 1 : 0);
+        break;
+      case ValueType::Int:
+        EXPECT_EQ(attr_i64(f, "/config", k.name), std::get<std::int64_t>(v));
+        break;
+      case ValueType::Real:
+        EXPECT_EQ(attr_values<double>(f, "/config", k.name, H5T_NATIVE_DOUBLE),
+                  std::vector<double>{std::get<double>(v)});
+        break;
+      case ValueType::String:
+        EXPECT_EQ(attr_string(f, "/config", k.name), std::get<std::string>(v));
+        break;
+      case ValueType::RealList:
+        EXPECT_EQ(attr_values<double>(f, "/config", k.name, H5T_NATIVE_DOUBLE),
+                  std::get<std::vector<double>>(v));
+        break;
+    }
+  }
+  H5O_info_t info;
+  ASSERT_GE(H5Oget_info_by_name2(f, "/config", &info, H5O_INFO_NUM_ATTRS, H5P_DEFAULT), 0);
+  EXPECT_EQ(info.num_attrs, config_keys().size() + 1);  // + description
+  EXPECT_FALSE(attr_string(f, "/config", "description").empty());
+}
+
 // ---- round trip --------------------------------------------------------------------------------
 
 TEST(RunFile, EveryRecordAndAttributeRoundTrips) {
@@ -57,29 +89,7 @@ TEST(RunFile, EveryRecordAndAttributeRoundTrips) {
 
   // configuration: JSON and one typed attribute per key
   EXPECT_EQ(read_strings(f, "/config_json").at(0), spec.config_json);
-  for (const auto& k : config_keys()) {
-    SCOPED_TRACE(k.name);
-    const Value v = k.get(config);
-    switch (k.type) {
-      case ValueType::Bool:
-        EXPECT_EQ(attr_code(f, "/config", k.name), std::get<bool>(v) ? 1 : 0);
-        break;
-      case ValueType::Int:
-        EXPECT_EQ(attr_i64(f, "/config", k.name), std::get<std::int64_t>(v));
-        break;
-      case ValueType::Real:
-        EXPECT_EQ(attr_values<double>(f, "/config", k.name, H5T_NATIVE_DOUBLE),
-                  std::vector<double>{std::get<double>(v)});
-        break;
-      case ValueType::String:
-        EXPECT_EQ(attr_string(f, "/config", k.name), std::get<std::string>(v));
-        break;
-      case ValueType::RealList:
-        EXPECT_EQ(attr_values<double>(f, "/config", k.name, H5T_NATIVE_DOUBLE),
-                  std::get<std::vector<double>>(v));
-        break;
-    }
-  }
+  expect_config_attributes(f, config);
   EXPECT_EQ(config_from_json(read_strings(f, "/config_json").at(0), {}).Randomness,
             config.Randomness);
 
@@ -260,6 +270,32 @@ TEST(RunFile, EveryRecordAndAttributeRoundTrips) {
 }
 
 /// Every dataset of the file carries a non-empty `description` and a `units` attribute.
+TEST(RunFile, ConfigAttributesAreRightWhateverConfigurationWasWrittenBefore) {
+  // The writer copies the previous configuration's /config and rewrites what differs (up to 8
+  // keys; beyond that the new configuration becomes the template): every path, in one process.
+  TempDir dir("configs");
+  const Config a = small_config();
+  Config one_key = a;
+  one_key.Randomness = 0.5;
+  Config mixed = a;  // a bool, a string, an int and a list-free real
+  mixed.record_attempts = !a.record_attempts;
+  mixed.sampler = a.sampler == "firing" ? "categorical" : "firing";
+  mixed.curve_block = a.curve_block + 1;
+  mixed.negReinforcement = -0.25;
+  Config far = preset("SE2");  // many keys differ from SE1b
+  far.MAXBABBLE = a.MAXBABBLE;
+  int replicate = 0;
+  for (const Config* c :
+       std::vector<const Config*>{&a, &one_key, &mixed, &far, &a, &far, &one_key}) {
+    SCOPED_TRACE(replicate);
+    const RunSpec spec = make_spec(*c, replicate++);
+    const std::string path = write_run(dir.str(), spec, synthesize(*c, 11));
+    Id f(open_ro(path), H5Fclose);
+    expect_config_attributes(f, *c);
+    EXPECT_EQ(read_strings(f, "/config_json").at(0), spec.config_json);
+  }
+}
+
 TEST(RunFile, EveryDatasetDocumentsItself) {
   TempDir dir("doc");
   const Config config = small_config();

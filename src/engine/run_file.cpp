@@ -311,10 +311,25 @@ void append_row(AppendColumn& table, const std::array<double, N>& row,
 
 // Chunk sizes in rows (each dataset buffers at most one chunk). Curves have tens to
 // hundreds of rows; the attempt table one row per attempt (4096 rows of ~40 bytes: 160 KiB of
-// buffer); postures a few per run; weight snapshots are one matrix per chunk, written at once.
+// buffer); postures a few per run; weight snapshots several matrices per chunk (below).
 constexpr hsize_t kCurveChunkRows = 64;
 constexpr hsize_t kAttemptChunkRows = 4096;
 constexpr hsize_t kPostureChunkRows = 16;
+
+/// Weight snapshots per chunk: the run's snapshots in as few chunks of at most
+/// kWeightChunkBytes as possible, split evenly (so the last chunk is nearly full too); at least
+/// one. The writer buffers one chunk per matrix, so that is also its memory per matrix. A chunk
+/// per snapshot had cost a write system call per matrix and snapshot, a fifth of what a short
+/// run's file cost the writer (bench/README.md, "engine: sweeps", session 8).
+constexpr std::size_t kWeightChunkBytes = 64 * 1024;
+hsize_t snapshots_per_chunk(const Config& config, const std::vector<hsize_t>& matrix_shape) {
+  std::size_t bytes = sizeof(double);
+  for (const hsize_t d : matrix_shape) bytes *= static_cast<std::size_t>(d);
+  const auto fit = static_cast<std::int64_t>(std::max<std::size_t>(1, kWeightChunkBytes / bytes));
+  const std::int64_t snapshots = std::max<std::int64_t>(1, snapshot_count(config));
+  const std::int64_t chunks = (snapshots + fit - 1) / fit;
+  return static_cast<hsize_t>((snapshots + chunks - 1) / chunks);
+}
 
 }  // namespace
 
@@ -698,7 +713,8 @@ void RunFileWriter::on_snapshot(const learn::WeightSnapshot& s) {
       const layout::ColumnDef def =
           layout::weight_column(wt.name, wt.post_layer, wt.pre_layer, static_cast<hsize_t>(wt.rows),
                                 static_cast<hsize_t>(wt.cols));
-      wt.column.emplace(m.weights_group, w, def, m.output.weights_compression, 1);
+      wt.column.emplace(m.weights_group, w, def, m.output.weights_compression,
+                        snapshots_per_chunk(m.spec.config, def.row_shape));
       h5::write_attr(wt.column->dataset(), "post_layer", wt.post_layer, w);
       h5::write_attr(wt.column->dataset(), "pre_layer", wt.pre_layer, w);
     }

@@ -654,6 +654,56 @@ TEST(RunFile, MatricesThatDoNotExistAreLeftOut) {
   }
 }
 
+TEST(RunFile, WeightSnapshotsShareChunksOfAtMost64KiBSplitEvenly) {
+  // Several snapshots per chunk (one write per chunk, not per snapshot), bounded in bytes (the
+  // writer buffers one chunk per matrix), in as few chunks as fit, filled evenly.
+  TempDir dir("wchunks");
+  Config config = small_config();
+  config.snapshot_every = 25;  // 38 snapshots, plus the one at attempt 0
+  Shapes shapes;
+  shapes.A = 100;
+  shapes.H = 100;  // W_AH 100 x 100: 80,000 bytes, more than a chunk may hold
+  const RunSpec spec = make_spec(config, 0);
+  const SyntheticRun run = synthesize(config, 21, shapes);
+  const std::string path = write_run(dir.str(), spec, run);
+  Id f(open_ro(path), H5Fclose);
+  const auto n = static_cast<hsize_t>(run.snapshots.size());
+  ASSERT_GT(n, 30u);
+  for (const char* name : {"W_AH", "W_AV", "W_AR", "W_HR", "W_VR"}) {
+    SCOPED_TRACE(name);
+    const std::string d = std::string("/weights/") + name;
+    const std::vector<hsize_t> dims = dims_of(f, d);
+    ASSERT_EQ(dims.size(), 3u);
+    EXPECT_EQ(dims[0], n);
+    Id dset(H5Dopen2(f, d.c_str(), H5P_DEFAULT), H5Dclose);
+    Id dcpl(H5Dget_create_plist(dset), H5Pclose);
+    hsize_t chunk[3] = {0, 0, 0};
+    ASSERT_EQ(H5Pget_chunk(dcpl, 3, chunk), 3);
+    EXPECT_EQ(chunk[1], dims[1]);
+    EXPECT_EQ(chunk[2], dims[2]);
+    const hsize_t bytes = dims[1] * dims[2] * sizeof(double);
+    const hsize_t fit = std::max<hsize_t>(1, 65536 / bytes);
+    if (bytes > 65536) {
+      EXPECT_EQ(chunk[0], 1u);
+    } else {
+      EXPECT_LE(chunk[0] * bytes, 65536u);
+    }
+    const hsize_t chunks = (n + chunk[0] - 1) / chunk[0];
+    EXPECT_EQ(chunks, (n + fit - 1) / fit);    // as few as fit
+    EXPECT_LT(chunks * chunk[0] - n, chunks);  // evenly: less than a snapshot spare per chunk
+  }
+  // and the values are the snapshots, in order (the last chunk is a partial one)
+  const std::vector<double> w = read_f64(f, "/weights/W_AR");
+  const Eigen::MatrixXd& last = run.snapshots.back().W_AR;
+  const std::size_t per = static_cast<std::size_t>(last.size());
+  ASSERT_EQ(w.size(), per * n);
+  for (Eigen::Index i = 0; i < last.rows(); ++i) {
+    for (Eigen::Index j = 0; j < last.cols(); ++j) {
+      EXPECT_EQ(w[per * (n - 1) + static_cast<std::size_t>(i * last.cols() + j)], last(i, j));
+    }
+  }
+}
+
 TEST(RunFile, ARunWithoutRecordsIsStillAValidFile) {
   TempDir dir("empty");
   const Config config = small_config();

@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# Two builds of ilgm against each other on the same sweep, in one series, so that the machine's
+# drift hits both alike (bench/README.md, "engine: sweeps", session 8).
+#
+#   [RUNS=32] [PRESET=SE1a] bench/engine/compare_binaries.sh OLD_ILGM NEW_ILGM [REPS]   (default 15)
+#
+# Each repetition runs, in rotating order, RUNS learners of PRESET (its own MAXBABBLE,
+# snapshot_every = MAXBABBLE / 10) with output disabled (NEW) and with the default output (OLD,
+# NEW), 2 threads, --no-index. Prints the medians of the paired overheads T_out / T_off - 1 of
+# each binary, in wall and CPU time (user + sys), and of T_new / T_old.
+set -euo pipefail
+old=${1:?usage: compare_binaries.sh OLD_ILGM NEW_ILGM [REPS]}
+new=${2:?usage: compare_binaries.sh OLD_ILGM NEW_ILGM [REPS]}
+reps=${3:-15}
+runs=${RUNS:-32}
+preset=${PRESET:-SE1a}
+work=$(mktemp -d /tmp/ilgm-compare.XXXXXX)
+trap 'rm -rf "$work"' EXIT
+attempts=$("$new" presets --preset "$preset" | awk '$1 == "MAXBABBLE" {print $2}')
+for enabled in true false; do
+  cat > "$work/$enabled.toml" <<TOML
+name = "bench"
+base = "$preset"
+master_seed = 1
+[set]
+MAXBABBLE = $attempts
+snapshot_every = $(( attempts / 10 ))
+[seeds]
+replicates = $runs
+[output]
+enabled = $enabled
+TOML
+done
+one() {  # one ILGM SWEEP -> "wall cpu"
+  rm -rf "$work/out"
+  /usr/bin/time -f '%e %U %S' -o "$work/time" "$1" run "$2" --output "$work/out" --threads 2 \
+    --no-index >/dev/null 2>"$work/log"
+  awk '{printf "%s %.3f\n", $1, $2 + $3}' "$work/time"
+}
+pct() { echo "($1 / $2 - 1) * 100" | bc -l; }
+ow=(); oc=(); nw=(); nc=(); ratio=()
+for i in $(seq "$reps"); do
+  case $(( i % 3 )) in
+    0) f=$(one "$new" "$work/false.toml"); a=$(one "$old" "$work/true.toml"); b=$(one "$new" "$work/true.toml") ;;
+    1) a=$(one "$old" "$work/true.toml"); b=$(one "$new" "$work/true.toml"); f=$(one "$new" "$work/false.toml") ;;
+    2) b=$(one "$new" "$work/true.toml"); f=$(one "$new" "$work/false.toml"); a=$(one "$old" "$work/true.toml") ;;
+  esac
+  echo "  off ${f}   old ${a}   new ${b}   (wall s, cpu s)"
+  ow+=("$(pct "${a%% *}" "${f%% *}")"); oc+=("$(pct "${a##* }" "${f##* }")")
+  nw+=("$(pct "${b%% *}" "${f%% *}")"); nc+=("$(pct "${b##* }" "${f##* }")")
+  ratio+=("$(echo "${b%% *} / ${a%% *}" | bc -l)")
+done
+med() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
+printf '%s x %s, %s repetitions, medians of the paired ratios:\n' "$runs" "$preset" "$reps"
+printf '  old: default output %+.2f %% wall, %+.2f %% CPU\n' "$(med "${ow[@]}")" "$(med "${oc[@]}")"
+printf '  new: default output %+.2f %% wall, %+.2f %% CPU\n' "$(med "${nw[@]}")" "$(med "${nc[@]}")"
+printf '  new / old (default output, wall): %.4f\n' "$(med "${ratio[@]}")"

@@ -442,16 +442,19 @@ class ConfigTemplate {
   static constexpr std::size_t kMaxRewritten = 8;
 
   void build(const Config& config, const std::string& w) {
-    file_.reset();
-    file_ = memory_file("ilgm-config-template", w);
-    h5::Handle group =
-        compact_group(file_, "config", static_cast<unsigned>(config_keys().size()) + 8, w);
-    h5::write_attr(group, "description",
-                   "the resolved configuration, one typed attribute per key (units: `ilgm "
-                   "presets`)",
-                   w);
-    for (const auto& key : config_keys()) write_config_attr(group, key, key.get(config), w);
+    file_.reset();  // a throw below leaves no template (the next run builds one)
+    h5::Handle f = memory_file("ilgm-config-template", w);
+    {
+      h5::Handle group =
+          compact_group(f, "config", static_cast<unsigned>(config_keys().size()) + 8, w);
+      h5::write_attr(group, "description",
+                     "the resolved configuration, one typed attribute per key (units: `ilgm "
+                     "presets`)",
+                     w);
+      for (const auto& key : config_keys()) write_config_attr(group, key, key.get(config), w);
+    }
     config_ = config;
+    file_ = std::move(f);
   }
 
   h5::Handle file_;

@@ -1,7 +1,6 @@
 #include "ilgm/engine/hdf5_store.hpp"
 
 #include <chrono>
-#include <filesystem>
 #include <utility>
 #include <vector>
 
@@ -43,10 +42,9 @@ class Hdf5Store final : public RunStore {
   void record_failure(const RunSpec& run, const std::string& reason) override {
     write_failure(dir_, run, reason);
   }
-  void clear_failure(const RunSpec& run) override {
-    std::error_code ignored;
-    std::filesystem::remove(run_failure_path(dir_, run.key), ignored);
-  }
+  /// Nothing to do here: publish_run_files() removes the stale failure record once the run's
+  /// file is published, so that a record never goes before the result that replaces it.
+  void clear_failure(const RunSpec&) override {}
   std::vector<PublishFailure> publish(bool all) override {
     if (all) publisher_.drain();
     return publisher_.take_failures();

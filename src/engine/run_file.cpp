@@ -421,44 +421,48 @@ class ConfigTemplate {
  public:
   void copy_into(hid_t file, const Config& config, const std::string& where) {
     const std::string w = where + ": /config";
-    std::vector<const KeySpec*> differ;
+    const auto& keys = config_keys();
+    std::vector<Value> values;  // each key's value, read once
+    values.reserve(keys.size());
+    for (const auto& key : keys) values.push_back(key.get(config));
+    std::vector<std::size_t> differ;
     if (file_.valid()) {
-      for (const auto& key : config_keys()) {
-        if (key.get(config) != key.get(config_)) differ.push_back(&key);
+      for (std::size_t i = 0; i < keys.size(); ++i) {
+        if (values[i] != values_[i]) differ.push_back(i);
       }
     }
     // A sweep varies a few keys; a configuration far from the template becomes the template.
     if (!file_.valid() || differ.size() > kMaxRewritten) {
-      build(config, w);
+      build(std::move(values), w);
       differ.clear();
     }
     h5::check(H5Ocopy(file_, "config", file, "config", H5P_DEFAULT, H5P_DEFAULT), w, "H5Ocopy");
     if (differ.empty()) return;
     h5::Handle group = h5::open_group(file, "config", where);
-    for (const KeySpec* key : differ) write_config_attr(group, *key, key->get(config), w);
+    for (const std::size_t i : differ) write_config_attr(group, keys[i], values[i], w);
   }
 
  private:
   static constexpr std::size_t kMaxRewritten = 8;
 
-  void build(const Config& config, const std::string& w) {
+  void build(std::vector<Value> values, const std::string& w) {
     file_.reset();  // a throw below leaves no template (the next run builds one)
+    const auto& keys = config_keys();
     h5::Handle f = memory_file("ilgm-config-template", w);
     {
-      h5::Handle group =
-          compact_group(f, "config", static_cast<unsigned>(config_keys().size()) + 8, w);
+      h5::Handle group = compact_group(f, "config", static_cast<unsigned>(keys.size()) + 8, w);
       h5::write_attr(group, "description",
                      "the resolved configuration, one typed attribute per key (units: `ilgm "
                      "presets`)",
                      w);
-      for (const auto& key : config_keys()) write_config_attr(group, key, key.get(config), w);
+      for (std::size_t i = 0; i < keys.size(); ++i) write_config_attr(group, keys[i], values[i], w);
     }
-    config_ = config;
+    values_ = std::move(values);
     file_ = std::move(f);
   }
 
   h5::Handle file_;
-  Config config_;
+  std::vector<Value> values_;  ///< the template's value of each key, in config_keys() order
 };
 
 ConfigTemplate& config_template() {

@@ -116,7 +116,7 @@ TEST(RunPublisher, AFullGroupIsPublishedWithoutWaitingForTheDelay) {
   ASSERT_TRUE(eventually([&] { return publisher.published() == 3; }));
   for (const auto& f : files) EXPECT_TRUE(run_status(dir.str(), f.key).complete()) << f.key;
   EXPECT_TRUE(publisher.take_failures().empty());
-  EXPECT_GE(publisher.cpu_seconds(), 0.0);
+  EXPECT_GT(publisher.cpu_seconds(), 0.0);  // its thread's clock, read after the group
 }
 
 TEST(RunPublisher, AGroupIsPublishedOnceItsFirstFileHasWaitedTheDelay) {
@@ -177,6 +177,8 @@ TEST(Hdf5Store, EveryRunIsPublishedWhenTheSweepEndsAndAPublishFailureFailsItsRun
   for (int r = 0; r < 6; ++r) runs.push_back(make_spec(tiny_config(), r));
   // Run 4's published name is taken by a directory: its publication fails.
   fs::create_directories(fs::path(run_file_path(dir.str(), runs[4].key)) / "occupied");
+  // Run 0 failed in an earlier sweep: its record goes when its file is published.
+  write_failure(dir.str(), runs[0], "an earlier failure");
   auto store = make_hdf5_store(dir.str(), "publish", OutputSettings{});
   std::atomic<bool> stop{false};
   RunnerOptions options;
@@ -192,6 +194,7 @@ TEST(Hdf5Store, EveryRunIsPublishedWhenTheSweepEndsAndAPublishFailureFailsItsRun
     // Published before run_all returned, well within the publisher's one-second delay.
     EXPECT_TRUE(run_status(dir.str(), runs[r].key).complete()) << r;
   }
+  EXPECT_FALSE(read_failure(dir.str(), runs[0].key).has_value());
   EXPECT_EQ(run_status(dir.str(), runs[4].key).state, RunState::kCorrupt);  // a directory there
   EXPECT_TRUE(read_failure(dir.str(), runs[4].key).has_value());
 }

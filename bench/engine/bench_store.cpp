@@ -173,6 +173,16 @@ void BM_WriteSE1aRunDefault(benchmark::State& state) {
 }
 BENCHMARK(BM_WriteSE1aRunDefault)->Unit(benchmark::kMillisecond);
 
+/// The same SE1a run file with the per-attempt table (1000 rows) at the default level.
+void BM_WriteSE1aRunAttempts(benchmark::State& state) {
+  const Records records = make_records(0, true, "SE1a");
+  Dir dir("write_se1a_attempts");
+  std::string path;
+  for (auto _ : state) path = write(dir.path, records, {});
+  state.counters["file_MB"] = static_cast<double>(fs::file_size(path)) / 1e6;
+}
+BENCHMARK(BM_WriteSE1aRunAttempts)->Unit(benchmark::kMillisecond);
+
 /// The resume check of one complete run file.
 void BM_InspectRunFile(benchmark::State& state) {
   Dir dir("inspect");

@@ -310,11 +310,22 @@ void append_row(AppendColumn& table, const std::array<double, N>& row,
 }
 
 // Chunk sizes in rows (each dataset buffers at most one chunk). Curves have tens to
-// hundreds of rows; the attempt table one row per attempt (4096 rows of ~40 bytes: 160 KiB of
-// buffer); postures a few per run; weight snapshots several matrices per chunk (below).
+// hundreds of rows; the attempt table one row per attempt (at most 4096 rows of ~46 bytes:
+// 184 KiB of buffer, below); postures a few per run; weight snapshots several matrices per
+// chunk (below).
 constexpr hsize_t kCurveChunkRows = 64;
-constexpr hsize_t kAttemptChunkRows = 4096;
+constexpr hsize_t kMaxAttemptChunkRows = 4096;
 constexpr hsize_t kPostureChunkRows = 16;
+
+/// Rows per chunk of the per-attempt table, one row per babbling attempt (MAXBABBLE rows): as
+/// few chunks of at most kMaxAttemptChunkRows as hold them, split evenly. A chunk is filtered
+/// (shuffle, deflate) whole, fill included, so a fixed 4096 rows made an SE1a table (1000
+/// rows) compress four times the bytes it holds (bench/README.md, "engine: sweeps", session 9).
+hsize_t attempt_chunk_rows(const Config& config) {
+  const auto rows = static_cast<hsize_t>(std::max<std::int64_t>(1, config.MAXBABBLE));
+  const hsize_t chunks = (rows + kMaxAttemptChunkRows - 1) / kMaxAttemptChunkRows;
+  return (rows + chunks - 1) / chunks;
+}
 
 /// Weight snapshots per chunk: the run's snapshots in as few chunks of at most
 /// kWeightChunkBytes as possible, split evenly (so the last chunk is nearly full too); at least
@@ -609,7 +620,7 @@ void RunFileWriter::Impl::create() {
     h5::write_attr(attempts_group, "description",
                    "per-attempt table (record_attempts = true): one row per attempt", w);
     attempts = Table(attempts_group, w + ": /attempts", layout::attempt_columns(),
-                     output.compression, kAttemptChunkRows);
+                     output.compression, attempt_chunk_rows(spec.config));
   }
 
   postures.emplace(file, w + ": ",

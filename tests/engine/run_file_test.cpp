@@ -704,6 +704,56 @@ TEST(RunFile, WeightSnapshotsShareChunksOfAtMost64KiBSplitEvenly) {
   }
 }
 
+TEST(RunFile, AttemptTableChunksHoldTheRunsRowsSplitEvenly) {
+  // A chunk is filtered whole, fill included: chunks of the run's MAXBABBLE rows (at most 4096
+  // per chunk, as few chunks as hold them, split evenly) compress no padding beyond a row per
+  // chunk.
+  struct Case {
+    std::int64_t rows;
+    hsize_t chunk;
+  };
+  for (const Case c : {Case{950, 950}, Case{4096, 4096}, Case{4097, 2049}, Case{10000, 3334}}) {
+    SCOPED_TRACE(c.rows);
+    TempDir dir("achunks");
+    Config config = small_config();
+    config.MAXBABBLE = c.rows;
+    config.curve_block = 1000;
+    config.snapshot_every = c.rows;
+    config.test_attempts = 1;
+    const RunSpec spec = make_spec(config, 0);
+    const SyntheticRun run = synthesize(config, 5, Shapes{});
+    ASSERT_EQ(run.attempts.size(), static_cast<std::size_t>(c.rows));
+    const std::string path = write_run(dir.str(), spec, run);
+    Id f(open_ro(path), H5Fclose);
+    for (const char* name : {"attempt", "condition", "h_unit", "v_unit", "r_unit", "outcome", "E",
+                             "reward", "n_contacts", "grasp_type"}) {
+      SCOPED_TRACE(name);
+      const std::string d = std::string("/attempts/") + name;
+      EXPECT_EQ(dims_of(f, d), std::vector<hsize_t>{static_cast<hsize_t>(c.rows)});
+      Id dset(H5Dopen2(f, d.c_str(), H5P_DEFAULT), H5Dclose);
+      Id dcpl(H5Dget_create_plist(dset), H5Pclose);
+      hsize_t chunk = 0;
+      ASSERT_EQ(H5Pget_chunk(dcpl, 1, &chunk), 1);
+      EXPECT_EQ(chunk, c.chunk);
+    }
+    // the values across the chunk boundaries are the records, in order
+    const std::vector<std::int64_t> attempt = read_i64(f, "/attempts/attempt");
+    ASSERT_EQ(attempt.size(), run.attempts.size());
+    for (std::size_t i = 0; i < attempt.size(); ++i) {
+      ASSERT_EQ(attempt[i], run.attempts[i].attempt) << i;
+    }
+    const std::vector<double> e = read_f64(f, "/attempts/E");
+    ASSERT_EQ(e.size(), run.attempts.size());
+    for (std::size_t i = 0; i < e.size(); ++i) {
+      if (std::isnan(run.attempts[i].E)) {
+        ASSERT_TRUE(std::isnan(e[i])) << i;
+      } else {
+        ASSERT_EQ(e[i], run.attempts[i].E) << i;
+      }
+    }
+  }
+}
+
 TEST(RunFile, ARunWithoutRecordsIsStillAValidFile) {
   TempDir dir("empty");
   const Config config = small_config();

@@ -99,8 +99,11 @@ Handle open_group(hid_t loc, const std::string& name, const std::string& where) 
 
 Handle create_group(hid_t loc, const std::string& name, const std::string& where) {
   const std::string w = where + ": group '" + name + "'";
-  Handle gcpl = plist_handle(H5Pcreate(H5P_GROUP_CREATE), w, "H5Pcreate");
-  check(H5Pset_obj_track_times(gcpl, false), w, "H5Pset_obj_track_times");
+  static const Handle gcpl = [&] {  // made once per process, as in write_string_dataset
+    Handle p = plist_handle(H5Pcreate(H5P_GROUP_CREATE), w, "H5Pcreate");
+    check(H5Pset_obj_track_times(p, false), w, "H5Pset_obj_track_times");
+    return p;
+  }();
   return group_handle(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT), w, "create");
 }
 
@@ -359,14 +362,23 @@ void write_string_dataset(hid_t loc, const std::string& name, const std::string&
   const std::string w = where + ": dataset '" + name + "'";
   Handle type = string_type();
   Handle space = simple_space({}, w);
-  Handle dcpl = plist_handle(H5Pcreate(H5P_DATASET_CREATE), w, "H5Pcreate");
-  check(H5Pset_obj_track_times(dcpl, false), w, "H5Pset_obj_track_times");
+  // The property lists are made once per process (made and closed per call, the property
+  // lists of a run file were a few per cent of what a short run's file cost the writer:
+  // bench/README.md, "engine: sweeps", session 9). Callers hold enter()'s lock.
+  static const Handle dcpl = [&] {
+    Handle p = plist_handle(H5Pcreate(H5P_DATASET_CREATE), w, "H5Pcreate");
+    check(H5Pset_obj_track_times(p, false), w, "H5Pset_obj_track_times");
+    return p;
+  }();
+  // One element needs no 1 MiB conversion buffer (the default, cleared on every write).
+  static const Handle dxpl = [&] {
+    Handle p = plist_handle(H5Pcreate(H5P_DATASET_XFER), w, "H5Pcreate");
+    check(H5Pset_buffer(p, 4096, nullptr, nullptr), w, "H5Pset_buffer");
+    return p;
+  }();
   Handle dset = dataset_handle(
       H5Dcreate2(loc, name.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), w, "create");
   const char* text = value.c_str();
-  // One element needs no 1 MiB conversion buffer (the default, cleared on every write).
-  Handle dxpl = plist_handle(H5Pcreate(H5P_DATASET_XFER), w, "H5Pcreate");
-  check(H5Pset_buffer(dxpl, 4096, nullptr, nullptr), w, "H5Pset_buffer");
   check(H5Dwrite(dset, type, H5S_ALL, H5S_ALL, dxpl, &text), w, "write");
 }
 

@@ -130,6 +130,33 @@ namespace {
 void write_file_atomically(const std::string& path, const std::string& text);
 void fsync_path(const std::string& path, bool directory);
 
+/// The property lists every run file uses, made once per process (made and closed per file
+/// and per dataset, they were a few per cent of what a short run's file cost the writer:
+/// bench/README.md, "engine: sweeps", session 9). Used under h5::enter() only.
+struct WriterPlists {
+  h5::Handle file_access;     ///< HDF5 1.8 format and later; strong close
+  h5::Handle file_create;     ///< no object times; small chunk B-tree nodes
+  h5::Handle no_chunk_cache;  ///< dataset access without a chunk cache (AppendColumn)
+};
+
+const WriterPlists& writer_plists(const std::string& where) {
+  static const WriterPlists plists = [&] {
+    WriterPlists p;
+    p.file_access = h5::file_access(H5F_LIBVER_V18, where);
+    p.file_create = h5::plist_handle(H5Pcreate(H5P_FILE_CREATE), where, "H5Pcreate(file create)");
+    h5::check(H5Pset_obj_track_times(p.file_create, false), where, "H5Pset_obj_track_times");
+    // Small chunk B-tree nodes: most datasets have a handful of chunks (86 KB instead of 175
+    // KB for a small run with every table).
+    h5::check(H5Pset_istore_k(p.file_create, 4), where, "H5Pset_istore_k");
+    p.no_chunk_cache =
+        h5::plist_handle(H5Pcreate(H5P_DATASET_ACCESS), where, "H5Pcreate(dataset access)");
+    h5::check(H5Pset_chunk_cache(p.no_chunk_cache, 0, 0, H5D_CHUNK_CACHE_W0_DEFAULT), where,
+              "H5Pset_chunk_cache");
+    return p;
+  }();
+  return plists;
+}
+
 /// An extendible dataset with rows of a fixed shape, appended one row at a time through a
 /// buffer of one chunk (the memory a table uses is bounded by its chunk size).
 class AppendColumn {
@@ -161,12 +188,10 @@ class AppendColumn {
     // back. libhdf5's default cache (1 MB per dataset) kept written chunks in memory until the
     // file closed, so a long run's per-attempt table grew the writer by up to 1 MB per column
     // (bench/README.md, "engine: sweeps", session 6).
-    h5::Handle dapl = h5::plist_handle(H5Pcreate(H5P_DATASET_ACCESS), where_, "H5Pcreate");
-    check(H5Pset_chunk_cache(dapl, 0, 0, H5D_CHUNK_CACHE_W0_DEFAULT), where_,
-          "H5Pset_chunk_cache");
-    dataset_ = h5::dataset_handle(
-        H5Dcreate2(group, def.name.c_str(), def.file_type, space, H5P_DEFAULT, dcpl, dapl),
-        where_, "create dataset");
+    dataset_ =
+        h5::dataset_handle(H5Dcreate2(group, def.name.c_str(), def.file_type, space, H5P_DEFAULT,
+                                      dcpl, writer_plists(where_).no_chunk_cache),
+                           where_, "create dataset");
     h5::write_attr(dataset_, "description", def.description, where_);
     h5::write_attr(dataset_, "units", def.units, where_);
     if (!def.codes.empty()) h5::write_attr(dataset_, "codes", def.codes, where_);
@@ -553,13 +578,10 @@ void RunFileWriter::Impl::write_config() {
 
 void RunFileWriter::Impl::create() {
   const std::string& w = temp_path;
-  h5::Handle fapl = h5::file_access(H5F_LIBVER_V18, w);
-  h5::Handle fcpl = h5::plist_handle(H5Pcreate(H5P_FILE_CREATE), w, "H5Pcreate(file create)");
-  h5::check(H5Pset_obj_track_times(fcpl, false), w, "H5Pset_obj_track_times");
-  // Small chunk B-tree nodes: most datasets have a handful of chunks (86 KB instead of 175 KB
-  // for a small run with every table).
-  h5::check(H5Pset_istore_k(fcpl, 4), w, "H5Pset_istore_k");
-  file = h5::file_handle(H5Fcreate(temp_path.c_str(), H5F_ACC_TRUNC, fcpl, fapl), w, "create file");
+  const WriterPlists& plists = writer_plists(w);
+  file = h5::file_handle(
+      H5Fcreate(temp_path.c_str(), H5F_ACC_TRUNC, plists.file_create, plists.file_access), w,
+      "create file");
   h5::Handle root = h5::open_group(file, "/", w);
   write_identity(root);
   write_config();

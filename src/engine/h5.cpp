@@ -215,6 +215,31 @@ void put_attr(hid_t loc, const std::string& name, hid_t file_type, hid_t mem_typ
 
 }  // namespace
 
+namespace {
+
+void overwrite_attr(hid_t loc, const std::string& name, hid_t mem_type, const void* data,
+                    const std::string& where) {
+  const std::string w = attr_where(where, name);
+  Handle attr = attribute_handle(H5Aopen(loc, name.c_str(), H5P_DEFAULT), w, "open");
+  check(H5Awrite(attr, mem_type, data), w, "write");
+}
+
+}  // namespace
+
+void rewrite_attr(hid_t loc, const std::string& name, const std::string& value,
+                  const std::string& where) {
+  const char* text = value.c_str();
+  overwrite_attr(loc, name, shared_string_type(), &text, where);
+}
+void rewrite_attr(hid_t loc, const std::string& name, std::int64_t value,
+                  const std::string& where) {
+  overwrite_attr(loc, name, H5T_NATIVE_INT64, &value, where);
+}
+void rewrite_attr(hid_t loc, const std::string& name, std::uint64_t value,
+                  const std::string& where) {
+  overwrite_attr(loc, name, H5T_NATIVE_UINT64, &value, where);
+}
+
 void write_attr(hid_t loc, const std::string& name, const std::string& value,
                 const std::string& where) {
   const char* text = value.c_str();
@@ -357,6 +382,21 @@ std::vector<double> read_doubles(hid_t dataset, const std::string& where) {
   return values;
 }
 
+namespace {
+
+/// Transfer properties for writing one element: no 1 MiB conversion buffer (the default,
+/// cleared on every write). Made once per process; callers hold enter()'s lock.
+hid_t one_element_transfer(const std::string& where) {
+  static const Handle dxpl = [&] {
+    Handle p = plist_handle(H5Pcreate(H5P_DATASET_XFER), where, "H5Pcreate");
+    check(H5Pset_buffer(p, 4096, nullptr, nullptr), where, "H5Pset_buffer");
+    return p;
+  }();
+  return dxpl;
+}
+
+}  // namespace
+
 void write_string_dataset(hid_t loc, const std::string& name, const std::string& value,
                           const std::string& where) {
   const std::string w = where + ": dataset '" + name + "'";
@@ -370,16 +410,19 @@ void write_string_dataset(hid_t loc, const std::string& name, const std::string&
     check(H5Pset_obj_track_times(p, false), w, "H5Pset_obj_track_times");
     return p;
   }();
-  // One element needs no 1 MiB conversion buffer (the default, cleared on every write).
-  static const Handle dxpl = [&] {
-    Handle p = plist_handle(H5Pcreate(H5P_DATASET_XFER), w, "H5Pcreate");
-    check(H5Pset_buffer(p, 4096, nullptr, nullptr), w, "H5Pset_buffer");
-    return p;
-  }();
   Handle dset = dataset_handle(
       H5Dcreate2(loc, name.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), w, "create");
   const char* text = value.c_str();
-  check(H5Dwrite(dset, type, H5S_ALL, H5S_ALL, dxpl, &text), w, "write");
+  check(H5Dwrite(dset, type, H5S_ALL, H5S_ALL, one_element_transfer(w), &text), w, "write");
+}
+
+void rewrite_string_dataset(hid_t loc, const std::string& name, const std::string& value,
+                            const std::string& where) {
+  const std::string w = where + ": dataset '" + name + "'";
+  Handle dset = open_dataset(loc, name, where);
+  const char* text = value.c_str();
+  check(H5Dwrite(dset, shared_string_type(), H5S_ALL, H5S_ALL, one_element_transfer(w), &text), w,
+        "write");
 }
 
 std::string read_string_dataset(hid_t loc, const std::string& name, const std::string& where) {

@@ -115,6 +115,14 @@ void write_attr(hid_t loc, const std::string& name, const std::vector<double>& v
 void write_attr(hid_t loc, const std::string& name, const std::vector<std::string>& values,
                 const std::string& where);
 
+/// Writes a new value into the existing scalar attribute `name` of `loc` (its type and space
+/// stay): cheaper than replacing it, and the attribute keeps its place in the object header.
+void rewrite_attr(hid_t loc, const std::string& name, const std::string& value,
+                  const std::string& where);
+void rewrite_attr(hid_t loc, const std::string& name, std::int64_t value, const std::string& where);
+void rewrite_attr(hid_t loc, const std::string& name, std::uint64_t value,
+                  const std::string& where);
+
 /// Reads a scalar string attribute (variable- or fixed-length).
 std::string read_attr_string(hid_t loc, const std::string& name, const std::string& where);
 /// A 1-D array attribute of variable-length strings (as write_attr of a vector writes it).
@@ -129,6 +137,9 @@ double read_attr_double(hid_t loc, const std::string& name, const std::string& w
 std::vector<hsize_t> dataset_dims(hid_t dataset, const std::string& where);
 /// Reads a whole numeric dataset converted to float64 (row-major).
 std::vector<double> read_doubles(hid_t dataset, const std::string& where);
+/// Writes a new value into an existing scalar variable-length string dataset.
+void rewrite_string_dataset(hid_t loc, const std::string& name, const std::string& value,
+                            const std::string& where);
 /// Writes a scalar variable-length UTF-8 string dataset.
 void write_string_dataset(hid_t loc, const std::string& name, const std::string& value,
                           const std::string& where);

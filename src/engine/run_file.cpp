@@ -13,6 +13,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <tuple>
 #include <type_traits>
@@ -161,19 +162,15 @@ const WriterPlists& writer_plists(const std::string& where) {
 /// buffer of one chunk (the memory a table uses is bounded by its chunk size).
 class AppendColumn {
  public:
+  /// Opens the column instead of creating it (a run file written from its skeleton).
+  struct OpenExisting {};
+
   AppendColumn(hid_t group, const std::string& where, const layout::ColumnDef& def, int compression,
                hsize_t chunk_rows)
       : where_(where + "/" + def.name), floating_(def.floating) {
     using h5::check;
-    mem_type_ = h5::type_handle(H5Tcopy(def.mem_type), where_, "H5Tcopy");
-    row_shape_ = def.row_shape;
-    std::size_t elements = 1;
-    for (hsize_t d : row_shape_) elements *= static_cast<std::size_t>(d);
-    row_bytes_ = elements * H5Tget_size(mem_type_);
-    ILGM_DEMAND(row_bytes_ > 0, where_ + ": empty row shape");
-
     std::vector<hsize_t> dims{0};
-    dims.insert(dims.end(), row_shape_.begin(), row_shape_.end());
+    dims.insert(dims.end(), def.row_shape.begin(), def.row_shape.end());
     std::vector<hsize_t> chunk = dims;
     chunk[0] = chunk_rows;
     h5::Handle space = h5::simple_space(dims, where_, /*extendible=*/true);
@@ -195,12 +192,17 @@ class AppendColumn {
     h5::write_attr(dataset_, "description", def.description, where_);
     h5::write_attr(dataset_, "units", def.units, where_);
     if (!def.codes.empty()) h5::write_attr(dataset_, "codes", def.codes, where_);
-    capacity_ = chunk_rows;
-    if (capacity_ > 1) buffer_.resize(static_cast<std::size_t>(capacity_) * row_bytes_);
-    // Whole-chunk rows without filters whose memory layout is the file's (native = little-endian
-    // IEEE here) go to disk with H5Dwrite_chunk: no chunk buffer, fill or conversion (each
-    // H5Dwrite of a weight matrix cleared three chunk-sized buffers; bench/README.md).
-    direct_ = capacity_ == 1 && compression == 0 && H5Tequal(mem_type_, def.file_type) > 0;
+    init(def, compression, chunk_rows);
+  }
+
+  /// The column `def` as the constructor above created it, with the same `compression` and
+  /// `chunk_rows`, and still empty.
+  AppendColumn(hid_t group, const std::string& where, const layout::ColumnDef& def, int compression,
+               hsize_t chunk_rows, OpenExisting)
+      : where_(where + "/" + def.name), floating_(def.floating) {
+    dataset_ = h5::dataset_handle(
+        H5Dopen2(group, def.name.c_str(), writer_plists(where_).no_chunk_cache), where_, "open");
+    init(def, compression, chunk_rows);
   }
 
   hid_t dataset() const { return dataset_; }
@@ -256,6 +258,21 @@ class AppendColumn {
     written_ += count;
   }
 
+  void init(const layout::ColumnDef& def, int compression, hsize_t chunk_rows) {
+    mem_type_ = h5::type_handle(H5Tcopy(def.mem_type), where_, "H5Tcopy");
+    row_shape_ = def.row_shape;
+    std::size_t elements = 1;
+    for (hsize_t d : row_shape_) elements *= static_cast<std::size_t>(d);
+    row_bytes_ = elements * H5Tget_size(mem_type_);
+    ILGM_DEMAND(row_bytes_ > 0, where_ + ": empty row shape");
+    capacity_ = chunk_rows;
+    if (capacity_ > 1) buffer_.resize(static_cast<std::size_t>(capacity_) * row_bytes_);
+    // Whole-chunk rows without filters whose memory layout is the file's (native = little-endian
+    // IEEE here) go to disk with H5Dwrite_chunk: no chunk buffer, fill or conversion (each
+    // H5Dwrite of a weight matrix cleared three chunk-sized buffers; bench/README.md).
+    direct_ = capacity_ == 1 && compression == 0 && H5Tequal(mem_type_, def.file_type) > 0;
+  }
+
   std::string where_;
   bool floating_;
   h5::Handle dataset_;
@@ -273,10 +290,13 @@ class AppendColumn {
 class Table {
  public:
   Table() = default;
+  template <class... Open>
   Table(hid_t group, const std::string& where, const std::vector<layout::ColumnDef>& defs,
-        int compression, hsize_t chunk_rows) {
+        int compression, hsize_t chunk_rows, Open... open) {
     columns_.reserve(defs.size());
-    for (const auto& def : defs) columns_.emplace_back(group, where, def, compression, chunk_rows);
+    for (const auto& def : defs) {
+      columns_.emplace_back(group, where, def, compression, chunk_rows, open...);
+    }
   }
 
   /// Appends one row: one scalar per column, in column order, of the column's type.
@@ -541,19 +561,87 @@ struct RunFileWriter::Impl {
   std::int64_t next_block = 0;
 
   void create();
-  void write_identity(hid_t root);
+  /// The run's identity; with `placeholders`, an empty key and zero seed and replicate (a
+  /// skeleton's, rewritten by patch_skeleton(), so that no file holds another run's key or seed,
+  /// even in its free space).
+  void write_identity(hid_t root, bool placeholders);
   void write_config();
+  /// Creates (`existing` false: into a skeleton) or opens (true: in a file written from one)
+  /// every object whose shape the run's settings fix, keeping their handles.
+  void define_objects(bool existing);
+  /// Gives the file opened from a skeleton this run's identity and configuration: the skeleton
+  /// was made for `skeleton_sweep` and `skeleton_json`, and the config keys `differ`.
+  void patch_skeleton(const std::string& skeleton_sweep, const std::string& skeleton_json,
+                      const std::vector<std::size_t>& differ);
   void close_all();
 };
 
-void RunFileWriter::Impl::write_identity(hid_t root) {
+namespace {
+
+/// What the skeleton of a run file depends on besides values that are rewritten per run.
+struct SkeletonKey {
+  bool write_weights = false;
+  bool record_attempts = false;
+  int compression = 0;
+  hsize_t attempt_chunk_rows = 0;
+  bool operator==(const SkeletonKey& o) const {
+    return write_weights == o.write_weights && record_attempts == o.record_attempts &&
+           compression == o.compression && attempt_chunk_rows == o.attempt_chunk_rows;
+  }
+};
+
+/// The bytes of a complete, empty run file (every group, table and attribute but the weight
+/// matrices, whose shapes the first snapshot gives), built in memory for one run and written as
+/// the start of each following run's file, whose identity, configuration and per-configuration
+/// attributes are then rewritten in place. Creating a file's ~20 objects and ~60 attributes one
+/// by one was most of what a short run's file cost the writer (bench/README.md, "engine:
+/// sweeps", session 9); a reader sees the same file either way. Used under h5::enter() only.
+struct RunSkeleton {
+  SkeletonKey key;
+  std::vector<Value> values;  ///< the image's configuration, one value per config_keys() entry
+  std::string config_json;    ///< the image's config_json and sweep name (a vlen string
+  std::string sweep;          ///< rewritten takes new space in the file: only when they differ)
+  std::string image;          ///< empty: none built (or the last build failed)
+};
+
+RunSkeleton& run_skeleton() {
+  static RunSkeleton instance;
+  return instance;
+}
+
+/// A sweep varies a few keys; a configuration further than this from the skeleton's gets a
+/// skeleton of its own.
+constexpr std::size_t kMaxRewrittenKeys = 8;
+
+/// Writes `bytes` as the whole content of a new file at `path` (replacing one there).
+void write_new_file(const std::string& path, const std::string& bytes) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd < 0) throw RunError(path + ": cannot create: " + std::strerror(errno));
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int e = n < 0 ? errno : EIO;
+      ::close(fd);
+      throw RunError(path + ": cannot write: " + std::strerror(e));
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::close(fd) != 0) throw RunError(path + ": cannot write: " + std::strerror(errno));
+}
+
+}  // namespace
+
+void RunFileWriter::Impl::write_identity(hid_t root, bool placeholders) {
   const std::string& w = temp_path;
+  const std::string none;
   h5::write_attr(root, "format", kRunFormat, w);
   h5::write_attr(root, "format_version", kRunFormatVersion, w);
-  h5::write_attr(root, "key", spec.key, w);
+  h5::write_attr(root, "key", placeholders ? none : spec.key, w);
   h5::write_attr(root, "sweep", sweep_name, w);
-  h5::write_attr(root, "seed", spec.seed, w);
-  h5::write_attr(root, "replicate", spec.replicate, w);
+  h5::write_attr(root, "seed", placeholders ? std::uint64_t{0} : spec.seed, w);
+  h5::write_attr(root, "replicate", placeholders ? std::int64_t{0} : spec.replicate, w);
   h5::write_attr(root, "config_hash", spec.config_hash, w);
   h5::write_attr(root, "description",
                  "ILGM run: one learner (one resolved configuration, one replicate); layout in "
@@ -579,14 +667,81 @@ void RunFileWriter::Impl::write_config() {
 void RunFileWriter::Impl::create() {
   const std::string& w = temp_path;
   const WriterPlists& plists = writer_plists(w);
-  file = h5::file_handle(
-      H5Fcreate(temp_path.c_str(), H5F_ACC_TRUNC, plists.file_create, plists.file_access), w,
-      "create file");
-  h5::Handle root = h5::open_group(file, "/", w);
-  write_identity(root);
-  write_config();
-  copy_static_provenance(file, w);
+  const bool table = spec.config.record_attempts;
+  const SkeletonKey key{output.write_weights, table, table ? output.compression : 0,
+                        table ? attempt_chunk_rows(spec.config) : 0};
+  const auto& keys = config_keys();
+  std::vector<Value> values;  // each key's value, read once
+  values.reserve(keys.size());
+  for (const auto& k : keys) values.push_back(k.get(spec.config));
+  RunSkeleton& skeleton = run_skeleton();
+  std::vector<std::size_t> differ;
+  if (!skeleton.image.empty() && skeleton.key == key) {
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+      if (values[i] != skeleton.values[i]) differ.push_back(i);
+    }
+  }
+  const bool build =
+      skeleton.image.empty() || !(skeleton.key == key) || differ.size() > kMaxRewrittenKeys;
+  if (build) {
+    // The skeleton, made object by object as this run's file (with placeholders for its
+    // identity), closed, read back (from the page cache) and opened again.
+    skeleton.image.clear();  // a throw below leaves no skeleton (the next run builds one)
+    file = h5::file_handle(
+        H5Fcreate(temp_path.c_str(), H5F_ACC_TRUNC, plists.file_create, plists.file_access), w,
+        "create file");
+    {
+      h5::Handle root = h5::open_group(file, "/", w);
+      write_identity(root, true);
+    }
+    write_config();
+    copy_static_provenance(file, w);
+    define_objects(false);
+    close_all();
+    file.close(w);
+    std::ifstream in(temp_path, std::ios::binary);
+    std::string image((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!in.good() && !in.eof()) throw RunError(temp_path + ": cannot read back");
+    skeleton.key = key;
+    skeleton.values = std::move(values);
+    skeleton.config_json = spec.config_json;
+    skeleton.sweep = sweep_name;
+    skeleton.image = std::move(image);
+  } else {
+    write_new_file(temp_path, skeleton.image);
+  }
+  file = h5::file_handle(H5Fopen(temp_path.c_str(), H5F_ACC_RDWR, plists.file_access), w,
+                         build ? "reopen file" : "open the file written from the skeleton");
+  patch_skeleton(skeleton.sweep, skeleton.config_json, differ);
+  define_objects(true);
+}
 
+void RunFileWriter::Impl::patch_skeleton(const std::string& skeleton_sweep,
+                                         const std::string& skeleton_json,
+                                         const std::vector<std::size_t>& differ) {
+  const std::string& w = temp_path;
+  {
+    h5::Handle root = h5::open_group(file, "/", w);
+    h5::rewrite_attr(root, "key", spec.key, w);
+    if (sweep_name != skeleton_sweep) h5::rewrite_attr(root, "sweep", sweep_name, w);
+    h5::rewrite_attr(root, "seed", spec.seed, w);
+    h5::rewrite_attr(root, "replicate", spec.replicate, w);
+    h5::rewrite_attr(root, "config_hash", spec.config_hash, w);
+  }
+  if (spec.config_json != skeleton_json) {
+    h5::rewrite_string_dataset(file, "config_json", spec.config_json, w);
+  }
+  if (!differ.empty()) {
+    const auto& keys = config_keys();
+    const std::string wc = w + ": /config";
+    h5::Handle group = h5::open_group(file, "config", w);
+    for (const std::size_t i : differ)
+      write_config_attr(group, keys[i], keys[i].get(spec.config), wc);
+  }
+}
+
+void RunFileWriter::Impl::define_objects(bool existing) {
+  const std::string& w = temp_path;
   // The small tables (curve, test, postures) are one float64 [row, metric] dataset each: every
   // dataset costs libhdf5 30-50 us to create and close, which made one dataset per column the
   // main per-file cost of short runs (bench/README.md, "engine: sweeps", session 7). They and
@@ -594,29 +749,45 @@ void RunFileWriter::Impl::create() {
   // zlib state (~256 KB cleared) per chunk written, so only the per-attempt table uses
   // `compression`.
   constexpr int kSmallTableLevel = 0;
+  auto column = [&](std::optional<AppendColumn>& c, hid_t loc, const std::string& where,
+                    const layout::ColumnDef& def, int level, hsize_t rows) {
+    if (existing) {
+      c.emplace(loc, where, def, level, rows, AppendColumn::OpenExisting{});
+    } else {
+      c.emplace(loc, where, def, level, rows);
+    }
+  };
+  auto group = [&](const char* name, const char* description) {
+    if (existing) return h5::open_group(file, name, w);
+    h5::Handle g = h5::create_group(file, name, w);
+    h5::write_attr(g, "description", description, w);
+    return g;
+  };
   // (An AppendColumn names itself `where/name`: "<temp path>: /curve" in messages.)
-  curve.emplace(file, w + ": ",
-                metric_table("curve", curve_columns(),
-                             "learning (babbling) curve [block, metric]: one row per "
-                             "block of curve_block attempts"),
-                kSmallTableLevel, kCurveChunkRows);
-  name_metrics(curve->dataset(), curve_columns(), w + ": /curve");
-  h5::write_attr(curve->dataset(), "curve_block", spec.config.curve_block, w + ": /curve");
-
-  test.emplace(file, w + ": ",
-               metric_table("test", test_columns(),
-                            "test curve [snapshot, metric]: one row per test-mode "
-                            "evaluation of saved weights (alpha = 0, learning off)"),
-               kSmallTableLevel, kCurveChunkRows);
-  name_metrics(test->dataset(), test_columns(), w + ": /test");
-  h5::write_attr(test->dataset(), "test_attempts", spec.config.test_attempts, w + ": /test");
+  column(curve, file, w + ": ",
+         metric_table("curve", curve_columns(),
+                      "learning (babbling) curve [block, metric]: one row per "
+                      "block of curve_block attempts"),
+         kSmallTableLevel, kCurveChunkRows);
+  column(test, file, w + ": ",
+         metric_table("test", test_columns(),
+                      "test curve [snapshot, metric]: one row per test-mode "
+                      "evaluation of saved weights (alpha = 0, learning off)"),
+         kSmallTableLevel, kCurveChunkRows);
+  if (existing) {
+    h5::rewrite_attr(curve->dataset(), "curve_block", spec.config.curve_block, w + ": /curve");
+    h5::rewrite_attr(test->dataset(), "test_attempts", spec.config.test_attempts, w + ": /test");
+  } else {
+    name_metrics(curve->dataset(), curve_columns(), w + ": /curve");
+    h5::write_attr(curve->dataset(), "curve_block", spec.config.curve_block, w + ": /curve");
+    name_metrics(test->dataset(), test_columns(), w + ": /test");
+    h5::write_attr(test->dataset(), "test_attempts", spec.config.test_attempts, w + ": /test");
+  }
 
   if (output.write_weights) {
-    weights_group = h5::create_group(file, "weights", w);
-    h5::write_attr(weights_group, "description",
-                   "connection matrices W_XY [snapshot, Y unit, X unit] at the attempts in "
-                   "`attempt`; absent matrices do not exist in this configuration",
-                   w);
+    weights_group = group("weights",
+                          "connection matrices W_XY [snapshot, Y unit, X unit] at the attempts in "
+                          "`attempt`; absent matrices do not exist in this configuration");
     using S = learn::WeightSnapshot;
     const std::array<std::tuple<const char*, Eigen::MatrixXd S::*, const char*, const char*>, 5>
         matrices{{{"W_AH", &S::W_AH, "H", "A"},
@@ -632,28 +803,35 @@ void RunFileWriter::Impl::create() {
     }
     // Created now (the matrices wait for the first snapshot to know their shapes), so that a
     // run without snapshots still has a valid, empty /weights/attempt.
-    weight_attempt.emplace(weights_group, w + ": /weights", layout::weight_attempt_column(), kSmallTableLevel,
-                           kCurveChunkRows);
+    column(weight_attempt, weights_group, w + ": /weights", layout::weight_attempt_column(),
+           kSmallTableLevel, kCurveChunkRows);
   }
 
   record_attempts = spec.config.record_attempts;
   if (record_attempts) {
-    attempts_group = h5::create_group(file, "attempts", w);
-    h5::write_attr(attempts_group, "description",
-                   "per-attempt table (record_attempts = true): one row per attempt", w);
-    attempts = Table(attempts_group, w + ": /attempts", layout::attempt_columns(),
-                     output.compression, attempt_chunk_rows(spec.config));
+    attempts_group =
+        group("attempts", "per-attempt table (record_attempts = true): one row per attempt");
+    if (existing) {
+      attempts =
+          Table(attempts_group, w + ": /attempts", layout::attempt_columns(), output.compression,
+                attempt_chunk_rows(spec.config), AppendColumn::OpenExisting{});
+    } else {
+      attempts = Table(attempts_group, w + ": /attempts", layout::attempt_columns(),
+                       output.compression, attempt_chunk_rows(spec.config));
+    }
   }
 
-  postures.emplace(file, w + ": ",
-                   metric_table("postures", posture_columns(),
-                                "final hand postures of successful grasps (at most "
-                                "posture_samples) [sample, metric], for pictures"),
-                   kSmallTableLevel, kPostureChunkRows);
-  name_metrics(postures->dataset(), posture_columns(), w + ": /postures");
-  h5::write_attr(postures->dataset(), "joint_names", joint_names(), w + ": /postures");
-  h5::write_attr(postures->dataset(), "grasp_type_codes", layout::grasp_type_codes(),
-                 w + ": /postures");
+  column(postures, file, w + ": ",
+         metric_table("postures", posture_columns(),
+                      "final hand postures of successful grasps (at most "
+                      "posture_samples) [sample, metric], for pictures"),
+         kSmallTableLevel, kPostureChunkRows);
+  if (!existing) {
+    name_metrics(postures->dataset(), posture_columns(), w + ": /postures");
+    h5::write_attr(postures->dataset(), "joint_names", joint_names(), w + ": /postures");
+    h5::write_attr(postures->dataset(), "grasp_type_codes", layout::grasp_type_codes(),
+                   w + ": /postures");
+  }
 }
 
 void RunFileWriter::Impl::close_all() {

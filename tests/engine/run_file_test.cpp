@@ -7,6 +7,7 @@
 
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <thread>
 
 #include "ilgm/build_info.hpp"
@@ -293,6 +294,70 @@ TEST(RunFile, ConfigAttributesAreRightWhateverConfigurationWasWrittenBefore) {
     Id f(open_ro(path), H5Fclose);
     expect_config_attributes(f, *c);
     EXPECT_EQ(read_strings(f, "/config_json").at(0), spec.config_json);
+  }
+}
+
+TEST(RunFile, FilesWrittenFromOneSkeletonHoldTheirOwnIdentityAndSettingsOnly) {
+  // Every file after the first of a kind is written from the bytes of an empty one and then
+  // given its run's identity and configuration: each must hold its own values, no other run's
+  // (not even in its free space), and the datasets and filters its settings ask for.
+  TempDir dir("skeleton");
+  const Config config = small_config();
+  Config no_table = config;
+  no_table.record_attempts = false;
+  Config other = config;
+  other.curve_block = 50;
+  other.test_attempts = 7;
+  OutputSettings plain;
+  plain.compression = 0;
+  OutputSettings no_weights;
+  no_weights.write_weights = false;
+  struct Case {
+    const Config* config;
+    OutputSettings output;
+    const char* sweep;
+  };
+  const std::vector<Case> cases{{&config, {}, "s1"},    {&config, {}, "s2"},
+                                {&config, {}, "s1"},    {&no_table, {}, "s1"},
+                                {&config, plain, "s1"}, {&config, no_weights, "s3"},
+                                {&other, {}, "s1"},     {&config, {}, "s1"}};
+  std::vector<RunSpec> specs;
+  std::vector<std::string> paths;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    specs.push_back(make_spec(*cases[i].config, static_cast<std::int64_t>(i)));
+    paths.push_back(write_run(dir.str(), specs.back(), synthesize(*cases[i].config, 40 + i),
+                              cases[i].output, cases[i].sweep));
+  }
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    SCOPED_TRACE(i);
+    const RunSpec& spec = specs[i];
+    const Config& c = *cases[i].config;
+    EXPECT_TRUE(inspect_run_file(paths[i], spec.key).complete());
+    {
+      Id f(open_ro(paths[i]), H5Fclose);
+      EXPECT_EQ(attr_string(f, "/", "key"), spec.key);
+      EXPECT_EQ(attr_string(f, "/", "sweep"), cases[i].sweep);
+      EXPECT_EQ(attr_values<std::uint64_t>(f, "/", "seed", H5T_NATIVE_UINT64).at(0), spec.seed);
+      EXPECT_EQ(attr_i64(f, "/", "replicate"), spec.replicate);
+      EXPECT_EQ(attr_values<std::uint64_t>(f, "/", "config_hash", H5T_NATIVE_UINT64).at(0),
+                spec.config_hash);
+      EXPECT_EQ(read_strings(f, "/config_json").at(0), spec.config_json);
+      expect_config_attributes(f, c);
+      EXPECT_EQ(attr_i64(f, "/curve", "curve_block"), c.curve_block);
+      EXPECT_EQ(attr_i64(f, "/test", "test_attempts"), c.test_attempts);
+      EXPECT_EQ(H5Lexists(f, "/attempts", H5P_DEFAULT) > 0, c.record_attempts);
+      EXPECT_EQ(H5Lexists(f, "/weights", H5P_DEFAULT) > 0, cases[i].output.write_weights);
+      if (c.record_attempts) {
+        Id dset(H5Dopen2(f, "/attempts/E", H5P_DEFAULT), H5Dclose);
+        Id dcpl(H5Dget_create_plist(dset), H5Pclose);
+        EXPECT_EQ(H5Pget_nfilters(dcpl), cases[i].output.compression > 0 ? 2 : 0);
+      }
+    }
+    std::ifstream in(paths[i], std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    for (std::size_t j = 0; j < specs.size(); ++j) {
+      EXPECT_EQ(bytes.find(specs[j].key) != std::string::npos, i == j) << "key of run " << j;
+    }
   }
 }
 

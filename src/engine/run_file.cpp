@@ -407,17 +407,11 @@ void write_config_attr(hid_t group, const KeySpec& key, const Value& value, cons
       value);
 }
 
-/// An HDF5 file in memory only (the core driver without a backing store), for templates.
-h5::Handle memory_file(const char* name, const std::string& w) {
-  h5::Handle fapl = h5::file_access(H5F_LIBVER_V18, w);
-  h5::check(H5Pset_fapl_core(fapl, 64 * 1024, 0), w, "H5Pset_fapl_core");
-  return h5::file_handle(H5Fcreate(name, H5F_ACC_TRUNC, H5P_DEFAULT, fapl), w,
-                         "create the in-memory template");
-}
-
-/// A group whose attributes are all kept in its object header (compact storage): copied
-/// (H5Ocopy) far faster than the dense storage (a fractal heap and a B-tree) libhdf5 chooses
-/// beyond 8 attributes.
+/// A group whose attributes are all kept in its object header (compact storage), not in the
+/// dense storage (a fractal heap and a B-tree) libhdf5 chooses beyond 8 attributes: the
+/// configuration's attributes that a run rewrites in its copy of the skeleton are rewritten in
+/// place there (and copying such a group had been twice as fast: bench/README.md, "engine:
+/// sweeps", session 8).
 h5::Handle compact_group(hid_t file, const char* name, unsigned attributes, const std::string& w) {
   h5::Handle gcpl = h5::plist_handle(H5Pcreate(H5P_GROUP_CREATE), w, "H5Pcreate");
   h5::check(H5Pset_obj_track_times(gcpl, false), w, "H5Pset_obj_track_times");
@@ -453,77 +447,24 @@ void write_static_provenance(hid_t group, const std::string& w) {
   h5::write_attr(group, "host", std::string(host), w);
 }
 
-/// `/provenance` with the static attributes, built once per process and copied into each
-/// run file; the run's times are added when it finishes. Used under h5::enter() only.
-void copy_static_provenance(hid_t file, const std::string& where) {
+/// `/provenance` with the attributes that are the same for every run of this process; the
+/// run's times are added when it finishes. Used under h5::enter() only.
+void write_provenance_group(hid_t file, const std::string& where) {
   const std::string w = where + ": /provenance";
-  static const h5::Handle templ = [&] {
-    h5::Handle f = memory_file("ilgm-provenance-template", w);
-    h5::Handle group = compact_group(f, "provenance", 32, w);
-    write_static_provenance(group, w);
-    return f;
-  }();
-  h5::check(H5Ocopy(templ, "provenance", file, "provenance", H5P_DEFAULT, H5P_DEFAULT), w,
-            "H5Ocopy");
+  h5::Handle group = compact_group(file, "provenance", 32, w);
+  write_static_provenance(group, w);
 }
 
-/// The `/config` group of the last configuration written, built once in an in-memory file and
-/// copied into each run file (H5Ocopy), with the attributes whose values differ rewritten. One
-/// copy costs libhdf5 a fraction of creating the ~110 attributes one by one, which was a
-/// quarter of what a short run's file cost the writer (bench/README.md, "engine: sweeps",
-/// sessions 7 and 8). The attributes are stored compactly (compact_group); a reader sees the
-/// same typed attributes either way. Used under h5::enter() only.
-class ConfigTemplate {
- public:
-  void copy_into(hid_t file, const Config& config, const std::string& where) {
-    const std::string w = where + ": /config";
-    const auto& keys = config_keys();
-    std::vector<Value> values;  // each key's value, read once
-    values.reserve(keys.size());
-    for (const auto& key : keys) values.push_back(key.get(config));
-    std::vector<std::size_t> differ;
-    if (file_.valid()) {
-      for (std::size_t i = 0; i < keys.size(); ++i) {
-        if (values[i] != values_[i]) differ.push_back(i);
-      }
-    }
-    // A sweep varies a few keys; a configuration far from the template becomes the template.
-    if (!file_.valid() || differ.size() > kMaxRewritten) {
-      build(std::move(values), w);
-      differ.clear();
-    }
-    h5::check(H5Ocopy(file_, "config", file, "config", H5P_DEFAULT, H5P_DEFAULT), w, "H5Ocopy");
-    if (differ.empty()) return;
-    h5::Handle group = h5::open_group(file, "config", where);
-    for (const std::size_t i : differ) write_config_attr(group, keys[i], values[i], w);
-  }
-
- private:
-  static constexpr std::size_t kMaxRewritten = 8;
-
-  void build(std::vector<Value> values, const std::string& w) {
-    file_.reset();  // a throw below leaves no template (the next run builds one)
-    const auto& keys = config_keys();
-    h5::Handle f = memory_file("ilgm-config-template", w);
-    {
-      h5::Handle group = compact_group(f, "config", static_cast<unsigned>(keys.size()) + 8, w);
-      h5::write_attr(group, "description",
-                     "the resolved configuration, one typed attribute per key (units: `ilgm "
-                     "presets`)",
-                     w);
-      for (std::size_t i = 0; i < keys.size(); ++i) write_config_attr(group, keys[i], values[i], w);
-    }
-    values_ = std::move(values);
-    file_ = std::move(f);
-  }
-
-  h5::Handle file_;
-  std::vector<Value> values_;  ///< the template's value of each key, in config_keys() order
-};
-
-ConfigTemplate& config_template() {
-  static ConfigTemplate instance;
-  return instance;
+/// `/config`: one typed attribute per configuration key, in compact storage.
+void write_config_group(hid_t file, const Config& config, const std::string& where) {
+  const std::string w = where + ": /config";
+  const auto& keys = config_keys();
+  h5::Handle group = compact_group(file, "config", static_cast<unsigned>(keys.size()) + 8, w);
+  h5::write_attr(group, "description",
+                 "the resolved configuration, one typed attribute per key (units: `ilgm "
+                 "presets`)",
+                 w);
+  for (const auto& key : keys) write_config_attr(group, key, key.get(config), w);
 }
 
 }  // namespace
@@ -661,7 +602,7 @@ void RunFileWriter::Impl::write_config() {
                    w);
     h5::write_attr(dset, "units", "", w);
   }
-  config_template().copy_into(file, spec.config, temp_path);
+  write_config_group(file, spec.config, temp_path);
 }
 
 void RunFileWriter::Impl::create() {
@@ -695,7 +636,7 @@ void RunFileWriter::Impl::create() {
       write_identity(root, true);
     }
     write_config();
-    copy_static_provenance(file, w);
+    write_provenance_group(file, w);
     define_objects(false);
     close_all();
     file.close(w);

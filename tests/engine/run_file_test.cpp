@@ -270,10 +270,10 @@ TEST(RunFile, EveryRecordAndAttributeRoundTrips) {
   EXPECT_EQ(attr_strings(f, "/postures", "metric_units").at(kPostureFirstJoint), "rad");
 }
 
-/// Every dataset of the file carries a non-empty `description` and a `units` attribute.
 TEST(RunFile, ConfigAttributesAreRightWhateverConfigurationWasWrittenBefore) {
-  // The writer copies the previous configuration's /config and rewrites what differs (up to 8
-  // keys; beyond that the new configuration becomes the template): every path, in one process.
+  // A run's file starts as the skeleton of an earlier configuration and has the keys that
+  // differ rewritten (up to 8; beyond that the new configuration gets a skeleton of its own):
+  // every path, in one process.
   TempDir dir("configs");
   const Config a = small_config();
   Config one_key = a;
@@ -361,6 +361,7 @@ TEST(RunFile, FilesWrittenFromOneSkeletonHoldTheirOwnIdentityAndSettingsOnly) {
   }
 }
 
+/// Every dataset of the file carries a non-empty `description` and a `units` attribute.
 TEST(RunFile, EveryDatasetDocumentsItself) {
   TempDir dir("doc");
   const Config config = small_config();

@@ -642,7 +642,12 @@ void RunFileWriter::Impl::create() {
     file.close(w);
     std::ifstream in(temp_path, std::ios::binary);
     std::string image((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (!in.good() && !in.eof()) throw RunError(temp_path + ": cannot read back");
+    std::error_code ec;
+    const auto size = fs::file_size(temp_path, ec);
+    if (!in.is_open() || ec || image.empty() || image.size() != size) {
+      throw RunError(temp_path + ": cannot read the new file back" +
+                     (ec ? ": " + ec.message() : std::string()));
+    }
     skeleton.key = key;
     skeleton.values = std::move(values);
     skeleton.config_json = spec.config_json;

@@ -361,6 +361,30 @@ TEST(RunFile, FilesWrittenFromOneSkeletonHoldTheirOwnIdentityAndSettingsOnly) {
   }
 }
 
+TEST(RunFile, AFileThatCannotBeWrittenFromTheSkeletonFailsItsRunByName) {
+  TempDir dir("skelfail");
+  const Config config = small_config();
+  const RunSpec first = make_spec(config, 0), second = make_spec(config, 1),
+                third = make_spec(config, 2);
+  write_run(dir.str(), first, synthesize(config, 1));  // the skeleton exists from here on
+  // A directory where the second run's temporary file must go: it cannot be created.
+  const std::string blocked = run_temp_path(dir.str(), second.key);
+  fs::create_directories(blocked);
+  try {
+    RunFileWriter writer(dir.str(), second, "s", {});
+    FAIL() << "the writer did not fail";
+  } catch (const RunError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find(blocked), std::string::npos) << message;
+    EXPECT_NE(message.find("cannot create"), std::string::npos) << message;
+  }
+  // and the next run is written whole
+  const std::string path = write_run(dir.str(), third, synthesize(config, 3));
+  EXPECT_TRUE(inspect_run_file(path, third.key).complete());
+  Id f(open_ro(path), H5Fclose);
+  EXPECT_EQ(attr_string(f, "/", "key"), third.key);
+}
+
 /// Every dataset of the file carries a non-empty `description` and a `units` attribute.
 TEST(RunFile, EveryDatasetDocumentsItself) {
   TempDir dir("doc");

@@ -532,11 +532,12 @@ struct SkeletonKey {
 };
 
 /// The bytes of a complete, empty run file (every group, table and attribute but the weight
-/// matrices, whose shapes the first snapshot gives), built in memory for one run and written as
-/// the start of each following run's file, whose identity, configuration and per-configuration
-/// attributes are then rewritten in place. Creating a file's ~20 objects and ~60 attributes one
-/// by one was most of what a short run's file cost the writer (bench/README.md, "engine:
-/// sweeps", session 9); a reader sees the same file either way. Used under h5::enter() only.
+/// matrices, whose shapes the first snapshot gives), made object by object as one run's file
+/// and read back; each following run's file starts as one write of them, and its identity,
+/// configuration and per-configuration attributes are then rewritten in place. Creating a
+/// file's groups, tables and attributes one by one had been most of what a short run's file
+/// cost the writer (bench/README.md, "engine: sweeps", session 9); a reader sees the same
+/// datasets and attributes either way. Used under h5::enter() only.
 struct RunSkeleton {
   SkeletonKey key;
   std::vector<Value> values;  ///< the image's configuration, one value per config_keys() entry

@@ -9,6 +9,8 @@
 # NEW), 2 threads, --no-index. Prints the medians of the paired overheads T_out / T_off - 1 of
 # each binary, in wall and CPU time (user + sys), and of T_new / T_old.
 set -euo pipefail
+# shellcheck source=bench_lib.sh
+source "$(dirname "$0")/bench_lib.sh"
 old=${1:?usage: compare_binaries.sh OLD_ILGM NEW_ILGM [REPS]}
 new=${2:?usage: compare_binaries.sh OLD_ILGM NEW_ILGM [REPS]}
 reps=${3:-15}
@@ -16,20 +18,9 @@ runs=${RUNS:-32}
 preset=${PRESET:-SE1a}
 work=$(mktemp -d /tmp/ilgm-compare.XXXXXX)
 trap 'rm -rf "$work"' EXIT
-attempts=$("$new" presets --preset "$preset" | awk '$1 == "MAXBABBLE" {print $2}')
+attempts=$(preset_attempts "$new" "$preset")
 for enabled in true false; do
-  cat > "$work/$enabled.toml" <<TOML
-name = "bench"
-base = "$preset"
-master_seed = 1
-[set]
-MAXBABBLE = $attempts
-snapshot_every = $(( attempts / 10 ))
-[seeds]
-replicates = $runs
-[output]
-enabled = $enabled
-TOML
+  bench_sweep "$work/$enabled.toml" "$preset" "$runs" "$enabled" false "$attempts"
 done
 one() {  # one ILGM SWEEP -> "wall cpu"
   rm -rf "$work/out"
@@ -50,7 +41,6 @@ for i in $(seq "$reps"); do
   nw+=("$(pct "${b%% *}" "${f%% *}")"); nc+=("$(pct "${b##* }" "${f##* }")")
   ratio+=("$(echo "${b%% *} / ${a%% *}" | bc -l)")
 done
-med() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
 printf '%s x %s, %s repetitions, medians of the paired ratios:\n' "$runs" "$preset" "$reps"
 printf '  old: default output %+.2f %% wall, %+.2f %% CPU\n' "$(med "${ow[@]}")" "$(med "${oc[@]}")"
 printf '  new: default output %+.2f %% wall, %+.2f %% CPU\n' "$(med "${nw[@]}")" "$(med "${nc[@]}")"

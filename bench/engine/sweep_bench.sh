@@ -17,6 +17,8 @@
 #    64 and 256 short runs (docs/HDF5.md, "index.h5")
 set -euo pipefail
 cd "$(dirname "$0")/../.."
+# shellcheck source=bench_lib.sh
+source bench/engine/bench_lib.sh
 ILGM=${ILGM:-build/src/app/ilgm}
 REPS=${1:-5}
 work=$(mktemp -d /tmp/ilgm-bench.XXXXXX)
@@ -25,25 +27,11 @@ runs=${RUNS:-8}  # learners in the sweep (replicates of PRESET)
 preset=${PRESET:-SE1b}
 parts=${PARTS:-efficiency overhead memory}
 # The preset's own MAXBABBLE unless ATTEMPTS is given; curve_block, tests, ... as in the preset.
-attempts=${ATTEMPTS:-$("$ILGM" presets --preset "$preset" | awk '$1 == "MAXBABBLE" {print $2}')}
-[[ $attempts =~ ^[0-9]+$ ]] || { echo "sweep_bench: no MAXBABBLE for preset '$preset'" >&2; exit 2; }
+attempts=${ATTEMPTS:-$(preset_attempts "$ILGM" "$preset")}
+[[ $attempts =~ ^[0-9]+$ ]] || { echo "sweep_bench: ATTEMPTS must be a number" >&2; exit 2; }
 has() { [[ " $parts " == *" $1 "* ]]; }
 
-sweep() {  # sweep FILE REPLICATES ENABLED RECORD MAXBABBLE
-  cat > "$1" <<TOML
-name = "bench"
-base = "$preset"
-master_seed = 1
-[set]
-MAXBABBLE = $5
-snapshot_every = $(( $5 / 10 ))
-record_attempts = $4
-[seeds]
-replicates = $2
-[output]
-enabled = $3
-TOML
-}
+sweep() { bench_sweep "$1" "$preset" "$2" "$3" "$4" "$5"; }  # sweep FILE REPLICATES ENABLED RECORD MAXBABBLE
 
 elapsed() {  # elapsed SWEEP THREADS -> "wall cpu" seconds of one fresh run (cpu = user + sys)
   local out=$work/out-$RANDOM
@@ -56,7 +44,6 @@ writer_share() {  # the writer's CPU as % of the learners', from the last run's 
   sed -n 's/.*writing the results took .* s of CPU, \([0-9.]*\) % of the learners.*/\1/p' "$work/log"
 }
 
-median() { sort -g | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
 
 sweep "$work/off.toml" "$runs" false false "$attempts"
 sweep "$work/default.toml" "$runs" true false "$attempts"
@@ -84,7 +71,6 @@ for r in $(seq "$REPS"); do  # order alternates, so a drifting load favours no v
     if has efficiency; then run t1 "$work/off.toml" 1; fi
   fi
 done
-med() { printf '%s\n' "$@" | median; }
 if timed; then
 echo "$runs x $preset (MAXBABBLE=$attempts), medians of $REPS:"
 m2=$(med "${t2[@]}")

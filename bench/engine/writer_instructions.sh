@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# What the writer thread costs, counted in instructions by callgrind: exact and repeatable, where
-# this VM's timings drift by more than the changes being measured (bench/README.md, "engine:
-# sweeps", session 9). Instructions are not time (system calls, page faults and cache misses are
+# What the writer thread costs, counted in instructions by callgrind: repeatable to about 1 % (how
+# often the writer wakes depends on timing), where this VM's timings drift by more than the
+# changes being measured (bench/README.md, "engine: sweeps", session 9). Instructions are not time (system calls, page faults and cache misses are
 # not in them), so this compares builds of the writer; the time it takes is ilgm run's report.
 #
 #   [PRESET=SE1a] [ATTEMPTS=false] bench/engine/writer_instructions.sh [ILGM ...]
@@ -12,6 +12,8 @@
 # instructions per run file, (I16 - I4) / 12, and per sweep, I4 - 4 x per run file.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
+# shellcheck source=bench_lib.sh
+source bench/engine/bench_lib.sh
 command -v valgrind >/dev/null || { echo "writer_instructions.sh: needs valgrind" >&2; exit 2; }
 preset=${PRESET:-SE1a}
 table=${ATTEMPTS:-false}
@@ -21,18 +23,8 @@ trap 'rm -rf "$work"' EXIT
 
 writer_instructions() {  # writer_instructions ILGM RUNS -> the writer thread's instruction count
   local ilgm=$1 runs=$2 attempts
-  attempts=$("$ilgm" presets --preset "$preset" | awk '$1 == "MAXBABBLE" {print $2}')
-  cat > "$work/sweep.toml" <<TOML
-name = "bench"
-base = "$preset"
-master_seed = 1
-[set]
-MAXBABBLE = $attempts
-snapshot_every = $(( attempts / 10 ))
-record_attempts = $table
-[seeds]
-replicates = $runs
-TOML
+  attempts=$(preset_attempts "$ilgm" "$preset")
+  bench_sweep "$work/sweep.toml" "$preset" "$runs" true "$table" "$attempts"
   rm -rf "$work/out" "$work/cg"
   mkdir -p "$work/cg"
   valgrind --tool=callgrind --separate-threads=yes --callgrind-out-file="$work/cg/cg.%p" \

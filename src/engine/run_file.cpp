@@ -511,9 +511,10 @@ struct RunFileWriter::Impl {
   /// every object whose shape the run's settings fix, keeping their handles.
   void define_objects(bool existing);
   /// Gives the file opened from a skeleton this run's identity and configuration: the skeleton
-  /// was made for `skeleton_sweep` and `skeleton_json`, and the config keys `differ`.
+  /// was made for `skeleton_sweep` and `skeleton_json`, and the config keys `differ` (indices
+  /// into config_keys() and `values`, this run's value of each key) have other values here.
   void patch_skeleton(const std::string& skeleton_sweep, const std::string& skeleton_json,
-                      const std::vector<std::size_t>& differ);
+                      const std::vector<std::size_t>& differ, const std::vector<Value>& values);
   void close_all();
 };
 
@@ -612,19 +613,23 @@ void RunFileWriter::Impl::create() {
   const bool table = spec.config.record_attempts;
   const SkeletonKey key{output.write_weights, table, table ? output.compression : 0,
                         table ? attempt_chunk_rows(spec.config) : 0};
-  const auto& keys = config_keys();
-  std::vector<Value> values;  // each key's value, read once
-  values.reserve(keys.size());
-  for (const auto& k : keys) values.push_back(k.get(spec.config));
   RunSkeleton& skeleton = run_skeleton();
+  const bool same_kind = !skeleton.image.empty() && skeleton.key == key;
+  // The replicates of a configuration share its canonical JSON: the same JSON, the same values.
+  const bool same_config = same_kind && spec.config_json == skeleton.config_json;
+  const auto& keys = config_keys();
+  std::vector<Value> values;  // each key's value, read once (not needed for a replicate)
   std::vector<std::size_t> differ;
-  if (!skeleton.image.empty() && skeleton.key == key) {
-    for (std::size_t i = 0; i < keys.size(); ++i) {
-      if (values[i] != skeleton.values[i]) differ.push_back(i);
+  if (!same_config) {
+    values.reserve(keys.size());
+    for (const auto& k : keys) values.push_back(k.get(spec.config));
+    if (same_kind) {
+      for (std::size_t i = 0; i < keys.size(); ++i) {
+        if (values[i] != skeleton.values[i]) differ.push_back(i);
+      }
     }
   }
-  const bool build =
-      skeleton.image.empty() || !(skeleton.key == key) || differ.size() > kMaxRewrittenKeys;
+  const bool build = !same_kind || differ.size() > kMaxRewrittenKeys;
   if (build) {
     // The skeleton, made object by object as this run's file (with placeholders for its
     // identity), closed, read back (from the page cache) and opened again.
@@ -650,22 +655,24 @@ void RunFileWriter::Impl::create() {
                      (ec ? ": " + ec.message() : std::string()));
     }
     skeleton.key = key;
-    skeleton.values = std::move(values);
+    skeleton.values = values;
     skeleton.config_json = spec.config_json;
     skeleton.sweep = sweep_name;
     skeleton.image = std::move(image);
+    differ.clear();  // the skeleton holds this run's configuration
   } else {
     write_new_file(temp_path, skeleton.image);
   }
   file = h5::file_handle(H5Fopen(temp_path.c_str(), H5F_ACC_RDWR, plists.file_access), w,
                          build ? "reopen file" : "open the file written from the skeleton");
-  patch_skeleton(skeleton.sweep, skeleton.config_json, differ);
+  patch_skeleton(skeleton.sweep, skeleton.config_json, differ, values);
   define_objects(true);
 }
 
 void RunFileWriter::Impl::patch_skeleton(const std::string& skeleton_sweep,
                                          const std::string& skeleton_json,
-                                         const std::vector<std::size_t>& differ) {
+                                         const std::vector<std::size_t>& differ,
+                                         const std::vector<Value>& values) {
   const std::string& w = temp_path;
   {
     h5::Handle root = h5::open_group(file, "/", w);
@@ -682,8 +689,7 @@ void RunFileWriter::Impl::patch_skeleton(const std::string& skeleton_sweep,
     const auto& keys = config_keys();
     const std::string wc = w + ": /config";
     h5::Handle group = h5::open_group(file, "config", w);
-    for (const std::size_t i : differ)
-      write_config_attr(group, keys[i], keys[i].get(spec.config), wc);
+    for (const std::size_t i : differ) write_config_attr(group, keys[i], values[i], wc);
   }
 }
 

@@ -10,6 +10,7 @@ add_library(ilgm_engine
   hdf5_store.cpp
   publisher.cpp
   h5.cpp
+  chunk_filter.cpp
   run_file.cpp
   run_file_layout.cpp
   run_file_read.cpp
@@ -17,4 +18,4 @@ add_library(ilgm_engine
   statistics.cpp
 )
 target_link_libraries(ilgm_engine PUBLIC ilgm_core ilgm_sim OpenMP::OpenMP_CXX Threads::Threads
-                      PRIVATE tomlplusplus::tomlplusplus HDF5::HDF5 ilgm_build_flags)
+                      PRIVATE tomlplusplus::tomlplusplus HDF5::HDF5 ZLIB::ZLIB ilgm_build_flags)

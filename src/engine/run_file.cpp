@@ -18,6 +18,7 @@
 #include <tuple>
 #include <type_traits>
 
+#include "chunk_filter.hpp"
 #include "h5.hpp"
 #include "ilgm/build_info.hpp"
 #include "ilgm/core/error.hpp"
@@ -164,9 +165,14 @@ class AppendColumn {
  public:
   /// Opens the column instead of creating it (a run file written from its skeleton).
   struct OpenExisting {};
+  /// The filters of a compressed column (`compression` > 0). Shuffle groups the bytes of a
+  /// table's numbers by significance, which deflate then finds; a column of weight snapshots
+  /// instead repeats most of the previous snapshot's bytes (few weights change between two
+  /// snapshots of a short run), which deflate finds only unshuffled.
+  enum class Filter { kShuffleDeflate, kDeflate };
 
   AppendColumn(hid_t group, const std::string& where, const layout::ColumnDef& def, int compression,
-               hsize_t chunk_rows)
+               hsize_t chunk_rows, Filter filter = Filter::kShuffleDeflate)
       : where_(where + "/" + def.name), floating_(def.floating) {
     using h5::check;
     std::vector<hsize_t> dims{0};
@@ -177,7 +183,7 @@ class AppendColumn {
     h5::Handle dcpl = h5::plist_handle(H5Pcreate(H5P_DATASET_CREATE), where_, "H5Pcreate");
     check(H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data()), where_, "H5Pset_chunk");
     if (compression > 0) {
-      check(H5Pset_shuffle(dcpl), where_, "H5Pset_shuffle");
+      if (filter == Filter::kShuffleDeflate) check(H5Pset_shuffle(dcpl), where_, "H5Pset_shuffle");
       check(H5Pset_deflate(dcpl, static_cast<unsigned>(compression)), where_, "H5Pset_deflate");
     }
     check(H5Pset_obj_track_times(dcpl, false), where_, "H5Pset_obj_track_times");
@@ -192,17 +198,17 @@ class AppendColumn {
     h5::write_attr(dataset_, "description", def.description, where_);
     h5::write_attr(dataset_, "units", def.units, where_);
     if (!def.codes.empty()) h5::write_attr(dataset_, "codes", def.codes, where_);
-    init(def, compression, chunk_rows);
+    init(def, compression, chunk_rows, filter);
   }
 
-  /// The column `def` as the constructor above created it, with the same `compression` and
-  /// `chunk_rows`, and still empty.
+  /// The column `def` as the constructor above created it, with the same `compression`,
+  /// `chunk_rows` and `filter`, and still empty.
   AppendColumn(hid_t group, const std::string& where, const layout::ColumnDef& def, int compression,
-               hsize_t chunk_rows, OpenExisting)
+               hsize_t chunk_rows, OpenExisting, Filter filter = Filter::kShuffleDeflate)
       : where_(where + "/" + def.name), floating_(def.floating) {
     dataset_ = h5::dataset_handle(
         H5Dopen2(group, def.name.c_str(), writer_plists(where_).no_chunk_cache), where_, "open");
-    init(def, compression, chunk_rows);
+    init(def, compression, chunk_rows, filter);
   }
 
   hid_t dataset() const { return dataset_; }
@@ -238,10 +244,38 @@ class AppendColumn {
     dims.insert(dims.end(), row_shape_.begin(), row_shape_.end());
     check(H5Dset_extent(dataset_, dims.data()), where_, "extend");
     if (direct_) {
+      // A whole chunk (rows are written a chunk at a time, so `written_` is a chunk's first
+      // row); the rows past `count` of a run's last chunk are zeros, as libhdf5 fills them.
+      const std::size_t chunk_bytes = static_cast<std::size_t>(capacity_) * row_bytes_;
+      const auto* bytes = static_cast<const unsigned char*>(data);
+      if (count < capacity_) {
+        std::memset(buffer_.data() + static_cast<std::size_t>(count) * row_bytes_, 0,
+                    chunk_bytes - static_cast<std::size_t>(count) * row_bytes_);
+      }
+      std::uint32_t skipped_filters = 0;
+      std::size_t size = chunk_bytes;
+      if (deflate_level_ > 0) {
+        // Filtered here, with one zlib stream for every chunk of the thread (libhdf5's deflate
+        // filter makes and clears a new one, ~256 KB, per chunk), as libhdf5's pipeline would:
+        // shuffle (filter 0, if any), then deflate. A chunk that would not get smaller is
+        // stored as it is, every filter marked as skipped for it (they are optional).
+        const unsigned char* input = bytes;
+        if (shuffle_) {
+          shuffled_.resize(chunk_bytes);
+          shuffle_bytes(bytes, chunk_bytes, element_bytes_, shuffled_.data());
+          input = shuffled_.data();
+        }
+        if (thread_deflater().compress(input, chunk_bytes, deflate_level_, compressed_, where_)) {
+          bytes = compressed_.data();
+          size = compressed_.size();
+        } else {
+          skipped_filters = shuffle_ ? 0b11U : 0b1U;
+        }
+      }
       std::vector<hsize_t> offset(dims.size(), 0);
       offset[0] = written_;
-      check(H5Dwrite_chunk(dataset_, H5P_DEFAULT, 0, offset.data(), row_bytes_, data), where_,
-            "write chunk");
+      check(H5Dwrite_chunk(dataset_, H5P_DEFAULT, skipped_filters, offset.data(), size, bytes),
+            where_, "write chunk");
       written_ += count;
       return;
     }
@@ -258,7 +292,7 @@ class AppendColumn {
     written_ += count;
   }
 
-  void init(const layout::ColumnDef& def, int compression, hsize_t chunk_rows) {
+  void init(const layout::ColumnDef& def, int compression, hsize_t chunk_rows, Filter filter) {
     mem_type_ = h5::type_handle(H5Tcopy(def.mem_type), where_, "H5Tcopy");
     row_shape_ = def.row_shape;
     std::size_t elements = 1;
@@ -267,10 +301,15 @@ class AppendColumn {
     ILGM_DEMAND(row_bytes_ > 0, where_ + ": empty row shape");
     capacity_ = chunk_rows;
     if (capacity_ > 1) buffer_.resize(static_cast<std::size_t>(capacity_) * row_bytes_);
-    // Whole-chunk rows without filters whose memory layout is the file's (native = little-endian
-    // IEEE here) go to disk with H5Dwrite_chunk: no chunk buffer, fill or conversion (each
-    // H5Dwrite of a weight matrix cleared three chunk-sized buffers; bench/README.md).
-    direct_ = capacity_ == 1 && compression == 0 && H5Tequal(mem_type_, def.file_type) > 0;
+    // Chunks whose memory layout is the file's (native = little-endian IEEE here) go to disk
+    // whole with H5Dwrite_chunk, filtered here: no chunk buffer, fill, conversion or zlib
+    // state per chunk in libhdf5 (each H5Dwrite of a weight matrix cleared three chunk-sized
+    // buffers; bench/README.md).
+    element_bytes_ = H5Tget_size(mem_type_);
+    direct_ = H5Tequal(mem_type_, def.file_type) > 0;
+    deflate_level_ = direct_ ? compression : 0;
+    // libhdf5's shuffle of one-byte elements is no shuffle
+    shuffle_ = deflate_level_ > 0 && filter == Filter::kShuffleDeflate && element_bytes_ > 1;
   }
 
   std::string where_;
@@ -284,6 +323,11 @@ class AppendColumn {
   hsize_t buffered_ = 0;
   hsize_t written_ = 0;
   bool direct_ = false;
+  std::size_t element_bytes_ = 0;
+  int deflate_level_ = 0;                  ///< > 0: chunks deflated here (direct_ only)
+  bool shuffle_ = false;                   ///< shuffled before the deflate
+  std::vector<unsigned char> shuffled_;    ///< the shuffled chunk
+  std::vector<unsigned char> compressed_;  ///< the deflated chunk
 };
 
 /// Columns of one group that grow together, one value per column per row.
@@ -885,7 +929,8 @@ void RunFileWriter::on_snapshot(const learn::WeightSnapshot& s) {
           layout::weight_column(wt.name, wt.post_layer, wt.pre_layer, static_cast<hsize_t>(wt.rows),
                                 static_cast<hsize_t>(wt.cols));
       wt.column.emplace(m.weights_group, w, def, m.output.weights_compression,
-                        snapshots_per_chunk(m.spec.config, def.row_shape));
+                        snapshots_per_chunk(m.spec.config, def.row_shape),
+                        AppendColumn::Filter::kDeflate);
       h5::write_attr(wt.column->dataset(), "post_layer", wt.post_layer, w);
       h5::write_attr(wt.column->dataset(), "pre_layer", wt.pre_layer, w);
     }

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <Eigen/Core>
 
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <iterator>
@@ -702,6 +703,139 @@ int deflate_level(hid_t file, const char* name) {
   return 0;
 }
 
+std::vector<int> filters_of(hid_t file, const char* name) {
+  Id dset(H5Dopen2(file, name, H5P_DEFAULT), H5Dclose);
+  Id plist(H5Dget_create_plist(dset), H5Pclose);
+  std::vector<int> filters;
+  for (int i = 0; i < H5Pget_nfilters(plist); ++i) {
+    unsigned flags = 0, values[8] = {};
+    std::size_t n_values = 8;
+    unsigned config = 0;
+    char filter_name[32];
+    filters.push_back(H5Pget_filter2(plist, static_cast<unsigned>(i), &flags, &n_values, values,
+                                     sizeof filter_name, filter_name, &config));
+  }
+  return filters;
+}
+
+/// Every chunk of dataset `name`, as stored: the filter mask and the bytes.
+std::vector<std::pair<std::uint32_t, std::vector<unsigned char>>> stored_chunks(
+    hid_t file, const std::string& name) {
+  Id dset(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose);
+  Id space(H5Dget_space(dset), H5Sclose);
+  hsize_t n = 0;
+  EXPECT_GE(H5Dget_num_chunks(dset, space, &n), 0);
+  std::vector<std::pair<std::uint32_t, std::vector<unsigned char>>> chunks;
+  for (hsize_t i = 0; i < n; ++i) {
+    std::vector<hsize_t> offset(static_cast<std::size_t>(H5Sget_simple_extent_ndims(space)));
+    unsigned mask = 0;
+    haddr_t address = 0;
+    hsize_t size = 0;
+    EXPECT_GE(H5Dget_chunk_info(dset, space, i, offset.data(), &mask, &address, &size), 0);
+    std::vector<unsigned char> bytes(size);
+    std::uint32_t read_mask = 0;
+    EXPECT_GE(H5Dread_chunk(dset, H5P_DEFAULT, offset.data(), &read_mask, bytes.data()), 0);
+    chunks.emplace_back(read_mask, std::move(bytes));
+  }
+  return chunks;
+}
+
+/// Dataset `name` of `file` written again, whole, by libhdf5 itself (H5Dwrite through its own
+/// filter pipeline, with the dataset's own creation properties, or without its filters) into
+/// an in-memory file.
+std::vector<std::pair<std::uint32_t, std::vector<unsigned char>>> chunks_libhdf5_writes(
+    hid_t file, const std::string& name, bool filtered) {
+  Id dset(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose);
+  Id type(H5Dget_type(dset), H5Tclose);
+  Id space(H5Dget_space(dset), H5Sclose);
+  Id dcpl(H5Dget_create_plist(dset), H5Pclose);
+  if (!filtered) {
+    EXPECT_GE(H5Premove_filter(dcpl, H5Z_FILTER_ALL), 0);
+  }
+  const auto points = static_cast<std::size_t>(H5Sget_simple_extent_npoints(space));
+  std::vector<unsigned char> values(points * H5Tget_size(type));
+  EXPECT_GE(H5Dread(dset, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0);
+  Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  EXPECT_GE(H5Pset_fapl_core(fapl, 1 << 20, 0), 0);
+  Id copy(H5Fcreate("reference.h5", H5F_ACC_TRUNC, H5P_DEFAULT, fapl), H5Fclose);
+  Id dset2(H5Dcreate2(copy, "d", type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), H5Dclose);
+  EXPECT_GE(H5Dwrite(dset2, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0);
+  EXPECT_GE(H5Fflush(copy, H5F_SCOPE_LOCAL), 0);
+  return stored_chunks(copy, "d");
+}
+
+TEST(RunFile, ChunksAreWhatLibhdf5sOwnFiltersWouldHaveWritten) {
+  // The writer shuffles, deflates and writes whole chunks itself (H5Dwrite_chunk). Every chunk
+  // of every dataset must be the bytes, with the filter mask, that libhdf5's own pipeline
+  // writes for the same values, so that any HDF5 reader reads them through its usual filters.
+  // One difference, on purpose: a chunk that deflate would not make smaller is stored as it
+  // is, its filters marked as skipped (libhdf5 stores the larger stream).
+  Config config = small_config();
+  config.snapshot_every = 50;  // W_AV, W_AH: several snapshots per chunk, the last one partial
+  const RunSpec spec = make_spec(config, 0);
+  SyntheticRun run = synthesize(config, 8);
+  // Like a learner's, most weights of a snapshot are those of the one before; W_HR stays
+  // random in [-1, 1) (deflates a little), W_VR gets 63 random bits per number (does not).
+  Rng rng(3);
+  for (auto& snapshot : run.snapshots) {
+    for (Eigen::Index k = 0; k < snapshot.W_VR.size(); ++k) {
+      const std::uint64_t bits = rng.next_u64() & ~(std::uint64_t{1} << 62);  // finite
+      std::memcpy(&snapshot.W_VR(k), &bits, sizeof bits);
+    }
+  }
+  for (std::size_t i = 1; i < run.snapshots.size(); ++i) {
+    for (auto m : {&learn::WeightSnapshot::W_AH, &learn::WeightSnapshot::W_AV,
+                   &learn::WeightSnapshot::W_AR}) {
+      Eigen::MatrixXd& w = run.snapshots[i].*m;
+      w = run.snapshots[i - 1].*m;
+      w(static_cast<Eigen::Index>(rng.uniform_int(static_cast<std::uint32_t>(w.size())))) += 0.25;
+    }
+  }
+  int deflated = 0, stored = 0;
+  for (const auto& [tables, weights] : {std::pair{1, 0}, std::pair{4, 6}, std::pair{0, 1}}) {
+    SCOPED_TRACE("compression " + std::to_string(tables) + ", weights_compression " +
+                 std::to_string(weights));
+    TempDir dir("pipeline");
+    OutputSettings output;
+    output.compression = tables;
+    output.weights_compression = weights;
+    const std::string path = write_run(dir.str(), spec, run, output);
+    Id f(open_ro(path), H5Fclose);
+    std::vector<std::string> datasets = {"/curve", "/test", "/postures", "/weights/attempt"};
+    for (const auto& w : {"W_AH", "W_AV", "W_AR", "W_HR", "W_VR"}) {
+      datasets.push_back(std::string("/weights/") + w);
+    }
+    for (const auto& c : {"attempt", "condition", "h_unit", "v_unit", "r_unit", "outcome", "E",
+                          "reward", "n_contacts", "grasp_type"}) {
+      datasets.push_back(std::string("/attempts/") + c);
+    }
+    for (const std::string& d : datasets) {
+      SCOPED_TRACE(d);
+      const auto written = stored_chunks(f, d);
+      const auto filtered = chunks_libhdf5_writes(f, d, true);
+      const auto unfiltered = chunks_libhdf5_writes(f, d, false);
+      ASSERT_FALSE(written.empty());
+      ASSERT_EQ(written.size(), filtered.size());
+      const auto all_skipped =
+          static_cast<std::uint32_t>((1U << filters_of(f, d.c_str()).size()) - 1);
+      for (std::size_t i = 0; i < written.size(); ++i) {
+        SCOPED_TRACE("chunk " + std::to_string(i));
+        if (written[i].first == 0) {
+          EXPECT_EQ(written[i], filtered[i]);
+          deflated += all_skipped != 0;
+        } else {
+          EXPECT_EQ(written[i].first, all_skipped);
+          EXPECT_EQ(written[i].second, unfiltered[i].second);
+          EXPECT_GE(filtered[i].second.size(), written[i].second.size());
+          ++stored;
+        }
+      }
+    }
+  }
+  EXPECT_GT(deflated, 20);
+  EXPECT_EQ(stored, 2);  // W_VR's one chunk in each of the two files with weights deflated
+}
+
 TEST(RunFile, AttemptTableAndWeightsHaveTheirOwnCompressionLevels) {
   const Config config = small_config();
   const RunSpec spec = make_spec(config, 0);
@@ -722,6 +856,12 @@ TEST(RunFile, AttemptTableAndWeightsHaveTheirOwnCompressionLevels) {
     EXPECT_EQ(deflate_level(f, "/weights/attempt"), 0);
     EXPECT_EQ(deflate_level(f, "/weights/W_HR"), weights);
     EXPECT_EQ(deflate_level(f, "/weights/W_AH"), weights);
+    // the table's numbers are shuffled first; the weights are not (a snapshot repeats most of
+    // the previous one's bytes, which deflate finds only unshuffled)
+    const std::vector<int> none, shuffle_deflate{H5Z_FILTER_SHUFFLE, H5Z_FILTER_DEFLATE},
+        deflate{H5Z_FILTER_DEFLATE};
+    EXPECT_EQ(filters_of(f, "/attempts/E"), tables > 0 ? shuffle_deflate : none);
+    EXPECT_EQ(filters_of(f, "/weights/W_HR"), weights > 0 ? deflate : none);
   }
   OutputSettings default_output;
   EXPECT_EQ(default_output.compression, 1);

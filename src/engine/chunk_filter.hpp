@@ -1,0 +1,48 @@
+// src/engine/chunk_filter.hpp — libhdf5's shuffle and deflate filters, applied by the run-file
+// writer itself to the chunks it writes with H5Dwrite_chunk (internal to the engine).
+//
+// libhdf5's own pipeline makes, and clears, a new zlib stream (~256 KB) for every chunk, and
+// needs a chunk buffer and a fill of its own; a writer that filters its chunks here reuses one
+// stream per thread. What it writes is what libhdf5's filters would have written (a test
+// compares the chunks byte for byte), so any HDF5 reader reads it through its usual filters.
+#pragma once
+
+#include <zlib.h>
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace ilgm::engine {
+
+/// libhdf5's shuffle filter (H5Z_FILTER_SHUFFLE): the `n` bytes at `in`, elements of
+/// `element_size` bytes, regrouped into `out` (n bytes) by byte position — every element's
+/// first byte, then every element's second byte, ...; the bytes of a last partial element stay
+/// at the end as they are.
+void shuffle_bytes(const unsigned char* in, std::size_t n, std::size_t element_size,
+                   unsigned char* out);
+
+/// zlib's deflate in the zlib format that libhdf5's deflate filter (H5Z_FILTER_DEFLATE) writes
+/// and reads, with one stream reset for every chunk.
+class Deflater {
+ public:
+  Deflater() = default;
+  Deflater(const Deflater&) = delete;
+  Deflater& operator=(const Deflater&) = delete;
+  ~Deflater();
+
+  /// Deflates the `n` bytes at `in` at `level` (1..9) into `out`. Returns false, leaving `out`
+  /// unspecified, when the result would not be smaller than the input (the caller then stores
+  /// the chunk unfiltered). Errors of zlib throw RunError naming `where`.
+  bool compress(const unsigned char* in, std::size_t n, int level, std::vector<unsigned char>& out,
+                const std::string& where);
+
+ private:
+  z_stream z_{};
+  int level_ = 0;  ///< of the initialised stream; 0: none
+};
+
+/// The calling thread's Deflater (the writer thread's, in a sweep).
+Deflater& thread_deflater();
+
+}  // namespace ilgm::engine

@@ -7,6 +7,7 @@ add_library(ilgm_engine
   progress.cpp
   signals.cpp
   runner.cpp
+  thread_priority.cpp
   hdf5_store.cpp
   publisher.cpp
   h5.cpp

@@ -13,6 +13,7 @@
 
 #include "ilgm/engine/bounded_queue.hpp"
 #include "ilgm/engine/progress.hpp"
+#include "ilgm/engine/thread_priority.hpp"
 
 namespace ilgm::engine {
 namespace {
@@ -94,7 +95,8 @@ constexpr std::chrono::milliseconds kWriterLinger{10};
 /// The writer thread's loop: owns every RunOutput. Returns when the queue is closed and drained.
 /// A failure of the output itself (e.g. disk full) fails that run, recorded in `outcomes`.
 void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs, RunStore& store,
-                 std::vector<RunOutcome>& outcomes, std::mutex& outcomes_mutex) {
+                 std::vector<RunOutcome>& outcomes, std::mutex& outcomes_mutex,
+                 ThreadPriority* priority) {
   std::map<std::size_t, std::unique_ptr<RunOutput>> open;
   auto fail_run = [&](std::size_t slot, const std::string& reason) {
     if (auto it = open.find(slot); it != open.end()) {
@@ -164,9 +166,12 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
   std::vector<Message> batch;
   batch.reserve(queue.capacity());
   while (queue.pop_batch(batch, kWriterLinger)) {
+    // Raised because a learner found the queue full: back to SCHED_IDLE once caught up.
+    const bool caught_up = batch.size() <= queue.capacity() / 4;
     for (auto& message : batch) handle(message);
     batch.clear();  // the records' memory (weight snapshots) is freed here, batch by batch
     publish(false);
+    if (priority != nullptr && caught_up && !priority->lowered()) priority->lower();
   }
   publish(true);
   for (auto& [slot, output] : open) {  // only after a broken protocol; never publish these
@@ -229,8 +234,17 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
 
   BoundedQueue<Message> queue(options.queue_capacity);
   std::mutex outcomes_mutex;
+  // The writer takes the CPU time the learners leave (SCHED_IDLE), and is raised to the
+  // learners' priority whenever one would wait for it (ilgm/engine/thread_priority.hpp).
+  ThreadPriority writer_priority;
+  ThreadPriority* priority = options.idle_priority_writer ? &writer_priority : nullptr;
+  if (priority != nullptr) queue.on_full([priority] { priority->raise(); });
   std::thread writer([&] {
-    writer_loop(queue, runs, store, report.runs, outcomes_mutex);
+    if (priority != nullptr) {
+      priority->attach();
+      priority->lower();
+    }
+    writer_loop(queue, runs, store, report.runs, outcomes_mutex, priority);
     // Read after join(); the store's publisher has published everything by now.
     report.writer_cpu_seconds = thread_cpu_seconds() + store.thread_cpu_seconds();
   });
@@ -301,6 +315,8 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
     }
   }
 
+  // Only the writer is left: from now on it must not wait for other work on the machine.
+  if (priority != nullptr) priority->keep_raised();
   queue.close();
   writer.join();
   if (progress) progress->finish();

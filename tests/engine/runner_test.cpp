@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <sched.h>
+
 #include <chrono>
 #include <map>
 #include <mutex>
@@ -15,6 +17,7 @@
 #include "ilgm/core/rng.hpp"
 #include "ilgm/engine/bounded_queue.hpp"
 #include "ilgm/engine/progress.hpp"
+#include "ilgm/engine/thread_priority.hpp"
 
 namespace ilgm::engine {
 namespace {
@@ -401,6 +404,172 @@ TEST(BoundedQueue, AHalfFullQueueOrACloseWakesTheBatchConsumer) {
   std::vector<int> expected(101);
   for (int i = 0; i <= 100; ++i) expected[i] = i;
   EXPECT_EQ(got, expected);
+}
+
+TEST(BoundedQueue, APushThatFindsTheQueueFullCallsTheHookBeforeItWaits) {
+  BoundedQueue<int> queue(2);
+  std::atomic<int> calls{0};
+  queue.on_full([&] { ++calls; });
+  ASSERT_TRUE(queue.push(1));
+  ASSERT_TRUE(queue.push(2));
+  EXPECT_EQ(calls.load(), 0);                                 // not full before these
+  std::thread producer([&] { EXPECT_TRUE(queue.push(3)); });  // full: calls, then waits
+  while (calls.load() == 0) std::this_thread::yield();
+  std::vector<int> batch;
+  ASSERT_TRUE(queue.pop_batch(batch, std::chrono::hours(1)));  // makes room
+  producer.join();
+  EXPECT_EQ(calls.load(), 1);
+  ASSERT_TRUE(queue.pop_batch(batch, std::chrono::milliseconds(1)));
+  EXPECT_EQ(batch, (std::vector<int>{1, 2, 3}));
+}
+
+/// Whether this system lets a thread take SCHED_IDLE and give it back (it needs no privilege
+/// on Linux; a sandbox may refuse it, and the writer then keeps its priority).
+bool idle_policy_allowed() {
+  bool allowed = false;
+  std::thread t([&] {
+    ThreadPriority p;
+    p.attach();
+    allowed = p.lower() && p.raise();
+  });
+  t.join();
+  return allowed;
+}
+
+TEST(ThreadPriority, SwitchesItsThreadBetweenIdleAndNormalFromAnyThread) {
+  if (!idle_policy_allowed()) GTEST_SKIP() << "SCHED_IDLE is refused on this system";
+  ThreadPriority priority;
+  EXPECT_FALSE(priority.lower());  // no thread yet
+  std::atomic<pid_t> tid{0};
+  std::atomic<bool> done{false};
+  std::thread t([&] {
+    priority.attach();
+    tid = current_thread_id();
+    while (!done.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  });
+  while (tid.load() == 0) std::this_thread::yield();
+  EXPECT_EQ(scheduling_policy(tid), SCHED_OTHER);
+  EXPECT_TRUE(priority.lower());
+  EXPECT_TRUE(priority.lowered());
+  EXPECT_EQ(scheduling_policy(tid), SCHED_IDLE);
+  EXPECT_TRUE(priority.raise());
+  EXPECT_FALSE(priority.lowered());
+  EXPECT_EQ(scheduling_policy(tid), SCHED_OTHER);
+  EXPECT_TRUE(priority.lower());
+  EXPECT_TRUE(priority.keep_raised());  // the end of a sweep: normal for good
+  EXPECT_EQ(scheduling_policy(tid), SCHED_OTHER);
+  EXPECT_FALSE(priority.lower());
+  EXPECT_EQ(scheduling_policy(tid), SCHED_OTHER);
+  EXPECT_EQ(scheduling_policy(current_thread_id()), SCHED_OTHER);  // this thread untouched
+  done = true;
+  t.join();
+}
+
+/// Records the writer thread's scheduling policy whenever the runner calls it.
+class PolicyStore final : public RunStore {
+ public:
+  class Output final : public RunOutput {
+   public:
+    Output(PolicyStore& store, int delay_ms) : store_(store), delay_ms_(delay_ms) {}
+    void on_block(const learn::BlockStats&) override {
+      if (store_.learners_running.load() > 0) store_.note(store_.during);
+      std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms_));
+    }
+    void on_test(const learn::TestPoint&) override {}
+    void on_snapshot(const learn::WeightSnapshot&) override {}
+    void on_attempt(const learn::AttemptRecord&) override {}
+    void on_posture(const learn::PostureSample&) override {}
+    void finish(std::chrono::system_clock::time_point, std::chrono::system_clock::time_point,
+                double) override {}
+    void abort() override {}
+
+   private:
+    PolicyStore& store_;
+    int delay_ms_;
+  };
+  explicit PolicyStore(int delay_ms) : delay_ms_(delay_ms) {}
+  bool is_complete(const RunSpec&) override { return false; }
+  std::unique_ptr<RunOutput> open(const RunSpec& run) override {
+    note(at_open);
+    std::lock_guard<std::mutex> lock(mutex_);
+    opened_.insert(run.key);
+    return std::make_unique<Output>(*this, delay_ms_);
+  }
+  bool opened(const std::string& key) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return opened_.count(key) > 0;
+  }
+  void record_failure(const RunSpec&, const std::string&) override {}
+  void clear_failure(const RunSpec&) override {}
+  std::vector<PublishFailure> publish(bool all) override {
+    if (all) note(at_end);
+    return {};
+  }
+  void note(std::set<int>& where) { where.insert(scheduling_policy(current_thread_id())); }
+
+  std::set<int> at_open, at_end;  // the writer thread's alone
+  std::set<int> during;           // at a block while a learner was still running
+  std::atomic<int> learners_running{0};
+
+ private:
+  int delay_ms_;
+  std::mutex mutex_;
+  std::set<std::string> opened_;
+};
+
+TEST(EngineRunner, TheWriterIsIdlePriorityUnlessALearnerWaitsForItAndAtTheEnd) {
+  if (!idle_policy_allowed()) GTEST_SKIP() << "SCHED_IDLE is refused on this system";
+  const auto runs = make_runs(4, 200);
+  std::atomic<bool> stop{false};
+  {
+    // a queue that never fills: the writer works under SCHED_IDLE while learners run, and its
+    // last work (the final publication, after the learners are done) under the normal policy.
+    // Each learner waits (sleeping: the cores are free) until the writer has opened its run.
+    PolicyStore store(0);
+    const LearnerFn learner = [&store](const RunSpec& run, learn::ResultSink& sink,
+                                       const std::atomic<bool>& stop_flag,
+                                       const std::function<void(std::int64_t)>& progress) {
+      const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+      while (!store.opened(run.key) && std::chrono::steady_clock::now() < give_up) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+      stand_in_learner(run, sink, stop_flag, progress);
+    };
+    RunnerOptions options;
+    options.threads = 2;
+    options.queue_capacity = 100000;
+    ASSERT_EQ(run_all(runs, store, learner, options, stop).done, 4);
+    EXPECT_EQ(store.at_open, (std::set<int>{SCHED_IDLE}));
+    EXPECT_EQ(store.at_end, (std::set<int>{SCHED_OTHER}));
+  }
+  {
+    // a writer slower than the learners, behind a queue of one message: a learner finds it
+    // full and gives the writer the normal policy while the runs go on
+    PolicyStore store(5);
+    const LearnerFn learner = [&store](const RunSpec& run, learn::ResultSink& sink,
+                                       const std::atomic<bool>& stop_flag,
+                                       const std::function<void(std::int64_t)>& progress) {
+      ++store.learners_running;
+      stand_in_learner(run, sink, stop_flag, progress);
+      --store.learners_running;
+    };
+    RunnerOptions options;
+    options.threads = 2;
+    options.queue_capacity = 1;
+    ASSERT_EQ(run_all(runs, store, learner, options, stop).done, 4);
+    EXPECT_EQ(store.during.count(SCHED_OTHER), 1u);
+    EXPECT_EQ(store.at_end, (std::set<int>{SCHED_OTHER}));
+  }
+  {
+    // switched off: the learners' policy throughout
+    PolicyStore store(0);
+    RunnerOptions options;
+    options.threads = 2;
+    options.idle_priority_writer = false;
+    ASSERT_EQ(run_all(runs, store, stand_in_learner, options, stop).done, 4);
+    EXPECT_EQ(store.at_open, (std::set<int>{SCHED_OTHER}));
+    EXPECT_EQ(store.at_end, (std::set<int>{SCHED_OTHER}));
+  }
 }
 
 TEST(Progress, LineShowsRunsRateEtaAndFailures) {

@@ -2,7 +2,7 @@
 //
 // Learners (producers, one per OpenMP thread) push their results; the one writer thread pops
 // them and owns every HDF5 call. The bound keeps memory constant: a learner that outpaces the
-// disk waits in push().
+// disk waits in push() (after calling the on_full hook).
 //
 // The writer takes the items in batches (pop_batch): it sleeps until the queue is half full or
 // a short time has passed, so a learner's push does not wake it (a futex call, and a context
@@ -14,6 +14,7 @@
 #include <condition_variable>
 #include <cstddef>
 #include <deque>
+#include <functional>
 #include <mutex>
 #include <vector>
 
@@ -25,9 +26,18 @@ class BoundedQueue {
   explicit BoundedQueue(std::size_t capacity)
       : capacity_(capacity == 0 ? 1 : capacity), high_water_((capacity_ + 1) / 2) {}
 
+  /// Called, without the queue's lock, by a push() that finds the queue full, before it waits
+  /// (the runner gives the writer thread its normal priority back then). Set before any push.
+  void on_full(std::function<void()> f) { on_full_ = std::move(f); }
+
   /// Blocks while the queue is full. Returns false (and drops `item`) if the queue is closed.
   bool push(T item) {
     std::unique_lock<std::mutex> lock(mutex_);
+    if (!closed_ && items_.size() >= capacity_ && on_full_) {
+      lock.unlock();
+      on_full_();
+      lock.lock();
+    }
     not_full_.wait(lock, [&] { return closed_ || items_.size() < capacity_; });
     if (closed_) return false;
     items_.push_back(std::move(item));
@@ -77,6 +87,7 @@ class BoundedQueue {
   std::deque<T> items_;
   bool closed_ = false;
   bool batch_waiting_ = false;
+  std::function<void()> on_full_;
 };
 
 }  // namespace ilgm::engine

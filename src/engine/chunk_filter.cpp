@@ -28,7 +28,7 @@ Deflater::~Deflater() {
 }
 
 bool Deflater::compress(const unsigned char* in, std::size_t n, int level,
-                        std::vector<unsigned char>& out, const std::string& where) {
+                        const std::string& where) {
   if (level < 1 || level > 9) throw RunError(where + ": deflate level outside 1..9");
   if (n == 0 || n > std::numeric_limits<uInt>::max()) {
     throw RunError(where + ": chunk of " + std::to_string(n) + " bytes cannot be deflated");
@@ -42,14 +42,15 @@ bool Deflater::compress(const unsigned char* in, std::size_t n, int level,
   } else if (deflateReset(&z_) != Z_OK) {
     throw RunError(where + ": zlib deflateReset failed");
   }
-  out.resize(n);
+  if (out_.size() < n) out_.resize(n);  // (resized, not cleared, per chunk: deflate writes it)
+  size_ = 0;
   z_.next_in = const_cast<Bytef*>(in);  // NOLINT: zlib's input is not const but only read
   z_.avail_in = static_cast<uInt>(n);
-  z_.next_out = out.data();
+  z_.next_out = out_.data();
   z_.avail_out = static_cast<uInt>(n - 1);  // at least one byte smaller, or not at all
   const int status = deflate(&z_, Z_FINISH);
   if (status == Z_STREAM_END) {
-    out.resize(z_.total_out);
+    size_ = static_cast<std::size_t>(z_.total_out);
     return true;
   }
   if (status == Z_OK || status == Z_BUF_ERROR) return false;  // out of room: not smaller

@@ -31,15 +31,19 @@ class Deflater {
   Deflater& operator=(const Deflater&) = delete;
   ~Deflater();
 
-  /// Deflates the `n` bytes at `in` at `level` (1..9) into `out`. Returns false, leaving `out`
-  /// unspecified, when the result would not be smaller than the input (the caller then stores
-  /// the chunk unfiltered). Errors of zlib throw RunError naming `where`.
-  bool compress(const unsigned char* in, std::size_t n, int level, std::vector<unsigned char>& out,
-                const std::string& where);
+  /// Deflates the `n` bytes at `in` at `level` (1..9) into data() / size(). Returns false,
+  /// leaving those unspecified, when the result would not be smaller than the input (the
+  /// caller then stores the chunk unfiltered). Errors of zlib throw RunError naming `where`.
+  bool compress(const unsigned char* in, std::size_t n, int level, const std::string& where);
+  /// The last compress()'s result, valid until the next call.
+  const unsigned char* data() const { return out_.data(); }
+  std::size_t size() const { return size_; }
 
  private:
   z_stream z_{};
   int level_ = 0;  ///< of the initialised stream; 0: none
+  std::vector<unsigned char> out_;  ///< grows to the largest chunk, never shrinks or clears
+  std::size_t size_ = 0;
 };
 
 /// The calling thread's Deflater (the writer thread's, in a sweep).

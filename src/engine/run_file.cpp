@@ -265,9 +265,10 @@ class AppendColumn {
           shuffle_bytes(bytes, chunk_bytes, element_bytes_, shuffled_.data());
           input = shuffled_.data();
         }
-        if (thread_deflater().compress(input, chunk_bytes, deflate_level_, compressed_, where_)) {
-          bytes = compressed_.data();
-          size = compressed_.size();
+        Deflater& deflater = thread_deflater();
+        if (deflater.compress(input, chunk_bytes, deflate_level_, where_)) {
+          bytes = deflater.data();
+          size = deflater.size();
         } else {
           skipped_filters = shuffle_ ? 0b11U : 0b1U;
         }
@@ -327,7 +328,6 @@ class AppendColumn {
   int deflate_level_ = 0;                  ///< > 0: chunks deflated here (direct_ only)
   bool shuffle_ = false;                   ///< shuffled before the deflate
   std::vector<unsigned char> shuffled_;    ///< the shuffled chunk
-  std::vector<unsigned char> compressed_;  ///< the deflated chunk
 };
 
 /// Columns of one group that grow together, one value per column per row.

@@ -44,13 +44,13 @@ Bytes repetitive(std::size_t n, std::uint64_t seed) {
 
 TEST(ChunkFilter, DeflateWritesWhatCompress2WritesWithOneStreamForEveryChunk) {
   Deflater deflater;
-  Bytes out;
   // levels change and repeat: the stream is reset or made anew, never carries state over
   for (const int level : {1, 1, 6, 6, 1, 9}) {
     for (const std::uint64_t seed : {1u, 2u}) {
       SCOPED_TRACE("level " + std::to_string(level) + ", seed " + std::to_string(seed));
       const Bytes in = repetitive(48000, seed);
-      ASSERT_TRUE(deflater.compress(in.data(), in.size(), level, out, "test"));
+      ASSERT_TRUE(deflater.compress(in.data(), in.size(), level, "test"));
+      const Bytes out(deflater.data(), deflater.data() + deflater.size());
       EXPECT_EQ(out, compress2_of(in, level));
       EXPECT_LT(out.size(), in.size() / 4);
       Bytes back(in.size());
@@ -68,28 +68,26 @@ TEST(ChunkFilter, DeflateRefusesWhatItWouldNotMakeSmaller) {
   Bytes noise(4096);
   for (auto& b : noise) b = static_cast<unsigned char>(rng.next_u32());
   Deflater deflater;
-  Bytes out;
-  EXPECT_FALSE(deflater.compress(noise.data(), noise.size(), 1, out, "test"));
-  EXPECT_FALSE(deflater.compress(noise.data(), noise.size(), 9, out, "test"));
-  // and the stream is still good for the next chunk
-  const Bytes in = repetitive(4096, 3);
-  ASSERT_TRUE(deflater.compress(in.data(), in.size(), 9, out, "test"));
-  EXPECT_EQ(out, compress2_of(in, 9));
+  EXPECT_FALSE(deflater.compress(noise.data(), noise.size(), 1, "test"));
+  EXPECT_FALSE(deflater.compress(noise.data(), noise.size(), 9, "test"));
+  // and the stream is still good for the next chunk, a smaller one
+  const Bytes in = repetitive(2048, 3);
+  ASSERT_TRUE(deflater.compress(in.data(), in.size(), 9, "test"));
+  EXPECT_EQ(Bytes(deflater.data(), deflater.data() + deflater.size()), compress2_of(in, 9));
 }
 
 TEST(ChunkFilter, DeflateOutsideLevels1To9OrOfNothingIsAnErrorNamingTheDataset) {
   Deflater deflater;
-  Bytes out;
   const Bytes in = repetitive(100, 1);
   for (const int level : {0, 10, -1}) {
     try {
-      deflater.compress(in.data(), in.size(), level, out, "f.h5: /weights/W_AH");
+      deflater.compress(in.data(), in.size(), level, "f.h5: /weights/W_AH");
       ADD_FAILURE() << "level " << level << " accepted";
     } catch (const RunError& e) {
       EXPECT_NE(std::string(e.what()).find("f.h5: /weights/W_AH"), std::string::npos) << e.what();
     }
   }
-  EXPECT_THROW(deflater.compress(in.data(), 0, 1, out, "f.h5"), RunError);
+  EXPECT_THROW(deflater.compress(in.data(), 0, 1, "f.h5"), RunError);
 }
 
 }  // namespace

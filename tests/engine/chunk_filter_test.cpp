@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <zlib.h>
 
+#include <thread>
 #include <vector>
 
 #include "chunk_filter.hpp"
@@ -60,7 +61,12 @@ TEST(ChunkFilter, DeflateWritesWhatCompress2WritesWithOneStreamForEveryChunk) {
       EXPECT_EQ(back, in);
     }
   }
-  EXPECT_EQ(&thread_deflater(), &thread_deflater());  // one per thread
+  // one per thread: the same one again on this thread, another one on a second thread
+  const Deflater* here = &thread_deflater();
+  const Deflater* there = nullptr;
+  std::thread([&] { there = &thread_deflater(); }).join();
+  EXPECT_EQ(&thread_deflater(), here);
+  EXPECT_NE(there, here);
 }
 
 TEST(ChunkFilter, DeflateRefusesWhatItWouldNotMakeSmaller) {

@@ -40,6 +40,21 @@ struct Message {
   Payload payload;
 };
 
+/// What a message holds, for the queue's byte bound: itself, and the matrices or rows it owns.
+std::size_t message_bytes(const Message& m) {
+  std::size_t owned = 0;
+  if (const auto* s = std::get_if<learn::WeightSnapshot>(&m.payload)) {
+    for (const Eigen::MatrixXd* w : {&s->W_AH, &s->W_AV, &s->W_AR, &s->W_HR, &s->W_VR}) {
+      owned += static_cast<std::size_t>(w->size()) * sizeof(double);
+    }
+  } else if (const auto* rows = std::get_if<AttemptBatch>(&m.payload)) {
+    owned = rows->capacity() * sizeof(learn::AttemptRecord);
+  } else if (const auto* f = std::get_if<Fail>(&m.payload)) {
+    owned = f->reason.capacity();
+  }
+  return sizeof(Message) + owned;
+}
+
 /// The sink a learner writes to: it only enqueues. Attempt rows are batched; flush() sends the
 /// last partial batch and must be called before the run's End message. Each table's rows keep
 /// their order, which is all the file depends on (tables are independent datasets).
@@ -165,9 +180,12 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
   };
   std::vector<Message> batch;
   batch.reserve(queue.capacity());
-  while (queue.pop_batch(batch, kWriterLinger)) {
-    // Raised because a learner found the queue full: back to SCHED_IDLE once caught up.
-    const bool caught_up = batch.size() <= queue.capacity() / 4;
+  std::size_t batch_bytes = 0;
+  while (queue.pop_batch(batch, kWriterLinger, &batch_bytes)) {
+    // Raised because the queue reached its high-water mark: back to SCHED_IDLE once caught up.
+    const bool caught_up = batch.size() <= queue.capacity() / 4 &&
+                           (queue.byte_capacity() == 0 || batch_bytes <= queue.byte_capacity() / 4);
+    batch_bytes = 0;
     for (auto& message : batch) handle(message);
     batch.clear();  // the records' memory (weight snapshots) is freed here, batch by batch
     publish(false);
@@ -232,13 +250,13 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
   std::stable_sort(todo.begin(), todo.end(),
                    [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
 
-  BoundedQueue<Message> queue(options.queue_capacity);
+  BoundedQueue<Message> queue(options.queue_capacity, options.queue_bytes, message_bytes);
   std::mutex outcomes_mutex;
   // The writer takes the CPU time the learners leave (SCHED_IDLE), and is raised to the
   // learners' priority whenever one would wait for it (ilgm/engine/thread_priority.hpp).
   ThreadPriority writer_priority;
   ThreadPriority* priority = options.idle_priority_writer ? &writer_priority : nullptr;
-  if (priority != nullptr) queue.on_full([priority] { priority->raise(); });
+  if (priority != nullptr) queue.on_high_water([priority] { priority->raise(); });
   std::thread writer([&] {
     if (priority != nullptr) {
       priority->attach();

@@ -11,6 +11,7 @@
 #include <mutex>
 #include <set>
 #include <sstream>
+#include <string>
 #include <thread>
 
 #include "ilgm/core/error.hpp"
@@ -406,21 +407,70 @@ TEST(BoundedQueue, AHalfFullQueueOrACloseWakesTheBatchConsumer) {
   EXPECT_EQ(got, expected);
 }
 
-TEST(BoundedQueue, APushThatFindsTheQueueFullCallsTheHookBeforeItWaits) {
-  BoundedQueue<int> queue(2);
+TEST(BoundedQueue, EveryPushAtTheHighWaterMarkCallsTheHookAndOneFindingItFullBeforeItWaits) {
+  BoundedQueue<int> queue(4);  // high-water mark: 2
   std::atomic<int> calls{0};
-  queue.on_full([&] { ++calls; });
+  queue.on_high_water([&] { ++calls; });
   ASSERT_TRUE(queue.push(1));
+  EXPECT_EQ(calls.load(), 0);  // below the mark
   ASSERT_TRUE(queue.push(2));
-  EXPECT_EQ(calls.load(), 0);                                 // not full before these
-  std::thread producer([&] { EXPECT_TRUE(queue.push(3)); });  // full: calls, then waits
-  while (calls.load() == 0) std::this_thread::yield();
+  EXPECT_EQ(calls.load(), 1);  // at it
+  ASSERT_TRUE(queue.push(3));
+  ASSERT_TRUE(queue.push(4));
+  EXPECT_EQ(calls.load(), 3);                                 // above it, up to full
+  std::thread producer([&] { EXPECT_TRUE(queue.push(5)); });  // full: calls, then waits
+  while (calls.load() < 4) std::this_thread::yield();
+  EXPECT_EQ(queue.size(), 4u);
   std::vector<int> batch;
   ASSERT_TRUE(queue.pop_batch(batch, std::chrono::hours(1)));  // makes room
   producer.join();
-  EXPECT_EQ(calls.load(), 1);
+  EXPECT_EQ(calls.load(), 4) << "5 alone is below the mark";
   ASSERT_TRUE(queue.pop_batch(batch, std::chrono::milliseconds(1)));
-  EXPECT_EQ(batch, (std::vector<int>{1, 2, 3}));
+  EXPECT_EQ(batch, (std::vector<int>{1, 2, 3, 4, 5}));
+}
+
+/// Bounded in bytes as well as in items: a push that would pass the byte bound waits, half
+/// the bytes wake the consumer (an hour's linger would hang this test otherwise), and an item
+/// heavier than the whole bound still goes through an empty queue.
+TEST(BoundedQueue, TheByteBoundHoldsPushesBackAndHalfOfItWakesTheConsumer) {
+  BoundedQueue<std::string> queue(100, 10, [](const std::string& s) { return s.size(); });
+  EXPECT_EQ(queue.byte_capacity(), 10u);
+  std::atomic<int> calls{0};
+  queue.on_high_water([&] { ++calls; });
+  ASSERT_TRUE(queue.push("aaaa"));
+  EXPECT_EQ(calls.load(), 0);
+  ASSERT_TRUE(queue.push("bbbbbb"));  // 10 bytes: full, though 2 items of 100
+  EXPECT_EQ(calls.load(), 1);
+  std::thread producer([&] { EXPECT_TRUE(queue.push("c")); });  // 11 > 10: calls, then waits
+  while (calls.load() < 2) std::this_thread::yield();
+  EXPECT_EQ(queue.size(), 2u);
+  EXPECT_EQ(queue.bytes(), 10u);
+  std::vector<std::string> batch;
+  std::size_t taken = 0;
+  ASSERT_TRUE(queue.pop_batch(batch, std::chrono::hours(1), &taken));
+  producer.join();
+  EXPECT_EQ(batch, (std::vector<std::string>{"aaaa", "bbbbbb"}));
+  EXPECT_EQ(taken, 10u);
+  EXPECT_EQ(queue.bytes(), 1u);
+  batch.clear();
+  ASSERT_TRUE(queue.pop_batch(batch, std::chrono::milliseconds(1)));
+  EXPECT_EQ(batch, (std::vector<std::string>{"c"}));
+  ASSERT_TRUE(queue.push(std::string(20, 'd')));  // heavier than the bound, into an empty queue
+  EXPECT_EQ(queue.bytes(), 20u);
+  batch.clear();
+  ASSERT_TRUE(queue.pop_batch(batch, std::chrono::hours(1)));  // at the mark: no wait
+  EXPECT_EQ(batch.size(), 1u);
+}
+
+/// Without a weigh function there is no byte bound, whatever the byte capacity.
+TEST(BoundedQueue, WithoutAWeighFunctionOnlyTheItemBoundHolds) {
+  BoundedQueue<std::string> queue(3, 1);
+  EXPECT_EQ(queue.byte_capacity(), 0u);
+  ASSERT_TRUE(queue.push(std::string(100, 'a')));
+  ASSERT_TRUE(queue.push(std::string(100, 'b')));
+  ASSERT_TRUE(queue.push(std::string(100, 'c')));
+  EXPECT_EQ(queue.size(), 3u);
+  EXPECT_EQ(queue.bytes(), 0u);
 }
 
 /// Whether this system lets a thread take SCHED_IDLE and give it back (it needs no privilege
@@ -473,6 +523,7 @@ class PolicyStore final : public RunStore {
     Output(PolicyStore& store, int delay_ms) : store_(store), delay_ms_(delay_ms) {}
     void on_block(const learn::BlockStats&) override {
       if (store_.learners_running.load() > 0) store_.note(store_.during);
+      ++store_.blocks;
       std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms_));
     }
     void on_test(const learn::TestPoint&) override {}
@@ -510,6 +561,7 @@ class PolicyStore final : public RunStore {
   std::set<int> at_open, at_end;  // the writer thread's alone
   std::set<int> during;           // at a block while a learner was still running
   std::atomic<int> learners_running{0};
+  std::atomic<int> blocks{0};  // on_block calls
 
  private:
   int delay_ms_;
@@ -517,7 +569,7 @@ class PolicyStore final : public RunStore {
   std::set<std::string> opened_;
 };
 
-TEST(EngineRunner, TheWriterIsIdlePriorityUnlessALearnerWaitsForItAndAtTheEnd) {
+TEST(EngineRunner, TheWriterIsIdlePriorityUntilTheQueueToItIsHalfFullAndAtTheEnd) {
   if (!idle_policy_allowed()) GTEST_SKIP() << "SCHED_IDLE is refused on this system";
   const auto runs = make_runs(4, 200);
   std::atomic<bool> stop{false};
@@ -543,8 +595,8 @@ TEST(EngineRunner, TheWriterIsIdlePriorityUnlessALearnerWaitsForItAndAtTheEnd) {
     EXPECT_EQ(store.at_end, (std::set<int>{SCHED_OTHER}));
   }
   {
-    // a writer slower than the learners, behind a queue of one message: a learner finds it
-    // full and gives the writer the normal policy while the runs go on
+    // a writer slower than the learners, behind a queue of one message: every push leaves it
+    // at its high-water mark and gives the writer the normal policy while the runs go on
     PolicyStore store(5);
     const LearnerFn learner = [&store](const RunSpec& run, learn::ResultSink& sink,
                                        const std::atomic<bool>& stop_flag,
@@ -559,6 +611,37 @@ TEST(EngineRunner, TheWriterIsIdlePriorityUnlessALearnerWaitsForItAndAtTheEnd) {
     ASSERT_EQ(run_all(runs, store, learner, options, stop).done, 4);
     EXPECT_EQ(store.during.count(SCHED_OTHER), 1u);
     EXPECT_EQ(store.at_end, (std::set<int>{SCHED_OTHER}));
+  }
+  // The queue's bytes count a snapshot's matrices: one snapshot of 800 KB passes half of a
+  // 1 MiB byte bound, far from the item bound, and the block after it is written under the
+  // normal policy; with no byte bound the same block is written under SCHED_IDLE.
+  for (const std::size_t queue_bytes : {std::size_t{1} << 20, std::size_t{0}}) {
+    SCOPED_TRACE(queue_bytes);
+    PolicyStore store(0);
+    const LearnerFn learner = [&store](const RunSpec& run, learn::ResultSink& sink,
+                                       const std::atomic<bool>&,
+                                       const std::function<void(std::int64_t)>&) {
+      const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+      while (!store.opened(run.key) && std::chrono::steady_clock::now() < give_up) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));  // the writer has lowered itself
+      }
+      ++store.learners_running;
+      learn::WeightSnapshot snapshot;
+      snapshot.attempt = 1;
+      snapshot.W_AH = Eigen::MatrixXd::Zero(1000, 100);
+      sink.on_snapshot(snapshot);
+      sink.on_block(learn::BlockStats{});
+      while (store.blocks.load() == 0 && std::chrono::steady_clock::now() < give_up) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+      --store.learners_running;
+    };
+    RunnerOptions options;
+    options.threads = 1;
+    options.queue_capacity = 100000;
+    options.queue_bytes = queue_bytes;
+    ASSERT_EQ(run_all(make_runs(1, 200), store, learner, options, stop).done, 1);
+    EXPECT_EQ(store.during, (std::set<int>{queue_bytes != 0 ? SCHED_OTHER : SCHED_IDLE}));
   }
   {
     // switched off: the learners' policy throughout

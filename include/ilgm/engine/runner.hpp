@@ -92,6 +92,10 @@ struct RunnerOptions {
   bool fail_fast = false;        ///< stop the sweep at the first failed run
   std::size_t queue_capacity = 256;  ///< messages in flight to the writer (a message: one block,
                                      ///< test point, snapshot, posture, or 256 attempt rows)
+  /// Bytes in flight to the writer (0: no bound but queue_capacity). 2 MiB holds ~7 SE1b
+  /// weight snapshots and keeps an SE1b sweep's peak RSS at 26 MiB (4 MiB: 29, 8 MiB: 29-33;
+  /// bench/README.md, "engine: sweeps", session 11).
+  std::size_t queue_bytes = std::size_t{2} << 20;
   bool live_progress = false;    ///< rewrite one progress line (a terminal)
   double log_interval_s = 10.0;  ///< plain progress lines this often when not live
   std::ostream* progress_out = nullptr;  ///< where progress goes (nullptr: none)

@@ -5,10 +5,11 @@
 // to a 32-run SE1a sweep's CPU time from +2.2-2.8 % to +1.5-2.0 % in three series, and its
 // wall time from +2.4-3.1 % to +2.4-2.8 % (bench/README.md, "engine: sweeps", session 10). It
 // must never hold the learners up for other work on the machine, so it gets the normal policy
-// (SCHED_OTHER, at the process's nice value) back as soon as a learner finds the queue to it
-// full, and at the end of the sweep, when only it is left; it goes back to SCHED_IDLE itself
-// once it has caught up. Switching between the two needs no privilege; where the system
-// refuses it anyway, the writer keeps its priority.
+// (SCHED_OTHER, at the process's nice value) back as soon as the queue to it reaches its
+// high-water mark (half full, in messages or in bytes: ilgm/engine/bounded_queue.hpp), well
+// before a learner would wait, and at the end of the sweep, when only it is left; it goes back
+// to SCHED_IDLE itself once it has caught up. Switching between the two needs no privilege; where
+// the system refuses it anyway, the writer keeps its priority.
 #pragma once
 
 #include <sys/types.h>

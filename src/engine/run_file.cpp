@@ -201,14 +201,15 @@ class AppendColumn {
     init(def, compression, chunk_rows, filter);
   }
 
-  /// The column `def` as the constructor above created it, with the same `compression`,
-  /// `chunk_rows` and `filter`, and still empty.
+  /// The column `def` as the constructor above created it, with the same `compression` and
+  /// `chunk_rows` and the default filter, and still empty. Only a skeleton's columns are opened
+  /// (tables); weight columns, the only kDeflate ones, are created at the first snapshot.
   AppendColumn(hid_t group, const std::string& where, const layout::ColumnDef& def, int compression,
-               hsize_t chunk_rows, OpenExisting, Filter filter = Filter::kShuffleDeflate)
+               hsize_t chunk_rows, OpenExisting)
       : where_(where + "/" + def.name), floating_(def.floating) {
     dataset_ = h5::dataset_handle(
         H5Dopen2(group, def.name.c_str(), writer_plists(where_).no_chunk_cache), where_, "open");
-    init(def, compression, chunk_rows, filter);
+    init(def, compression, chunk_rows, Filter::kShuffleDeflate);
   }
 
   hid_t dataset() const { return dataset_; }

@@ -686,36 +686,45 @@ TEST(RunFile, WeightsOffAndNoAttemptTable) {
   EXPECT_THROW(writer.on_attempt(learn::AttemptRecord{}), InternalError);
 }
 
-/// The deflate level of one dataset (0 if it has no deflate filter).
-int deflate_level(hid_t file, const char* name) {
+/// The filters of one dataset, in pipeline order: each one's id and its first parameter (the
+/// level, for deflate).
+std::vector<std::pair<int, unsigned>> filter_pipeline(hid_t file, const char* name) {
   Id dset(H5Dopen2(file, name, H5P_DEFAULT), H5Dclose);
   Id plist(H5Dget_create_plist(dset), H5Pclose);
-  for (int i = 0; i < H5Pget_nfilters(plist); ++i) {
-    unsigned flags = 0, values[4] = {0, 0, 0, 0};
-    std::size_t n_values = 4;
-    unsigned config = 0;
-    char filter_name[32];
-    if (H5Pget_filter2(plist, static_cast<unsigned>(i), &flags, &n_values, values,
-                       sizeof filter_name, filter_name, &config) == H5Z_FILTER_DEFLATE) {
-      return static_cast<int>(values[0]);
-    }
-  }
-  return 0;
-}
-
-std::vector<int> filters_of(hid_t file, const char* name) {
-  Id dset(H5Dopen2(file, name, H5P_DEFAULT), H5Dclose);
-  Id plist(H5Dget_create_plist(dset), H5Pclose);
-  std::vector<int> filters;
+  std::vector<std::pair<int, unsigned>> filters;
   for (int i = 0; i < H5Pget_nfilters(plist); ++i) {
     unsigned flags = 0, values[8] = {};
     std::size_t n_values = 8;
     unsigned config = 0;
     char filter_name[32];
-    filters.push_back(H5Pget_filter2(plist, static_cast<unsigned>(i), &flags, &n_values, values,
-                                     sizeof filter_name, filter_name, &config));
+    const int id = H5Pget_filter2(plist, static_cast<unsigned>(i), &flags, &n_values, values,
+                                  sizeof filter_name, filter_name, &config);
+    filters.emplace_back(id, n_values > 0 ? values[0] : 0U);
   }
   return filters;
+}
+
+std::vector<int> filters_of(hid_t file, const char* name) {
+  std::vector<int> ids;
+  for (const auto& [id, value] : filter_pipeline(file, name)) ids.push_back(id);
+  return ids;
+}
+
+/// The deflate level of one dataset (0 if it has no deflate filter).
+int deflate_level(hid_t file, const char* name) {
+  for (const auto& [id, value] : filter_pipeline(file, name)) {
+    if (id == H5Z_FILTER_DEFLATE) return static_cast<int>(value);
+  }
+  return 0;
+}
+
+/// `run` written into `dir` with these deflate levels for the tables and the weights.
+std::string write_with_levels(const TempDir& dir, const RunSpec& spec, const SyntheticRun& run,
+                              int tables, int weights) {
+  OutputSettings output;
+  output.compression = tables;
+  output.weights_compression = weights;
+  return write_run(dir.str(), spec, run, output);
 }
 
 /// Every chunk of dataset `name`, as stored: the filter mask and the bytes.
@@ -796,11 +805,7 @@ TEST(RunFile, ChunksAreWhatLibhdf5sOwnFiltersWouldHaveWritten) {
     SCOPED_TRACE("compression " + std::to_string(tables) + ", weights_compression " +
                  std::to_string(weights));
     TempDir dir("pipeline");
-    OutputSettings output;
-    output.compression = tables;
-    output.weights_compression = weights;
-    const std::string path = write_run(dir.str(), spec, run, output);
-    Id f(open_ro(path), H5Fclose);
+    Id f(open_ro(write_with_levels(dir, spec, run, tables, weights)), H5Fclose);
     std::vector<std::string> datasets = {"/curve", "/test", "/postures", "/weights/attempt"};
     for (const auto& w : {"W_AH", "W_AV", "W_AR", "W_HR", "W_VR"}) {
       datasets.push_back(std::string("/weights/") + w);
@@ -842,11 +847,7 @@ TEST(RunFile, AttemptTableAndWeightsHaveTheirOwnCompressionLevels) {
   const SyntheticRun run = synthesize(config, 5);
   for (const auto& [tables, weights] : {std::pair{4, 0}, std::pair{0, 6}}) {
     TempDir dir("levels");
-    OutputSettings output;
-    output.compression = tables;
-    output.weights_compression = weights;
-    const std::string path = write_run(dir.str(), spec, run, output);
-    Id f(open_ro(path), H5Fclose);
+    Id f(open_ro(write_with_levels(dir, spec, run, tables, weights)), H5Fclose);
     EXPECT_EQ(deflate_level(f, "/attempts/outcome"), tables);
     EXPECT_EQ(deflate_level(f, "/attempts/E"), tables);
     // small tables are never deflated: nothing to gain

@@ -247,21 +247,28 @@ void burn_cpu(double seconds) {
   while (thread_cpu_seconds() < end) sink = sink + 1.0;
 }
 
+/// An output that keeps nothing: the stores below override only what they observe.
+class NoOpOutput : public RunOutput {
+ public:
+  void on_block(const learn::BlockStats&) override {}
+  void on_test(const learn::TestPoint&) override {}
+  void on_snapshot(const learn::WeightSnapshot&) override {}
+  void on_attempt(const learn::AttemptRecord&) override {}
+  void on_posture(const learn::PostureSample&) override {}
+  void finish(std::chrono::system_clock::time_point, std::chrono::system_clock::time_point,
+              double) override {}
+  void abort() override {}
+};
+
 /// A store whose every finished run costs the writer 20 ms of CPU.
 class CostlyStore final : public RunStore {
  public:
-  class Output final : public RunOutput {
+  class Output final : public NoOpOutput {
    public:
-    void on_block(const learn::BlockStats&) override {}
-    void on_test(const learn::TestPoint&) override {}
-    void on_snapshot(const learn::WeightSnapshot&) override {}
-    void on_attempt(const learn::AttemptRecord&) override {}
-    void on_posture(const learn::PostureSample&) override {}
     void finish(std::chrono::system_clock::time_point, std::chrono::system_clock::time_point,
                 double) override {
       burn_cpu(0.020);
     }
-    void abort() override {}
   };
   bool is_complete(const RunSpec&) override { return false; }
   std::unique_ptr<RunOutput> open(const RunSpec&) override { return std::make_unique<Output>(); }
@@ -518,7 +525,7 @@ TEST(ThreadPriority, SwitchesItsThreadBetweenIdleAndNormalFromAnyThread) {
 /// Records the writer thread's scheduling policy whenever the runner calls it.
 class PolicyStore final : public RunStore {
  public:
-  class Output final : public RunOutput {
+  class Output final : public NoOpOutput {
    public:
     Output(PolicyStore& store, int delay_ms) : store_(store), delay_ms_(delay_ms) {}
     void on_block(const learn::BlockStats&) override {
@@ -526,13 +533,6 @@ class PolicyStore final : public RunStore {
       ++store_.blocks;
       std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms_));
     }
-    void on_test(const learn::TestPoint&) override {}
-    void on_snapshot(const learn::WeightSnapshot&) override {}
-    void on_attempt(const learn::AttemptRecord&) override {}
-    void on_posture(const learn::PostureSample&) override {}
-    void finish(std::chrono::system_clock::time_point, std::chrono::system_clock::time_point,
-                double) override {}
-    void abort() override {}
 
    private:
     PolicyStore& store_;

@@ -62,4 +62,20 @@ Deflater& thread_deflater() {
   return deflater;
 }
 
+StoredChunk encode_chunk(const unsigned char* chunk, std::size_t n, std::size_t element_size,
+                         bool shuffle, int level, std::vector<unsigned char>& shuffled,
+                         const std::string& where) {
+  if (level <= 0) return {0, chunk, n};
+  // libhdf5's pipeline: shuffle (filter 0, if any), then deflate.
+  const unsigned char* input = chunk;
+  if (shuffle && element_size > 1) {
+    shuffled.resize(n);
+    shuffle_bytes(chunk, n, element_size, shuffled.data());
+    input = shuffled.data();
+  }
+  Deflater& deflater = thread_deflater();
+  if (deflater.compress(input, n, level, where)) return {0, deflater.data(), deflater.size()};
+  return {shuffle ? 0b11U : 0b1U, chunk, n};
+}
+
 }  // namespace ilgm::engine

@@ -10,6 +10,7 @@
 #include <zlib.h>
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -46,7 +47,27 @@ class Deflater {
   std::size_t size_ = 0;
 };
 
-/// The calling thread's Deflater (the writer thread's, in a sweep).
+/// The calling thread's Deflater (the writer thread's, or a learner's for the attempt table's
+/// chunks, in a sweep).
 Deflater& thread_deflater();
+
+/// A chunk as it is stored: the bytes (and their count) and the filter mask of H5Dwrite_chunk.
+struct StoredChunk {
+  std::uint32_t filter_mask = 0;  ///< bit i set: filter i of the dataset's pipeline skipped
+  const unsigned char* data = nullptr;
+  std::size_t size = 0;
+};
+
+/// The `n` bytes of a whole chunk (elements of `element_size` bytes) as a dataset whose
+/// pipeline is [shuffle, deflate(`level`)] (`shuffle`), [deflate(`level`)], or none
+/// (`level` 0) stores them: what libhdf5's filters would write. A chunk that deflate would not
+/// make smaller is stored as it is, every filter of the pipeline marked as skipped (they are
+/// optional). Shuffling one-byte elements changes nothing and is not done, but the shuffle
+/// filter is in the pipeline all the same and is marked with the rest. The result points into
+/// `chunk`, `shuffled` (resized as needed) or the thread's Deflater, and is valid until the
+/// next call on this thread.
+StoredChunk encode_chunk(const unsigned char* chunk, std::size_t n, std::size_t element_size,
+                         bool shuffle, int level, std::vector<unsigned char>& shuffled,
+                         const std::string& where);
 
 }  // namespace ilgm::engine

@@ -253,30 +253,14 @@ class AppendColumn {
         std::memset(buffer_.data() + static_cast<std::size_t>(count) * row_bytes_, 0,
                     chunk_bytes - static_cast<std::size_t>(count) * row_bytes_);
       }
-      std::uint32_t skipped_filters = 0;
-      std::size_t size = chunk_bytes;
-      if (deflate_level_ > 0) {
-        // Filtered here, with one zlib stream for every chunk of the thread (libhdf5's deflate
-        // filter makes and clears a new one, ~256 KB, per chunk), as libhdf5's pipeline would:
-        // shuffle (filter 0, if any), then deflate. A chunk that would not get smaller is
-        // stored as it is, every filter marked as skipped for it (they are optional).
-        const unsigned char* input = bytes;
-        if (shuffle_) {
-          shuffled_.resize(chunk_bytes);
-          shuffle_bytes(bytes, chunk_bytes, element_bytes_, shuffled_.data());
-          input = shuffled_.data();
-        }
-        Deflater& deflater = thread_deflater();
-        if (deflater.compress(input, chunk_bytes, deflate_level_, where_)) {
-          bytes = deflater.data();
-          size = deflater.size();
-        } else {
-          skipped_filters = shuffle_ ? 0b11U : 0b1U;
-        }
-      }
+      // Filtered here, with one zlib stream for every chunk of the thread (libhdf5's deflate
+      // filter makes and clears a new one, ~256 KB, per chunk), as libhdf5's pipeline would.
+      const StoredChunk stored = encode_chunk(bytes, chunk_bytes, element_bytes_, shuffle_,
+                                              deflate_level_, shuffled_, where_);
       std::vector<hsize_t> offset(dims.size(), 0);
       offset[0] = written_;
-      check(H5Dwrite_chunk(dataset_, H5P_DEFAULT, skipped_filters, offset.data(), size, bytes),
+      check(H5Dwrite_chunk(dataset_, H5P_DEFAULT, stored.filter_mask, offset.data(), stored.size,
+                           stored.data),
             where_, "write chunk");
       written_ += count;
       return;
@@ -310,8 +294,9 @@ class AppendColumn {
     element_bytes_ = H5Tget_size(mem_type_);
     direct_ = H5Tequal(mem_type_, def.file_type) > 0;
     deflate_level_ = direct_ ? compression : 0;
-    // libhdf5's shuffle of one-byte elements is no shuffle
-    shuffle_ = deflate_level_ > 0 && filter == Filter::kShuffleDeflate && element_bytes_ > 1;
+    // the dataset's pipeline has shuffle (encode_chunk does not shuffle one-byte elements, as
+    // libhdf5 does not, but marks the filter skipped with deflate in a chunk stored as it is)
+    shuffle_ = deflate_level_ > 0 && filter == Filter::kShuffleDeflate;
   }
 
   std::string where_;
@@ -327,7 +312,7 @@ class AppendColumn {
   bool direct_ = false;
   std::size_t element_bytes_ = 0;
   int deflate_level_ = 0;                  ///< > 0: chunks deflated here (direct_ only)
-  bool shuffle_ = false;                   ///< shuffled before the deflate
+  bool shuffle_ = false;                   ///< the pipeline is [shuffle, deflate]
   std::vector<unsigned char> shuffled_;    ///< the shuffled chunk
 };
 

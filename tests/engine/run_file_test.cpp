@@ -841,6 +841,37 @@ TEST(RunFile, ChunksAreWhatLibhdf5sOwnFiltersWouldHaveWritten) {
   EXPECT_EQ(stored, 2);  // W_VR's one chunk in each of the two files with weights deflated
 }
 
+TEST(RunFile, AOneByteColumnTooShortToDeflateIsStoredWithBothFiltersSkippedAndReadsBack) {
+  // A 3-row table: deflate makes no chunk of it smaller. The one-byte columns (outcome,
+  // grasp_type) are not shuffled, but their pipeline is [shuffle, deflate] like the others',
+  // so both filters must be marked skipped; with only deflate's bit set, every reader failed
+  // ("inflate() failed") on the stored bytes.
+  Config config = small_config();
+  config.MAXBABBLE = 3;
+  config.curve_block = 3;
+  config.snapshot_every = 3;
+  const SyntheticRun run = synthesize(config, 9);
+  TempDir dir("tiny");
+  Id f(open_ro(write_with_levels(dir, make_spec(config, 0), run, 1, 0)), H5Fclose);
+  for (const char* d : {"/attempts/outcome", "/attempts/grasp_type"}) {
+    SCOPED_TRACE(d);
+    const auto chunks = stored_chunks(f, d);
+    ASSERT_EQ(chunks.size(), 1u);
+    EXPECT_EQ(chunks[0].first, 0b11U);
+  }
+  const auto outcome = read_codes(f, "/attempts/outcome");
+  const auto grasp = read_codes(f, "/attempts/grasp_type");
+  const auto condition = read_i32(f, "/attempts/condition");
+  ASSERT_EQ(outcome.size(), 3u);
+  ASSERT_EQ(grasp.size(), 3u);
+  ASSERT_EQ(condition.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(outcome[i], static_cast<std::int8_t>(run.attempts[i].outcome));
+    EXPECT_EQ(grasp[i], static_cast<std::int8_t>(run.attempts[i].grasp_type));
+    EXPECT_EQ(condition[i], run.attempts[i].condition);
+  }
+}
+
 TEST(RunFile, AttemptTableAndWeightsHaveTheirOwnCompressionLevels) {
   const Config config = small_config();
   const RunSpec spec = make_spec(config, 0);

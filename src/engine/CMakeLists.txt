@@ -12,6 +12,7 @@ add_library(ilgm_engine
   publisher.cpp
   h5.cpp
   chunk_filter.cpp
+  attempt_chunks.cpp
   run_file.cpp
   run_file_layout.cpp
   run_file_read.cpp

@@ -19,6 +19,7 @@ class Hdf5Output final : public RunOutput {
   void on_test(const learn::TestPoint& t) override { writer_.on_test(t); }
   void on_snapshot(const learn::WeightSnapshot& s) override { writer_.on_snapshot(s); }
   void on_attempt(const learn::AttemptRecord& a) override { writer_.on_attempt(a); }
+  void on_attempt_chunk(const AttemptChunk& c) override { writer_.on_attempt_chunk(c); }
   void on_posture(const learn::PostureSample& p) override { writer_.on_posture(p); }
   void finish(std::chrono::system_clock::time_point start, std::chrono::system_clock::time_point end,
               double wall_seconds) override {
@@ -50,6 +51,7 @@ class Hdf5Store final : public RunStore {
     return publisher_.take_failures();
   }
   double thread_cpu_seconds() const override { return publisher_.cpu_seconds(); }
+  std::optional<int> attempt_chunk_compression() const override { return output_.compression; }
 
  private:
   std::string dir_, sweep_;

@@ -227,6 +227,25 @@ class AppendColumn {
     if (++buffered_ == capacity_) flush();
   }
 
+  /// Stores `rows` rows encoded elsewhere as this column's next chunk (AttemptChunkEncoder):
+  /// only after whole chunks, of this column's element size and deflate level.
+  void write_chunk(const AttemptChunk::Column& chunk, hsize_t rows, int compression) {
+    using h5::check;
+    ILGM_DEMAND(direct_ && buffered_ == 0 && written_ % capacity_ == 0 && rows > 0 &&
+                    rows <= capacity_ && chunk.element_bytes == element_bytes_ &&
+                    compression == deflate_level_ && !chunk.bytes.empty(),
+                where_ + ": an encoded chunk that does not fit the dataset");
+    std::vector<hsize_t> dims{written_ + rows};
+    dims.insert(dims.end(), row_shape_.begin(), row_shape_.end());
+    check(H5Dset_extent(dataset_, dims.data()), where_, "extend");
+    std::vector<hsize_t> offset(dims.size(), 0);
+    offset[0] = written_;
+    check(H5Dwrite_chunk(dataset_, H5P_DEFAULT, chunk.filter_mask, offset.data(),
+                         chunk.bytes.size(), chunk.bytes.data()),
+          where_, "write chunk");
+    written_ += rows;
+  }
+
   void flush() {
     if (buffered_ == 0) return;
     write_rows(buffer_.data(), buffered_);
@@ -329,12 +348,13 @@ class Table {
     }
   }
 
-  /// Appends one row: one scalar per column, in column order, of the column's type.
-  template <class... Values>
-  void put(Values... values) {
-    ILGM_DEMAND(sizeof...(Values) == columns_.size(), "table row with the wrong column count");
-    std::size_t i = 0;
-    (columns_[i++].append(&values, sizeof(Values), std::is_floating_point_v<Values>), ...);
+  /// Stores one chunk of every column, encoded elsewhere (AttemptChunkEncoder).
+  void write_chunk(const AttemptChunk& chunk) {
+    ILGM_DEMAND(chunk.columns.size() == columns_.size(), "table chunk with the wrong column count");
+    for (std::size_t i = 0; i < columns_.size(); ++i) {
+      columns_[i].write_chunk(chunk.columns[i], static_cast<hsize_t>(chunk.rows),
+                              chunk.compression);
+    }
   }
   AppendColumn& column(std::size_t i) { return columns_.at(i); }
 
@@ -346,7 +366,6 @@ class Table {
   std::vector<AppendColumn> columns_;
 };
 
-std::int8_t code(sim::Outcome outcome) { return static_cast<std::int8_t>(outcome); }
 std::int8_t code(sim::GraspType type) { return static_cast<std::int8_t>(type); }
 
 /// The dataset of a small table: float64 rows of one value per column.
@@ -386,20 +405,14 @@ void append_row(AppendColumn& table, const std::array<double, N>& row,
 
 // Chunk sizes in rows (each dataset buffers at most one chunk). Curves have tens to
 // hundreds of rows; the attempt table one row per attempt (at most 4096 rows of ~46 bytes:
-// 184 KiB of buffer, below); postures a few per run; weight snapshots several matrices per
-// chunk (below).
+// 184 KiB of buffer, in its AttemptChunkEncoder); postures a few per run; weight snapshots
+// several matrices per chunk (below).
 constexpr hsize_t kCurveChunkRows = 64;
-constexpr hsize_t kMaxAttemptChunkRows = 4096;
 constexpr hsize_t kPostureChunkRows = 16;
 
-/// Rows per chunk of the per-attempt table, one row per babbling attempt (MAXBABBLE rows): as
-/// few chunks of at most kMaxAttemptChunkRows as hold them, split evenly. A chunk is filtered
-/// (shuffle, deflate) whole, fill included, so a fixed 4096 rows made an SE1a table (1000
-/// rows) compress four times the bytes it holds (bench/README.md, "engine: sweeps", session 9).
-hsize_t attempt_chunk_rows(const Config& config) {
-  const auto rows = static_cast<hsize_t>(std::max<std::int64_t>(1, config.MAXBABBLE));
-  const hsize_t chunks = (rows + kMaxAttemptChunkRows - 1) / kMaxAttemptChunkRows;
-  return (rows + chunks - 1) / chunks;
+/// attempt_chunk_rows (ilgm/engine/attempt_chunks.hpp) as HDF5 counts rows.
+hsize_t table_chunk_rows(const Config& config) {
+  return static_cast<hsize_t>(attempt_chunk_rows(config));
 }
 
 /// Weight snapshots per chunk: the run's snapshots in as few chunks of at most
@@ -513,6 +526,7 @@ struct RunFileWriter::Impl {
   h5::Handle weights_group, attempts_group;
   std::optional<AppendColumn> curve, test, postures;  // float64 [row, metric] each
   Table attempts;
+  std::optional<AttemptChunkEncoder> attempt_rows;  ///< rows given one by one (on_attempt)
   bool record_attempts = false;
 
   struct Weight {
@@ -642,7 +656,7 @@ void RunFileWriter::Impl::create() {
   const WriterPlists& plists = writer_plists(w);
   const bool table = spec.config.record_attempts;
   const SkeletonKey key{output.write_weights, table, table ? output.compression : 0,
-                        table ? attempt_chunk_rows(spec.config) : 0};
+                        table ? table_chunk_rows(spec.config) : 0};
   RunSkeleton& skeleton = run_skeleton();
   const bool same_kind = !skeleton.image.empty() && skeleton.key == key;
   // The replicates of a configuration share its canonical JSON: the same JSON, the same values.
@@ -797,10 +811,10 @@ void RunFileWriter::Impl::define_objects(bool existing) {
     if (existing) {
       attempts =
           Table(attempts_group, w + ": /attempts", layout::attempt_columns(), output.compression,
-                attempt_chunk_rows(spec.config), AppendColumn::OpenExisting{});
+                table_chunk_rows(spec.config), AppendColumn::OpenExisting{});
     } else {
       attempts = Table(attempts_group, w + ": /attempts", layout::attempt_columns(),
-                       output.compression, attempt_chunk_rows(spec.config));
+                       output.compression, table_chunk_rows(spec.config));
     }
   }
 
@@ -821,7 +835,10 @@ void RunFileWriter::Impl::close_all() {
   for (auto* table : {&curve, &test, &postures}) {
     if (*table) (*table)->close();
   }
-  if (record_attempts) attempts.close();
+  if (record_attempts) {
+    if (attempt_rows && attempt_rows->rows() > 0) attempts.write_chunk(attempt_rows->take());
+    attempts.close();
+  }
   for (auto& wt : weights) {
     if (wt.column) wt.column->close();
   }
@@ -935,11 +952,23 @@ void RunFileWriter::on_snapshot(const learn::WeightSnapshot& s) {
 
 void RunFileWriter::on_attempt(const learn::AttemptRecord& r) {
   auto lock = h5::enter();
-  ILGM_DEMAND(impl_->state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
-  ILGM_DEMAND(impl_->record_attempts,
-              impl_->temp_path + ": attempt record received but record_attempts is false");
-  impl_->attempts.put(r.attempt, r.condition, r.h_unit, r.v_unit, r.r_unit, code(r.outcome), r.E,
-                      r.reward, r.n_contacts, code(r.grasp_type));
+  Impl& m = *impl_;
+  ILGM_DEMAND(m.state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
+  ILGM_DEMAND(m.record_attempts,
+              m.temp_path + ": attempt record received but record_attempts is false");
+  if (!m.attempt_rows) m.attempt_rows.emplace(m.spec.config, m.output.compression);
+  if (m.attempt_rows->add(r)) m.attempts.write_chunk(m.attempt_rows->take());
+}
+
+void RunFileWriter::on_attempt_chunk(const AttemptChunk& chunk) {
+  auto lock = h5::enter();
+  Impl& m = *impl_;
+  ILGM_DEMAND(m.state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
+  ILGM_DEMAND(m.record_attempts,
+              m.temp_path + ": attempt chunk received but record_attempts is false");
+  ILGM_DEMAND(!m.attempt_rows || m.attempt_rows->rows() == 0,
+              m.temp_path + ": attempt chunk received between rows of a chunk");
+  m.attempts.write_chunk(chunk);
 }
 
 void RunFileWriter::on_posture(const learn::PostureSample& p) {

@@ -7,10 +7,12 @@
 #include <algorithm>
 #include <chrono>
 #include <map>
+#include <optional>
 #include <thread>
 #include <unordered_map>
 #include <variant>
 
+#include "ilgm/core/error.hpp"
 #include "ilgm/engine/bounded_queue.hpp"
 #include "ilgm/engine/progress.hpp"
 #include "ilgm/engine/thread_priority.hpp"
@@ -34,7 +36,7 @@ struct Fail {
 using AttemptBatch = std::vector<learn::AttemptRecord>;
 constexpr std::size_t kAttemptBatchRows = 256;  // 256 x 48 bytes: 12 KiB per message
 using Payload = std::variant<Begin, learn::BlockStats, learn::TestPoint, learn::WeightSnapshot,
-                             AttemptBatch, learn::PostureSample, End, Abort, Fail>;
+                             AttemptBatch, AttemptChunk, learn::PostureSample, End, Abort, Fail>;
 struct Message {
   std::size_t slot = 0;  ///< index into the runs vector
   Payload payload;
@@ -49,28 +51,41 @@ std::size_t message_bytes(const Message& m) {
     }
   } else if (const auto* rows = std::get_if<AttemptBatch>(&m.payload)) {
     owned = rows->capacity() * sizeof(learn::AttemptRecord);
+  } else if (const auto* chunk = std::get_if<AttemptChunk>(&m.payload)) {
+    owned = chunk->bytes();
   } else if (const auto* f = std::get_if<Fail>(&m.payload)) {
     owned = f->reason.capacity();
   }
   return sizeof(Message) + owned;
 }
 
-/// The sink a learner writes to: it only enqueues. Attempt rows are batched; flush() sends the
-/// last partial batch and must be called before the run's End message. Each table's rows keep
-/// their order, which is all the file depends on (tables are independent datasets).
+/// The sink a learner writes to: it only enqueues. Attempt rows are batched, or, for a store
+/// that asks for it, encoded into the run file's chunks here, on the learner's thread
+/// (ilgm/engine/attempt_chunks.hpp); flush() sends the last partial batch or chunk and must be
+/// called before the run's End message. Each table's rows keep their order, which is all the
+/// file depends on (tables are independent datasets).
 class QueueSink final : public learn::ResultSink {
  public:
-  QueueSink(BoundedQueue<Message>& queue, std::size_t slot) : queue_(queue), slot_(slot) {}
+  QueueSink(BoundedQueue<Message>& queue, std::size_t slot, const Config& config,
+            std::optional<int> chunk_compression)
+      : queue_(queue), slot_(slot) {
+    if (chunk_compression && config.record_attempts) encoder_.emplace(config, *chunk_compression);
+  }
   void on_block(const learn::BlockStats& b) override { queue_.push({slot_, b}); }
   void on_test(const learn::TestPoint& t) override { queue_.push({slot_, t}); }
   void on_snapshot(const learn::WeightSnapshot& s) override { queue_.push({slot_, s}); }
   void on_attempt(const learn::AttemptRecord& a) override {
+    if (encoder_) {
+      if (encoder_->add(a)) queue_.push({slot_, encoder_->take()});
+      return;
+    }
     if (pending_.capacity() == 0) pending_.reserve(kAttemptBatchRows);
     pending_.push_back(a);
     if (pending_.size() == kAttemptBatchRows) flush();
   }
   void on_posture(const learn::PostureSample& p) override { queue_.push({slot_, p}); }
   void flush() {
+    if (encoder_ && encoder_->rows() > 0) queue_.push({slot_, encoder_->take()});
     if (pending_.empty()) return;
     queue_.push({slot_, std::move(pending_)});
     pending_ = AttemptBatch();
@@ -80,6 +95,7 @@ class QueueSink final : public learn::ResultSink {
   BoundedQueue<Message>& queue_;
   std::size_t slot_;
   AttemptBatch pending_;
+  std::optional<AttemptChunkEncoder> encoder_;
 };
 
 class NullOutput final : public RunOutput {
@@ -156,6 +172,7 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
               if constexpr (std::is_same_v<T, learn::BlockStats>) it->second->on_block(p);
               if constexpr (std::is_same_v<T, learn::TestPoint>) it->second->on_test(p);
               if constexpr (std::is_same_v<T, learn::WeightSnapshot>) it->second->on_snapshot(p);
+              if constexpr (std::is_same_v<T, AttemptChunk>) it->second->on_attempt_chunk(p);
               if constexpr (std::is_same_v<T, AttemptBatch>) {
                 for (const auto& row : p) it->second->on_attempt(row);
               }
@@ -201,6 +218,10 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
 }
 
 }  // namespace
+
+void RunOutput::on_attempt_chunk(const AttemptChunk&) {
+  throw InternalError("this run output takes the per-attempt table as rows, not as chunks");
+}
 
 double thread_cpu_seconds() {
   timespec t{};
@@ -275,6 +296,7 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
                                                   options.log_interval_s);
   }
   std::atomic<std::int64_t> attempts_made{0};
+  const std::optional<int> chunk_compression = store.attempt_chunk_compression();
   const int threads = options.threads > 0 ? options.threads : omp_get_num_procs();
   const auto n_todo = static_cast<std::int64_t>(todo.size());
 
@@ -297,7 +319,7 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
     RunEnd status = RunEnd::kDone;
     std::string reason;
     try {
-      QueueSink sink(queue, slot);
+      QueueSink sink(queue, slot, run.config, chunk_compression);
       learner(run, sink, stop, count);
       sink.flush();
       if (stop.load()) status = RunEnd::kInterrupted;

@@ -872,6 +872,81 @@ TEST(RunFile, AOneByteColumnTooShortToDeflateIsStoredWithBothFiltersSkippedAndRe
   }
 }
 
+TEST(RunFile, ATableEncodedOnAnotherThreadIsTheFileItsRowsMake) {
+  // In a sweep the learners' threads encode the per-attempt table (AttemptChunkEncoder) and the
+  // writer stores the chunks; the file must be the one the rows make, chunk for chunk.
+  Config config = small_config();
+  config.MAXBABBLE = 9000;  // 3 chunks of 3000 rows
+  const RunSpec spec = make_spec(config, 0);
+  const SyntheticRun run = synthesize(config, 21);
+  SyntheticRun rest = run;
+  rest.attempts.clear();
+  for (const int level : {0, 1, 6}) {
+    SCOPED_TRACE(level);
+    TempDir rows_dir("rows"), chunks_dir("chunks");
+    const std::string from_rows = write_with_levels(rows_dir, spec, run, level, 0);
+    std::vector<AttemptChunk> chunks;
+    std::thread learner([&] {
+      AttemptChunkEncoder encoder(config, level);
+      for (const auto& r : run.attempts) {
+        if (encoder.add(r)) chunks.push_back(encoder.take());
+      }
+      EXPECT_EQ(encoder.rows(), 0);
+      EXPECT_EQ(encoder.take().rows, 0);  // nothing left: no chunk
+    });
+    learner.join();
+    ASSERT_EQ(chunks.size(), 3u);
+    OutputSettings output;
+    output.compression = level;
+    RunFileWriter writer(chunks_dir.str(), spec, "test", output);
+    feed(writer, rest);
+    for (const auto& c : chunks) writer.on_attempt_chunk(c);
+    writer.finish(times_at(1700000000, 1.25));
+    Id a(open_ro(from_rows), H5Fclose), b(open_ro(writer.path()), H5Fclose);
+    for (const auto& c : {"attempt", "condition", "h_unit", "v_unit", "r_unit", "outcome", "E",
+                          "reward", "n_contacts", "grasp_type"}) {
+      SCOPED_TRACE(c);
+      const std::string d = std::string("/attempts/") + c;
+      const auto expected = stored_chunks(a, d);
+      ASSERT_EQ(expected.size(), 3u);
+      EXPECT_EQ(stored_chunks(b, d), expected);
+    }
+  }
+}
+
+TEST(RunFile, AnEncodedChunkThatDoesNotFitTheTableIsRefused) {
+  Config config = small_config();
+  config.MAXBABBLE = 9000;
+  const RunSpec spec = make_spec(config, 0);
+  const SyntheticRun run = synthesize(config, 22);
+  AttemptChunkEncoder at_level_1(config, 1), at_level_4(config, 4);
+  for (std::int64_t i = 0; i < at_level_1.chunk_rows(); ++i) {
+    at_level_1.add(run.attempts[static_cast<std::size_t>(i)]);
+    at_level_4.add(run.attempts[static_cast<std::size_t>(i)]);
+  }
+  const AttemptChunk level_1 = at_level_1.take(), level_4 = at_level_4.take();
+  {
+    TempDir dir("misfit");
+    RunFileWriter writer(dir.str(), spec, "test", OutputSettings{});  // compression 1
+    EXPECT_THROW(writer.on_attempt_chunk(level_4), InternalError) << "another deflate level";
+    writer.on_attempt(run.attempts[0]);
+    EXPECT_THROW(writer.on_attempt_chunk(level_1), InternalError) << "between rows of a chunk";
+  }
+  {
+    TempDir dir("misfit2");
+    RunFileWriter writer(dir.str(), spec, "test", OutputSettings{});
+    AttemptChunkEncoder short_chunk(config, 1);
+    short_chunk.add(run.attempts[0]);
+    writer.on_attempt_chunk(short_chunk.take());  // a run's last chunk may be short...
+    EXPECT_THROW(writer.on_attempt_chunk(level_1), InternalError) << "...but nothing follows it";
+  }
+  Config no_table = config;
+  no_table.record_attempts = false;
+  TempDir dir("no_table");
+  RunFileWriter writer(dir.str(), make_spec(no_table, 0), "test", OutputSettings{});
+  EXPECT_THROW(writer.on_attempt_chunk(level_1), InternalError);
+}
+
 TEST(RunFile, AttemptTableAndWeightsHaveTheirOwnCompressionLevels) {
   const Config config = small_config();
   const RunSpec spec = make_spec(config, 0);

@@ -7,6 +7,7 @@
 #include <sched.h>
 
 #include <chrono>
+#include <cstring>
 #include <map>
 #include <mutex>
 #include <set>
@@ -520,6 +521,82 @@ TEST(ThreadPriority, SwitchesItsThreadBetweenIdleAndNormalFromAnyThread) {
   EXPECT_EQ(scheduling_policy(current_thread_id()), SCHED_OTHER);  // this thread untouched
   done = true;
   t.join();
+}
+
+/// A store that takes the per-attempt table as chunks (which only the learners' QueueSink
+/// makes: the writer has no encoder): it counts what each run's output gets.
+class ChunkStore final : public RunStore {
+ public:
+  struct Seen {
+    std::int64_t rows_in_chunks = 0;
+    int chunks = 0;
+    int rows = 0;  // on_attempt calls
+    std::vector<std::int64_t> first_attempts;
+  };
+  class Output final : public NoOpOutput {
+   public:
+    Output(ChunkStore& store, std::string key) : store_(store), key_(std::move(key)) {}
+    void on_attempt(const learn::AttemptRecord&) override { ++seen().rows; }
+    void on_attempt_chunk(const AttemptChunk& chunk) override {
+      Seen& s = seen();
+      s.rows_in_chunks += chunk.rows;
+      ++s.chunks;
+      std::int64_t first = 0;  // the attempt column's first value
+      std::memcpy(&first, chunk.columns.at(0).bytes.data(), sizeof first);
+      if (chunk.compression == 0) s.first_attempts.push_back(first);
+    }
+
+   private:
+    Seen& seen() {
+      std::lock_guard<std::mutex> lock(store_.mutex_);
+      return store_.seen[key_];
+    }
+    ChunkStore& store_;
+    std::string key_;
+  };
+  explicit ChunkStore(int level) : level_(level) {}
+  bool is_complete(const RunSpec&) override { return false; }
+  std::unique_ptr<RunOutput> open(const RunSpec& run) override {
+    return std::make_unique<Output>(*this, run.key);
+  }
+  void record_failure(const RunSpec&, const std::string&) override {}
+  void clear_failure(const RunSpec&) override {}
+  std::optional<int> attempt_chunk_compression() const override { return level_; }
+
+  std::map<std::string, Seen> seen;
+
+ private:
+  int level_;
+  std::mutex mutex_;
+};
+
+TEST(EngineRunner, AStoreThatTakesChunksGetsEveryRunsTableAsWholeChunksInOrder) {
+  auto runs = make_runs(4, 5000);  // runs 0 and 2 record attempts: 5000 and 5074 rows
+  for (const int level : {0, 1}) {
+    SCOPED_TRACE(level);
+    ChunkStore store(level);
+    std::atomic<bool> stop{false};
+    RunnerOptions options;
+    options.threads = 2;
+    ASSERT_EQ(run_all(runs, store, stand_in_learner, options, stop).done, 4);
+    for (const auto& run : runs) {
+      SCOPED_TRACE(run.key);
+      const ChunkStore::Seen& s = store.seen[run.key];
+      EXPECT_EQ(s.rows, 0) << "no rows when the store takes chunks";
+      if (!run.config.record_attempts) {
+        EXPECT_EQ(s.chunks, 0);
+        continue;
+      }
+      const std::int64_t per_chunk = attempt_chunk_rows(run.config);
+      EXPECT_EQ(s.rows_in_chunks, run.config.MAXBABBLE);
+      EXPECT_EQ(s.chunks, (run.config.MAXBABBLE + per_chunk - 1) / per_chunk);
+      if (level == 0) {  // unfiltered: the first rows of each chunk can be read
+        std::vector<std::int64_t> expected;
+        for (std::int64_t a = 0; a < run.config.MAXBABBLE; a += per_chunk) expected.push_back(a);
+        EXPECT_EQ(s.first_attempts, expected);
+      }
+    }
+  }
 }
 
 /// Records the writer thread's scheduling policy whenever the runner calls it.

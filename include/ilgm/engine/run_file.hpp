@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "ilgm/engine/attempt_chunks.hpp"
 #include "ilgm/engine/run_spec.hpp"
 #include "ilgm/engine/runner.hpp"
 #include "ilgm/learn/results.hpp"
@@ -112,6 +113,10 @@ class RunFileWriter final : public learn::ResultSink {
   void on_test(const learn::TestPoint& test) override;
   void on_snapshot(const learn::WeightSnapshot& snapshot) override;
   void on_attempt(const learn::AttemptRecord& record) override;
+  /// The next chunk of the per-attempt table, encoded elsewhere by an AttemptChunkEncoder for
+  /// this run's config and `output.compression` (a learner thread's, in a sweep); stored as it
+  /// is. Not between rows given to on_attempt() that do not fill a chunk.
+  void on_attempt_chunk(const AttemptChunk& chunk);
   void on_posture(const learn::PostureSample& posture) override;
 
   /// Writes buffered rows and the run-time provenance, sets the root attribute `complete` = 1

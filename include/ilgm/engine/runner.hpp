@@ -16,10 +16,12 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
 
+#include "ilgm/engine/attempt_chunks.hpp"
 #include "ilgm/engine/run_spec.hpp"
 #include "ilgm/learn/results.hpp"
 
@@ -34,6 +36,10 @@ class RunOutput : public learn::ResultSink {
                       std::chrono::system_clock::time_point end, double wall_seconds) = 0;
   /// Discards everything written (interrupted or failed run).
   virtual void abort() = 0;
+  /// The next chunk of the per-attempt table, encoded by the learner's thread; sent instead of
+  /// on_attempt() rows only to the outputs of a store whose attempt_chunk_compression() says
+  /// so. This default throws InternalError.
+  virtual void on_attempt_chunk(const AttemptChunk& chunk);
 };
 
 /// A finished run whose results could not be published, and why.
@@ -66,6 +72,11 @@ class RunStore {
   /// CPU time used by the store's own threads so far (the HDF5 store's publisher), counted
   /// with the writer's in SweepReport::writer_cpu_seconds.
   virtual double thread_cpu_seconds() const { return 0.0; }
+  /// The deflate level at which the learners' threads encode the per-attempt table themselves
+  /// and send its chunks (RunOutput::on_attempt_chunk), so that each pays for its own table
+  /// and the writer does not take that time from one of them (bench/README.md, "engine:
+  /// sweeps", session 11); none (the default): they send the rows (on_attempt).
+  virtual std::optional<int> attempt_chunk_compression() const { return std::nullopt; }
 };
 
 /// The attempts a run is expected to make, babbling plus test trials (snapshot_count tests of

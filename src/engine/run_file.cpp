@@ -223,6 +223,9 @@ class AppendColumn {
       write_rows(row, 1);
       return;
     }
+    // The chunk buffer is made at the first row: the attempt table's columns take whole
+    // chunks encoded elsewhere (write_chunk) and never need one.
+    if (buffer_.empty()) buffer_.resize(static_cast<std::size_t>(capacity_) * row_bytes_);
     std::memcpy(buffer_.data() + static_cast<std::size_t>(buffered_) * row_bytes_, row, bytes);
     if (++buffered_ == capacity_) flush();
   }
@@ -305,7 +308,6 @@ class AppendColumn {
     row_bytes_ = elements * H5Tget_size(mem_type_);
     ILGM_DEMAND(row_bytes_ > 0, where_ + ": empty row shape");
     capacity_ = chunk_rows;
-    if (capacity_ > 1) buffer_.resize(static_cast<std::size_t>(capacity_) * row_bytes_);
     // Chunks whose memory layout is the file's (native = little-endian IEEE here) go to disk
     // whole with H5Dwrite_chunk, filtered here: no chunk buffer, fill, conversion or zlib
     // state per chunk in libhdf5 (each H5Dwrite of a weight matrix cleared three chunk-sized

@@ -274,7 +274,8 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
   BoundedQueue<Message> queue(options.queue_capacity, options.queue_bytes, message_bytes);
   std::mutex outcomes_mutex;
   // The writer takes the CPU time the learners leave (SCHED_IDLE), and is raised to the
-  // learners' priority whenever one would wait for it (ilgm/engine/thread_priority.hpp).
+  // learners' priority whenever the queue to it reaches its high-water mark, before a learner
+  // would wait for it (ilgm/engine/thread_priority.hpp).
   ThreadPriority writer_priority;
   ThreadPriority* priority = options.idle_priority_writer ? &writer_priority : nullptr;
   if (priority != nullptr) queue.on_high_water([priority] { priority->raise(); });

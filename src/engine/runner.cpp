@@ -98,18 +98,6 @@ class QueueSink final : public learn::ResultSink {
   std::optional<AttemptChunkEncoder> encoder_;
 };
 
-class NullOutput final : public RunOutput {
- public:
-  void on_block(const learn::BlockStats&) override {}
-  void on_test(const learn::TestPoint&) override {}
-  void on_snapshot(const learn::WeightSnapshot&) override {}
-  void on_attempt(const learn::AttemptRecord&) override {}
-  void on_posture(const learn::PostureSample&) override {}
-  void finish(std::chrono::system_clock::time_point, std::chrono::system_clock::time_point,
-              double) override {}
-  void abort() override {}
-};
-
 class NullStore final : public RunStore {
  public:
   bool is_complete(const RunSpec&) override { return false; }

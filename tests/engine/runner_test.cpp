@@ -248,23 +248,10 @@ void burn_cpu(double seconds) {
   while (thread_cpu_seconds() < end) sink = sink + 1.0;
 }
 
-/// An output that keeps nothing: the stores below override only what they observe.
-class NoOpOutput : public RunOutput {
- public:
-  void on_block(const learn::BlockStats&) override {}
-  void on_test(const learn::TestPoint&) override {}
-  void on_snapshot(const learn::WeightSnapshot&) override {}
-  void on_attempt(const learn::AttemptRecord&) override {}
-  void on_posture(const learn::PostureSample&) override {}
-  void finish(std::chrono::system_clock::time_point, std::chrono::system_clock::time_point,
-              double) override {}
-  void abort() override {}
-};
-
 /// A store whose every finished run costs the writer 20 ms of CPU.
 class CostlyStore final : public RunStore {
  public:
-  class Output final : public NoOpOutput {
+  class Output final : public NullOutput {  // keeps nothing but what it overrides
    public:
     void finish(std::chrono::system_clock::time_point, std::chrono::system_clock::time_point,
                 double) override {
@@ -533,7 +520,7 @@ class ChunkStore final : public RunStore {
     int rows = 0;  // on_attempt calls
     std::vector<std::int64_t> first_attempts;
   };
-  class Output final : public NoOpOutput {
+  class Output final : public NullOutput {  // keeps nothing but what it overrides
    public:
     Output(ChunkStore& store, std::string key) : store_(store), key_(std::move(key)) {}
     void on_attempt(const learn::AttemptRecord&) override { ++seen().rows; }
@@ -602,7 +589,7 @@ TEST(EngineRunner, AStoreThatTakesChunksGetsEveryRunsTableAsWholeChunksInOrder) 
 /// Records the writer thread's scheduling policy whenever the runner calls it.
 class PolicyStore final : public RunStore {
  public:
-  class Output final : public NoOpOutput {
+  class Output final : public NullOutput {  // keeps nothing but what it overrides
    public:
     Output(PolicyStore& store, int delay_ms) : store_(store), delay_ms_(delay_ms) {}
     void on_block(const learn::BlockStats&) override {

@@ -42,6 +42,20 @@ class RunOutput : public learn::ResultSink {
   virtual void on_attempt_chunk(const AttemptChunk& chunk);
 };
 
+/// An output that keeps nothing (output disabled), and a base for outputs that observe only
+/// some of the records (tests).
+class NullOutput : public RunOutput {
+ public:
+  void on_block(const learn::BlockStats&) override {}
+  void on_test(const learn::TestPoint&) override {}
+  void on_snapshot(const learn::WeightSnapshot&) override {}
+  void on_attempt(const learn::AttemptRecord&) override {}
+  void on_posture(const learn::PostureSample&) override {}
+  void finish(std::chrono::system_clock::time_point, std::chrono::system_clock::time_point,
+              double) override {}
+  void abort() override {}
+};
+
 /// A finished run whose results could not be published, and why.
 struct PublishFailure {
   std::string key;

@@ -19,7 +19,10 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fcl REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(HDF5 REQUIRED COMPONENTS C)
-find_package(ZLIB REQUIRED)
+find_package(ZLIB REQUIRED)  # the tests inflate the chunks the writer deflated
+find_package(PkgConfig REQUIRED)
+# libdeflate (Debian's libdeflate-dev) deflates the chunks the run-file writer filters itself.
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)

@@ -6,7 +6,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config git time bc
-  libeigen3-dev libfcl-dev libccd-dev libhdf5-dev hdf5-tools
+  libeigen3-dev libfcl-dev libccd-dev libhdf5-dev hdf5-tools libdeflate-dev
   libtomlplusplus-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   clang libomp-dev libclang-rt-14-dev   # ThreadSanitizer build: clang with libomp and Archer

@@ -1,8 +1,9 @@
 // src/engine/chunk_filter.cpp — see chunk_filter.hpp.
 #include "chunk_filter.hpp"
 
+#include <libdeflate.h>
+
 #include <cstring>
-#include <limits>
 
 #include "ilgm/core/error.hpp"
 
@@ -24,37 +25,24 @@ void shuffle_bytes(const unsigned char* in, std::size_t n, std::size_t element_s
 }
 
 Deflater::~Deflater() {
-  if (level_ > 0) deflateEnd(&z_);
+  for (libdeflate_compressor* c : compressors_) {
+    if (c != nullptr) libdeflate_free_compressor(c);
+  }
 }
 
 bool Deflater::compress(const unsigned char* in, std::size_t n, int level,
                         const std::string& where) {
   if (level < 1 || level > 9) throw RunError(where + ": deflate level outside 1..9");
-  if (n == 0 || n > std::numeric_limits<uInt>::max()) {
-    throw RunError(where + ": chunk of " + std::to_string(n) + " bytes cannot be deflated");
-  }
-  if (level != level_) {
-    if (level_ > 0) deflateEnd(&z_);
-    level_ = 0;
-    z_ = z_stream{};
-    if (deflateInit(&z_, level) != Z_OK) throw RunError(where + ": zlib deflateInit failed");
-    level_ = level;
-  } else if (deflateReset(&z_) != Z_OK) {
-    throw RunError(where + ": zlib deflateReset failed");
+  if (n == 0) throw RunError(where + ": a chunk of 0 bytes cannot be deflated");
+  libdeflate_compressor*& compressor = compressors_[static_cast<std::size_t>(level)];
+  if (compressor == nullptr) {
+    compressor = libdeflate_alloc_compressor(level);
+    if (compressor == nullptr) throw RunError(where + ": out of memory for a deflate compressor");
   }
   if (out_.size() < n) out_.resize(n);  // (resized, not cleared, per chunk: deflate writes it)
-  size_ = 0;
-  z_.next_in = const_cast<Bytef*>(in);  // NOLINT: zlib's input is not const but only read
-  z_.avail_in = static_cast<uInt>(n);
-  z_.next_out = out_.data();
-  z_.avail_out = static_cast<uInt>(n - 1);  // at least one byte smaller, or not at all
-  const int status = deflate(&z_, Z_FINISH);
-  if (status == Z_STREAM_END) {
-    size_ = static_cast<std::size_t>(z_.total_out);
-    return true;
-  }
-  if (status == Z_OK || status == Z_BUF_ERROR) return false;  // out of room: not smaller
-  throw RunError(where + ": zlib deflate failed (" + std::to_string(status) + ")");
+  // At least one byte smaller, or not at all: 0 means it did not fit.
+  size_ = libdeflate_zlib_compress(compressor, in, n, out_.data(), n - 1);
+  return size_ > 0;
 }
 
 Deflater& thread_deflater() {

@@ -2,17 +2,21 @@
 // writer itself to the chunks it writes with H5Dwrite_chunk (internal to the engine).
 //
 // libhdf5's own pipeline makes, and clears, a new zlib stream (~256 KB) for every chunk, and
-// needs a chunk buffer and a fill of its own; a writer that filters its chunks here reuses one
-// stream per thread. What it writes is what libhdf5's filters would have written (a test
-// compares the chunks byte for byte), so any HDF5 reader reads it through its usual filters.
+// needs a chunk buffer and a fill of its own; a writer that filters its chunks here keeps one
+// compressor per thread. Deflate is libdeflate's (1.8x faster than zlib's level 1 on the
+// per-attempt table, and 6 % smaller: bench/README.md, "engine: sweeps", session 12). Its
+// streams are in the zlib format that libhdf5's deflate filter reads, so any HDF5 reader reads
+// the chunks through its usual filters (a test inflates every chunk and reads every dataset
+// back through libhdf5); they are not the bytes zlib would have made.
 #pragma once
 
-#include <zlib.h>
-
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
+
+struct libdeflate_compressor;
 
 namespace ilgm::engine {
 
@@ -23,8 +27,8 @@ namespace ilgm::engine {
 void shuffle_bytes(const unsigned char* in, std::size_t n, std::size_t element_size,
                    unsigned char* out);
 
-/// zlib's deflate in the zlib format that libhdf5's deflate filter (H5Z_FILTER_DEFLATE) writes
-/// and reads, with one stream reset for every chunk.
+/// Deflate (libdeflate) in the zlib format that libhdf5's deflate filter (H5Z_FILTER_DEFLATE)
+/// reads, with one compressor per level, made at its first use and kept.
 class Deflater {
  public:
   Deflater() = default;
@@ -34,15 +38,14 @@ class Deflater {
 
   /// Deflates the `n` bytes at `in` at `level` (1..9) into data() / size(). Returns false,
   /// leaving those unspecified, when the result would not be smaller than the input (the
-  /// caller then stores the chunk unfiltered). Errors of zlib throw RunError naming `where`.
+  /// caller then stores the chunk unfiltered). Errors throw RunError naming `where`.
   bool compress(const unsigned char* in, std::size_t n, int level, const std::string& where);
   /// The last compress()'s result, valid until the next call.
   const unsigned char* data() const { return out_.data(); }
   std::size_t size() const { return size_; }
 
  private:
-  z_stream z_{};
-  int level_ = 0;  ///< of the initialised stream; 0: none
+  std::array<libdeflate_compressor*, 10> compressors_{};  ///< by level; null until first used
   std::vector<unsigned char> out_;  ///< grows to the largest chunk, never shrinks or clears
   std::size_t size_ = 0;
 };
@@ -60,7 +63,8 @@ struct StoredChunk {
 
 /// The `n` bytes of a whole chunk (elements of `element_size` bytes) as a dataset whose
 /// pipeline is [shuffle, deflate(`level`)] (`shuffle`), [deflate(`level`)], or none
-/// (`level` 0) stores them: what libhdf5's filters would write. A chunk that deflate would not
+/// (`level` 0) stores them: what libhdf5's filters read back (libhdf5's shuffle, then a zlib
+/// stream of Deflater's). A chunk that deflate would not
 /// make smaller is stored as it is, every filter of the pipeline marked as skipped (they are
 /// optional). Shuffling one-byte elements changes nothing and is not done, but the shuffle
 /// filter is in the pipeline all the same and is marked with the rest. The result points into

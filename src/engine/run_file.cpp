@@ -275,8 +275,9 @@ class AppendColumn {
         std::memset(buffer_.data() + static_cast<std::size_t>(count) * row_bytes_, 0,
                     chunk_bytes - static_cast<std::size_t>(count) * row_bytes_);
       }
-      // Filtered here, with one zlib stream for every chunk of the thread (libhdf5's deflate
-      // filter makes and clears a new one, ~256 KB, per chunk), as libhdf5's pipeline would.
+      // Filtered here, with the thread's deflate compressor for every chunk (libhdf5's deflate
+      // filter makes and clears a zlib stream, ~256 KB, per chunk), in libhdf5's pipeline's
+      // format (chunk_filter.hpp).
       const StoredChunk stored = encode_chunk(bytes, chunk_bytes, element_bytes_, shuffle_,
                                               deflate_level_, shuffled_, where_);
       std::vector<hsize_t> offset(dims.size(), 0);
@@ -309,7 +310,7 @@ class AppendColumn {
     ILGM_DEMAND(row_bytes_ > 0, where_ + ": empty row shape");
     capacity_ = chunk_rows;
     // Chunks whose memory layout is the file's (native = little-endian IEEE here) go to disk
-    // whole with H5Dwrite_chunk, filtered here: no chunk buffer, fill, conversion or zlib
+    // whole with H5Dwrite_chunk, filtered here: no chunk buffer, fill, conversion or deflate
     // state per chunk in libhdf5 (each H5Dwrite of a weight matrix cleared three chunk-sized
     // buffers; bench/README.md).
     element_bytes_ = H5Tget_size(mem_type_);
@@ -745,7 +746,7 @@ void RunFileWriter::Impl::define_objects(bool existing) {
   // dataset costs libhdf5 30-50 us to create and close, which made one dataset per column the
   // main per-file cost of short runs (bench/README.md, "engine: sweeps", session 7). They and
   // the snapshot attempts are a few hundred bytes: deflate would save nothing there and cost a
-  // zlib state (~256 KB cleared) per chunk written, so only the per-attempt table uses
+  // compressor's time per chunk written, so only the per-attempt table uses
   // `compression`.
   constexpr int kSmallTableLevel = 0;
   auto column = [&](std::optional<AppendColumn>& c, hid_t loc, const std::string& where,

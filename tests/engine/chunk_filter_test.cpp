@@ -1,6 +1,7 @@
 // The run-file writer's own shuffle and deflate (src/engine/chunk_filter.hpp): libhdf5's
-// shuffle layout, zlib's format as compress2 (libhdf5's deflate filter) writes it, one stream
-// reused across chunks and levels, and chunks that would not get smaller refused.
+// shuffle layout, streams in the zlib format that zlib's inflate (libhdf5's deflate filter)
+// reads back, one compressor per level reused across chunks, and chunks that would not get
+// smaller refused.
 #include <gtest/gtest.h>
 #include <zlib.h>
 
@@ -26,13 +27,14 @@ TEST(ChunkFilter, ShuffleGroupsTheBytesOfEveryElementByPosition) {
   EXPECT_EQ(out, in);
 }
 
-/// zlib's one-call compress2 at `level`: what libhdf5's deflate filter stores for `in`.
-Bytes compress2_of(const Bytes& in, int level) {
-  uLongf size = compressBound(static_cast<uLong>(in.size()));
-  Bytes out(size);
-  EXPECT_EQ(compress2(out.data(), &size, in.data(), static_cast<uLong>(in.size()), level), Z_OK);
-  out.resize(size);
-  return out;
+/// What zlib's inflate (libhdf5's deflate filter reading a chunk) makes of `stream`, which must
+/// inflate to exactly `n` bytes.
+Bytes inflated(const unsigned char* stream, std::size_t size, std::size_t n) {
+  Bytes back(n + 1);  // one byte more: a stream of more than n bytes shows as n + 1
+  uLongf back_size = static_cast<uLongf>(back.size());
+  EXPECT_EQ(uncompress(back.data(), &back_size, stream, static_cast<uLong>(size)), Z_OK);
+  back.resize(back_size);
+  return back;
 }
 
 Bytes repetitive(std::size_t n, std::uint64_t seed) {
@@ -43,24 +45,27 @@ Bytes repetitive(std::size_t n, std::uint64_t seed) {
   return b;
 }
 
-TEST(ChunkFilter, DeflateWritesWhatCompress2WritesWithOneStreamForEveryChunk) {
+TEST(ChunkFilter, DeflateMakesZlibStreamsThatInflateBackWithOneCompressorPerLevel) {
   Deflater deflater;
-  // levels change and repeat: the stream is reset or made anew, never carries state over
+  // levels change and repeat: each level's compressor is reused, never carries state over
   for (const int level : {1, 1, 6, 6, 1, 9}) {
     for (const std::uint64_t seed : {1u, 2u}) {
       SCOPED_TRACE("level " + std::to_string(level) + ", seed " + std::to_string(seed));
       const Bytes in = repetitive(48000, seed);
       ASSERT_TRUE(deflater.compress(in.data(), in.size(), level, "test"));
-      const Bytes out(deflater.data(), deflater.data() + deflater.size());
-      EXPECT_EQ(out, compress2_of(in, level));
-      EXPECT_LT(out.size(), in.size() / 4);
-      Bytes back(in.size());
-      uLongf back_size = static_cast<uLongf>(back.size());
-      ASSERT_EQ(uncompress(back.data(), &back_size, out.data(), static_cast<uLong>(out.size())),
-                Z_OK);
-      EXPECT_EQ(back, in);
+      ASSERT_GE(deflater.size(), 2u);
+      EXPECT_EQ(deflater.data()[0], 0x78);  // zlib header: deflate, 32 KiB window
+      EXPECT_EQ((deflater.data()[0] * 256 + deflater.data()[1]) % 31, 0);  // header check bits
+      EXPECT_LT(deflater.size(), in.size() / 4);
+      EXPECT_EQ(inflated(deflater.data(), deflater.size(), in.size()), in);
     }
   }
+  // a higher level compresses this input no worse
+  const Bytes in = repetitive(48000, 7);
+  ASSERT_TRUE(deflater.compress(in.data(), in.size(), 1, "test"));
+  const std::size_t at_1 = deflater.size();
+  ASSERT_TRUE(deflater.compress(in.data(), in.size(), 9, "test"));
+  EXPECT_LE(deflater.size(), at_1);
   // one per thread: the same one again on this thread, another one on a second thread
   const Deflater* here = &thread_deflater();
   const Deflater* there = nullptr;
@@ -76,10 +81,11 @@ TEST(ChunkFilter, DeflateRefusesWhatItWouldNotMakeSmaller) {
   Deflater deflater;
   EXPECT_FALSE(deflater.compress(noise.data(), noise.size(), 1, "test"));
   EXPECT_FALSE(deflater.compress(noise.data(), noise.size(), 9, "test"));
-  // and the stream is still good for the next chunk, a smaller one
+  // and the compressor is still good for the next chunk, a smaller one
   const Bytes in = repetitive(2048, 3);
   ASSERT_TRUE(deflater.compress(in.data(), in.size(), 9, "test"));
-  EXPECT_EQ(Bytes(deflater.data(), deflater.data() + deflater.size()), compress2_of(in, 9));
+  EXPECT_LT(deflater.size(), in.size());
+  EXPECT_EQ(inflated(deflater.data(), deflater.size(), in.size()), in);
 }
 
 TEST(ChunkFilter, DeflateOutsideLevels1To9OrOfNothingIsAnErrorNamingTheDataset) {

@@ -5,6 +5,9 @@
 #include <gtest/gtest.h>
 #include <Eigen/Core>
 
+#include <zlib.h>
+
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <functional>
@@ -773,12 +776,28 @@ std::vector<std::pair<std::uint32_t, std::vector<unsigned char>>> chunks_libhdf5
   return stored_chunks(copy, "d");
 }
 
-TEST(RunFile, ChunksAreWhatLibhdf5sOwnFiltersWouldHaveWritten) {
-  // The writer shuffles, deflates and writes whole chunks itself (H5Dwrite_chunk). Every chunk
-  // of every dataset must be the bytes, with the filter mask, that libhdf5's own pipeline
-  // writes for the same values, so that any HDF5 reader reads them through its usual filters.
-  // One difference, on purpose: a chunk that deflate would not make smaller is stored as it
-  // is, its filters marked as skipped (libhdf5 stores the larger stream).
+/// libhdf5's shuffle undone: `n` bytes of elements of `element_size` bytes.
+std::vector<unsigned char> unshuffled(const std::vector<unsigned char>& in,
+                                      std::size_t element_size) {
+  if (element_size <= 1) return in;
+  std::vector<unsigned char> out(in.size());
+  const std::size_t elements = in.size() / element_size;
+  for (std::size_t b = 0; b < element_size; ++b) {
+    for (std::size_t e = 0; e < elements; ++e) out[e * element_size + b] = in[b * elements + e];
+  }
+  std::copy(in.begin() + static_cast<std::ptrdiff_t>(elements * element_size), in.end(),
+            out.begin() + static_cast<std::ptrdiff_t>(elements * element_size));
+  return out;
+}
+
+TEST(RunFile, EveryChunkIsWhatLibhdf5sOwnFiltersReadBack) {
+  // The writer shuffles, deflates and writes whole chunks itself (H5Dwrite_chunk). Every
+  // filtered chunk of every dataset must be a zlib stream that inflates to the shuffled bytes
+  // libhdf5 itself stores for the same values without filters, so that any HDF5 reader reads
+  // them through its usual filters (the values, read through libhdf5's filters, make the
+  // unfiltered reference). A chunk that deflate would not make smaller is stored as it is,
+  // every filter marked as skipped (libhdf5 would store the larger stream). (That the values
+  // read back are those written: EveryRecordAndAttributeRoundTrips.)
   Config config = small_config();
   config.snapshot_every = 50;  // W_AV, W_AH: several snapshots per chunk, the last one partial
   const RunSpec spec = make_spec(config, 0);
@@ -821,13 +840,29 @@ TEST(RunFile, ChunksAreWhatLibhdf5sOwnFiltersWouldHaveWritten) {
       const auto unfiltered = chunks_libhdf5_writes(f, d, false);
       ASSERT_FALSE(written.empty());
       ASSERT_EQ(written.size(), filtered.size());
-      const auto all_skipped =
-          static_cast<std::uint32_t>((1U << filters_of(f, d.c_str()).size()) - 1);
+      ASSERT_EQ(written.size(), unfiltered.size());
+      const std::vector<int> pipeline = filters_of(f, d.c_str());
+      const auto all_skipped = static_cast<std::uint32_t>((1U << pipeline.size()) - 1);
+      const bool shuffled = !pipeline.empty() && pipeline.front() == H5Z_FILTER_SHUFFLE;
+      Id dset(H5Dopen2(f, d.c_str(), H5P_DEFAULT), H5Dclose);
+      Id type(H5Dget_type(dset), H5Tclose);
+      const std::size_t element_bytes = H5Tget_size(type);
       for (std::size_t i = 0; i < written.size(); ++i) {
         SCOPED_TRACE("chunk " + std::to_string(i));
-        if (written[i].first == 0) {
-          EXPECT_EQ(written[i], filtered[i]);
-          deflated += all_skipped != 0;
+        const std::vector<unsigned char>& raw = unfiltered[i].second;
+        if (pipeline.empty()) {
+          EXPECT_EQ(written[i], unfiltered[i]);
+        } else if (written[i].first == 0) {
+          const std::vector<unsigned char>& stream = written[i].second;
+          EXPECT_LT(stream.size(), raw.size());
+          std::vector<unsigned char> back(raw.size() + 1);
+          uLongf back_size = static_cast<uLongf>(back.size());
+          ASSERT_EQ(
+              uncompress(back.data(), &back_size, stream.data(), static_cast<uLong>(stream.size())),
+              Z_OK);
+          back.resize(back_size);
+          EXPECT_EQ(shuffled ? unshuffled(back, element_bytes) : back, raw);
+          ++deflated;
         } else {
           EXPECT_EQ(written[i].first, all_skipped);
           EXPECT_EQ(written[i].second, unfiltered[i].second);

@@ -52,25 +52,34 @@ AttemptChunkEncoder::AttemptChunkEncoder(const Config& config, int compression)
 }
 
 template <class T>
-void AttemptChunkEncoder::put(std::size_t column, T value) {
+void AttemptChunkEncoder::put(std::size_t column, std::int64_t row, T value) {
   static_assert(std::is_trivially_copyable_v<T>);
   Column& c = columns_[column];
-  std::memcpy(c.raw.data() + static_cast<std::size_t>(rows_) * sizeof(T), &value, sizeof(T));
+  std::memcpy(c.raw.data() + static_cast<std::size_t>(row) * sizeof(T), &value, sizeof(T));
 }
 
 bool AttemptChunkEncoder::add(const learn::AttemptRecord& r) {
   ILGM_DEMAND(rows_ < chunk_rows_, "attempt table: a full chunk was not taken");
-  put<std::int64_t>(0, r.attempt);
-  put<std::int32_t>(1, r.condition);
-  put<std::int32_t>(2, r.h_unit);
-  put<std::int32_t>(3, r.v_unit);
-  put<std::int32_t>(4, r.r_unit);
-  put<std::int8_t>(5, static_cast<std::int8_t>(r.outcome));
-  put<double>(6, r.E);
-  put<double>(7, r.reward);
-  put<std::int32_t>(8, r.n_contacts);
-  put<std::int8_t>(9, static_cast<std::int8_t>(r.grasp_type));
+  if (pending_.capacity() == 0) pending_.reserve(static_cast<std::size_t>(chunk_rows_));
+  pending_.push_back(r);
   return ++rows_ == chunk_rows_;
+}
+
+void AttemptChunkEncoder::split_into_columns() {
+  for (std::int64_t i = 0; i < rows_; ++i) {
+    const learn::AttemptRecord& r = pending_[static_cast<std::size_t>(i)];
+    put<std::int64_t>(0, i, r.attempt);
+    put<std::int32_t>(1, i, r.condition);
+    put<std::int32_t>(2, i, r.h_unit);
+    put<std::int32_t>(3, i, r.v_unit);
+    put<std::int32_t>(4, i, r.r_unit);
+    put<std::int8_t>(5, i, static_cast<std::int8_t>(r.outcome));
+    put<double>(6, i, r.E);
+    put<double>(7, i, r.reward);
+    put<std::int32_t>(8, i, r.n_contacts);
+    put<std::int8_t>(9, i, static_cast<std::int8_t>(r.grasp_type));
+  }
+  pending_.clear();
 }
 
 AttemptChunk AttemptChunkEncoder::take() {
@@ -79,6 +88,7 @@ AttemptChunk AttemptChunkEncoder::take() {
   chunk.rows = rows_;
   chunk.compression = compression_;
   chunk.columns.reserve(columns_.size());
+  split_into_columns();
   for (Column& c : columns_) {
     const std::size_t used = static_cast<std::size_t>(rows_) * c.element_bytes;
     std::fill(c.raw.begin() + static_cast<std::ptrdiff_t>(used), c.raw.end(), 0);

@@ -50,7 +50,7 @@ class AttemptChunkEncoder {
   /// Adds one row; true when that filled the chunk (take() it before the next add()).
   bool add(const learn::AttemptRecord& record);
   /// The rows added since the last take(), encoded, the rest of the chunk zeros as libhdf5
-  /// fills it; `rows` 0 and no columns if there were none. Errors of zlib throw RunError.
+  /// fills it; `rows` 0 and no columns if there were none. Errors of deflate throw RunError.
   AttemptChunk take();
   /// Rows added since the last take().
   std::int64_t rows() const { return rows_; }
@@ -62,12 +62,18 @@ class AttemptChunkEncoder {
     std::vector<unsigned char> raw;  ///< one chunk of values
   };
   template <class T>
-  void put(std::size_t column, T value);
+  void put(std::size_t column, std::int64_t row, T value);
+  /// The pending rows into the columns' chunks (and pending_ emptied).
+  void split_into_columns();
 
   std::int64_t chunk_rows_;
   int compression_;
   std::int64_t rows_ = 0;
   std::vector<Column> columns_;
+  /// The rows since the last take(), as they came: a learner adds one between two attempts,
+  /// which leave little of the columns' ten buffers in its caches, so rows are copied into
+  /// the columns only when the chunk is encoded.
+  std::vector<learn::AttemptRecord> pending_;
   std::vector<unsigned char> shuffled_;
 };
 

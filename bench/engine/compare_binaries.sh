@@ -2,11 +2,12 @@
 # Two builds of ilgm against each other on the same sweep, in one series, so that the machine's
 # drift hits both alike (bench/README.md, "engine: sweeps", session 8).
 #
-#   [RUNS=32] [PRESET=SE1a] bench/engine/compare_binaries.sh OLD_ILGM NEW_ILGM [REPS]   (default 15)
+#   [RUNS=32] [PRESET=SE1a] [TABLE=true] bench/engine/compare_binaries.sh OLD_ILGM NEW_ILGM [REPS]
+#   (REPS default 15)
 #
 # Each repetition runs, in rotating order, RUNS learners of PRESET (its own MAXBABBLE,
 # snapshot_every = MAXBABBLE / 10) with output disabled (NEW) and with the default output (OLD,
-# NEW), 2 threads, --no-index. Prints the medians of the paired overheads T_out / T_off - 1 of
+# NEW) — with the per-attempt table as well if TABLE=true —, 2 threads, --no-index. Prints the medians of the paired overheads T_out / T_off - 1 of
 # each binary, in wall and CPU time (user + sys), and of T_new / T_old.
 set -euo pipefail
 # shellcheck source=bench_lib.sh
@@ -19,8 +20,10 @@ preset=${PRESET:-SE1a}
 work=$(mktemp -d /tmp/ilgm-compare.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 attempts=$(preset_attempts "$new" "$preset")
+table=${TABLE:-false}
+[[ $table == true || $table == false ]] || { echo "compare_binaries: TABLE must be true or false" >&2; exit 2; }
 for enabled in true false; do
-  bench_sweep "$work/$enabled.toml" "$preset" "$runs" "$enabled" false "$attempts"
+  bench_sweep "$work/$enabled.toml" "$preset" "$runs" "$enabled" "$table" "$attempts"
 done
 one() {  # one ILGM SWEEP -> "wall cpu"
   rm -rf "$work/out"
@@ -42,6 +45,8 @@ for i in $(seq "$reps"); do
   ratio+=("$(echo "${b%% *} / ${a%% *}" | bc -l)")
 done
 printf '%s x %s, %s repetitions, medians of the paired ratios:\n' "$runs" "$preset" "$reps"
-printf '  old: default output %+.2f %% wall, %+.2f %% CPU\n' "$(med "${ow[@]}")" "$(med "${oc[@]}")"
-printf '  new: default output %+.2f %% wall, %+.2f %% CPU\n' "$(med "${nw[@]}")" "$(med "${nc[@]}")"
-printf '  new / old (default output, wall): %.4f\n' "$(med "${ratio[@]}")"
+what="default output"
+[[ $table == true ]] && what="default output + attempt table"
+printf '  old: %s %+.2f %% wall, %+.2f %% CPU\n' "$what" "$(med "${ow[@]}")" "$(med "${oc[@]}")"
+printf '  new: %s %+.2f %% wall, %+.2f %% CPU\n' "$what" "$(med "${nw[@]}")" "$(med "${nc[@]}")"
+printf '  new / old (%s, wall): %.4f\n' "$what" "$(med "${ratio[@]}")"

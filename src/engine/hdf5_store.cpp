@@ -26,6 +26,7 @@ class Hdf5Output final : public RunOutput {
     publisher_.add(writer_.close(RunTimes{start, end, wall_seconds}));
   }
   void abort() override { writer_.abort(); }
+  void start_writeback() override { (void)writer_.start_writeback(); }
 
  private:
   RunFileWriter writer_;
@@ -52,6 +53,10 @@ class Hdf5Store final : public RunStore {
   }
   double thread_cpu_seconds() const override { return publisher_.cpu_seconds(); }
   std::optional<int> attempt_chunk_compression() const override { return output_.compression; }
+  /// Closed files are published at once from now on, and the open ones written back as they
+  /// grow: the end of the sweep then waits for the last few records, not for the last runs'
+  /// files and the group that finished before them.
+  void last_runs_started() override { publisher_.publish_at_once(); }
 
  private:
   std::string dir_, sweep_;

@@ -24,7 +24,7 @@ void RunPublisher::add(ClosedRunFile file) {
     pending_.push_back(std::move(file));
     ++added_;
     // The thread waits for a first file, then for the group to be due or full.
-    if (!first && pending_.size() < batch_) return;
+    if (!first && pending_.size() < batch_ && !at_once_) return;
   }
   wake_.notify_all();
 }
@@ -34,6 +34,14 @@ void RunPublisher::drain() {
   drain_to_ = added_;
   wake_.notify_all();
   done_.wait(lock, [&] { return published_ >= drain_to_; });
+}
+
+void RunPublisher::publish_at_once() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    at_once_ = true;
+  }
+  wake_.notify_all();
 }
 
 std::vector<PublishFailure> RunPublisher::take_failures() {
@@ -59,10 +67,11 @@ void RunPublisher::loop() {
     wake_.wait(lock, [&] { return stop_ || !pending_.empty(); });
     if (pending_.empty()) return;  // stopping, nothing left
     // A group is due when its first file has waited `delay_`, it is full, a drain asks for
-    // everything, or the publisher stops.
+    // everything, publish_at_once() was called, or the publisher stops.
     const auto due = first_added_ + delay_;
-    wake_.wait_until(lock, due,
-                     [&] { return stop_ || pending_.size() >= batch_ || drain_to_ > published_; });
+    wake_.wait_until(lock, due, [&] {
+      return stop_ || at_once_ || pending_.size() >= batch_ || drain_to_ > published_;
+    });
     std::vector<ClosedRunFile> group;
     group.swap(pending_);
     lock.unlock();

@@ -996,6 +996,15 @@ void RunFileWriter::finish(const RunTimes& times) {
   if (!failures.empty()) throw RunError(failures.front().reason);
 }
 
+bool RunFileWriter::start_writeback() noexcept {
+  auto lock = h5::enter();
+  Impl& m = *impl_;
+  if (m.state != Impl::State::kOpen || !m.file.valid()) return false;
+  void* handle = nullptr;  // the sec2 driver's: the file descriptor
+  if (H5Fget_vfd_handle(m.file, H5P_DEFAULT, &handle) < 0 || handle == nullptr) return false;
+  return ::sync_file_range(*static_cast<int*>(handle), 0, 0, SYNC_FILE_RANGE_WRITE) == 0;
+}
+
 ClosedRunFile RunFileWriter::close(const RunTimes& times) {
   auto lock = h5::enter();
   Impl& m = *impl_;

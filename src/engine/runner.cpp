@@ -115,7 +115,7 @@ constexpr std::chrono::milliseconds kWriterLinger{10};
 /// A failure of the output itself (e.g. disk full) fails that run, recorded in `outcomes`.
 void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs, RunStore& store,
                  std::vector<RunOutcome>& outcomes, std::mutex& outcomes_mutex,
-                 ThreadPriority* priority) {
+                 ThreadPriority* priority, const std::atomic<bool>& last_runs_started) {
   std::map<std::size_t, std::unique_ptr<RunOutput>> open;
   auto fail_run = [&](std::size_t slot, const std::string& reason) {
     if (auto it = open.find(slot); it != open.end()) {
@@ -186,6 +186,7 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
   std::vector<Message> batch;
   batch.reserve(queue.capacity());
   std::size_t batch_bytes = 0;
+  bool last_runs = false;  // the store has been told that the last runs have started
   while (queue.pop_batch(batch, kWriterLinger, &batch_bytes)) {
     // Raised because the queue reached its high-water mark: back to SCHED_IDLE once caught up.
     const bool caught_up = batch.size() <= queue.capacity() / 4 &&
@@ -193,6 +194,18 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
     batch_bytes = 0;
     for (auto& message : batch) handle(message);
     batch.clear();  // the records' memory (weight snapshots) is freed here, batch by batch
+    if (!last_runs && last_runs_started.load(std::memory_order_relaxed)) {
+      last_runs = true;
+      store.last_runs_started();
+    }
+    if (last_runs) {
+      for (auto& [slot, output] : open) {
+        try {
+          output->start_writeback();
+        } catch (...) {  // best effort: publishing makes the file durable in any case
+        }
+      }
+    }
     publish(false);
     if (priority != nullptr && caught_up && !priority->lowered()) priority->lower();
   }
@@ -266,13 +279,14 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
   // would wait for it (ilgm/engine/thread_priority.hpp).
   ThreadPriority writer_priority;
   ThreadPriority* priority = options.idle_priority_writer ? &writer_priority : nullptr;
+  std::atomic<bool> last_runs_started{false};  // set when the last run to do has started
   if (priority != nullptr) queue.on_high_water([priority] { priority->raise(); });
   std::thread writer([&] {
     if (priority != nullptr) {
       priority->attach();
       priority->lower();
     }
-    writer_loop(queue, runs, store, report.runs, outcomes_mutex, priority);
+    writer_loop(queue, runs, store, report.runs, outcomes_mutex, priority, last_runs_started);
     // Read after join(); the store's publisher has published everything by now.
     report.writer_cpu_seconds = thread_cpu_seconds() + store.thread_cpu_seconds();
   });
@@ -293,6 +307,8 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
   for (std::int64_t t = 0; t < n_todo; ++t) {
     const std::size_t slot = todo[static_cast<std::size_t>(t)];
     if (stop.load()) continue;  // no new run starts after a stop request
+    // dynamic scheduling hands the iterations out in order: this is the last one to start
+    if (t == n_todo - 1) last_runs_started.store(true, std::memory_order_relaxed);
     const RunSpec& run = runs[slot];
     std::int64_t made = 0;
     auto count = [&](std::int64_t n) {

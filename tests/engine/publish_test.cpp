@@ -128,6 +128,23 @@ TEST(RunPublisher, AGroupIsPublishedOnceItsFirstFileHasWaitedTheDelay) {
   EXPECT_TRUE(run_status(dir.str(), f.key).complete());
 }
 
+TEST(RunPublisher, AfterPublishAtOnceNoFileWaitsForTheDelay) {
+  TempDir dir("at-once");
+  RunPublisher publisher(std::chrono::hours(1), 1000);
+  const ClosedRunFile first = closed_run(dir.str(), 0), second = closed_run(dir.str(), 1);
+  publisher.add(first);  // would wait an hour
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_EQ(publisher.published(), 0u);
+  publisher.publish_at_once();  // the waiting group goes now
+  ASSERT_TRUE(eventually([&] { return publisher.published() == 1; }));
+  publisher.add(second);  // and every later file as it comes
+  ASSERT_TRUE(eventually([&] { return publisher.published() == 2; }));
+  for (const auto& f : {first, second}) {
+    EXPECT_TRUE(run_status(dir.str(), f.key).complete()) << f.key;
+  }
+  EXPECT_TRUE(publisher.take_failures().empty());
+}
+
 TEST(RunPublisher, DrainPublishesEverythingNowAndTheDestructorTheRest) {
   TempDir dir("drain");
   ClosedRunFile last;

@@ -463,6 +463,32 @@ TEST(RunFile, AbortedOrAbandonedWritesLeaveNothing) {
   EXPECT_EQ(inspect_run_file(run_file_path(dir.str(), spec.key)).state, RunState::kMissing);
 }
 
+TEST(RunFile, WritebackStartsOnAnOpenFileAndChangesNothingInIt) {
+  TempDir dir("writeback");
+  const Config config = small_config();
+  const RunSpec spec = make_spec(config, 0);
+  const SyntheticRun run = synthesize(config, 6);
+  std::string plain, written_back;
+  {
+    RunFileWriter writer(dir.str() + "/plain", spec, "s", {});
+    feed(writer, run);
+    writer.finish(times_at(1700000000, 1.0));
+    plain = writer.path();
+  }
+  {
+    RunFileWriter writer(dir.str() + "/written-back", spec, "s", {});
+    EXPECT_TRUE(writer.start_writeback());  // the file as created
+    feed(writer, run);
+    EXPECT_TRUE(writer.start_writeback());
+    EXPECT_TRUE(writer.start_writeback());  // nothing new to write: still fine
+    writer.finish(times_at(1700000000, 1.0));
+    EXPECT_FALSE(writer.start_writeback());  // closed and published: nothing to do
+    written_back = writer.path();
+  }
+  EXPECT_TRUE(inspect_run_file(written_back, spec.key).complete());
+  EXPECT_EQ(dataset_hashes(written_back), dataset_hashes(plain));
+}
+
 TEST(RunFile, TemporaryLeftBehindIsIncomplete) {
   TempDir dir("tmp");
   const Config config = small_config();

@@ -6,7 +6,9 @@
 
 #include <sched.h>
 
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstring>
 #include <map>
 #include <mutex>
@@ -584,6 +586,72 @@ TEST(EngineRunner, AStoreThatTakesChunksGetsEveryRunsTableAsWholeChunksInOrder) 
       }
     }
   }
+}
+
+/// Records when the runner says that the last runs have started, and which outputs it then
+/// asks to start their writeback.
+class WritebackStore final : public RunStore {
+ public:
+  class Output final : public NullOutput {  // keeps nothing but what it overrides
+   public:
+    Output(WritebackStore& store, std::string key) : store_(store), key_(std::move(key)) {}
+    void start_writeback() override {
+      std::lock_guard<std::mutex> lock(store_.mutex);
+      ++store_.writebacks[key_];
+      if (store_.last_runs_calls == 0) store_.writeback_too_early = true;
+      store_.changed.notify_all();
+    }
+
+   private:
+    WritebackStore& store_;
+    std::string key_;
+  };
+  bool is_complete(const RunSpec&) override { return false; }
+  std::unique_ptr<RunOutput> open(const RunSpec& run) override {
+    return std::make_unique<Output>(*this, run.key);
+  }
+  void record_failure(const RunSpec&, const std::string&) override {}
+  void clear_failure(const RunSpec&) override {}
+  void last_runs_started() override {
+    std::lock_guard<std::mutex> lock(mutex);
+    ++last_runs_calls;
+    runs_begun_then = runs_begun.load();
+    changed.notify_all();
+  }
+
+  std::mutex mutex;
+  std::condition_variable changed;
+  int last_runs_calls = 0;
+  bool writeback_too_early = false;  // a writeback before last_runs_started()
+  std::map<std::string, int> writebacks;
+  std::atomic<int> runs_begun{0};  // learners called so far
+  int runs_begun_then = -1;        // ... when last_runs_started() came
+};
+
+TEST(EngineRunner, OnceTheLastRunHasStartedTheStoreIsToldAndOpenOutputsAreWrittenBack) {
+  const auto runs = make_runs(5, 300);
+  WritebackStore store;
+  std::atomic<bool> stop{false};
+  RunnerOptions options;
+  options.threads = 2;
+  std::atomic<bool> last_run_saw_writeback{false};
+  const LearnerFn learner = [&](const RunSpec& run, learn::ResultSink& sink,
+                                const std::atomic<bool>& s,
+                                const std::function<void(std::int64_t)>& progress) {
+    // The fifth learner to begin starts after the last run did (iterations start in order),
+    // and its output is open: the writer must ask for its writeback while it runs.
+    if (++store.runs_begun == static_cast<int>(runs.size())) {
+      std::unique_lock<std::mutex> lock(store.mutex);
+      last_run_saw_writeback = store.changed.wait_for(
+          lock, std::chrono::seconds(20), [&] { return store.writebacks[run.key] > 0; });
+    }
+    stand_in_learner(run, sink, s, progress);
+  };
+  ASSERT_EQ(run_all(runs, store, learner, options, stop).done, 5);
+  EXPECT_TRUE(last_run_saw_writeback);
+  EXPECT_EQ(store.last_runs_calls, 1);
+  EXPECT_FALSE(store.writeback_too_early);
+  EXPECT_GE(store.runs_begun_then, 4);  // not before the last run had started
 }
 
 /// Records the writer thread's scheduling policy whenever the runner calls it.

@@ -130,6 +130,10 @@ class RunFileWriter final : public learn::ResultSink {
   ClosedRunFile close(const RunTimes& times);
   /// Closes the file and deletes the temporary. Never throws; idempotent; no-op after finish().
   void abort() noexcept;
+  /// Starts writing the bytes written to the file so far to disk (sync_file_range, without
+  /// waiting), so that making it durable later has less left to do. Best effort: never
+  /// throws; returns whether writeback was started (false once the file is closed).
+  bool start_writeback() noexcept;
 
   const std::string& path() const;       ///< the published path, runs/<key>.h5
   const std::string& temp_path() const;  ///< the temporary path, runs/<key>.h5.tmp

@@ -40,6 +40,10 @@ class RunOutput : public learn::ResultSink {
   /// on_attempt() rows only to the outputs of a store whose attempt_chunk_compression() says
   /// so. This default throws InternalError.
   virtual void on_attempt_chunk(const AttemptChunk& chunk);
+  /// Starts putting what has been written so far on its way to disk, without waiting for it;
+  /// best effort. The writer calls it after every batch of records once the sweep's last
+  /// runs have started (RunStore::last_runs_started). Default: nothing.
+  virtual void start_writeback() {}
 };
 
 /// An output that keeps nothing (output disabled), and a base for outputs that observe only
@@ -91,6 +95,14 @@ class RunStore {
   /// and the writer does not take that time from one of them (bench/README.md, "engine:
   /// sweeps", session 11); none (the default): they send the rows (on_attempt).
   virtual std::optional<int> attempt_chunk_compression() const { return std::nullopt; }
+  /// No run starts after the ones in progress, so the learners leave CPU time free from now
+  /// on, and the sweep ends when the last of them, and its output, is done. Called once, on
+  /// the writer thread, after the batch in which the writer first sees this; from then on the
+  /// writer also calls start_writeback() on the open outputs after every batch. A store that
+  /// holds results back (the HDF5 store's groups of files) sends them to disk now, while the
+  /// last learners run, rather than all at the sweep's end (bench/README.md, "engine:
+  /// sweeps", session 12). Default: nothing.
+  virtual void last_runs_started() {}
 };
 
 /// The attempts a run is expected to make, babbling plus test trials (snapshot_count tests of

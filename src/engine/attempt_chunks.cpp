@@ -37,7 +37,7 @@ std::int64_t attempt_chunk_rows(const Config& config) {
 }
 
 std::size_t AttemptChunk::bytes() const {
-  std::size_t n = sizeof(*this) + columns.capacity() * sizeof(Column);
+  std::size_t n = columns.capacity() * sizeof(Column);
   for (const auto& c : columns) n += c.bytes.capacity();
   return n;
 }

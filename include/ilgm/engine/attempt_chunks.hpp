@@ -37,7 +37,8 @@ struct AttemptChunk {
   int compression = 0;          ///< the deflate level it was encoded at
   std::vector<Column> columns;  ///< in the table's column order (docs/HDF5.md)
 
-  /// The memory it holds, for the writer queue's byte bound.
+  /// The heap memory it holds (its columns), for the writer queue's byte bound; not its own
+  /// size, which the message that carries it counts.
   std::size_t bytes() const;
 };
 

@@ -12,7 +12,8 @@
 #    tests, weight snapshots, postures) vs everything (plus the optional per-attempt table), all
 #    with 2 threads: T_out / T_off - 1; and, from `ilgm run`'s own report, the writer's and publisher's
 #    CPU time as a share of the learners' (thread CPU clocks: not moved by the machine's drift,
-#    but without what the writer costs the learners through the shared cores and caches)
+#    but without what the writer costs the learners through the shared cores and caches), and
+#    how long the sweep's end waited for the output after the last learner
 # 3. peak memory (max RSS): 8 vs 32 runs, and MAXBABBLE x1 vs x4; `ilgm index` alone over 16,
 #    64 and 256 short runs (docs/HDF5.md, "index.h5")
 set -euo pipefail
@@ -43,19 +44,23 @@ elapsed() {  # elapsed SWEEP THREADS -> "wall cpu" seconds of one fresh run (cpu
 writer_share() {  # the writer's CPU as % of the learners', from the last run's own report
   sed -n 's/.*writing the results took .* s of CPU, \([0-9.]*\) % of the learners.*/\1/p' "$work/log"
 }
+output_tail() {  # ms from the last learner's end to the output's, from the last run's report
+  sed -n 's/.*after the last learner, \([0-9.]*\) s to finish.*/\1/p' "$work/log" |
+    awk '{printf "%.0f", $1 * 1000}'
+}
 
 
 sweep "$work/off.toml" "$runs" false false "$attempts"
 sweep "$work/default.toml" "$runs" true false "$attempts"
 sweep "$work/full.toml" "$runs" true true "$attempts"
-t1=(); t2=(); tdef=(); tfull=(); c2=(); cdef=(); cfull=(); wdef=(); wfull=()
+t1=(); t2=(); tdef=(); tfull=(); c2=(); cdef=(); cfull=(); wdef=(); wfull=(); edef=(); efull=()
 run() {  # run VAR SWEEP THREADS: appends wall to VAR and, for 2 threads, cpu to the c-array
   local r; r=$(elapsed "$2" "$3")
   eval "$1+=(${r%% *})"
   case $1 in
     t2) c2+=("${r##* }") ;;
-    tdef) cdef+=("${r##* }"); wdef+=("$(writer_share)") ;;
-    tfull) cfull+=("${r##* }"); wfull+=("$(writer_share)") ;;
+    tdef) cdef+=("${r##* }"); wdef+=("$(writer_share)"); edef+=("$(output_tail)") ;;
+    tfull) cfull+=("${r##* }"); wfull+=("$(writer_share)"); efull+=("$(output_tail)") ;;
   esac
 }
 timed() { has efficiency || has overhead; }
@@ -105,6 +110,9 @@ printf '  overhead, with attempt table:    median of paired %+.2f %% (of medians
 echo "  writer thread CPU / learners' CPU (ilgm's own report; receiving the records included):"
 echo "    default output: median $(med "${wdef[@]}") % (all: ${wdef[*]})"
 echo "    + attempt table: median $(med "${wfull[@]}") % (all: ${wfull[*]})"
+echo "  after the last learner, the output's end (ilgm's own report), ms:"
+echo "    default output: median $(med "${edef[@]}") (all: ${edef[*]})"
+echo "    + attempt table: median $(med "${efull[@]}") (all: ${efull[*]})"
 fi
 fi  # timed
 has memory || exit 0

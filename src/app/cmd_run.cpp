@@ -192,13 +192,13 @@ int cmd_run(const Args& args) {
         << report.attempts << " attempts)\n";
     if (sweep.output.enabled && report.learner_cpu_seconds > 0) {
       // What the results cost, from the threads' CPU clocks: unaffected by the machine's load.
-      char line[160];
+      char line[200];
       std::snprintf(line, sizeof line,
                     "ilgm run: writing the results took %.2f s of CPU, %.1f %% of the learners' "
-                    "%.2f s\n",
+                    "%.2f s; after the last learner, %.3f s to finish\n",
                     report.writer_cpu_seconds,
                     100.0 * report.writer_cpu_seconds / report.learner_cpu_seconds,
-                    report.learner_cpu_seconds);
+                    report.learner_cpu_seconds, report.output_tail_seconds);
       log << line;
     }
   }

@@ -361,9 +361,12 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
   }
 
   // Only the writer is left: from now on it must not wait for other work on the machine.
+  const auto learners_done = std::chrono::steady_clock::now();
   if (priority != nullptr) priority->keep_raised();
   queue.close();
   writer.join();
+  report.output_tail_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - learners_done).count();
   if (progress) progress->finish();
 
   for (const auto& outcome : report.runs) {

@@ -115,6 +115,7 @@ TEST_F(CliRun, OneTwoThreadsAndThreeShardsGiveBitIdenticalRunFiles) {
   EXPECT_NE(one.output.find("ilgm run: writing the results took "), std::string::npos)
       << one.output;
   EXPECT_NE(one.output.find(" % of the learners' "), std::string::npos) << one.output;
+  EXPECT_NE(one.output.find(" s; after the last learner, "), std::string::npos) << one.output;
   const Result two = run_ilgm({"run", sweep_, "--output", dir("two"), "--threads", "2"});
   ASSERT_EQ(two.status, 0) << two.output;
   for (int k = 1; k <= 3; ++k) {

@@ -654,6 +654,40 @@ TEST(EngineRunner, OnceTheLastRunHasStartedTheStoreIsToldAndOpenOutputsAreWritte
   EXPECT_GE(store.runs_begun_then, 4);  // not before the last run had started
 }
 
+/// A store whose final publish takes `publish_ms`: the wait at a sweep's end.
+class SlowPublishStore final : public RunStore {
+ public:
+  explicit SlowPublishStore(int publish_ms) : publish_ms_(publish_ms) {}
+  bool is_complete(const RunSpec&) override { return false; }
+  std::unique_ptr<RunOutput> open(const RunSpec&) override {
+    return std::make_unique<NullOutput>();
+  }
+  void record_failure(const RunSpec&, const std::string&) override {}
+  void clear_failure(const RunSpec&) override {}
+  std::vector<PublishFailure> publish(bool all) override {
+    if (all) std::this_thread::sleep_for(std::chrono::milliseconds(publish_ms_));
+    return {};
+  }
+
+ private:
+  int publish_ms_;
+};
+
+TEST(EngineRunner, TheReportSaysHowLongTheOutputTookAfterTheLastLearner) {
+  const auto runs = make_runs(3, 200);
+  for (const int publish_ms : {0, 80}) {
+    SCOPED_TRACE(publish_ms);
+    SlowPublishStore store(publish_ms);
+    std::atomic<bool> stop{false};
+    RunnerOptions options;
+    options.threads = 2;
+    const SweepReport report = run_all(runs, store, stand_in_learner, options, stop);
+    ASSERT_EQ(report.done, 3);
+    EXPECT_GE(report.output_tail_seconds, publish_ms / 1000.0);
+    EXPECT_LE(report.output_tail_seconds, report.wall_seconds);
+  }
+}
+
 /// Records the writer thread's scheduling policy whenever the runner calls it.
 class PolicyStore final : public RunStore {
  public:

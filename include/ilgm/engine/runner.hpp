@@ -163,6 +163,9 @@ struct SweepReport {
   /// Their ratio is what writing the results costs, measured without the machine's drift.
   double learner_cpu_seconds = 0.0;
   double writer_cpu_seconds = 0.0;
+  /// Wall time from the end of the last learner to the writer's end (its last records written
+  /// and every file published): what the sweep waits for its output at the end.
+  double output_tail_seconds = 0.0;
 };
 
 /// Runs `runs` (skipping complete ones) and returns what happened to each.

@@ -59,14 +59,14 @@ void AttemptChunkEncoder::put(std::size_t column, std::int64_t row, T value) {
 }
 
 bool AttemptChunkEncoder::add(const learn::AttemptRecord& r) {
-  ILGM_DEMAND(rows_ < chunk_rows_, "attempt table: a full chunk was not taken");
+  ILGM_DEMAND(rows() < chunk_rows_, "attempt table: a full chunk was not taken");
   if (pending_.capacity() == 0) pending_.reserve(static_cast<std::size_t>(chunk_rows_));
   pending_.push_back(r);
-  return ++rows_ == chunk_rows_;
+  return rows() == chunk_rows_;
 }
 
 void AttemptChunkEncoder::split_into_columns() {
-  for (std::int64_t i = 0; i < rows_; ++i) {
+  for (std::int64_t i = 0; i < rows(); ++i) {
     const learn::AttemptRecord& r = pending_[static_cast<std::size_t>(i)];
     put<std::int64_t>(0, i, r.attempt);
     put<std::int32_t>(1, i, r.condition);
@@ -84,13 +84,13 @@ void AttemptChunkEncoder::split_into_columns() {
 
 AttemptChunk AttemptChunkEncoder::take() {
   AttemptChunk chunk;
-  if (rows_ == 0) return chunk;
-  chunk.rows = rows_;
+  if (rows() == 0) return chunk;
+  chunk.rows = rows();
   chunk.compression = compression_;
   chunk.columns.reserve(columns_.size());
   split_into_columns();
   for (Column& c : columns_) {
-    const std::size_t used = static_cast<std::size_t>(rows_) * c.element_bytes;
+    const std::size_t used = static_cast<std::size_t>(chunk.rows) * c.element_bytes;
     std::fill(c.raw.begin() + static_cast<std::ptrdiff_t>(used), c.raw.end(), 0);
     const StoredChunk stored =
         encode_chunk(c.raw.data(), c.raw.size(), c.element_bytes,
@@ -98,7 +98,6 @@ AttemptChunk AttemptChunkEncoder::take() {
     chunk.columns.push_back({c.element_bytes, stored.filter_mask,
                              std::vector<unsigned char>(stored.data, stored.data + stored.size)});
   }
-  rows_ = 0;
   return chunk;
 }
 

@@ -64,12 +64,11 @@ struct StoredChunk {
 /// The `n` bytes of a whole chunk (elements of `element_size` bytes) as a dataset whose
 /// pipeline is [shuffle, deflate(`level`)] (`shuffle`), [deflate(`level`)], or none
 /// (`level` 0) stores them: what libhdf5's filters read back (libhdf5's shuffle, then a zlib
-/// stream of Deflater's). A chunk that deflate would not
-/// make smaller is stored as it is, every filter of the pipeline marked as skipped (they are
-/// optional). Shuffling one-byte elements changes nothing and is not done, but the shuffle
-/// filter is in the pipeline all the same and is marked with the rest. The result points into
-/// `chunk`, `shuffled` (resized as needed) or the thread's Deflater, and is valid until the
-/// next call on this thread.
+/// stream of Deflater's). A chunk that deflate would not make smaller is stored as it is,
+/// every filter of the pipeline marked as skipped (they are optional). Shuffling one-byte elements
+/// changes nothing and is not done, but the shuffle filter is in the pipeline all the same and is
+/// marked with the rest. The result points into `chunk`, `shuffled` (resized as needed) or the
+/// thread's Deflater, and is valid until the next call on this thread.
 StoredChunk encode_chunk(const unsigned char* chunk, std::size_t n, std::size_t element_size,
                          bool shuffle, int level, std::vector<unsigned char>& shuffled,
                          const std::string& where);

@@ -24,7 +24,7 @@ void RunPublisher::add(ClosedRunFile file) {
     pending_.push_back(std::move(file));
     ++added_;
     // The thread waits for a first file, then for the group to be due or full.
-    if (!first && pending_.size() < batch_ && !at_once_) return;
+    if (!first && pending_.size() < batch_) return;
   }
   wake_.notify_all();
 }
@@ -39,7 +39,7 @@ void RunPublisher::drain() {
 void RunPublisher::publish_at_once() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    at_once_ = true;
+    delay_ = std::chrono::milliseconds::zero();
   }
   wake_.notify_all();
 }
@@ -66,11 +66,12 @@ void RunPublisher::loop() {
   for (;;) {
     wake_.wait(lock, [&] { return stop_ || !pending_.empty(); });
     if (pending_.empty()) return;  // stopping, nothing left
-    // A group is due when its first file has waited `delay_`, it is full, a drain asks for
-    // everything, publish_at_once() was called, or the publisher stops.
-    const auto due = first_added_ + delay_;
-    wake_.wait_until(lock, due, [&] {
-      return stop_ || at_once_ || pending_.size() >= batch_ || drain_to_ > published_;
+    // A group is due when its first file has waited `delay_` (which publish_at_once() may
+    // shorten while the thread waits), it is full, a drain asks for everything, or the
+    // publisher stops.
+    wake_.wait_until(lock, first_added_ + delay_, [&] {
+      return stop_ || pending_.size() >= batch_ || drain_to_ > published_ ||
+             std::chrono::steady_clock::now() >= first_added_ + delay_;
     });
     std::vector<ClosedRunFile> group;
     group.swap(pending_);

@@ -141,14 +141,14 @@ std::vector<RunSpec> make_runs(int n, std::int64_t attempts = 400) {
   return runs;
 }
 
-SweepReport run_with(const std::vector<RunSpec>& runs, MemoryStore& store, int threads,
-                     bool fail_fast = false) {
+SweepReport run_with(const std::vector<RunSpec>& runs, RunStore& store, int threads,
+                     bool fail_fast = false, const LearnerFn& learner = stand_in_learner) {
   std::atomic<bool> stop{false};
   RunnerOptions options;
   options.threads = threads;
   options.fail_fast = fail_fast;
   options.queue_capacity = 8;  // small, so learners really wait on the writer
-  return run_all(runs, store, stand_in_learner, options, stop);
+  return run_all(runs, store, learner, options, stop);
 }
 
 TEST(EngineRunner, ResultsAreIdenticalWithOneAndTwoThreads) {
@@ -631,9 +631,6 @@ class WritebackStore final : public RunStore {
 TEST(EngineRunner, OnceTheLastRunHasStartedTheStoreIsToldAndOpenOutputsAreWrittenBack) {
   const auto runs = make_runs(5, 300);
   WritebackStore store;
-  std::atomic<bool> stop{false};
-  RunnerOptions options;
-  options.threads = 2;
   std::atomic<bool> last_run_saw_writeback{false};
   const LearnerFn learner = [&](const RunSpec& run, learn::ResultSink& sink,
                                 const std::atomic<bool>& s,
@@ -647,7 +644,7 @@ TEST(EngineRunner, OnceTheLastRunHasStartedTheStoreIsToldAndOpenOutputsAreWritte
     }
     stand_in_learner(run, sink, s, progress);
   };
-  ASSERT_EQ(run_all(runs, store, learner, options, stop).done, 5);
+  ASSERT_EQ(run_with(runs, store, 2, /*fail_fast=*/false, learner).done, 5);
   EXPECT_TRUE(last_run_saw_writeback);
   EXPECT_EQ(store.last_runs_calls, 1);
   EXPECT_FALSE(store.writeback_too_early);
@@ -678,10 +675,7 @@ TEST(EngineRunner, TheReportSaysHowLongTheOutputTookAfterTheLastLearner) {
   for (const int publish_ms : {0, 80}) {
     SCOPED_TRACE(publish_ms);
     SlowPublishStore store(publish_ms);
-    std::atomic<bool> stop{false};
-    RunnerOptions options;
-    options.threads = 2;
-    const SweepReport report = run_all(runs, store, stand_in_learner, options, stop);
+    const SweepReport report = run_with(runs, store, 2);
     ASSERT_EQ(report.done, 3);
     EXPECT_GE(report.output_tail_seconds, publish_ms / 1000.0);
     EXPECT_LE(report.output_tail_seconds, report.wall_seconds);

@@ -54,7 +54,7 @@ class AttemptChunkEncoder {
   /// fills it; `rows` 0 and no columns if there were none. Errors of deflate throw RunError.
   AttemptChunk take();
   /// Rows added since the last take().
-  std::int64_t rows() const { return rows_; }
+  std::int64_t rows() const { return static_cast<std::int64_t>(pending_.size()); }
   std::int64_t chunk_rows() const { return chunk_rows_; }
 
  private:
@@ -69,7 +69,6 @@ class AttemptChunkEncoder {
 
   std::int64_t chunk_rows_;
   int compression_;
-  std::int64_t rows_ = 0;
   std::vector<Column> columns_;
   /// The rows since the last take(), as they came: a learner adds one between two attempts,
   /// which leave little of the columns' ten buffers in its caches, so rows are copied into

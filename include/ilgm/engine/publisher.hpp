@@ -44,8 +44,8 @@ class RunPublisher {
   void add(ClosedRunFile file);
   /// Publishes every file added so far now, and returns when they are published (or failed).
   void drain();
-  /// From now on publishes every file without waiting for the delay (a group is what has
-  /// arrived by the time the thread gets to it): at the end of a sweep, when no more runs
+  /// Sets the delay to zero, also for a group already waiting: from now on a group is what
+  /// has arrived by the time the thread gets to it. At the end of a sweep, when no more runs
   /// start, there is nothing left to wait for.
   void publish_at_once();
   /// The files that could not be published since the last call (each deleted; see
@@ -59,7 +59,7 @@ class RunPublisher {
  private:
   void loop();
 
-  const std::chrono::milliseconds delay_;
+  std::chrono::milliseconds delay_;  ///< zero after publish_at_once()
   const std::size_t batch_;
   mutable std::mutex mutex_;
   std::condition_variable wake_, done_;
@@ -69,7 +69,6 @@ class RunPublisher {
   std::uint64_t added_ = 0, published_ = 0;
   double cpu_seconds_ = 0.0;
   std::uint64_t drain_to_ = 0;  ///< publish at once while published_ + in flight < this
-  bool at_once_ = false;        ///< publish_at_once() was called
   bool stop_ = false;
   std::thread thread_;  // last: starts after every member above is ready
 };

@@ -595,6 +595,11 @@ class WritebackStore final : public RunStore {
   class Output final : public NullOutput {  // keeps nothing but what it overrides
    public:
     Output(WritebackStore& store, std::string key) : store_(store), key_(std::move(key)) {}
+    void on_block(const learn::BlockStats&) override {
+      std::lock_guard<std::mutex> lock(store_.mutex);
+      ++store_.blocks[key_];
+      store_.changed.notify_all();
+    }
     void start_writeback() override {
       std::lock_guard<std::mutex> lock(store_.mutex);
       ++store_.writebacks[key_];
@@ -624,31 +629,52 @@ class WritebackStore final : public RunStore {
   int last_runs_calls = 0;
   bool writeback_too_early = false;  // a writeback before last_runs_started()
   std::map<std::string, int> writebacks;
+  std::map<std::string, int> blocks;  // blocks the writer has handed to each output
   std::atomic<int> runs_begun{0};  // learners called so far
   int runs_begun_then = -1;        // ... when last_runs_started() came
 };
 
 TEST(EngineRunner, OnceTheLastRunHasStartedTheStoreIsToldAndOpenOutputsAreWrittenBack) {
+  // One thread, so the runs begin one after another and the test knows which one is last.
   const auto runs = make_runs(5, 300);
+  const int n = static_cast<int>(runs.size());
   WritebackStore store;
+  std::atomic<bool> handshake_done{false};
+  std::atomic<bool> told_before_last_run{false};
   std::atomic<bool> last_run_saw_writeback{false};
   const LearnerFn learner = [&](const RunSpec& run, learn::ResultSink& sink,
                                 const std::atomic<bool>& s,
                                 const std::function<void(std::int64_t)>& progress) {
-    // The fifth learner to begin starts after the last run did (iterations start in order),
-    // and its output is open: the writer must ask for its writeback while it runs.
-    if (++store.runs_begun == static_cast<int>(runs.size())) {
+    const int begun = ++store.runs_begun;
+    if (begun == n - 1) {
+      // The last run but one: wait until the writer has handled two batches of this run (a
+      // block each). It looks at the last-run flag after every batch, so if the flag had
+      // been raised for this run, the store would have been told by now.
+      bool handled = true;
+      for (int i = 1; i <= 2 && handled; ++i) {
+        sink.on_block(learn::BlockStats{});
+        std::unique_lock<std::mutex> lock(store.mutex);
+        handled = store.changed.wait_for(lock, std::chrono::seconds(20),
+                                         [&] { return store.blocks[run.key] >= i; });
+        if (handled && i == 2) told_before_last_run = store.last_runs_calls > 0;
+      }
+      handshake_done = handled;
+    }
+    if (begun == n) {
+      // The last run: its output is open, so the writer must ask for its writeback.
       std::unique_lock<std::mutex> lock(store.mutex);
       last_run_saw_writeback = store.changed.wait_for(
           lock, std::chrono::seconds(20), [&] { return store.writebacks[run.key] > 0; });
     }
     stand_in_learner(run, sink, s, progress);
   };
-  ASSERT_EQ(run_with(runs, store, 2, /*fail_fast=*/false, learner).done, 5);
+  ASSERT_EQ(run_with(runs, store, 1, /*fail_fast=*/false, learner).done, n);
+  ASSERT_TRUE(handshake_done);
+  EXPECT_FALSE(told_before_last_run);
   EXPECT_TRUE(last_run_saw_writeback);
   EXPECT_EQ(store.last_runs_calls, 1);
   EXPECT_FALSE(store.writeback_too_early);
-  EXPECT_GE(store.runs_begun_then, 4);  // not before the last run had started
+  EXPECT_GE(store.runs_begun_then, n - 1);  // every run before the last had begun
 }
 
 /// A store whose final publish takes `publish_ms`: the wait at a sweep's end.

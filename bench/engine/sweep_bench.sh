@@ -3,7 +3,11 @@
 # "engine: sweeps"). Medians over REPS alternating repetitions (the machine is shared and noisy).
 #
 #   [RUNS=8] [PRESET=SE1b] [ATTEMPTS=<the preset's MAXBABBLE>] [PARTS="efficiency overhead memory"]
-#     bench/engine/sweep_bench.sh [REPS]          (default 5; needs build/src/app/ilgm, /usr/bin/time)
+#     [BENCH_DIR=/tmp] bench/engine/sweep_bench.sh [REPS]
+#                                    (REPS default 5; needs build/src/app/ilgm, /usr/bin/time)
+#
+# The sweeps write their results under BENCH_DIR (a fresh directory, removed at the end):
+# BENCH_DIR=/dev/shm (tmpfs) shows what of the output's cost is the disk's.
 #
 # snapshot_every is ATTEMPTS / 10, which is every preset's own at its own MAXBABBLE.
 #
@@ -22,7 +26,7 @@ cd "$(dirname "$0")/../.."
 source bench/engine/bench_lib.sh
 ILGM=${ILGM:-build/src/app/ilgm}
 REPS=${1:-5}
-work=$(mktemp -d /tmp/ilgm-bench.XXXXXX)
+work=$(mktemp -d "${BENCH_DIR:-/tmp}/ilgm-bench.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 runs=${RUNS:-8}  # learners in the sweep (replicates of PRESET)
 preset=${PRESET:-SE1b}

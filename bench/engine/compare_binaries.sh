@@ -7,8 +7,9 @@
 #
 # Each repetition runs, in rotating order, RUNS learners of PRESET (its own MAXBABBLE,
 # snapshot_every = MAXBABBLE / 10) with output disabled (NEW) and with the default output (OLD,
-# NEW) — with the per-attempt table as well if TABLE=true —, 2 threads, --no-index. Prints the medians of the paired overheads T_out / T_off - 1 of
-# each binary, in wall and CPU time (user + sys), and of T_new / T_old.
+# NEW; with the per-attempt table as well if TABLE=true), 2 threads, --no-index. Prints the
+# medians of the paired overheads T_out / T_off - 1 of each binary, in wall and CPU time
+# (user + sys), and of T_new / T_old.
 set -euo pipefail
 # shellcheck source=bench_lib.sh
 source "$(dirname "$0")/bench_lib.sh"

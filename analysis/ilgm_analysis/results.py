@@ -13,6 +13,8 @@ Tidy tables (one row per observation, ready for ``groupby``):
 - ``curves()`` — one row per run × block of the learning (babbling) curve;
 - ``test_curves()`` — one row per run × test-mode evaluation;
 - ``final_test()`` — one row per complete run: its last test evaluation;
+- ``test_conditions()`` — one row per run × test evaluation × condition (``final=True``: the
+  last evaluation only);
 - ``configs`` — one row per configuration with its varied values and a readable label.
 """
 
@@ -37,7 +39,7 @@ CURVE_METRICS = [c for c in CURVE_COLUMNS if c != "block"]
 TEST_METRICS = list(TEST_COLUMNS)
 _INTEGER_METRICS = {"block", "first_attempt", "attempts", "successes", "reach1_failures",
                     "no_contact", "hand_in_object", "grasp_power", "grasp_precision", "grasp_side", "grasp_other",
-                    "attempt", "trials"}
+                    "attempt", "trials", "offgrid_trials", "offgrid_successes"}
 _RUN_READ_SLICE = 256  # runs per read of a virtual dataset (each opens its source files)
 
 
@@ -390,6 +392,18 @@ class Results:
         """Final postures of successful grasps of the given runs (default: every complete run)."""
         return self._concat(lambda rf: rf.postures(), keys)
 
+    def test_conditions(self, keys: Optional[Iterable[str]] = None,
+                        final: bool = False) -> pd.DataFrame:
+        """Test mode per condition, tidy: one row per run × test evaluation × condition
+        (``RunFile.test_conditions()`` with the run's id columns); ``final=True`` keeps only each
+        run's last evaluation. Angles in rad; add degrees with ``numpy.degrees``."""
+        def get(rf):
+            df = rf.test_conditions()
+            if final and len(df):
+                df = df[df["snapshot"] == df["snapshot"].max()].reset_index(drop=True)
+            return df
+        return self._concat(get, keys)
+
 
 def open_results(path: "os.PathLike[str] | str") -> Results:
     """Opens a sweep's results: a results directory (``results/<sweep>``) or its ``index.h5``.
@@ -505,6 +519,14 @@ class CombinedResults(Results):
         keys = None if keys is None else set(keys)
         return self._relabel([m.postures(None if keys is None else
                                          [k for k in m.runs["key"] if k in keys])
+                              for m in self.members])
+
+    def test_conditions(self, keys: Optional[Iterable[str]] = None,
+                        final: bool = False) -> pd.DataFrame:
+        keys = None if keys is None else set(keys)
+        return self._relabel([m.test_conditions(None if keys is None else
+                                                [k for k in m.runs["key"] if k in keys],
+                                                final=final)
                               for m in self.members])
 
 

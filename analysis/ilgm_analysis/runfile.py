@@ -29,11 +29,9 @@ from .errors import ResultsError
 
 RUN_FORMAT = "ilgm-run"
 INDEX_FORMAT = "ilgm-index"
-#: format_version values this package reads, per format (run files: 3 stores the small tables
-#: ``/curve``, ``/test`` and ``/postures`` as one 2-D float64 dataset ``[row, metric]`` each; 2
-#: had one dataset per column and added the hand_in_object outcome; version 1 came from an
-#: engine whose results differ. ``ilgm run`` reruns files of older versions).
-KNOWN_FORMAT_VERSIONS = {"ilgm-run": (3,), "ilgm-index": (1,)}
+#: format_version values this package reads, per format (docs/HDF5.md; ``ilgm run`` reruns
+#: files of older versions).
+KNOWN_FORMAT_VERSIONS = {"ilgm-run": (4,), "ilgm-index": (1,)}
 
 #: Columns of ``/curve`` (float64 ``[block, metric]``, docs/HDF5.md), in file order.
 CURVE_COLUMNS = [
@@ -45,6 +43,27 @@ CURVE_COLUMNS = [
 TEST_COLUMNS = [
     "attempt", "trials", "successes", "success_rate", "mean_E",
     "grasp_power", "grasp_precision", "grasp_side", "grasp_other",
+    "offgrid_trials", "offgrid_successes", "offgrid_success_rate",
+]
+#: Fields of ``/conditions`` (float64 ``[condition, field]``): the conditions test mode
+#: evaluates, training ones (``on_grid`` 1) first, then off-grid ones (``test_conditions``).
+CONDITION_COLUMNS = [
+    "on_grid", "object_tilt", "object_azimuth", "object_elevation", "object_distance",
+    "grid_0", "grid_1", "grid_2",
+]
+#: Metrics of ``/test_conditions`` (float64 ``[snapshot, condition, metric]``): each test-mode
+#: evaluation per condition; modes and means of H and R in rad (radius in mu), R given the H
+#: and V modes.
+CONDITION_TEST_COLUMNS = [
+    "trials", "successes", "success_rate", "mean_E",
+    "outcome_reach1_failed", "outcome_no_contact", "outcome_too_few_contacts",
+    "outcome_object_behind_palm", "outcome_unstable", "outcome_hand_in_object",
+    "grasp_power", "grasp_precision", "grasp_side", "grasp_other",
+    "H_mode_azimuth", "H_mode_elevation", "H_mode_radius", "H_mode_p",
+    "H_mean_azimuth", "H_mean_elevation", "H_mean_radius",
+    "V_mode", "V_mode_p", "V_mean",
+    "R_mode_bank", "R_mode_pitch", "R_mode_heading", "R_mode_p",
+    "R_mean_bank", "R_mean_pitch", "R_mean_heading",
 ]
 #: Columns of ``/attempts`` (present when ``record_attempts = true``).
 ATTEMPT_COLUMNS = [
@@ -87,7 +106,11 @@ INTEGER_COLUMNS = {
                                     "grasp_power", "grasp_precision", "grasp_side",
                                     "grasp_other")},
     "test": {c: np.int64 for c in ("attempt", "trials", "successes", "grasp_power",
-                                   "grasp_precision", "grasp_side", "grasp_other")},
+                                   "grasp_precision", "grasp_side", "grasp_other",
+                                   "offgrid_trials", "offgrid_successes")},
+    "conditions": {"on_grid": np.int8},
+    "test_conditions": {c: np.int64 for c in CONDITION_TEST_COLUMNS
+                        if c in ("trials", "successes") or c.startswith(("outcome_", "grasp_"))},
     "postures": {"attempt": np.int64, "condition": np.int32, "grasp_type": np.int8},
 }
 #: Code -> name of the ``grasp_type`` column of ``/postures`` (as the enum of ``/attempts``).
@@ -228,6 +251,31 @@ def check_metric_table(f: h5py.File, path, name: str, columns: List[str],
     return int(d.shape[0])
 
 
+def _check_condition_tables(f: h5py.File, path, n_tests: int) -> int:
+    """Checks ``/conditions`` [condition, field] and ``/test_conditions`` [snapshot, condition,
+    metric] (present whenever ``/test`` has rows); returns the number of conditions."""
+    if n_tests == 0:
+        return 0
+    n = check_metric_table(f, path, "conditions", CONDITION_COLUMNS, True)
+    if "test_conditions" not in f:
+        raise ResultsError(path, "incomplete or corrupt run file: dataset /test_conditions is "
+                                 "missing")
+    d = f["test_conditions"]
+    if not isinstance(d, h5py.Dataset) or d.ndim != 3 or d.dtype != np.float64:
+        raise ResultsError(path, "corrupt run file: /test_conditions is not a 3-D float64 "
+                                 "dataset [snapshot, condition, metric]")
+    got = [_attr_str(m) for m in np.atleast_1d(d.attrs.get("metrics", []))]
+    if got != CONDITION_TEST_COLUMNS:
+        raise ResultsError(path, f"corrupt run file: /test_conditions attribute 'metrics' is not "
+                                 f"the expected columns: "
+                                 f"{_metrics_difference(got, CONDITION_TEST_COLUMNS)}")
+    if d.shape != (n_tests, n, len(CONDITION_TEST_COLUMNS)):
+        raise ResultsError(path, f"corrupt run file: /test_conditions has shape {d.shape}, "
+                                 f"expected ({n_tests}, {n}, {len(CONDITION_TEST_COLUMNS)}): one "
+                                 f"row per row of /test, one column per row of /conditions")
+    return n
+
+
 def metric_table_frame(values: np.ndarray, path, name: str, columns: List[str]) -> pd.DataFrame:
     """A checked ``[row, metric]`` array of table ``name`` as a DataFrame: integer columns back
     to their integer dtypes (ResultsError naming the file, dataset and column for a value that
@@ -317,6 +365,7 @@ class RunFile:
                 if "provenance" in f else {}
             self.n_blocks = check_metric_table(f, path, "curve", CURVE_COLUMNS, True)
             self.n_tests = check_metric_table(f, path, "test", TEST_COLUMNS, True)
+            self.n_conditions = _check_condition_tables(f, path, self.n_tests)
             self.n_attempts = _table_length(f, path, "attempts", ATTEMPT_COLUMNS, False)
             self.n_postures = max(0, check_metric_table(f, path, "postures", POSTURE_COLUMNS,
                                                         False))
@@ -379,6 +428,41 @@ class RunFile:
     def test(self) -> pd.DataFrame:
         """The test curve: one row per test-mode evaluation (weights as at ``attempt``)."""
         return self._metric_table("test")
+
+    def conditions(self) -> pd.DataFrame:
+        """The conditions test mode evaluated, one row each (``/conditions``): ``condition``
+        (its index), ``on_grid`` (1 training, 0 off-grid), the object placement
+        (``object_tilt``/``_azimuth``/``_elevation`` in rad, ``object_distance`` in mu) and the
+        fractional grid position ``grid_0..2``."""
+        if self.n_conditions == 0:
+            return pd.DataFrame(columns=["condition"] + CONDITION_COLUMNS)
+        with open_h5(self.path, "an ilgm run file") as f:
+            check_metric_table(f, self.path, "conditions", CONDITION_COLUMNS, True)
+            values = f["conditions"][...]
+        df = metric_table_frame(values, self.path, "conditions", CONDITION_COLUMNS)
+        df.insert(0, "condition", np.arange(len(df), dtype=np.int64))
+        return df
+
+    def test_conditions(self) -> pd.DataFrame:
+        """Test mode per condition, tidy: one row per test-mode evaluation × condition, with
+        ``snapshot``, ``attempt`` (of the weights, as in ``test()``), the condition's fields
+        (``conditions()``) and every ``/test_conditions`` metric."""
+        cond = self.conditions()
+        cols = ["snapshot", "attempt"] + list(cond.columns) + CONDITION_TEST_COLUMNS
+        if self.n_conditions == 0:
+            return pd.DataFrame(columns=cols)
+        with open_h5(self.path, "an ilgm run file") as f:
+            _check_condition_tables(f, self.path, self.n_tests)
+            values = f["test_conditions"][...]  # [snapshot, condition, metric]
+        attempts = self.test()["attempt"].to_numpy()
+        n_snap, n_cond, n_met = values.shape
+        df = metric_table_frame(values.reshape(n_snap * n_cond, n_met), self.path,
+                                "test_conditions", CONDITION_TEST_COLUMNS)
+        rep = cond.loc[np.tile(np.arange(n_cond), n_snap)].reset_index(drop=True)
+        df = pd.concat([rep, df], axis=1)
+        df.insert(0, "attempt", np.repeat(attempts, n_cond))
+        df.insert(0, "snapshot", np.repeat(np.arange(n_snap, dtype=np.int64), n_cond))
+        return df[cols]
 
     @property
     def has_attempts(self) -> bool:

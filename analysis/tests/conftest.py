@@ -100,6 +100,7 @@ master_seed = 16
 [set]
 {_SMALL}
 MAXROTATE = 5
+test_conditions = "both"
 [seeds]
 replicates = 2
 """,
@@ -110,6 +111,7 @@ master_seed = 16
 [set]
 {_SMALL}
 MAXROTATE = 5
+test_conditions = "both"
 [seeds]
 replicates = 2
 """,
@@ -121,6 +123,7 @@ master_seed = 15
 {_SMALL}
 MAXROTATE = 5
 MAXREACH = 2
+test_conditions = "both"
 [seeds]
 replicates = 2
 """,

@@ -132,16 +132,16 @@ def test_version_2_file_is_refused(run_file):
     with h5py.File(run_file, "r+") as f:
         to_version_2_layout(f)
     with pytest.raises(ResultsError, match=r"format_version 2 is not one this package knows "
-                                           r"\(3\).*rerun with this ilgm") as e:
+                                           r"\(4\).*rerun with this ilgm") as e:
         RunFile(run_file)
     assert e.value.path == str(run_file) and str(run_file) in str(e.value)
 
 
-def test_version_2_layout_under_version_3(run_file):
-    """Per-column groups in a file that claims format_version 3: named as the wrong layout."""
+def test_version_2_layout_under_version_4(run_file):
+    """Per-column groups in a file that claims format_version 4: named as the wrong layout."""
     with h5py.File(run_file, "r+") as f:
         to_version_2_layout(f)
-        f.attrs["format_version"] = np.int64(3)
+        f.attrs["format_version"] = np.int64(4)
     with pytest.raises(ResultsError, match=r"/curve is a group, expected one 2-D float64 "
                                            r"dataset \[row, metric\]") as e:
         RunFile(run_file)
@@ -159,6 +159,37 @@ def test_missing_dataset(run_file):
     with pytest.raises(ResultsError, match="/curve is a group") as e:
         RunFile(run_file)
     assert str(run_file) in str(e.value)
+
+
+def test_version_3_file_is_refused(run_file):
+    """Format 3 had no test mode per condition: refused by its version."""
+    with h5py.File(run_file, "r+") as f:
+        del f["conditions"], f["test_conditions"]
+        f.attrs["format_version"] = np.int64(3)
+    with pytest.raises(ResultsError, match=r"format_version 3 is not one this package knows"):
+        RunFile(run_file)
+
+
+def test_condition_tables_are_checked(run_file):
+    """/conditions and /test_conditions must be there, with one row per /test row and one
+    column per condition."""
+    rf = RunFile(run_file)
+    assert rf.n_conditions >= 1
+    with h5py.File(run_file, "r+") as f:
+        del f["test_conditions"]
+    with pytest.raises(ResultsError, match="dataset /test_conditions is missing") as e:
+        RunFile(run_file)
+    assert str(run_file) in str(e.value)
+    with h5py.File(run_file, "r+") as f:
+        f.create_dataset("test_conditions", data=np.zeros((1, rf.n_conditions,
+                                                           len(ia.runfile.CONDITION_TEST_COLUMNS))))
+        f["test_conditions"].attrs["metrics"] = ia.runfile.CONDITION_TEST_COLUMNS
+    with pytest.raises(ResultsError, match=r"/test_conditions has shape \(1, "):
+        RunFile(run_file)
+    with h5py.File(run_file, "r+") as f:
+        del f["conditions"]
+    with pytest.raises(ResultsError, match="dataset /conditions is missing"):
+        RunFile(run_file)
 
 
 def test_missing_test_table_and_optional_postures(run_file):
@@ -212,8 +243,8 @@ def test_wrong_width_and_type(run_file):
     with h5py.File(run_file, "r+") as f:
         values = f["test"][...]
         rewrite_table(f, "test", data=np.hstack([values, values[:, :1]]))
-    with pytest.raises(ResultsError, match=r"corrupt run file: /test has 10 columns, its "
-                                           r"'metrics' name 9") as e:
+    with pytest.raises(ResultsError, match=r"corrupt run file: /test has 13 columns, its "
+                                           r"'metrics' name 12") as e:
         RunFile(run_file)
     assert str(run_file) in str(e.value)
     with h5py.File(run_file, "r+") as f:

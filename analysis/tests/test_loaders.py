@@ -91,14 +91,14 @@ def test_tidy_curves_equal_the_run_files(se1a, se1a_dir):
 
 
 def test_run_file_tables_are_2d_float64_with_named_columns(se1a, se1a_dir):
-    """format_version 3: /curve, /test and /postures are each one float64 [row, metric]
+    """format_version 4: /curve, /test and /postures are each one float64 [row, metric]
     dataset whose attributes name and describe the columns; the tables read by the package
     are exactly these values, integer columns as int64 (condition int32, grasp_type codes)."""
     from ilgm_analysis import runfile
     for _, r in se1a.runs.iterrows():
         rf = se1a.run(r["key"])
         with h5py.File(se1a_dir / r["file"], "r") as f:
-            assert int(f.attrs["format_version"]) == 3
+            assert int(f.attrs["format_version"]) == 4
             for name, columns, frame, rows in (
                     ("curve", runfile.CURVE_COLUMNS, rf.curve(), rf.n_blocks),
                     ("test", runfile.TEST_COLUMNS, rf.test(), rf.n_tests),
@@ -321,3 +321,49 @@ def test_two_directories_read_together(sweeps):
             final_a.append(float(by_hand(h, "test", "success_rate")[-1]))
     assert cmp["mean_a"].iloc[0] == pytest.approx(sum(final_a) / len(final_a))
     assert ia.open_many([a]).__class__ is ia.Results
+
+
+def test_test_conditions_are_tidy_and_add_up(sweeps):
+    """SE4 with test_conditions = "both": every evaluation has the 100 grid locations and the
+    121 off-grid ones; per-condition trials and successes add up to /test's totals, and the
+    index's virtual /test_conditions holds the same values as the run files."""
+    d = sweeps("se4")
+    res = ia.open_results(d)
+    t = res.test_conditions()
+    final = res.test_conditions(final=True)
+    assert set(final["snapshot"]) == {t["snapshot"].max()}
+    for key, g in t.groupby("key"):
+        rf = res.run(key)
+        tests = rf.test()
+        assert g["snapshot"].nunique() == rf.n_tests
+        for s, gs in g.groupby("snapshot"):
+            assert len(gs) == 221
+            on, off = gs[gs["on_grid"] == 1], gs[gs["on_grid"] == 0]
+            assert len(on) == 100 and len(off) == 121
+            row = tests.iloc[s]
+            assert on["trials"].sum() == row["trials"] == 20
+            assert on["successes"].sum() == row["successes"]
+            assert off["trials"].sum() == row["offgrid_trials"] == 20
+            assert off["successes"].sum() == row["offgrid_successes"]
+            outcomes = [c for c in gs.columns if c.startswith("outcome_")]
+            assert (gs[outcomes].sum(axis=1) + gs["successes"] == gs["trials"]).all()
+            assert gs["attempt"].iloc[0] == row["attempt"]
+        # off-grid locations are half a grid step from the nodes, some just outside
+        assert set(np.round(off["grid_0"] % 1, 6)) == {0.5}
+        assert off["grid_0"].min() == -0.5 and off["grid_0"].max() == 9.5
+        assert np.isfinite(g["R_mode_bank"]).all() and (g["H_mode_p"] > 0).all()
+    with h5py.File(d / "index.h5", "r") as f:
+        v = f["test_conditions"]
+        assert list(v.attrs["dims"]) == ["run", "snapshot", "condition", "metric"]
+        assert list(v.attrs["metrics"]) == ia.runfile.CONDITION_TEST_COLUMNS
+        for r, key in enumerate(res.runs["key"]):
+            with h5py.File(d / "runs" / f"{key}.h5", "r") as rf:
+                np.testing.assert_array_equal(v[r], rf["test_conditions"][...])
+
+
+def test_test_conditions_without_r_have_nan_wrist_modes(se1a):
+    """SE1a has no R layer: one condition, its R modes NaN, its H modes finite."""
+    t = se1a.test_conditions(final=True)
+    assert len(t) == len(se1a.complete_runs)
+    assert (t["on_grid"] == 1).all() and (t["condition"] == 0).all()
+    assert t["R_mode_bank"].isna().all() and np.isfinite(t["H_mode_azimuth"]).all()

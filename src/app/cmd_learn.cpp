@@ -39,7 +39,7 @@ int cmd_learn(const Args& args) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::cout << format_curves(sink);
   std::int64_t test_trials = 0;
-  for (const auto& t : sink.tests) test_trials += t.trials;
+  for (const auto& t : sink.tests) test_trials += t.trials + t.offgrid_trials;
   std::cout << std::fixed << std::setprecision(2) << "\n"
             << (preset_name.empty() ? "defaults" : preset_name) << ", seed " << seed << ": "
             << summary.attempts << " attempts (" << summary.successes << " successful), "

@@ -89,6 +89,7 @@ std::vector<KeySpec> build_keys() {
   k.push_back(int_key("snapshot_every", "session", &C::snapshot_every, 1, 1e9, "weight snapshot and test-mode evaluation every N attempts (and at the end)"));
   k.push_back(int_key("curve_block", "session", &C::curve_block, 1, 1e9, "attempts per learning-curve block"));
   k.push_back(int_key("test_attempts", "session", &C::test_attempts, 1, 1e7, "attempts per test-mode evaluation (alpha = 0, learning off)"));
+  k.push_back(string_key("test_conditions", "session", &C::test_conditions, {"training", "offgrid", "both"}, "conditions of each test-mode evaluation: training (the learning conditions), offgrid (between and just outside the condition grid's nodes, never trained) or both; test_attempts trials per set"));
   k.push_back(bool_key("re_enclose", "session", &C::re_enclose, "the original's repeated re-enclosure of touched grasps"));
   k.push_back(bool_key("record_attempts", "output", &C::record_attempts, "keep the per-attempt table"));
   k.push_back(int_key("posture_samples", "output", &C::posture_samples, 0, 1e6, "final hand postures of successful grasps kept for pictures"));
@@ -435,6 +436,12 @@ void validate(const Config& c, SourceLocation where) {
   if (c.curve_block > c.MAXBABBLE) fail("curve_block", "must not exceed MAXBABBLE (" + std::to_string(c.MAXBABBLE) + ")");
   if (c.minTILT > c.maxTILT) fail("minTILT", "must not exceed maxTILT");
   if (c.condition == "none" && c.affordance_sees_condition) fail("affordance_sees_condition", "needs a condition (tilt or location)");
+  if (c.test_conditions != "training") {
+    if (c.condition == "none") fail("test_conditions", "off-grid conditions need a condition (tilt or location)");
+    if (c.condition == "tilt" && c.tilt_code_len < 2) fail("test_conditions", "off-grid tilts need tilt_code_len >= 2");
+    if (c.condition == "location" && c.obj_locMER_code_len < 2 && c.obj_locPAR_code_len < 2 && c.obj_locRAD_code_len < 2)
+      fail("test_conditions", "off-grid locations need two units along an obj_loc dimension");
+  }
   if (c.force_init_range[0] > c.force_init_range[1]) fail("force_init_range", "lower bound above upper bound");
   if (c.force_perturb_range[0] > c.force_perturb_range[1]) fail("force_perturb_range", "lower bound above upper bound");
   if (c.hand_locRAD_range[0] > c.hand_locRAD_range[1]) fail("hand_locRAD_range", "lower bound above upper bound");

@@ -362,6 +362,23 @@ double read_attr_double(hid_t loc, const std::string& name, const std::string& w
   return read_scalar<double>(loc, name, H5T_NATIVE_DOUBLE, H5T_FLOAT, where);
 }
 
+Handle write_dataset(hid_t loc, const std::string& name, hid_t file_type, hid_t mem_type,
+                     const std::vector<hsize_t>& dims, const void* data, const std::string& units,
+                     const std::string& description, const std::string& where) {
+  Handle space = simple_space(dims, where);
+  Handle dcpl = plist_handle(H5Pcreate(H5P_DATASET_CREATE), where, "H5Pcreate");
+  check(H5Pset_obj_track_times(dcpl, false), where, "H5Pset_obj_track_times");
+  Handle dset = dataset_handle(
+      H5Dcreate2(loc, name.c_str(), file_type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), where,
+      "create dataset");
+  std::size_t n = 1;
+  for (hsize_t d : dims) n *= static_cast<std::size_t>(d);
+  if (n > 0) check(H5Dwrite(dset, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), where, "write");
+  write_attr(dset, "description", description, where);
+  write_attr(dset, "units", units, where);
+  return dset;
+}
+
 std::vector<hsize_t> dataset_dims(hid_t dataset, const std::string& where) {
   Handle space = space_handle(H5Dget_space(dataset), where, "H5Dget_space");
   const int rank = H5Sget_simple_extent_ndims(space);

@@ -137,6 +137,11 @@ double read_attr_double(hid_t loc, const std::string& name, const std::string& w
 std::vector<hsize_t> dataset_dims(hid_t dataset, const std::string& where);
 /// Reads a whole numeric dataset converted to float64 (row-major).
 std::vector<double> read_doubles(hid_t dataset, const std::string& where);
+/// Creates the contiguous dataset `name` of `loc` with `dims`, writes `data` (of `mem_type`,
+/// row-major) and its `description` and `units` attributes, and returns it open.
+Handle write_dataset(hid_t loc, const std::string& name, hid_t file_type, hid_t mem_type,
+                     const std::vector<hsize_t>& dims, const void* data, const std::string& units,
+                     const std::string& description, const std::string& where);
 /// Writes a new value into an existing scalar variable-length string dataset.
 void rewrite_string_dataset(hid_t loc, const std::string& name, const std::string& value,
                             const std::string& where);

@@ -44,6 +44,7 @@ struct RunEntry {
   RunStatus status;
   hsize_t blocks = 0;     ///< rows of /curve (complete runs)
   hsize_t snapshots = 0;  ///< rows of /test (complete runs)
+  hsize_t conditions = 0; ///< rows of /conditions (complete runs with a test)
   double wall_time_s = kNaN;
 };
 
@@ -67,6 +68,10 @@ void read_run_shape(const std::string& path, RunEntry& entry) {
     h5::Handle d = h5::open_dataset(file, "/test", path);
     entry.snapshots = h5::dataset_dims(d, path + ": /test").at(0);
   }
+  if (entry.snapshots > 0) {
+    h5::Handle d = h5::open_dataset(file, "/conditions", path);
+    entry.conditions = h5::dataset_dims(d, path + ": /conditions").at(0);
+  }
   h5::Handle prov = h5::open_group(file, "provenance", path);
   if (h5::attribute_exists(prov, "wall_time_s")) {
     entry.wall_time_s = h5::read_attr_double(prov, "wall_time_s", path + ": /provenance");
@@ -77,18 +82,8 @@ void read_run_shape(const std::string& path, RunEntry& entry) {
 void write_column(hid_t group, const std::string& where, const std::string& name, hid_t file_type,
                   hid_t mem_type, std::vector<hsize_t> dims, const void* data,
                   const std::string& units, const std::string& description) {
-  const std::string w = where + "/" + name;
-  h5::Handle space = h5::simple_space(dims, w);
-  h5::Handle dcpl = h5::plist_handle(H5Pcreate(H5P_DATASET_CREATE), w, "H5Pcreate");
-  h5::check(H5Pset_obj_track_times(dcpl, false), w, "H5Pset_obj_track_times");
-  h5::Handle dset = h5::dataset_handle(
-      H5Dcreate2(group, name.c_str(), file_type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), w,
-      "create dataset");
-  std::size_t n = 1;
-  for (hsize_t d : dims) n *= static_cast<std::size_t>(d);
-  if (n > 0) h5::check(H5Dwrite(dset, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), w, "write");
-  h5::write_attr(dset, "description", description, w);
-  h5::write_attr(dset, "units", units, w);
+  h5::write_dataset(group, name, file_type, mem_type, dims, data, units, description,
+                    where + "/" + name);
 }
 
 void write_string_column(hid_t group, const std::string& where, const std::string& name,
@@ -215,6 +210,63 @@ void write_stack(hid_t file, const std::string& where, const std::string& name,
   std::vector<std::string> units;
   for (const auto& m : metrics)
     units.emplace_back(table_columns(group)[column_index(group, m)].units);
+  h5::write_attr(dset, "metric_units", units, w);
+}
+
+/// A virtual dataset [run, d1, ..., dk] mapping the whole dataset `/<source>` of rank k of every
+/// complete run whose `extent` (its shape, given per run) is not empty, NaN elsewhere. The last
+/// dimension (metrics or fields, fixed by the format) is the same for every run.
+void write_whole_stack(hid_t file, const std::string& where, const std::string& name,
+                       const std::string& source, const std::vector<RunSpec>& runs,
+                       const std::vector<RunEntry>& entries,
+                       const std::vector<std::vector<hsize_t>>& extents,
+                       const std::vector<ColumnInfo>& columns,
+                       const std::vector<std::string>& dim_names, const std::string& description) {
+  const std::string w = where + ": /" + name;
+  const std::size_t rank = dim_names.size() - 1;  // of the source
+  std::vector<hsize_t> dims(rank + 1, 0);
+  dims[0] = runs.size();
+  for (const auto& e : extents) {
+    for (std::size_t k = 0; k < e.size(); ++k) dims[k + 1] = std::max(dims[k + 1], e[k]);
+  }
+  dims[rank] = columns.size();
+  h5::Handle space = h5::simple_space(dims, w);
+  h5::Handle dcpl = h5::plist_handle(H5Pcreate(H5P_DATASET_CREATE), w, "H5Pcreate");
+  h5::check(H5Pset_obj_track_times(dcpl, false), w, "H5Pset_obj_track_times");
+  const double fill = kNaN;
+  h5::check(H5Pset_fill_value(dcpl, H5T_NATIVE_DOUBLE, &fill), w, "H5Pset_fill_value");
+  h5::Handle selection = h5::simple_space(dims, w);
+  const std::string source_dataset = "/" + source;
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const std::vector<hsize_t>& extent = extents[r];
+    if (!entries[r].status.complete() || extent.empty() || extent[0] == 0) continue;
+    ILGM_DEMAND(extent.size() == rank && extent[rank - 1] == columns.size(),
+                "index: /" + name + ": a run's extent does not fit");
+    std::vector<hsize_t> start(rank + 1, 0), count(rank + 1, 1);
+    start[0] = r;
+    for (std::size_t k = 0; k < rank; ++k) count[k + 1] = extent[k];
+    h5::check(H5Sselect_hyperslab(selection, H5S_SELECT_SET, start.data(), nullptr, count.data(),
+                                  nullptr),
+              w, "select mapping");
+    h5::Handle source_space = h5::simple_space(extent, w);
+    h5::check(H5Sselect_all(source_space), w, "select source");
+    const std::string source_file = relative_run_file(runs[r].key);
+    h5::check(H5Pset_virtual(dcpl, selection, source_file.c_str(), source_dataset.c_str(),
+                             source_space),
+              w, "H5Pset_virtual");
+  }
+  h5::Handle dset = h5::dataset_handle(
+      H5Dcreate2(file, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), w,
+      "create virtual dataset");
+  h5::write_attr(dset, "description", description, w);
+  h5::write_attr(dset, "units", "see attribute metric_units", w);
+  h5::write_attr(dset, "dims", dim_names, w);
+  std::vector<std::string> names, units;
+  for (const auto& c : columns) {
+    names.emplace_back(c.name);
+    units.emplace_back(c.units);
+  }
+  h5::write_attr(dset, "metrics", names, w);
   h5::write_attr(dset, "metric_units", units, w);
 }
 
@@ -463,6 +515,31 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
         "snapshot",
         "test curves of every run [run, snapshot, metric] (virtual: maps "
         "runs/<key>.h5:/test [snapshot, metric]; NaN where the run is not complete or shorter)");
+
+    // ---- test mode per condition (virtual datasets)
+    {
+      std::vector<std::vector<hsize_t>> condition_extents, test_extents;
+      for (const auto& e : entries) {
+        const bool some = e.status.complete() && e.snapshots > 0;
+        condition_extents.push_back(
+            some ? std::vector<hsize_t>{e.conditions, condition_columns().size()}
+                 : std::vector<hsize_t>{});
+        test_extents.push_back(some ? std::vector<hsize_t>{e.snapshots, e.conditions,
+                                                           condition_test_columns().size()}
+                                    : std::vector<hsize_t>{});
+      }
+      write_whole_stack(file, w, "conditions", "conditions", runs, entries, condition_extents,
+                        condition_columns(), {"run", "condition", "field"},
+                        "the conditions each run's test mode evaluated [run, condition, field] "
+                        "(virtual: maps runs/<key>.h5:/conditions; NaN where the run is not "
+                        "complete or has fewer conditions)");
+      write_whole_stack(file, w, "test_conditions", "test_conditions", runs, entries,
+                        test_extents, condition_test_columns(),
+                        {"run", "snapshot", "condition", "metric"},
+                        "test mode per condition of every run [run, snapshot, condition, metric] "
+                        "(virtual: maps runs/<key>.h5:/test_conditions; NaN where the run is not "
+                        "complete, shorter or has fewer conditions)");
+    }
 
     // ---- external links to the complete run files
     {

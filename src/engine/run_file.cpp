@@ -75,8 +75,103 @@ const std::vector<ColumnInfo>& test_columns() {
       {"grasp_precision", "count", "successful precision grasps in the test", true},
       {"grasp_side", "count", "successful side grasps in the test", true},
       {"grasp_other", "count", "successful grasps of no other type in the test", true},
+      {"offgrid_trials", "count",
+       "test-mode attempts on the off-grid conditions (test_conditions offgrid or both; else 0)",
+       true},
+      {"offgrid_successes", "count", "successful test attempts on the off-grid conditions", true},
+      {"offgrid_success_rate", "1",
+       "test success rate on the off-grid conditions (NaN when they are not evaluated)", false},
   };
   return columns;
+}
+
+const std::vector<ColumnInfo>& condition_columns() {
+  static const std::vector<ColumnInfo> columns{
+      {"on_grid", "1", "1: a training condition (a grid node); 0: off-grid, never trained", true},
+      {"object_tilt", "rad", "object tilt about the forward axis x", false},
+      {"object_azimuth", "rad", "object centre azimuth from the shoulder", false},
+      {"object_elevation", "rad", "object centre elevation from the shoulder", false},
+      {"object_distance", "mu", "object centre distance from the shoulder", false},
+      {"grid_0", "1",
+       "fractional position on the condition grid along its first dimension (tilt, or "
+       "azimuth): 0 at the first unit, 1 at the next",
+       false},
+      {"grid_1", "1", "fractional grid position along the second dimension (elevation)", false},
+      {"grid_2", "1", "fractional grid position along the third dimension (distance)", false},
+  };
+  return columns;
+}
+
+const std::vector<ColumnInfo>& condition_test_columns() {
+  static const std::vector<ColumnInfo> columns = [] {
+    std::vector<ColumnInfo> c{
+        {"trials", "count", "test-mode attempts on this condition", true},
+        {"successes", "count", "successful test attempts on this condition", true},
+        {"success_rate", "1", "successes / trials (NaN without trials)", false},
+        {"mean_E", "1", "mean E over this condition's trials where E was computed (NaN if none)",
+         false},
+    };
+    // One count per failure outcome, in sim::Outcome order ("outcome_" + outcome_name()).
+    static_assert(sim::kNumOutcomes == 7, "one column per failure outcome");
+    const std::vector<ColumnInfo> outcomes{
+        {"outcome_reach1_failed", "count", "trials whose reach 1 to the via point failed", true},
+        {"outcome_no_contact", "count", "trials whose approach touched nothing", true},
+        {"outcome_too_few_contacts", "count", "trials with fewer than 2 contacts", true},
+        {"outcome_object_behind_palm", "count", "trials with the object behind the palm", true},
+        {"outcome_unstable", "count", "trials whose grasp had E >= costThreshold", true},
+        {"outcome_hand_in_object", "count", "trials with the hand inside the object", true},
+    };
+    c.insert(c.end(), outcomes.begin(), outcomes.end());
+    const std::vector<ColumnInfo> rest{
+        {"grasp_power", "count", "successful power grasps on this condition", true},
+        {"grasp_precision", "count", "successful precision grasps on this condition", true},
+        {"grasp_side", "count", "successful side grasps on this condition", true},
+        {"grasp_other", "count", "successful grasps of no other type on this condition", true},
+        {"H_mode_azimuth", "rad", "azimuth of the most probable H unit (alpha = 0)", false},
+        {"H_mode_elevation", "rad", "elevation of the most probable H unit", false},
+        {"H_mode_radius", "mu", "via-point radius of the most probable H unit", false},
+        {"H_mode_p", "1", "probability of the most probable H unit", false},
+        {"H_mean_azimuth", "rad", "mean azimuth under p_H", false},
+        {"H_mean_elevation", "rad", "mean elevation under p_H", false},
+        {"H_mean_radius", "mu", "mean via-point radius under p_H", false},
+        {"V_mode", "1", "v of the most probable V unit", false},
+        {"V_mode_p", "1", "probability of the most probable V unit", false},
+        {"V_mean", "1", "mean v under p_V", false},
+        {"R_mode_bank", "rad",
+         "wrist bank of the most probable R unit, given the H and V modes (NaN without R)", false},
+        {"R_mode_pitch", "rad", "wrist pitch of the most probable R unit", false},
+        {"R_mode_heading", "rad", "wrist heading of the most probable R unit", false},
+        {"R_mode_p", "1", "probability of the most probable R unit", false},
+        {"R_mean_bank", "rad", "mean wrist bank under p_R given the H and V modes", false},
+        {"R_mean_pitch", "rad", "mean wrist pitch under p_R given the H and V modes", false},
+        {"R_mean_heading", "rad", "mean wrist heading under p_R given the H and V modes", false},
+    };
+    c.insert(c.end(), rest.begin(), rest.end());
+    return c;
+  }();
+  return columns;
+}
+
+std::vector<double> condition_row(const learn::ConditionResult& r) {
+  return {r.on_grid ? 1.0 : 0.0,       r.placement.tilt_rad,    r.placement.azimuth_rad,
+          r.placement.elevation_rad,  r.placement.distance_mu, r.grid_position[0],
+          r.grid_position[1],         r.grid_position[2]};
+}
+
+std::vector<double> condition_test_row(const learn::ConditionResult& r) {
+  using F = double;
+  std::vector<double> row{F(r.trials), F(r.successes), r.success_rate, r.mean_E};
+  for (int o = 1; o < sim::kNumOutcomes; ++o) row.push_back(F(r.outcomes[o]));
+  for (const auto g : r.grasp_counts) row.push_back(F(g));
+  const learn::LearnedModes& m = r.modes;
+  const std::vector<double> modes{m.h_mode.azimuth_rad, m.h_mode.elevation_rad, m.h_mode.radius_mu,
+                                  m.h_mode_p,           m.h_mean.azimuth_rad,   m.h_mean.elevation_rad,
+                                  m.h_mean.radius_mu,   m.v_mode,               m.v_mode_p,
+                                  m.v_mean,             m.r_mode.bank_rad,      m.r_mode.pitch_rad,
+                                  m.r_mode.heading_rad, m.r_mode_p,             m.r_mean.bank_rad,
+                                  m.r_mean.pitch_rad,   m.r_mean.heading_rad};
+  row.insert(row.end(), modes.begin(), modes.end());
+  return row;
 }
 
 const std::vector<ColumnInfo>& posture_columns() {
@@ -528,6 +623,11 @@ struct RunFileWriter::Impl {
   h5::Handle file;
   h5::Handle weights_group, attempts_group;
   std::optional<AppendColumn> curve, test, postures;  // float64 [row, metric] each
+  /// `/test_conditions` [snapshot, condition, metric]; made with `/conditions` at the first test
+  /// point, which gives the number of conditions.
+  std::optional<AppendColumn> test_conditions;
+  std::vector<double> condition_rows;  ///< one snapshot's /test_conditions, row-major
+  hsize_t conditions_evaluated = 0;    ///< rows of /conditions (0: not written yet)
   Table attempts;
   std::optional<AttemptChunkEncoder> attempt_rows;  ///< rows given one by one (on_attempt)
   bool record_attempts = false;
@@ -835,7 +935,7 @@ void RunFileWriter::Impl::define_objects(bool existing) {
 }
 
 void RunFileWriter::Impl::close_all() {
-  for (auto* table : {&curve, &test, &postures}) {
+  for (auto* table : {&curve, &test, &postures, &test_conditions}) {
     if (*table) (*table)->close();
   }
   if (record_attempts) {
@@ -909,12 +1009,63 @@ void RunFileWriter::on_block(const learn::BlockStats& b) {
 void RunFileWriter::on_test(const learn::TestPoint& t) {
   auto lock = h5::enter();
   ILGM_DEMAND(impl_->state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
+  Impl& m = *impl_;
   const auto& g = t.grasp_counts;
   using F = double;
-  const std::array<double, 9> row{F(t.attempt),   F(t.trials), F(t.successes),
-                                  t.success_rate, t.mean_E,    F(g[0]),
-                                  F(g[1]),        F(g[2]),     F(g[3])};
-  append_row(*impl_->test, row, test_columns());
+  const std::array<double, 12> row{F(t.attempt),          F(t.trials), F(t.successes),
+                                   t.success_rate,        t.mean_E,    F(g[0]),
+                                   F(g[1]),               F(g[2]),     F(g[3]),
+                                   F(t.offgrid_trials),   F(t.offgrid_successes),
+                                   t.offgrid_success_rate};
+  append_row(*m.test, row, test_columns());
+
+  const std::string w = m.temp_path + ": /test_conditions";
+  const auto n = static_cast<hsize_t>(t.conditions.size());
+  const auto metrics = static_cast<hsize_t>(condition_test_columns().size());
+  ILGM_DEMAND(n > 0, w + ": a test point without conditions");
+  if (!m.test_conditions) {
+    // `/conditions` [condition, field], fixed by the configuration: written once.
+    std::vector<double> fields;
+    for (const auto& c : t.conditions) {
+      const std::vector<double> r = condition_row(c);
+      fields.insert(fields.end(), r.begin(), r.end());
+    }
+    const auto width = static_cast<hsize_t>(condition_columns().size());
+    const std::string wc = m.temp_path + ": /conditions";
+    h5::Handle d = h5::write_dataset(
+        m.file, "conditions", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, width}, fields.data(),
+        "per field: metric_units",
+        "the conditions test mode evaluates [condition, field]: the training conditions "
+        "(on_grid 1), then the off-grid ones (test_conditions); fields in the attribute metrics",
+        wc);
+    h5::write_attr(d, "dims", std::vector<std::string>{"condition", "field"}, wc);
+    name_metrics(d, condition_columns(), wc);
+    m.conditions_evaluated = n;
+    layout::ColumnDef def;
+    def.name = "test_conditions";
+    def.file_type = H5T_IEEE_F64LE;
+    def.mem_type = H5T_NATIVE_DOUBLE;
+    def.floating = true;
+    def.units = "per metric: metric_units";
+    def.description =
+        "test mode per condition [snapshot, condition, metric]: one row per test-mode "
+        "evaluation (as /test), one column per row of /conditions; metrics in the attribute "
+        "metrics";
+    def.row_shape = {n, metrics};
+    m.test_conditions.emplace(m.file, m.temp_path + ": ", def, 0,
+                              snapshots_per_chunk(m.spec.config, def.row_shape));
+    name_metrics(m.test_conditions->dataset(), condition_test_columns(), w);
+    h5::write_attr(m.test_conditions->dataset(), "dims",
+                   std::vector<std::string>{"snapshot", "condition", "metric"}, w);
+  }
+  ILGM_DEMAND(m.conditions_evaluated == n, w + ": the number of conditions changed during the run");
+  m.condition_rows.clear();
+  for (const auto& c : t.conditions) {
+    const std::vector<double> r = condition_test_row(c);
+    m.condition_rows.insert(m.condition_rows.end(), r.begin(), r.end());
+  }
+  m.test_conditions->append(m.condition_rows.data(), m.condition_rows.size() * sizeof(double),
+                            true);
 }
 
 void RunFileWriter::on_snapshot(const learn::WeightSnapshot& s) {

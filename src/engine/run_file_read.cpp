@@ -102,6 +102,42 @@ hsize_t check_metric_table(hid_t file, const std::string& path, const std::strin
   return dims[0];
 }
 
+/// Checks that the attribute `metrics` of `dset` names exactly `columns`, in order.
+void check_metric_names(hid_t dset, const std::string& path, const std::string& name,
+                        const std::vector<ColumnInfo>& columns) {
+  const std::string w = path + ": " + name;
+  if (!h5::attribute_exists(dset, "metrics")) {
+    throw RunError(w + " has no attribute 'metrics'");
+  }
+  const std::vector<std::string> metrics = h5::read_attr_strings(dset, "metrics", w);
+  bool same = metrics.size() == columns.size();
+  for (std::size_t i = 0; same && i < columns.size(); ++i) same = metrics[i] == columns[i].name;
+  if (!same) throw RunError(w + ": attribute 'metrics' does not name the columns of this format");
+}
+
+/// `/conditions` [condition, field] and `/test_conditions` [snapshot, condition, metric], one
+/// row per row of /test.
+void check_condition_tables(hid_t file, const std::string& path, hsize_t snapshots) {
+  for (const char* name : {"/conditions", "/test_conditions"}) {
+    if (!h5::link_exists(file, name)) throw RunError(path + ": dataset " + name + " is missing");
+  }
+  h5::Handle conditions = h5::open_dataset(file, "/conditions", path);
+  const auto c = h5::dataset_dims(conditions, path + ": /conditions");
+  if (c.size() != 2 || c[0] == 0 || c[1] != condition_columns().size()) {
+    throw RunError(path + ": dataset /conditions is not [condition, " +
+                   std::to_string(condition_columns().size()) + " fields]");
+  }
+  check_metric_names(conditions, path, "/conditions", condition_columns());
+  h5::Handle tests = h5::open_dataset(file, "/test_conditions", path);
+  const auto t = h5::dataset_dims(tests, path + ": /test_conditions");
+  if (t.size() != 3 || t[0] != snapshots || t[1] != c[0] ||
+      t[2] != condition_test_columns().size()) {
+    throw RunError(path + ": dataset /test_conditions is not [snapshot, condition, metric] with "
+                          "one row per row of /test and one column per row of /conditions");
+  }
+  check_metric_names(tests, path, "/test_conditions", condition_test_columns());
+}
+
 template <class Defs>
 std::vector<std::string> names_of(const Defs& defs) {
   std::vector<std::string> names;
@@ -117,7 +153,8 @@ void check_structure(hid_t file, const std::string& path) {
     if (!h5::link_exists(file, group)) throw RunError(path + ": group " + group + " is missing");
   }
   check_metric_table(file, path, "/curve", curve_columns());
-  check_metric_table(file, path, "/test", test_columns());
+  const hsize_t snapshots = check_metric_table(file, path, "/test", test_columns());
+  if (snapshots > 0) check_condition_tables(file, path, snapshots);
   check_metric_table(file, path, "/postures", posture_columns());
   if (h5::link_exists(file, "/weights")) {
     const hsize_t snapshots = check_table(file, path, "/weights", {"attempt"});

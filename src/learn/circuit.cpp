@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "ilgm/core/error.hpp"
 
@@ -293,6 +294,58 @@ bool learn_grasp(const CircuitModel& m, const SparseCode& a, int h_unit, int v_u
 bool learn_reach_failure(const CircuitModel& m, const SparseCode& a, int h_unit,
                          CircuitWeights& w) {
   return add_to_row(w.W_AH, h_unit, m.eta.AH * m.reach_fail_reward, a);
+}
+
+namespace {
+
+/// The mode (lowest index of the largest entry) of p over `layer` and the mean of each decoded
+/// dimension under p.
+struct LayerSummary {
+  int mode = 0;
+  double mode_p = 0.0;
+  std::array<double, 3> mean{0.0, 0.0, 0.0};
+};
+
+LayerSummary summarize(const GridLayer& layer, const Eigen::VectorXd& p) {
+  LayerSummary s;
+  for (int u = 0; u < layer.size(); ++u) {
+    if (p[u] > s.mode_p) {
+      s.mode_p = p[u];
+      s.mode = u;
+    }
+    const auto c = layer.coords(u);
+    for (int d = 0; d < 3; ++d) s.mean[d] += p[u] * layer.axis(d)[c[d]];
+  }
+  return s;
+}
+
+}  // namespace
+
+LearnedModes learned_modes(const CircuitModel& m, const CircuitWeights& w, const SparseCode& a,
+                           CircuitBuffers& b) {
+  LearnedModes out;
+  hand_position_distribution(m, w, a, b);
+  const LayerSummary h = summarize(m.H, b.p_H);
+  out.h_mode = hand_position_plan(m, h.mode);
+  out.h_mean = sim::HandPositionPlan{h.mean[0], h.mean[1], h.mean[2]};
+  out.h_mode_p = h.mode_p;
+  virtual_finger_distribution(m, w, a, b);
+  const LayerSummary v = summarize(m.V, b.p_V);
+  out.v_mode = virtual_finger_value(m, v.mode);
+  out.v_mean = v.mean[0];
+  out.v_mode_p = v.mode_p;
+  if (!m.has_R) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    out.r_mode = out.r_mean = sim::WristPlan{nan, nan, nan};
+    out.r_mode_p = nan;
+    return out;
+  }
+  wrist_rotation_distribution(m, w, a, h.mode, v.mode, b);
+  const LayerSummary r = summarize(m.R, b.p_R);
+  out.r_mode = wrist_plan(m, r.mode);
+  out.r_mean = sim::WristPlan{r.mean[0], r.mean[1], r.mean[2]};
+  out.r_mode_p = r.mode_p;
+  return out;
 }
 
 bool all_finite(const CircuitWeights& w) {

@@ -110,6 +110,60 @@ ConditionSet build_conditions(const Config& c) {
   set.affordance =
       set.affordance_sees_condition ? set.grid : GridLayer(std::vector<std::vector<double>>{{0.0}});
   for (const auto& p : set.placements) set.affordance_codes.push_back(encode_affordance(set, p));
+
+  const bool training = c.test_conditions != "offgrid";
+  const bool offgrid = c.test_conditions != "training";
+  if (training) {
+    for (int u = 0; u < set.size(); ++u) {
+      TestCondition t;
+      t.placement = set.placements[u];
+      t.affordance_code = set.affordance_codes[u];
+      t.on_grid = true;
+      t.training_index = u;
+      const auto ijk = set.grid.coords(u);
+      for (int d = 0; d < 3; ++d) t.grid_position[d] = ijk[d];
+      set.tests.push_back(std::move(t));
+    }
+    set.training_tests = set.size();
+  }
+  if (offgrid) {
+    ILGM_DEMAND(set.kind != ConditionKind::kNone, "off-grid conditions without a condition grid");
+    // Positions along each dimension: the dual grid (see ConditionSet::tests).
+    std::array<std::vector<double>, 3> positions;
+    for (int d = 0; d < 3; ++d) {
+      const int n = set.grid.length(d);
+      if (n < 2) {
+        positions[d] = {0.0};
+      } else {
+        for (int i = 0; i <= n; ++i) positions[d].push_back(double(i) - 0.5);
+      }
+    }
+    auto value_at = [&set](int d, double position) {
+      const auto& axis = set.grid.axis(d);
+      if (axis.size() < 2) return axis.front();
+      const double step = (axis.back() - axis.front()) / static_cast<double>(axis.size() - 1);
+      return axis.front() + position * step;
+    };
+    for (double p0 : positions[0]) {
+      for (double p1 : positions[1]) {
+        for (double p2 : positions[2]) {
+          TestCondition t;
+          t.placement = base;
+          t.on_grid = false;
+          t.grid_position = {p0, p1, p2};
+          if (set.kind == ConditionKind::kTilt) {
+            t.placement.tilt_rad = value_at(0, p0);
+          } else {
+            t.placement.azimuth_rad = value_at(0, p0);
+            t.placement.elevation_rad = value_at(1, p1);
+            t.placement.distance_mu = value_at(2, p2);
+          }
+          t.affordance_code = encode_affordance(set, t.placement);
+          set.tests.push_back(std::move(t));
+        }
+      }
+    }
+  }
   return set;
 }
 

@@ -46,6 +46,29 @@ std::string format_curves(const std::vector<BlockStats>& blocks,
             static_cast<long long>(t.grasp_counts[1]), static_cast<long long>(t.grasp_counts[2]),
             static_cast<long long>(t.grasp_counts[3]));
   }
+  if (!tests.empty() && tests.back().conditions.size() > 1) {
+    const TestPoint& last = tests.back();
+    constexpr double kDeg = 180.0 / 3.14159265358979323846;
+    if (last.offgrid_trials > 0) {
+      appendf(out, "off-grid test success %.4f over %lld trials (on the grid: %.4f)\n",
+              last.offgrid_success_rate, static_cast<long long>(last.offgrid_trials),
+              last.success_rate);
+    }
+    out += "final test per condition (angles in deg; R given the H and V modes)\n";
+    appendf(out, "%9s %5s %6s %8s %8s %8s %6s %8s %9s %9s %8s %8s\n", "condition", "grid", "tilt",
+            "azimuth", "elevat.", "trials", "succ.", "H_az", "H_elev", "R_bank", "R_pitch",
+            "R_mode_p");
+    for (std::size_t c = 0; c < last.conditions.size(); ++c) {
+      const ConditionResult& r = last.conditions[c];
+      const LearnedModes& m = r.modes;
+      appendf(out, "%9zu %5s %6.1f %8.1f %8.1f %8lld %6.3f %8.1f %9.1f %9.1f %8.1f %8.3f\n", c,
+              r.on_grid ? "on" : "off", r.placement.tilt_rad * kDeg,
+              r.placement.azimuth_rad * kDeg, r.placement.elevation_rad * kDeg,
+              static_cast<long long>(r.trials), r.success_rate, m.h_mode.azimuth_rad * kDeg,
+              m.h_mode.elevation_rad * kDeg, m.r_mean.bank_rad * kDeg, m.r_mean.pitch_rad * kDeg,
+              m.r_mode_p);
+    }
+  }
   return out;
 }
 

@@ -78,48 +78,109 @@ std::string at_attempt(std::int64_t attempt) { return "attempt " + std::to_strin
 
 }  // namespace
 
-TestPoint evaluate_weights(const CircuitModel& m, const CircuitWeights& w, sim::Environment& world,
-                           std::int64_t trials, Rng& rng, CircuitBuffers& b) {
-  ILGM_DEMAND(trials >= 1, "test mode needs at least one trial");
-  TestPoint tp;
-  tp.trials = trials;
-  const std::int64_t n_conditions = m.conditions.size();
-  std::int64_t placed = -1;
+namespace {
+
+/// Runs `trials` test trials over tests[first, first + n) of `m.conditions` (trial t on
+/// condition first + floor(t · n / trials), placed when it changes), adding each trial to its
+/// condition's entry of `out` and to the totals. Returns the E sum and count for the mean.
+struct SetTotals {
+  std::int64_t trials = 0, successes = 0, n_E = 0;
   double E_sum = 0.0;
-  std::int64_t n_E = 0;
+  GraspCounts grasp_counts{};
+};
+
+SetTotals run_test_trials(const CircuitModel& m, const CircuitWeights& w, sim::Environment& world,
+                          int first, int n, std::int64_t trials, Rng& rng, CircuitBuffers& b,
+                          std::vector<ConditionResult>& out, std::vector<double>& E_sums,
+                          std::vector<std::int64_t>& E_counts) {
+  SetTotals totals;
+  if (n <= 0) return totals;
+  int placed = -1;
   for (std::int64_t t = 0; t < trials; ++t) {
-    const std::int64_t condition = t * n_conditions / trials;
-    if (condition != placed) {
-      world.set_condition(m.conditions.placements[condition]);
-      placed = condition;
+    const int c = first + static_cast<int>(t * n / trials);
+    const TestCondition& tc = m.conditions.tests[c];
+    if (c != placed) {
+      world.set_condition(tc.placement);
+      placed = c;
     }
-    const SparseCode& a = m.conditions.affordance_codes[condition];
+    ConditionResult& r = out[c];
+    ++r.trials;
+    ++totals.trials;
+    const SparseCode& a = tc.affordance_code;
     hand_position_distribution(m, w, a, b);
     const int h =
         pick_unit(b.p_H.data(), m.H.size(), 0.0, m.sampler, m.firing_max_tries, rng, b.fired);
-    if (!world.reach_via_point(hand_position_plan(m, h))) continue;
+    if (!world.reach_via_point(hand_position_plan(m, h))) {
+      ++r.outcomes[static_cast<int>(sim::Outcome::kReach1Failed)];
+      continue;
+    }
     virtual_finger_distribution(m, w, a, b);
     const int v =
         pick_unit(b.p_V.data(), m.V.size(), 0.0, m.sampler, m.firing_max_tries, rng, b.fired);
     std::optional<sim::WristPlan> wrist;
     if (m.has_R) {
       wrist_rotation_distribution(m, w, a, h, v, b);
-      const int r =
+      const int rr =
           pick_unit(b.p_R.data(), m.R.size(), 0.0, m.sampler, m.firing_max_tries, rng, b.fired);
-      wrist = wrist_plan(m, r);
+      wrist = wrist_plan(m, rr);
     }
     const sim::AttemptResult result = world.grasp(wrist, virtual_finger_value(m, v), rng);
+    ++r.outcomes[static_cast<int>(result.outcome)];
     if (std::isfinite(result.E)) {
-      E_sum += result.E;
-      ++n_E;
+      totals.E_sum += result.E;
+      ++totals.n_E;
+      E_sums[c] += result.E;
+      ++E_counts[c];
     }
     if (result.outcome == sim::Outcome::kSuccess) {
-      ++tp.successes;
-      count_grasp(tp.grasp_counts, result.grasp_type);
+      ++totals.successes;
+      ++r.successes;
+      count_grasp(totals.grasp_counts, result.grasp_type);
+      count_grasp(r.grasp_counts, result.grasp_type);
     }
   }
-  tp.success_rate = double(tp.successes) / double(trials);
-  tp.mean_E = n_E > 0 ? E_sum / double(n_E) : kNaN;
+  return totals;
+}
+
+double ratio(std::int64_t num, std::int64_t den) {
+  return den > 0 ? double(num) / double(den) : kNaN;
+}
+
+}  // namespace
+
+TestPoint evaluate_weights(const CircuitModel& m, const CircuitWeights& w, sim::Environment& world,
+                           std::int64_t trials, Rng& rng, Rng& offgrid_rng, CircuitBuffers& b) {
+  ILGM_DEMAND(trials >= 1, "test mode needs at least one trial");
+  const ConditionSet& set = m.conditions;
+  const std::size_t n = set.tests.size();
+  TestPoint tp;
+  tp.conditions.resize(n);
+  for (std::size_t c = 0; c < n; ++c) {
+    ConditionResult& r = tp.conditions[c];
+    r.placement = set.tests[c].placement;
+    r.on_grid = set.tests[c].on_grid;
+    r.grid_position = set.tests[c].grid_position;
+  }
+  std::vector<double> E_sums(n, 0.0);
+  std::vector<std::int64_t> E_counts(n, 0);
+  const SetTotals on = run_test_trials(m, w, world, 0, set.training_tests, trials, rng, b,
+                                       tp.conditions, E_sums, E_counts);
+  const SetTotals off = run_test_trials(m, w, world, set.training_tests, set.offgrid_tests(),
+                                        trials, offgrid_rng, b, tp.conditions, E_sums, E_counts);
+  tp.trials = on.trials;
+  tp.successes = on.successes;
+  tp.success_rate = ratio(on.successes, on.trials);
+  tp.mean_E = on.n_E > 0 ? on.E_sum / double(on.n_E) : kNaN;
+  tp.grasp_counts = on.grasp_counts;
+  tp.offgrid_trials = off.trials;
+  tp.offgrid_successes = off.successes;
+  tp.offgrid_success_rate = ratio(off.successes, off.trials);
+  for (std::size_t c = 0; c < n; ++c) {
+    ConditionResult& r = tp.conditions[c];
+    r.success_rate = ratio(r.successes, r.trials);
+    r.mean_E = E_counts[c] > 0 ? E_sums[c] / double(E_counts[c]) : kNaN;
+    r.modes = learned_modes(m, w, set.tests[c].affordance_code, b);
+  }
   return tp;
 }
 
@@ -176,8 +237,11 @@ SessionSummary Learner::run(sim::Environment& world, ResultSink& sink,
     snap.W_HR = weights_.W_HR;
     snap.W_VR = weights_.W_VR;
     sink.on_snapshot(snap);
-    Rng test_rng(derive_seed({seed_, kTestStreamTag, static_cast<std::uint64_t>(snapshot_index)}));
-    TestPoint tp = evaluate_weights(m, weights_, world, s.test_attempts, test_rng, buffers_);
+    const auto k = static_cast<std::uint64_t>(snapshot_index);
+    Rng test_rng(derive_seed({seed_, kTestStreamTag, k}));
+    Rng offgrid_rng(derive_seed({seed_, kOffgridTestStreamTag, k}));
+    TestPoint tp =
+        evaluate_weights(m, weights_, world, s.test_attempts, test_rng, offgrid_rng, buffers_);
     tp.attempt = attempt;
     sink.on_test(tp);
     ++snapshot_index;

@@ -82,6 +82,9 @@ double test_value(const learn::TestPoint& t, const std::string& metric) {
   if (metric == "grasp_precision") return static_cast<double>(t.grasp_counts[1]);
   if (metric == "grasp_side") return static_cast<double>(t.grasp_counts[2]);
   if (metric == "grasp_other") return static_cast<double>(t.grasp_counts[3]);
+  if (metric == "offgrid_trials") return static_cast<double>(t.offgrid_trials);
+  if (metric == "offgrid_successes") return static_cast<double>(t.offgrid_successes);
+  if (metric == "offgrid_success_rate") return t.offgrid_success_rate;
   ADD_FAILURE() << "unknown metric " << metric;
   return 0;
 }
@@ -117,6 +120,39 @@ void expect_stacks_match(const std::string& index, const SweepOnDisk& sweep) {
         const double got = tests[(r * 6 + s) * tmetrics.size() + m];
         const double want = s < points.size() ? test_value(points[s], tmetrics[m]) : std::nan("");
         ASSERT_TRUE(same(got, want)) << "run " << r << " snapshot " << s << " " << tmetrics[m];
+      }
+    }
+  }
+  // test mode per condition: [run, snapshot, condition, metric], every synthetic run has 3
+  const auto cmetrics = condition_test_columns().size();
+  ASSERT_EQ(dims_of(f, "/test_conditions"), (std::vector<hsize_t>{9, 6, 3, cmetrics}));
+  EXPECT_EQ(attr_strings(f, "/test_conditions", "dims"),
+            (std::vector<std::string>{"run", "snapshot", "condition", "metric"}));
+  ASSERT_EQ(dims_of(f, "/conditions"),
+            (std::vector<hsize_t>{9, 3, condition_columns().size()}));
+  const auto per_condition = read_f64(f, "/test_conditions");
+  const auto fields = read_f64(f, "/conditions");
+  for (std::size_t r = 0; r < 9; ++r) {
+    const auto& points = sweep.records[r].tests;
+    const bool present = !points.empty();  // the complete runs have records
+    for (std::size_t s = 0; s < 6; ++s) {
+      for (std::size_t c = 0; c < 3; ++c) {
+        const std::size_t at = ((r * 6 + s) * 3 + c) * cmetrics;
+        if (!present || s >= points.size()) {
+          ASSERT_TRUE(std::isnan(per_condition[at])) << "run " << r << " snapshot " << s;
+          continue;
+        }
+        const std::vector<double> want = condition_test_row(points[s].conditions[c]);
+        for (std::size_t m = 0; m < cmetrics; ++m) {
+          ASSERT_TRUE(same(per_condition[at + m], want[m]))
+              << "run " << r << " snapshot " << s << " condition " << c << " metric " << m;
+        }
+      }
+    }
+    for (std::size_t c = 0; present && c < 3; ++c) {
+      const std::vector<double> want = condition_row(points[0].conditions[c]);
+      for (std::size_t k = 0; k < want.size(); ++k) {
+        ASSERT_EQ(fields[(r * 3 + c) * want.size() + k], want[k]) << "run " << r;
       }
     }
   }

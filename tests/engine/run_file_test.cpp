@@ -170,6 +170,40 @@ TEST(RunFile, EveryRecordAndAttributeRoundTrips) {
     EXPECT_EQ(t_side[i], run.tests[i].grasp_counts[2]);
   }
 
+  // off-grid totals and test mode per condition
+  const auto t_off = table_i64(f, "/test", "offgrid_successes");
+  const auto t_off_rate = table_f64(f, "/test", "offgrid_success_rate");
+  for (std::size_t i = 0; i < nt; ++i) {
+    EXPECT_EQ(t_off[i], run.tests[i].offgrid_successes);
+    EXPECT_EQ(t_off_rate[i], run.tests[i].offgrid_success_rate);
+  }
+  const std::size_t nc = run.tests[0].conditions.size();
+  ASSERT_EQ(nc, 3u);
+  EXPECT_EQ(dims_of(f, "/conditions"), (std::vector<hsize_t>{nc, condition_columns().size()}));
+  EXPECT_EQ(attr_strings(f, "/conditions", "dims"),
+            (std::vector<std::string>{"condition", "field"}));
+  const auto fields = read_f64(f, "/conditions");
+  for (std::size_t c = 0; c < nc; ++c) {
+    const std::vector<double> want = condition_row(run.tests[0].conditions[c]);
+    for (std::size_t k = 0; k < want.size(); ++k) EXPECT_EQ(fields[c * want.size() + k], want[k]);
+  }
+  EXPECT_EQ(table_i64(f, "/conditions", "on_grid"), (std::vector<std::int64_t>{1, 1, 0}));
+  const std::size_t nm = condition_test_columns().size();
+  EXPECT_EQ(dims_of(f, "/test_conditions"), (std::vector<hsize_t>{nt, nc, nm}));
+  EXPECT_EQ(attr_strings(f, "/test_conditions", "dims"),
+            (std::vector<std::string>{"snapshot", "condition", "metric"}));
+  const auto per_condition = read_f64(f, "/test_conditions");
+  for (std::size_t i = 0; i < nt; ++i) {
+    for (std::size_t c = 0; c < nc; ++c) {
+      const std::vector<double> want = condition_test_row(run.tests[i].conditions[c]);
+      ASSERT_EQ(want.size(), nm);
+      for (std::size_t m = 0; m < nm; ++m) {
+        ASSERT_TRUE(same(per_condition[(i * nc + c) * nm + m], want[m]))
+            << "snapshot " << i << " condition " << c << " metric " << m;
+      }
+    }
+  }
+
   // weights [snapshot, post, pre]
   EXPECT_EQ(read_i64(f, "/weights/attempt"), (std::vector<std::int64_t>{0, 250, 500, 750}));
   const std::vector<std::pair<std::string, Eigen::MatrixXd learn::WeightSnapshot::*>> matrices{
@@ -259,6 +293,8 @@ TEST(RunFile, EveryRecordAndAttributeRoundTrips) {
   for (const auto& [table, columns] : std::vector<std::pair<std::string, std::vector<ColumnInfo>>>{
            {"/curve", curve_columns()},
            {"/test", test_columns()},
+           {"/conditions", condition_columns()},
+           {"/test_conditions", condition_test_columns()},
            {"/postures", posture_columns()}}) {
     SCOPED_TRACE(table);
     std::vector<std::string> names, units, descriptions;
@@ -406,8 +442,9 @@ TEST(RunFile, EveryDatasetDocumentsItself) {
         return 0;
       },
       &datasets);
-  // config_json, curve, test, postures, the weights and their attempts, the attempt table
-  EXPECT_EQ(datasets.size(), 1u + 3u + 6u + 10u) << ::testing::PrintToString(datasets);
+  // config_json, curve, test, conditions, test_conditions, postures, the weights and their
+  // attempts, the attempt table
+  EXPECT_EQ(datasets.size(), 1u + 5u + 6u + 10u) << ::testing::PrintToString(datasets);
   for (const auto& d : datasets) {
     SCOPED_TRACE(d);
     EXPECT_FALSE(attr_string(f, d, "description").empty());
@@ -580,7 +617,7 @@ TEST(RunFile, CompletionMarkerAndStructureAreChecked) {
   renamed.pop_back();
   renamed[1] = "trials";
   s = damaged_table(3, [&](hid_t f) { write_metrics(f, "/test", renamed); });
-  EXPECT_NE(s.reason.find("/test: attribute 'metrics' names 8 columns, expected 9"),
+  EXPECT_NE(s.reason.find("/test: attribute 'metrics' names 11 columns, expected 12"),
             std::string::npos)
       << s.reason;
   s = damaged_table(4, [&](hid_t f) {
@@ -596,7 +633,21 @@ TEST(RunFile, CompletionMarkerAndStructureAreChecked) {
          H5Dclose);
   });
   EXPECT_EQ(s.state, RunState::kCorrupt);
-  EXPECT_NE(s.reason.find("/test is not [row, 9 metrics]"), std::string::npos) << s.reason;
+  EXPECT_NE(s.reason.find("/test is not [row, 12 metrics]"), std::string::npos) << s.reason;
+  s = damaged_table(20, [](hid_t f) { H5Ldelete(f, "/test_conditions", H5P_DEFAULT); });
+  EXPECT_EQ(s.state, RunState::kCorrupt);
+  EXPECT_NE(s.reason.find("/test_conditions is missing"), std::string::npos) << s.reason;
+  s = damaged_table(21, [](hid_t f) {
+    Id d(H5Dopen2(f, "/test_conditions", H5P_DEFAULT), H5Dclose);
+    const hsize_t fewer[3] = {1, 3, condition_test_columns().size()};
+    H5Dset_extent(d, fewer);
+  });
+  EXPECT_EQ(s.state, RunState::kCorrupt);
+  EXPECT_NE(s.reason.find("/test_conditions is not [snapshot, condition, metric]"),
+            std::string::npos)
+      << s.reason;
+  s = damaged_table(22, [](hid_t f) { H5Ldelete(f, "/conditions", H5P_DEFAULT); });
+  EXPECT_NE(s.reason.find("/conditions is missing"), std::string::npos) << s.reason;
   s = damaged_table(6, [&](hid_t f) {
     H5Ldelete(f, "/curve", H5P_DEFAULT);
     const hsize_t dims[2] = {10, curve_columns().size()};
@@ -1202,8 +1253,9 @@ TEST(RunFile, HashesAreEqualForIdenticalRunsWhateverTheProvenance) {
 
   // every dataset is covered, provenance is not
   for (const char* d :
-       {"/config_json", "/curve", "/test", "/postures", "/weights/W_HR", "/weights/attempt",
-        "/attempts/outcome", "/@attrs", "/config@attrs", "/curve@attrs"}) {
+       {"/config_json", "/curve", "/test", "/conditions", "/test_conditions", "/postures",
+        "/weights/W_HR", "/weights/attempt", "/attempts/outcome", "/@attrs", "/config@attrs",
+        "/curve@attrs"}) {
     EXPECT_EQ(ha.count(d), 1u) << d;
   }
   for (const auto& [path, hash] : ha) {
@@ -1212,7 +1264,7 @@ TEST(RunFile, HashesAreEqualForIdenticalRunsWhateverTheProvenance) {
   }
   std::size_t datasets = 0;
   for (const auto& [path, hash] : ha) datasets += path.find('@') == std::string::npos ? 1 : 0;
-  EXPECT_EQ(datasets, 1u + 3u + 6u + 10u);  // config_json, curve, test, postures, weights, ...
+  EXPECT_EQ(datasets, 1u + 5u + 6u + 10u);  // config_json, curve, test, conditions, ...
 }
 
 TEST(RunFile, HashesSeeASingleChangedValue) {

@@ -118,7 +118,16 @@ void stand_in_learner(const RunSpec& run, learn::ResultSink& sink, const std::at
       s.attempt = attempt + 1;
       s.W_AH = Eigen::MatrixXd::Constant(3, 2, rng.uniform01());
       sink.on_snapshot(s);
-      sink.on_test({attempt + 1, 10, 3, rng.uniform01(), 0.5, {}});
+      learn::TestPoint t;
+      t.attempt = attempt + 1;
+      t.trials = 10;
+      t.successes = 3;
+      t.success_rate = rng.uniform01();
+      t.mean_E = 0.5;
+      t.conditions.resize(1);  // a learner always evaluates at least one condition
+      t.conditions[0].trials = 10;
+      t.conditions[0].successes = 3;
+      sink.on_test(t);
     }
     progress(1);
   }

@@ -79,6 +79,7 @@ struct SyntheticRun {
 struct Shapes {
   Eigen::Index A = 1, H = 6, V = 4, R = 5;
   bool has_R = true;
+  int conditions = 3;  ///< per test point (learn::TestPoint::conditions)
 };
 
 inline Eigen::MatrixXd random_matrix(Eigen::Index rows, Eigen::Index cols, Rng& rng) {
@@ -117,6 +118,25 @@ inline SyntheticRun synthesize(const Config& config, std::uint64_t seed, const S
     t.success_rate = static_cast<double>(t.successes) / static_cast<double>(t.trials);
     t.mean_E = rng.uniform(0.0, 2.0);
     for (auto& g : t.grasp_counts) g = rng.uniform_int(4);
+    t.offgrid_trials = config.test_attempts;
+    t.offgrid_successes = rng.uniform_int(static_cast<std::uint32_t>(t.offgrid_trials + 1));
+    t.offgrid_success_rate =
+        static_cast<double>(t.offgrid_successes) / static_cast<double>(t.offgrid_trials);
+    for (int c = 0; c < shapes.conditions; ++c) {  // a few conditions, the last off the grid
+      learn::ConditionResult r;
+      r.on_grid = c + 1 < shapes.conditions;
+      r.placement.tilt_rad = 0.1 * c;
+      r.grid_position = {c - (r.on_grid ? 0.0 : 0.5), 0.0, 0.0};
+      r.trials = rng.uniform_int(20) + 1;
+      r.successes = rng.uniform_int(static_cast<std::uint32_t>(r.trials + 1));
+      r.success_rate = static_cast<double>(r.successes) / static_cast<double>(r.trials);
+      r.mean_E = rng.uniform(0.0, 2.0);
+      for (auto& o : r.outcomes) o = rng.uniform_int(3);
+      for (auto& g : r.grasp_counts) g = rng.uniform_int(3);
+      r.modes.h_mode.azimuth_rad = rng.uniform(-0.5, 1.5);
+      r.modes.r_mean.bank_rad = shapes.has_R ? rng.uniform(-3.0, 0.2) : std::nan("");
+      t.conditions.push_back(r);
+    }
     run.tests.push_back(t);
 
     learn::WeightSnapshot w;

@@ -402,7 +402,8 @@ TEST(TestMode, CoversTheConditionsEvenly) {
   for (std::int64_t trials : {50, 25}) {
     SyntheticWorld world = bank_world();
     Rng rng(3);
-    const TestPoint tp = evaluate_weights(m, w, world, trials, rng, b);
+    Rng offgrid_rng(4);
+    const TestPoint tp = evaluate_weights(m, w, world, trials, rng, offgrid_rng, b);
     EXPECT_EQ(tp.trials, trials);
     EXPECT_EQ(world.set_condition_calls, 10);
     ASSERT_EQ(world.reaches_by_tilt.size(), 10u);

@@ -49,6 +49,10 @@ struct Config {
   std::int64_t snapshot_every = 100;    ///< weight snapshot (and test) every N attempts
   std::int64_t curve_block = 100;       ///< attempts per learning-curve block
   std::int64_t test_attempts = 100;     ///< attempts of each test-mode evaluation (α = 0, no learning)
+  /// Conditions test mode evaluates: "training" (the learning conditions), "offgrid" (never
+  /// trained: between and just outside the condition grid's nodes, layers.hpp) or "both";
+  /// test_attempts trials for each of the two sets evaluated.
+  std::string test_conditions = "training";
   bool re_enclose = false;              ///< the original's repeated re-enclosure of touched grasps
   bool record_attempts = false;         ///< keep the per-attempt table
   std::int64_t posture_samples = 16;    ///< final postures of successful grasps kept for pictures

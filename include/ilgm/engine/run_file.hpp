@@ -28,10 +28,8 @@
 namespace ilgm::engine {
 
 inline constexpr const char* kRunFormat = "ilgm-run";  ///< root attribute `format`
-/// Root attribute `format_version`. 3: the small tables `/curve`, `/test` and `/postures` are one
-/// 2-D float64 dataset `[row, metric]` each (2: one dataset per column, bench/README.md "engine:
-/// sweeps", session 7); 2: the hand_in_object outcome (1: an engine whose results differ).
-inline constexpr std::int64_t kRunFormatVersion = 3;
+/// Root attribute `format_version` (docs/HDF5.md): files of another version are rerun.
+inline constexpr std::int64_t kRunFormatVersion = 4;
 
 /// `<results_dir>/runs/<key>.h5`, the published run file.
 std::string run_file_path(const std::string& results_dir, const std::string& key);
@@ -56,6 +54,16 @@ const std::vector<ColumnInfo>& curve_columns();
 /// Columns of `/test`, a float64 `[snapshot, metric]` dataset (one row per test-mode
 /// evaluation), in column order.
 const std::vector<ColumnInfo>& test_columns();
+/// Fields of `/conditions`, a float64 `[condition, field]` dataset: the conditions test mode
+/// evaluates (learn::ConditionSet::tests), one row each: on_grid, the object placement, the
+/// fractional grid position.
+const std::vector<ColumnInfo>& condition_columns();
+/// Metrics of `/test_conditions`, a float64 `[snapshot, condition, metric]` dataset: each
+/// test-mode evaluation per condition of `/conditions` (learn::ConditionResult).
+const std::vector<ColumnInfo>& condition_test_columns();
+/// A condition's row of `/conditions` and its row of `/test_conditions`, in column order.
+std::vector<double> condition_row(const learn::ConditionResult& result);
+std::vector<double> condition_test_row(const learn::ConditionResult& result);
 /// Columns of `/postures`, a float64 `[sample, metric]` dataset: attempt, condition, the object
 /// placement, E, grasp_type, then one column per joint (joint_names(), rad).
 const std::vector<ColumnInfo>& posture_columns();

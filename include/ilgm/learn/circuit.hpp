@@ -31,6 +31,7 @@
 #include "ilgm/core/config.hpp"
 #include "ilgm/core/rng.hpp"
 #include "ilgm/learn/layers.hpp"
+#include "ilgm/learn/results.hpp"
 #include "ilgm/sim/environment.hpp"
 
 namespace ilgm::learn {
@@ -136,6 +137,12 @@ bool learn_grasp(const CircuitModel& model, const SparseCode& a, int h_unit, int
 /// Returns false if a weight it changed is no longer finite.
 bool learn_reach_failure(const CircuitModel& model, const SparseCode& a, int h_unit,
                          CircuitWeights& weights);
+
+/// The plan the circuit would make for input `a` at α = 0 (see LearnedModes): H's and V's
+/// modes and means from p_H and p_V, R's from p_R given those two modes. Uses `buffers` as
+/// scratch (it overwrites p_H, p_V and p_R).
+LearnedModes learned_modes(const CircuitModel& model, const CircuitWeights& weights,
+                           const SparseCode& a, CircuitBuffers& buffers);
 
 /// True when every weight of every matrix is finite.
 bool all_finite(const CircuitWeights& weights);

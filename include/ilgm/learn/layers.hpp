@@ -73,6 +73,17 @@ struct SparseCode {
 /// What changes between input conditions (Config key `condition`).
 enum class ConditionKind { kNone, kTilt, kLocation };
 
+/// One condition test mode evaluates (Config key test_conditions).
+struct TestCondition {
+  sim::Condition placement;
+  SparseCode affordance_code;  ///< A's input code for the placement (encode_affordance)
+  bool on_grid = true;         ///< a training condition (its grid node); false: off-grid
+  int training_index = -1;     ///< the training condition it is (on_grid only), else -1
+  /// Fractional position on the condition grid along each dimension (0 at the first unit, 1 at
+  /// the next, ...); 0 along dimensions with one unit.
+  std::array<double, 3> grid_position{0.0, 0.0, 0.0};
+};
+
 /// The input conditions of a session and the Affordance layer that sees them (MODEL.md §5.1,
 /// §5.5, §6). The conditions are the values of `grid` (one condition per grid unit):
 ///   kNone: one condition, the default placement (Config object_azimuth_deg,
@@ -92,8 +103,16 @@ struct ConditionSet {
   bool affordance_sees_condition = false;
   double encode_var = 1.0;                   ///< obj_encode_var, grid steps²
   std::vector<SparseCode> affordance_codes;  ///< per condition: A's input code
+  /// What test mode evaluates: the training conditions (in their order) when test_conditions
+  /// is "training" or "both", then the off-grid ones when it is "offgrid" or "both". Off-grid
+  /// positions are the grid's dual grid: along every dimension with n >= 2 units, the n + 1
+  /// positions −0.5, 0.5, …, n − 0.5 (between neighbouring nodes, and half a step outside the
+  /// first and last); along a dimension with one unit, that unit's position 0.
+  std::vector<TestCondition> tests;
+  int training_tests = 0;  ///< tests[0 .. training_tests) are the training conditions
 
   int size() const { return grid.size(); }  ///< number of conditions (>= 1)
+  int offgrid_tests() const { return static_cast<int>(tests.size()) - training_tests; }
 };
 
 /// Builds the conditions from `config` (keys condition, affordance_sees_condition, tilt_code_len,

@@ -30,7 +30,8 @@ class MemorySink final : public ResultSink {
 /// The learning curve (one row per block: attempts, babbling success rate, mean reward, mean E,
 /// reach-1 failures, no-contact attempts, grasp-type counts) and the test curve (one row per
 /// test point: attempt, trials, test success rate, mean E, grasp-type counts) as a plain-text
-/// table with a header line each.
+/// table with a header line each; with more than one test condition also the last test point
+/// per condition (placement, trials, success, learned H and R) and its off-grid total.
 std::string format_curves(const std::vector<BlockStats>& blocks,
                           const std::vector<TestPoint>& tests);
 inline std::string format_curves(const MemorySink& sink) {

@@ -33,7 +33,37 @@ struct BlockStats {
   GraspCounts grasp_counts{};       ///< of successful grasps
 };
 
-/// One test-mode evaluation (weights as at `attempt`, α = 0, learning off).
+using OutcomeCounts = std::array<std::int64_t, sim::kNumOutcomes>;  ///< indexed by sim::Outcome
+
+/// What the circuit would plan for one input at α = 0: each layer's most probable unit (its
+/// mode: the lowest-numbered unit of largest probability), that unit's probability, and the
+/// distribution's mean of each decoded value. R is taken given the H and V modes; without an R
+/// layer (SE1a) its entries are NaN. Angles in rad, the radius in mu.
+struct LearnedModes {
+  sim::HandPositionPlan h_mode, h_mean;
+  double h_mode_p = 0.0;
+  double v_mode = 0.0, v_mean = 0.0, v_mode_p = 0.0;
+  sim::WristPlan r_mode, r_mean;
+  double r_mode_p = 0.0;
+};
+
+/// Test mode's results for one condition (Config key test_conditions).
+struct ConditionResult {
+  sim::Condition placement;
+  bool on_grid = true;  ///< a training condition; false: off-grid (never trained)
+  std::array<double, 3> grid_position{0.0, 0.0, 0.0};  ///< fractional, on the condition grid
+  std::int64_t trials = 0;
+  std::int64_t successes = 0;
+  double success_rate = 0.0;  ///< successes / trials (NaN without trials)
+  double mean_E = 0.0;        ///< over trials where E was computed (NaN if none)
+  OutcomeCounts outcomes{};   ///< trials per outcome (a failed reach 1 is kReach1Failed)
+  GraspCounts grasp_counts{}; ///< of successful trials
+  LearnedModes modes;
+};
+
+/// One test-mode evaluation (weights as at `attempt`, α = 0, learning off). The totals are over
+/// the training conditions (trials = 0 and NaN rates when test_conditions is "offgrid"); the
+/// offgrid_ totals over the off-grid ones (0 trials and NaN when they are not evaluated).
 struct TestPoint {
   std::int64_t attempt = 0;         ///< attempts of learning done when the weights were taken
   std::int64_t trials = 0;
@@ -41,6 +71,11 @@ struct TestPoint {
   double success_rate = 0.0;
   double mean_E = 0.0;
   GraspCounts grasp_counts{};
+  std::int64_t offgrid_trials = 0;
+  std::int64_t offgrid_successes = 0;
+  double offgrid_success_rate = 0.0;
+  /// One entry per evaluated condition, in the order of ConditionSet::tests.
+  std::vector<ConditionResult> conditions;
 };
 
 /// The connection matrices at one moment. Each matrix is [post units × pre units].

@@ -21,7 +21,8 @@
 //   * Weight snapshot and test point at attempt 0 (the untrained network: its test is the
 //     random baseline), every `snapshot_every` attempts and at the end. Snapshot k's test runs
 //     `test_attempts` attempts with α = 0 and learning off, on its own generator
-//     Rng(derive_seed({seed, kTestStreamTag, k})), so testing never changes the learning
+//     Rng(derive_seed({seed, kTestStreamTag, k})) (the off-grid conditions' on
+//     Rng(derive_seed({seed, kOffgridTestStreamTag, k}))), so testing never changes the learning
 //     sequence. Afterwards the learner places the learning condition again and, in the middle
 //     of an approach, repeats reach 1 with the same plan (this assumes, as the Environment
 //     contract says, that reach 1 is deterministic given the condition and the plan; should
@@ -67,6 +68,7 @@ SessionSettings session_settings(const Config& config);
 /// Tags of the generator streams derived from a learner's seed.
 inline constexpr std::uint64_t kTestStreamTag = 0x7465737400000001ULL;     // "test"
 inline constexpr std::uint64_t kPostureStreamTag = 0x706f737400000002ULL;  // "post"
+inline constexpr std::uint64_t kOffgridTestStreamTag = 0x6f66666700000003ULL;  // "offg"
 
 /// Called with the number of attempts done, every kProgressEvery attempts and at the end.
 using ProgressFn = std::function<void(std::int64_t attempts_done)>;
@@ -80,14 +82,17 @@ struct SessionSummary {
   bool stopped = false;        ///< the stop flag ended the run early (results incomplete)
 };
 
-/// Test mode (MODEL.md §5.5): `trials` attempts from `weights` with α = 0 and learning off.
-/// Trial t uses condition floor(t · n_conditions / trials), so the conditions are covered evenly
-/// (placed with set_condition when it changes). Each trial is a fresh approach: pick H, reach 1
-/// (a failed reach is a failed trial), then one grasp with V and R picked. All randomness comes
-/// from `rng`. Uses `buffers` as scratch. The returned TestPoint has attempt = 0.
+/// Test mode (MODEL.md §5.5) on model.conditions.tests (Config key test_conditions), from
+/// `weights` with α = 0 and learning off: `trials` attempts over the training conditions (when
+/// evaluated) drawing from `rng`, and `trials` more over the off-grid ones (when evaluated)
+/// drawing from `offgrid_rng`. Within each set trial t uses condition floor(t · n / trials), so
+/// its n conditions are covered evenly (placed with set_condition when it changes). Each trial
+/// is a fresh approach: pick H, reach 1 (a failed reach is a failed trial), then one grasp with
+/// V and R picked. Every condition's entry also gets the learned modes (learned_modes). Uses
+/// `buffers` as scratch. The returned TestPoint has attempt = 0.
 TestPoint evaluate_weights(const CircuitModel& model, const CircuitWeights& weights,
                            sim::Environment& world, std::int64_t trials, Rng& rng,
-                           CircuitBuffers& buffers);
+                           Rng& offgrid_rng, CircuitBuffers& buffers);
 
 class Learner {
  public:

@@ -27,8 +27,13 @@ class TrivialWorld final : public sim::Environment {
     r.E = ok ? 0.3 : 1.0;
     r.reward = ok ? 1.2 : -0.1;
     r.grasp_type = ok ? sim::GraspType::kPower : sim::GraspType::kNone;
+    last_ = r;
     return r;
   }
+  sim::AttemptResult regrasp(Rng&) override { return last_; }
+
+ private:
+  sim::AttemptResult last_;
 };
 
 class NullSink final : public ResultSink {

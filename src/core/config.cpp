@@ -90,7 +90,8 @@ std::vector<KeySpec> build_keys() {
   k.push_back(int_key("curve_block", "session", &C::curve_block, 1, 1e9, "attempts per learning-curve block"));
   k.push_back(int_key("test_attempts", "session", &C::test_attempts, 1, 1e7, "attempts per test-mode evaluation (alpha = 0, learning off)"));
   k.push_back(string_key("test_conditions", "session", &C::test_conditions, {"training", "offgrid", "both"}, "conditions of each test-mode evaluation: training (the learning conditions), offgrid (between and just outside the condition grid's nodes, never trained) or both; test_attempts trials per set"));
-  k.push_back(bool_key("re_enclose", "session", &C::re_enclose, "the original's repeated re-enclosure of touched grasps"));
+  k.push_back(bool_key("re_enclose", "session", &C::re_enclose, "the original's repeated re-enclosure: a touched grasp is closed again, evaluated again and learned from again re_enclose_repeats times"));
+  k.push_back(int_key("re_enclose_repeats", "session", &C::re_enclose_repeats, 1, 1000, "extra evaluations and reinforcements of a touched grasp when re_enclose (the original: about 29)"));
   k.push_back(bool_key("record_attempts", "output", &C::record_attempts, "keep the per-attempt table"));
   k.push_back(int_key("posture_samples", "output", &C::posture_samples, 0, 1e6, "final hand postures of successful grasps kept for pictures"));
   k.push_back(int_key("fail_at_attempt", "testing", &C::fail_at_attempt, -1, 1e9, "fault switch for tests: the run fails at this attempt (-1 off)"));
@@ -186,7 +187,7 @@ std::vector<KeySpec> build_keys() {
   // stability
   k.push_back(real_key("contact_tolerance", "stability", &C::contact_tolerance, 0, 1e3, "mu", "a segment this close to the object touches it"));
   k.push_back(real_key("palmThreshold", "stability", &C::palmThreshold, 0, 1e5, "mu", "palm acts as a virtual finger within this distance of the object"));
-  k.push_back(string_key("palm_rule", "stability", &C::palm_rule, {"counteract", "push"}, "palm as virtual finger: counteract the fingers' net push either way, or only push back when they push toward it"));
+  k.push_back(string_key("palm_rule", "stability", &C::palm_rule, {"counteract", "push", "geometric"}, "palm as virtual finger: counteract the fingers' net push either way; push back only when they push toward it; or geometric (the original simulator's: within palmThreshold, pushing away from the palm with magnitude >= 1)"));
   k.push_back(real_key("torque_scale", "stability", &C::torque_scale, 1e-6, 1e9, "mu", "net torque is divided by this"));
   k.push_back(real_key("slipCost", "stability", &C::slipCost, 0, 1e6, "", "weight of the slip term of E"));
   k.push_back(real_key("friction_coeff", "stability", &C::friction_coeff, 0, 1e3, "", "slip counts where tangential/normal exceeds this"));

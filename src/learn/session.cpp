@@ -20,6 +20,7 @@ SessionSettings session_settings(const Config& c) {
   s.record_attempts = c.record_attempts;
   s.posture_samples = c.posture_samples;
   s.fail_at_attempt = c.fail_at_attempt;
+  s.re_enclose_repeats = c.re_enclose ? c.re_enclose_repeats : 0;
   return s;
 }
 
@@ -358,6 +359,16 @@ SessionSummary Learner::run(sim::Environment& world, ResultSink& sink,
       }
       if (!learn_grasp(m, a, h, v, buffers_.y_R, result.reward, weights_)) {
         throw RunError(at_attempt(attempt) + "a connection weight is no longer finite");
+      }
+      if (s.re_enclose_repeats > 0 && sim::touched(result.outcome)) {
+        for (std::int64_t k = 0; k < s.re_enclose_repeats; ++k) {
+          const sim::AttemptResult again = world.regrasp(rng_);
+          if (!std::isfinite(again.reward) ||
+              !learn_grasp(m, a, h, v, buffers_.y_R, again.reward, weights_)) {
+            throw RunError(at_attempt(attempt) + "re-enclosure " + std::to_string(k + 1) +
+                           ": the reward or a weight is no longer finite");
+          }
+        }
       }
       rec.attempt = attempt;
       rec.v_unit = v;

@@ -83,7 +83,7 @@ ContactModel make_contact_model(const Config& config, ContactEngine engine) {
   m.palm_threshold_mu = config.palmThreshold;
   m.palm_rule = config_choice<PalmRule>(
       "palm_rule", config.palm_rule,
-      {{"counteract", PalmRule::kCounteract}, {"push", PalmRule::kPush}});
+      {{"counteract", PalmRule::kCounteract}, {"push", PalmRule::kPush}, {"geometric", PalmRule::kGeometric}});
   m.engine = engine;
   return m;
 }
@@ -408,7 +408,26 @@ ContactList contact_list(const ContactModel& model, ContactData& data, const Han
       counteract && push_along_normal > 0.0 ? Vec3(-palm.n_palmar_W) : palm.n_palmar_W;
   palm_contact.min_magnitude = 0.0;
   palm_contact.slips = false;
-  if (palm_touches(model, data, palm)) {
+  if (model.palm_rule == PalmRule::kGeometric) {
+    // The original simulator's test (Hand.java:275-292): where the line through o along
+    // n_palmar leaves the object toward the palm (a ray from beyond the object enters it
+    // there), within palmThreshold of the palm centre.
+    const bool slab = palm_touches(model, data, palm);
+    if (slab) list.touching |= part_bit(kPalm);
+    const Vec3& n = palm.n_palmar_W;
+    const Vec3 from = o - (model.object.bounding_radius_mu + 1.0) * n;
+    if (const auto t = ray_entry_distance(model.object, data.object_pose(), from, n)) {
+      const Vec3 g = from + *t * n;
+      if ((g - palm.p_centre_W).norm() < model.palm_threshold_mu) {
+        palm_contact.p_W = g;
+        palm_contact.n_W = outward_normal(model.object, data.object_pose(), g);
+        palm_contact.u_force_W = n;
+        palm_contact.min_magnitude = 1.0;
+        palm_contact.virtual_palm = !slab;
+        list.palm_contact = true;
+      }
+    }
+  } else if (palm_touches(model, data, palm)) {
     const PartProximity pp = palm_proximity(model, data, palm);
     palm_contact.p_W = pp.p_surface_W;
     palm_contact.n_W = pp.n_outward_W;

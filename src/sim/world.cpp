@@ -29,11 +29,6 @@ WorldModel::WorldModel(const Config& config)
       contact_(make_contact_model(config)),
       stability_(make_stability_model(config)),
       reward_(make_reward_model(config)) {
-  if (config.re_enclose) {
-    throw InputError(SourceLocation{"", 0, "re_enclose"},
-                     "true is not supported: the original's repeated re-enclosure (MODEL.md §7) "
-                     "is not implemented");
-  }
   const double step = config.enclose_step;
   const auto& t = config.enclose_rates_thumb;
   const auto& ix = config.enclose_rates_index;
@@ -75,6 +70,7 @@ void GraspWorld::set_condition(const Condition& condition) {
   condition_ = condition;
   data_.set_object_pose(place_object(model_->object(), condition));
   via_valid_ = false;
+  enclosed_ = false;
 }
 
 bool GraspWorld::reach_via_point(const HandPositionPlan& plan) {
@@ -207,10 +203,10 @@ void GraspWorld::enclose(JointVector& q, const ArmFrames& frames) {
 
 AttemptResult GraspWorld::grasp(const std::optional<WristPlan>& wrist, double v, Rng& rng) {
   if (!via_valid_) throw RunError("grasp() without a successful reach_via_point()");
+  enclosed_ = false;
   const WorldModel& m = *model_;
   const ArmHandModel& arm = m.arm();
   const Vec3& o = data_.object_pose().p_centre_W;
-  AttemptResult result;
 
   if (trace_ != nullptr) {
     const Vec3 p_via_W = trace_->p_via_W;
@@ -332,11 +328,16 @@ AttemptResult GraspWorld::grasp(const std::optional<WristPlan>& wrist, double v,
   // Step 7: enclosure from the stop (arm and wrist fixed from here on).
   compute_arm_frames(arm, q, frames);
   enclose(q, frames);
+  return evaluate(q, frames, rng);
+}
 
-  // Steps 8–10: contact list, stability, reward, grasp type.
-  compute_hand_pose(arm, frames, q, pose_);
+AttemptResult GraspWorld::evaluate(const JointVector& q, const ArmFrames& frames, Rng& rng) {
+  const WorldModel& m = *model_;
+  compute_hand_pose(m.arm(), frames, q, pose_);
   const ContactList contacts = contact_list(m.contact(), data_, pose_);
-  const GraspEvaluation g = evaluate_grasp(m.stability(), m.reward(), contacts, o, rng);
+  const GraspEvaluation g =
+      evaluate_grasp(m.stability(), m.reward(), contacts, data_.object_pose().p_centre_W, rng);
+  AttemptResult result;
   result.outcome = g.outcome;
   result.E = g.E;
   result.reward = g.reward;
@@ -344,11 +345,22 @@ AttemptResult GraspWorld::grasp(const std::optional<WristPlan>& wrist, double v,
   result.palm_contact = g.palm_contact;
   result.grasp_type = g.grasp_type;
   result.final_joints = q;
+  q_enclosed_ = q;
+  enclosed_ = true;
   if (trace_ != nullptr) {
     trace_->contacts = contacts;
     trace_->evaluation = g;
   }
   return result;
+}
+
+AttemptResult GraspWorld::regrasp(Rng& rng) {
+  if (!enclosed_) throw RunError("regrasp() without an enclosing grasp()");
+  JointVector q = q_enclosed_;
+  ArmFrames frames;
+  compute_arm_frames(model_->arm(), q, frames);
+  enclose(q, frames);  // every joint free again: touching ones block at once
+  return evaluate(q, frames, rng);
 }
 
 }  // namespace ilgm::sim

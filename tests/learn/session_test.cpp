@@ -414,6 +414,60 @@ TEST(TestMode, CoversTheConditionsEvenly) {
   }
 }
 
+TEST(Session, ReEnclosureLearnsAgainFromEveryTouchedGraspWithinTheAttempt) {
+  // One touched grasp per session: MAXBABBLE 1, reach succeeds, the grasp is unstable
+  // (kUnstable: touched) or, in the second world, never reached (kNoContact: not touched).
+  Config c = small_config();
+  c.MAXBABBLE = 1;
+  c.snapshot_every = 1;
+  c.curve_block = 1;
+  c.test_attempts = 1;
+  for (const std::int64_t repeats : {1, 4}) {
+    SCOPED_TRACE(repeats);
+    Config once = c, again = c;
+    again.re_enclose = true;
+    again.re_enclose_repeats = repeats;
+    SyntheticWorld w1 = bank_world(), w2 = bank_world();
+    MemorySink s1, s2;
+    Learner l1(once, 5), l2(again, 5);
+    l1.run(w1, s1);
+    l2.run(w2, s2);
+    EXPECT_EQ(w1.regrasp_calls, 0);
+    EXPECT_EQ(w2.regrasp_calls, repeats);
+    EXPECT_EQ(s2.blocks.at(0).attempts, 1);  // the attempt counts once
+    // The synthetic world repeats the reward: each connection moved (1 + repeats) times as far.
+    const CircuitWeights start = Learner(c, 5).weights();
+    const auto moved = [&](const Eigen::MatrixXd& after, const Eigen::MatrixXd& before) {
+      return (after - before).eval();
+    };
+    const Eigen::MatrixXd d1 = moved(l1.weights().W_AR, start.W_AR);
+    const Eigen::MatrixXd d2 = moved(l2.weights().W_AR, start.W_AR);
+    ASSERT_GT(d1.cwiseAbs().maxCoeff(), 0.0);
+    EXPECT_LT((d2 - double(1 + repeats) * d1).cwiseAbs().maxCoeff(), 1e-12);
+    const Eigen::MatrixXd h1 = moved(l1.weights().W_AH, start.W_AH);
+    const Eigen::MatrixXd h2 = moved(l2.weights().W_AH, start.W_AH);
+    EXPECT_LT((h2 - double(1 + repeats) * h1).cwiseAbs().maxCoeff(), 1e-12);
+  }
+  // A failure that touched (kUnstable) is re-enclosed; one that touched nothing is not.
+  Config again = c;
+  again.re_enclose = true;
+  for (const bool touch : {true, false}) {
+    SyntheticWorld failing(
+        [](const sim::Condition&, const sim::HandPositionPlan&,
+           const std::optional<sim::WristPlan>&, double) { return 0.0; });
+    failing.failures_touch = touch;
+    MemorySink sink;
+    Learner(again, 5).run(failing, sink);
+    EXPECT_EQ(failing.regrasp_calls, touch ? again.re_enclose_repeats : 0) << touch;
+  }
+  EXPECT_TRUE(sim::touched(sim::Outcome::kUnstable));
+  EXPECT_TRUE(sim::touched(sim::Outcome::kTooFewContacts));
+  EXPECT_TRUE(sim::touched(sim::Outcome::kObjectBehindPalm));
+  EXPECT_FALSE(sim::touched(sim::Outcome::kNoContact));
+  EXPECT_FALSE(sim::touched(sim::Outcome::kHandInObject));
+  EXPECT_FALSE(sim::touched(sim::Outcome::kReach1Failed));
+}
+
 TEST(Session, InvalidConfigurationIsAnInputError) {
   Config c = small_config();
   c.snapshot_every = c.MAXBABBLE + 1;

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <map>
 #include <optional>
 
@@ -29,6 +30,8 @@ class SyntheticWorld : public sim::Environment {
   double success_E = 0.25;
   double failure_E = 1.0;
   double rs_neg = -0.1;
+  /// A failed grasp is kUnstable (the hand touched) or, when false, kNoContact.
+  bool failures_touch = true;
   /// Reward returned on every grasp instead of the rule above (fault injection), if set.
   std::optional<double> forced_reward;
 
@@ -73,20 +76,32 @@ class SyntheticWorld : public sim::Environment {
       r.grasp_type = sim::GraspType::kPower;
       r.final_joints.setConstant(v);
       if (wrist) r.final_joints[sim::kWristBank] = wrist->bank_rad;
-    } else {
+    } else if (failures_touch) {
       r.outcome = sim::Outcome::kUnstable;
       r.E = failure_E;
       r.reward = rs_neg;
       r.n_contacts = 2;
+    } else {
+      r.outcome = sim::Outcome::kNoContact;
+      r.E = std::numeric_limits<double>::quiet_NaN();
+      r.reward = rs_neg;
     }
     if (forced_reward) r.reward = *forced_reward;
+    last_ = r;
     return r;
   }
+  /// The last grasp's result again (the synthetic world has no hand to close again).
+  sim::AttemptResult regrasp(Rng&) override {
+    ++regrasp_calls;
+    return last_;
+  }
+  std::int64_t regrasp_calls = 0;
 
  private:
   SuccessFn success_;
   ReachFn reach_;
   bool bernoulli_;
+  sim::AttemptResult last_;
 };
 
 }  // namespace ilgm::learn::testing

@@ -589,6 +589,44 @@ TEST(ContactList, PalmRuleCounteractHoldsAgainstFingersPushingAway) {
   }
 }
 
+// palm_rule "geometric" (the original's): the palm joins by distance alone, whichever way the
+// fingers push, always pushing the object away from the palm with magnitude >= 1.
+TEST(ContactList, PalmRuleGeometricJoinsByDistanceAlonePushingAwayWithAtLeastOne) {
+  World w(with_palm_rule("geometric"));
+  for (const double axis_sign : {-1.0, +1.0}) {
+    const HandPose h = one_finger_under(w, 100 - 15, axis_sign);
+    const ContactList list = contact_list(w.model, w.data, h);
+    ASSERT_EQ(list.count, 2) << axis_sign;
+    const Contact& palm = list.contacts[1];
+    EXPECT_EQ(palm.part, kPalm);
+    EXPECT_TRUE(palm.virtual_palm);
+    EXPECT_TRUE(palm.u_force_W.isApprox(h.palm.n_palmar_W, 1e-12));  // away from the palm
+    EXPECT_EQ(palm.min_magnitude, 1.0);
+    EXPECT_FALSE(palm.slips);
+    // on the line through the object centre along the palm normal, on the palm's side
+    EXPECT_LT(((palm.p_W - w.o()).normalized() + h.palm.n_palmar_W).norm(), 1e-9);
+    EXPECT_NEAR((palm.p_W - w.o()).norm(), 110, 1e-9);
+  }
+  // The distance is from the palm centre to that point: moving the hand sideways by 70 keeps
+  // the point where it is but puts it sqrt(100² + 70²) = 122 away (still within 125) ...
+  HandPose side = one_finger_under(w, 100 - 15, -1);
+  const Vec3 shift(0, 70, 0);
+  side.palm.p_centre_W += shift;
+  side.palm.p_wrist_W += shift;
+  side.palm.p_index_knuckle_W += shift;
+  side.palm.p_little_knuckle_W += shift;
+  EXPECT_EQ(contact_list(w.model, w.data, side).count, 2);
+  // ... and by 80, 128 away: no palm. The ray rule of "push" and "counteract" would still see
+  // the sphere 8 mu beyond 100 straight along the normal.
+  side.palm.p_centre_W += Vec3(0, 10, 0);
+  side.palm.p_wrist_W += Vec3(0, 10, 0);
+  side.palm.p_index_knuckle_W += Vec3(0, 10, 0);
+  side.palm.p_little_knuckle_W += Vec3(0, 10, 0);
+  EXPECT_EQ(contact_list(w.model, w.data, side).count, 1);
+  // Beyond palmThreshold straight ahead: no palm.
+  EXPECT_EQ(contact_list(w.model, w.data, one_finger_under(w, 130 - 15, -1)).count, 1);
+}
+
 TEST(ContactList, NoVirtualPalmWhenTheObjectIsFar) {
   World w("sphere");
   // Ray entry 130 > palmThreshold 125.

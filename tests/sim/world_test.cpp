@@ -343,11 +343,41 @@ TEST(GraspWorld, FinalPosturesStayWithinTheJointLimits) {
   }
 }
 
+TEST(GraspWorld, RegraspClosesAgainFromTheLastGraspAndEvaluatesAgain) {
+  Config c = preset("SE1b");
+  c.force_search = "deterministic";  // the same contacts give the same E
+  const WorldModel model(c);
+  GraspWorld world(model);
+  Rng rng(3), plans(4);
+  EXPECT_THROW(world.regrasp(rng), RunError);  // nothing enclosed yet
+  int touched_grasps = 0;
+  for (int i = 0; i < 400 && touched_grasps < 20; ++i) {
+    HandPositionPlan h{plans.uniform(-0.5, 1.5), plans.uniform(-1.0, 1.0), 400.0};
+    WristPlan r{plans.uniform(-3.1, 0.1), plans.uniform(-1.5, 1.5), 0.0};
+    if (!world.reach_via_point(h)) continue;
+    const AttemptResult first = world.grasp(r, plans.uniform01(), rng);
+    if (!touched(first.outcome)) {
+      EXPECT_THROW(world.regrasp(rng), RunError) << "no enclosure to repeat";
+      continue;
+    }
+    ++touched_grasps;
+    const AttemptResult again = world.regrasp(rng);
+    // The arm and wrist stay; fingers that touched stay blocked where they were.
+    for (int j = 0; j < kThumbCmcFlex; ++j) EXPECT_EQ(again.final_joints[j], first.final_joints[j]);
+    for (int j = kThumbCmcFlex; j < kNumJoints; ++j) {
+      EXPECT_GE(again.final_joints[j], first.final_joints[j] - 1e-12);
+    }
+    if (again.final_joints == first.final_joints) {
+      EXPECT_EQ(again.outcome, first.outcome);
+      EXPECT_EQ(again.n_contacts, first.n_contacts);
+      EXPECT_TRUE(std::isnan(first.E) ? std::isnan(again.E) : again.E == first.E);
+    }
+  }
+  EXPECT_EQ(touched_grasps, 20);
+}
+
 TEST(GraspWorld, RejectsUnsupportedSwitches) {
   Config c = preset("SE1b");
-  c.re_enclose = true;
-  EXPECT_THROW(WorldModel{c}, InputError);
-  c.re_enclose = false;
   c.Reach2Target = "PINKY9";
   EXPECT_THROW(WorldModel{c}, InputError);
 }

@@ -53,7 +53,14 @@ struct Config {
   /// trained: between and just outside the condition grid's nodes, layers.hpp) or "both";
   /// test_attempts trials for each of the two sets evaluated.
   std::string test_conditions = "training";
-  bool re_enclose = false;              ///< the original's repeated re-enclosure of touched grasps
+  /// The original's repeated re-enclosure of touched grasps (MODEL.md §7): after a grasp whose
+  /// approach touched the object, the hand closes again from where it stopped, the grasp is
+  /// evaluated again (a new force search) and every connection learns again with that reward,
+  /// re_enclose_repeats times; the attempt counts once. The original stays in its grasp phase
+  /// after a touched grasp until its grasp counter is 1 mod 30 (Object3d.java:2443-2447), so a
+  /// touched grasp is reinforced about 30 times (29 measured by shared/tools/mnsbench).
+  bool re_enclose = false;
+  std::int64_t re_enclose_repeats = 29;  ///< extra evaluations of a touched grasp (re_enclose)
   bool record_attempts = false;         ///< keep the per-attempt table
   std::int64_t posture_samples = 16;    ///< final postures of successful grasps kept for pictures
   std::int64_t fail_at_attempt = -1;    ///< test-only fault switch: throw RunError at this attempt
@@ -178,6 +185,10 @@ struct Config {
   /// movement due to finger contact" along the contacts' outward normals (a sign convention that
   /// cannot be checked here), its rule would add the palm in these grasps (in exactly them when
   /// every finger force points into the object).
+  /// "geometric": the original simulator's rule (Hand.java:275-292): by distance alone (the
+  /// point where the line through the object centre along the palm normal leaves the object
+  /// toward the palm, within palmThreshold of the palm centre), the palm pushing away from
+  /// itself with magnitude >= 1 like every finger.
   std::string palm_rule = "counteract";
   double torque_scale = 100.0;
   double slipCost = 0.1;

@@ -15,7 +15,10 @@
 //       attempt (it is a trial the infant made and was "rewarded" for), V and R are not picked.
 //     - Otherwise MAXROTATE wrist trials, each one attempt: re-pick V (always sampled) and R
 //       (α-uniform or sampled) from the current weights, Environment::grasp(), learn all five
-//       connections with the attempt's reward.
+//       connections with the attempt's reward; with re_enclose, a grasp that touched the object
+//       is then re-enclosed and evaluated again (Environment::regrasp) and every connection
+//       learns again with each new reward, re_enclose_repeats times, within the same attempt
+//       (its record and curve entries are those of the first evaluation).
 //   * MAXBABBLE attempts in all (the last approach may be cut short).
 //   * Learning curve: one BlockStats per `curve_block` attempts (the last may be shorter).
 //   * Weight snapshot and test point at attempt 0 (the untrained network: its test is the
@@ -62,6 +65,9 @@ struct SessionSettings {
   bool record_attempts = false;
   std::int64_t posture_samples = 16;
   std::int64_t fail_at_attempt = -1;
+  /// Extra evaluations and reinforcements of a touched grasp (Config re_enclose, MODEL.md §7);
+  /// 0 when re_enclose is off.
+  std::int64_t re_enclose_repeats = 0;
 };
 SessionSettings session_settings(const Config& config);
 

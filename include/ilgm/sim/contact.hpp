@@ -60,6 +60,7 @@ enum class ContactEngine : std::int8_t { kAnalytic = 0, kFcl = 1 };
 enum class PalmRule : std::int8_t {
   kCounteract = 0,  ///< within palmThreshold, against the fingers' net push along n_palmar
   kPush = 1,        ///< only when the fingers push toward the palm; the palm pushes back
+  kGeometric = 2,   ///< the original simulator's: by distance alone, pushing along n_palmar, f >= 1
 };
 
 /// Immutable contact model built from Config.
@@ -176,7 +177,14 @@ struct ContactList {
 ///     contact, touching or virtual, whenever N·n_palmar != 0 (touching: always), with its
 ///     force along −sign(N·n_palmar)·n_palmar, against the fingers' push (n_palmar when
 ///     N·n_palmar <= 0, as kPush).
-///   Either way the palm's magnitude is free, >= 0, and it never slips.
+///   Under these two the palm's magnitude is free, >= 0.
+///   - kGeometric (the original simulator, Hand.java:275-292): the line through the object
+///     centre o along n_palmar meets the object's surface nearest the palm at g = o − t·n_palmar;
+///     if g is within palmThreshold of the palm centre (a Euclidean distance, lateral offset
+///     included), the palm is a contact at g pushing along n_palmar with magnitude >= 1, like
+///     every finger's (ContactList.java MIN_FTOR); the fingers' forces play no part, nor
+///     whether the slab touches.
+///   The palm never slips.
 ContactList contact_list(const ContactModel& model, ContactData& data, const HandPose& hand);
 
 }  // namespace ilgm::sim

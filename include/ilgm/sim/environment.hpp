@@ -57,6 +57,17 @@ class Environment {
   /// the via-point posture of the last successful reach_via_point(). `wrist` is empty when the
   /// hand orients itself (SE1a). `v` in [0, 1] is the virtual-finger value.
   virtual AttemptResult grasp(const std::optional<WristPlan>& wrist, double v, Rng& rng) = 0;
+  /// The original's re-enclosure (Config key re_enclose): from where the last grasp() ended,
+  /// the fingers close again and the grasp is evaluated again (contact list, a new force
+  /// search, reward), the arm and wrist staying. Precondition: the last grasp() touched the
+  /// object (its outcome is none of kNoContact, kHandInObject).
+  virtual AttemptResult regrasp(Rng& rng) = 0;
 };
+
+/// True for the outcomes of a grasp whose approach touched the object (the hand enclosed it).
+inline bool touched(Outcome outcome) {
+  return outcome != Outcome::kNoContact && outcome != Outcome::kHandInObject &&
+         outcome != Outcome::kReach1Failed;
+}
 
 }  // namespace ilgm::sim

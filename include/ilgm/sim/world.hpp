@@ -29,8 +29,8 @@
 //             down to 1/16 of a step), the touches checked after each part.
 //   evaluate  contact list (with the palm as a virtual finger), E minimized by force_search,
 //             reward and grasp type (evaluate_grasp, MODEL.md §4.8–4.10).
-// re_enclose (MODEL.md §7, the original's repeated re-enclosure) is not implemented: a Config with
-// re_enclose = true is rejected with an InputError.
+// regrasp() (the original's re-enclosure, Config key re_enclose) closes the fingers again from
+// the last grasp's final posture and evaluates again.
 #pragma once
 
 #include <array>
@@ -59,7 +59,7 @@ enum class EnclosureMode : std::int8_t {
 class WorldModel {
  public:
   /// Builds every model from `config` (throws InputError naming the key for bad input, e.g. an
-  /// unknown Reach2Target, enclosure_mode or force_search, or re_enclose = true).
+  /// unknown Reach2Target, enclosure_mode or force_search).
   explicit WorldModel(const Config& config);
 
   const ArmHandModel& arm() const { return arm_; }
@@ -154,6 +154,9 @@ class GraspWorld final : public Environment {
   /// Steps 5–10 of MODEL.md §4 (see the file comment). Precondition: the last
   /// reach_via_point() succeeded (throws RunError otherwise).
   AttemptResult grasp(const std::optional<WristPlan>& wrist, double v, Rng& rng) override;
+  /// Enclosure from the last grasp's final posture, then steps 8–10 (see Environment).
+  /// Throws RunError unless the last grasp() touched the object.
+  AttemptResult regrasp(Rng& rng) override;
 
   /// Attach (non-null) or detach (null) a trace filled by the following calls.
   void set_trace(AttemptTrace* trace) { trace_ = trace; }
@@ -175,6 +178,8 @@ class GraspWorld final : public Environment {
   /// allows: a touching phalanx deeper than its radius, or the palm slab deeper than its half
   /// thickness, by the excess. 0: every touching part has its axis (mid-plane) outside.
   double inside_depth_mu(TouchMask touching);
+  /// Steps 8–10 at posture q (arm frames `frames`): contact list, stability, reward, type.
+  AttemptResult evaluate(const JointVector& q, const ArmFrames& frames, Rng& rng);
   /// An approach that ended before any grasp (no contact, hand in the object): E not computed,
   /// reward rs_neg to all connections, the posture where it ended.
   AttemptResult failed_approach(Outcome outcome, const JointVector& q) const;
@@ -188,6 +193,8 @@ class GraspWorld final : public Environment {
   Condition condition_;
   JointVector q_via_ = JointVector::Zero();
   bool via_valid_ = false;
+  JointVector q_enclosed_ = JointVector::Zero();  ///< final posture of the last enclosing grasp
+  bool enclosed_ = false;                         ///< the last grasp() enclosed the object
   HandPose pose_;                   ///< scratch: hand pose of the last contact check
   TouchMask initial_touching_ = 0;  ///< segments already touching when the enclosure began
   AttemptTrace* trace_ = nullptr;

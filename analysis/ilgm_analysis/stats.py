@@ -11,7 +11,11 @@ Every function that resamples takes a ``seed`` and builds its own ``numpy.random
   :class:`~ilgm_analysis.results.Results`;
 - :func:`compare` — difference of means of two samples with its Welch CI, Welch's t-test and a
   two-sided permutation test; :func:`compare_configs` applies it to the final test success of two
-  configurations.
+  configurations;
+- :func:`condition_statistics` — :func:`describe` of a per-condition test metric (final test
+  mode per input condition: tilt, location) per configuration and condition;
+- :func:`location_smoothness`, :func:`smoothness_statistics` — how smoothly the learned hand
+  position (H mode) varies over the object's location grid (SE4), per run and across seeds.
 """
 
 from __future__ import annotations
@@ -49,9 +53,10 @@ def t_interval(values, confidence: float = 0.95):
 def bootstrap_interval(values, confidence: float = 0.95, n_boot: int = DEFAULT_BOOTSTRAP,
                        seed: int = 0):
     """Percentile bootstrap confidence interval of the mean: ``n_boot`` resamples with
-    replacement drawn by ``numpy.random.default_rng(seed)``. (nan, nan) for fewer than 2 values."""
+    replacement drawn by ``numpy.random.default_rng(seed)``. (nan, nan) for fewer than 2 values
+    or ``n_boot`` < 1 (no interval wanted)."""
     a = _clean(values)
-    if a.size < 2:
+    if a.size < 2 or n_boot < 1:
         return (math.nan, math.nan)
     rng = np.random.default_rng(seed)
     idx = rng.integers(0, a.size, size=(n_boot, a.size))
@@ -292,3 +297,163 @@ def condition_success(results, keys=None, last_fraction: float = 1.0) -> pd.Data
         cond = layers_of(results.config_of(cfg)).conditions.reset_index()
         placements.append(cond.assign(config=cfg))
     return out.merge(pd.concat(placements), on=["config", "condition"], how="left")
+
+
+# ---- test mode per input condition --------------------------------------------------------
+
+#: Fields that describe a condition (``/conditions``), kept in :func:`condition_statistics`.
+CONDITION_FIELDS = ["on_grid", "object_tilt", "object_azimuth", "object_elevation",
+                    "object_distance", "grid_0", "grid_1", "grid_2"]
+
+
+def condition_statistics(results, metric: str = "success_rate", confidence: float = 0.95,
+                         n_boot: int = DEFAULT_BOOTSTRAP, seed: int = 0,
+                         table: Optional[pd.DataFrame] = None) -> pd.DataFrame:
+    """Across-seed statistics of a per-condition metric of the final test evaluation, per
+    configuration and condition.
+
+    The sample of a (configuration, condition) is one value per complete run: the ``metric``
+    column of ``results.test_conditions(final=True)`` (or of ``table``, a frame of the same
+    shape, e.g. with a column added in degrees). A run whose value is NaN (``success_rate`` of a
+    condition that got no test trial) is not counted, so ``n`` can be below the seeds. The
+    bootstrap interval (``boot_low``/``boot_high``, percentile of resampled means) lies within
+    the range of the values, hence within [0, 1] for rates; the t interval
+    (``ci_low``/``ci_high``) does not.
+
+    One row per configuration × condition, in the configurations' order then condition order:
+    config, label, the varied keys, condition, the condition's fields (on_grid, object_tilt,
+    object_azimuth, object_elevation (rad), object_distance, grid_0..2), then n, mean, sd, se,
+    ci_low, ci_high, boot_low, boot_high."""
+    t = results.test_conditions(final=True) if table is None else table
+    if metric not in t.columns and not t.empty:
+        raise ValueError(f"no column {metric!r} in the test-mode table per condition")
+    s = summarize(t, metric, ["config", "condition"], confidence, n_boot, seed)
+    if t.empty:
+        return _with_labels(results, s)
+    fields = [c for c in CONDITION_FIELDS if c in t.columns]
+    place = t.drop_duplicates(["config", "condition"])[["config", "condition"] + fields]
+    s = s.merge(place, on=["config", "condition"], how="left")
+    s = s[["config", "condition"] + fields + [c for c in s.columns
+                                              if c not in {"config", "condition", *fields}]]
+    order = {c: i for i, c in enumerate(results.configs["config"])}
+    s = s.assign(_o=s["config"].map(order)).sort_values(["_o", "condition"], kind="stable")
+    return _with_labels(results, s.drop(columns="_o").reset_index(drop=True))
+
+
+def _unit_vectors(azimuth, elevation) -> np.ndarray:
+    """Unit vectors of directions given by azimuth and elevation (rad), one row each."""
+    az, el = np.asarray(azimuth, float), np.asarray(elevation, float)
+    return np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], axis=-1)
+
+
+def angle_between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Angle (rad) between the rows of two arrays of 3-vectors, by atan2(|u × v|, u · v): exact
+    0 for equal directions, where arccos of the dot product would lose half the digits."""
+    return np.arctan2(np.linalg.norm(np.cross(u, v), axis=-1), np.sum(u * v, axis=-1))
+
+
+def _pearson(x, y) -> float:
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok] - x[ok].mean(), y[ok] - y[ok].mean()
+    den = math.sqrt(float((x * x).sum() * (y * y).sum()))
+    return float((x * y).sum() / den) if den > 0 else math.nan
+
+
+SMOOTHNESS_COLUMNS = ["n_locations", "neighbour_pairs", "neighbour_angle_deg",
+                      "pair_angle_deg", "smoothness_ratio", "corr_azimuth", "corr_elevation"]
+
+
+def location_smoothness(data, h: str = "mode") -> pd.DataFrame:
+    """How smoothly the learned hand position varies with the object's location (SE4), per run
+    (and per snapshot when ``data`` holds several).
+
+    ``data`` is a Results (its ``test_conditions(final=True)``) or a DataFrame of that shape
+    (columns key, on_grid, grid_0..2, object_azimuth, object_elevation and
+    ``H_<h>_azimuth``, ``H_<h>_elevation``; config, replicate, snapshot optional). ``h`` is
+    ``"mode"`` (the most probable H unit) or ``"mean"`` (the means of p_H). Only the training
+    locations (``on_grid`` = 1) count. Definitions, per run:
+
+    - direction of a location: the unit vector of the H via-point offset angles,
+      (cos e cos a, cos e sin a, sin e) for azimuth a, elevation e (the engine's sign convention
+      differs by a rotation about the vertical axis, which leaves angles between directions
+      unchanged); the angle between two directions is their great-circle angle, in degrees;
+    - ``neighbour_angle_deg``: the mean angle over the pairs of grid neighbours, locations
+      whose grid positions (grid_0..2) differ by one step along exactly one dimension (4
+      neighbours inside a 2-D grid); ``neighbour_pairs`` counts them;
+    - ``pair_angle_deg``: the mean angle over every unordered pair of distinct locations, which
+      is the expected angle between two locations drawn at random (exact, no sampling);
+    - ``smoothness_ratio`` = neighbour_angle_deg / pair_angle_deg: near 0 for modes that change
+      gradually over the grid, near 1 for modes unrelated to the location; NaN when every
+      location has the same direction (both angles 0);
+    - ``corr_azimuth``, ``corr_elevation``: Pearson correlation over the locations of the H
+      azimuth with the object azimuth, and of the H elevation with the object elevation (NaN
+      when either is constant).
+
+    One row per run (× snapshot): its id columns, then n_locations, neighbour_pairs,
+    neighbour_angle_deg, pair_angle_deg, smoothness_ratio, corr_azimuth, corr_elevation.
+    Raises ValueError when the data have no location conditions or lack a column."""
+    if h not in ("mode", "mean"):
+        raise ValueError(f"h must be 'mode' or 'mean', not {h!r}")
+    df = data.test_conditions(final=True) if hasattr(data, "test_conditions") else data
+    az_col, el_col = f"H_{h}_azimuth", f"H_{h}_elevation"
+    need = ["key", "on_grid", "grid_0", "object_azimuth", "object_elevation", az_col, el_col]
+    missing = [c for c in need if c not in df.columns]
+    if missing:
+        raise ValueError(f"location_smoothness needs the columns {missing} of the test-mode "
+                         f"table per condition (test_conditions())")
+    on = df[df["on_grid"] == 1]
+    if on.empty:
+        raise ValueError("location_smoothness: no test-mode results per training condition")
+    if (on.groupby("key")[["object_azimuth", "object_elevation"]].nunique().max(axis=1)
+            <= 1).all():
+        raise ValueError("location_smoothness: no location conditions (the object's azimuth "
+                         "and elevation take one value in every run); it needs a sweep over "
+                         "object locations such as SE4")
+    ids = [c for c in ("key", "config", "replicate", "snapshot", "attempt") if c in on.columns]
+    grid_cols = [c for c in ("grid_0", "grid_1", "grid_2") if c in on.columns]
+    rows = []
+    by = [c for c in ("key", "snapshot") if c in on.columns]
+    for _, g in on.groupby(by if len(by) > 1 else by[0], sort=False):
+        pos = np.rint(g[grid_cols].to_numpy(float)).astype(np.int64)
+        u = _unit_vectors(g[az_col].to_numpy(), g[el_col].to_numpy())
+        i, j = np.triu_indices(len(g), k=1)
+        ang = np.degrees(angle_between(u[i], u[j]))
+        ok = np.isfinite(ang)
+        near = (np.abs(pos[i] - pos[j]).sum(axis=1) == 1) & ok
+        neighbour = float(ang[near].mean()) if near.any() else math.nan
+        pair = float(ang[ok].mean()) if ok.any() else math.nan
+        row = {c: g[c].iloc[0] for c in ids}
+        row.update(n_locations=len(g), neighbour_pairs=int(near.sum()),
+                   neighbour_angle_deg=neighbour, pair_angle_deg=pair,
+                   smoothness_ratio=neighbour / pair if pair > 0 else math.nan,
+                   corr_azimuth=_pearson(g[az_col], g["object_azimuth"]),
+                   corr_elevation=_pearson(g[el_col], g["object_elevation"]))
+        rows.append(row)
+    return pd.DataFrame(rows, columns=ids + SMOOTHNESS_COLUMNS)
+
+
+def smoothness_statistics(data, h: str = "mode", confidence: float = 0.95,
+                          n_boot: int = DEFAULT_BOOTSTRAP, seed: int = 0) -> pd.DataFrame:
+    """:func:`location_smoothness` summarised across the seeds of each configuration: one row
+    per configuration × statistic (neighbour_angle_deg, pair_angle_deg, smoothness_ratio,
+    corr_azimuth, corr_elevation) with n, mean, sd, se, the t interval and the percentile
+    bootstrap interval of the mean (:func:`describe`). ``data`` as for
+    :func:`location_smoothness`, with one snapshot per run (a Results gives its final one);
+    with a Results the rows carry the configuration's label and varied keys."""
+    per_run = location_smoothness(data, h)
+    if "snapshot" in per_run and per_run.groupby("key")["snapshot"].nunique().max() > 1:
+        raise ValueError("smoothness_statistics needs one snapshot per run: pass "
+                         "test_conditions(final=True), or select one snapshot")
+    if "config" not in per_run:
+        per_run = per_run.assign(config="all")
+    stats_cols = SMOOTHNESS_COLUMNS[2:]
+    long = per_run.melt(id_vars=["key", "config"], value_vars=stats_cols, var_name="statistic")
+    s = summarize(long, "value", ["config", "statistic"], confidence, n_boot, seed)
+    cfg_order = {c: i for i, c in enumerate(dict.fromkeys(per_run["config"]))}
+    s = (s.assign(_c=s["config"].map(cfg_order), _s=s["statistic"].map(stats_cols.index))
+         .sort_values(["_c", "_s"], kind="stable").drop(columns=["_c", "_s"])
+         .reset_index(drop=True))
+    if hasattr(data, "configs"):
+        s = _with_labels(data, s)
+    return s

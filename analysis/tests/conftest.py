@@ -204,3 +204,25 @@ def se3_dir(sweeps) -> Path:
 def se1a(se1a_dir):
     import ilgm_analysis as ia
     return ia.open_results(se1a_dir)
+
+
+def final_conditions_by_hand(results_dir: Path):
+    """Every run file's last /test_conditions row read with h5py (not through the package):
+    one row per run x condition with the /conditions fields, every metric, condition, config
+    (the hex hash), key and replicate."""
+    import h5py
+    import numpy as np
+    import pandas as pd
+    frames = []
+    for path in sorted((Path(results_dir) / "runs").glob("*.h5")):
+        with h5py.File(path, "r") as f:
+            fields = [str(m) for m in f["conditions"].attrs["metrics"]]
+            metrics = [str(m) for m in f["test_conditions"].attrs["metrics"]]
+            df = pd.DataFrame(f["conditions"][...], columns=fields)
+            df = pd.concat([df, pd.DataFrame(f["test_conditions"][-1], columns=metrics)], axis=1)
+            df["condition"] = np.arange(len(df))
+            df["config"] = "%016x" % int(f.attrs["config_hash"])
+            df["key"] = str(f.attrs["key"])
+            df["replicate"] = int(f.attrs["replicate"])
+        frames.append(df)
+    return pd.concat(frames, ignore_index=True)

@@ -11,15 +11,21 @@ a notebook cell with ``fig``).
   and input condition, averaged over a configuration's seeds;
 - :func:`grasp_type_mix` — grasp types of successful grasps per configuration (stacked bars);
 - :func:`grasp_picture` — a stored final posture in 3D with the object;
-- :func:`mode_vs_condition` — the most likely H/R values as a function of the input condition
-  (SE3: bank vs tilt; SE4: over location).
+- :func:`condition_curves` — final test success and learned wrist bank per input condition
+  against the object tilt (SE3), mean across seeds with bootstrap intervals, off-grid
+  conditions as open markers;
+- :func:`location_maps` — final test success over the object's location grid and the learned
+  via-point direction per location as arrows (SE4);
+- :func:`mode_table` — the most likely H/V/R units per run and condition recomputed from the
+  weight snapshots (any snapshot; the engine stores the same per test evaluation in
+  ``/test_conditions``, which the two figures above read).
 """
 
 from __future__ import annotations
 
 import math
 import textwrap
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 import pandas as pd
@@ -400,55 +406,307 @@ def mode_table(results: Results, snapshot: int = -1, configs=None) -> pd.DataFra
     return df
 
 
-def mode_vs_condition(results: Results, x: str = "tilt_deg", y: str = "R_bank",
-                      snapshot: int = -1, table: Optional[pd.DataFrame] = None) -> Figure:
-    """A learned parameter (``y``, a column of :func:`mode_table`) against a condition
-    coordinate (``x``), one line per configuration (mean over seeds, seeds as dots). With
-    x = tilt_deg, y = R_bank_mean this is SE3's "bank follows the tilt"."""
-    t = mode_table(results, snapshot) if table is None else table
-    fig = Figure(figsize=(7.5, 4.6), layout="constrained")
-    ax = fig.subplots()
-    if t.empty or y not in t:
-        ax.text(0.5, 0.5, f"no {y} in these runs", ha="center", transform=ax.transAxes)
-        return fig
-    for (cfg, g), color in zip(t.groupby("config", sort=False),
-                               config_colors(t["config"].nunique())):
-        m = g.groupby(x)[y].mean()
-        ax.plot(m.index, m.values, color=color, marker="o", label=g["label"].iloc[0])
-        ax.scatter(g[x], g[y], color=color, s=10, alpha=0.4)
-    ax.set_xlabel(x.replace("_deg", " (deg)").replace("_mu", " (mu)"))
-    ax.set_ylabel(y.replace("_", " ") + (" (deg)" if "bank" in y or "pitch" in y or
-                                          "azimuth" in y or "elevation" in y else ""))
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, frameon=False)
-    ax.set_title(f"learned {y.replace('_', ' ')} vs {x.replace('_', ' ')} (line = mean over "
-                 f"seeds, dots = seeds)", fontsize=10)
+# ---- test mode per input condition ----------------------------------------------------------
+
+#: Condition coordinates a figure can put on an axis: name -> (column, unit, to display units).
+CONDITION_AXES = {"tilt": ("object_tilt", "deg", math.degrees),
+                  "azimuth": ("object_azimuth", "deg", math.degrees),
+                  "elevation": ("object_elevation", "deg", math.degrees),
+                  "distance": ("object_distance", "mu", float)}
+#: Seeds below which a figure across seeds warns that its intervals mean little.
+MIN_SEEDS = 3
+
+
+def final_conditions(results: Results) -> pd.DataFrame:
+    """``results.test_conditions(final=True)``, or ValueError when no run has a test-mode
+    evaluation per condition (no complete run, or no test evaluation)."""
+    t = results.test_conditions(final=True)
+    if t.empty or "success_rate" not in t.columns:
+        raise ValueError(f"{results.sweep}: no test-mode results per condition "
+                         f"(/test_conditions) in any complete run")
+    return t
+
+
+def condition_kinds(results: Results, table: Optional[pd.DataFrame] = None) -> Dict[str, str]:
+    """What the test conditions of each configuration vary, from its final test mode per
+    condition: config -> ``"tilt"`` (object tilt, SE3), ``"location"`` (object azimuth,
+    elevation or distance, SE4) or ``"none"`` (a single placement). Configurations without any
+    complete run with a test evaluation are left out."""
+    t = final_conditions(results) if table is None else table
+    kinds = {}
+    for cfg, g in t.groupby("config", sort=False):
+        n = {k: g[c].nunique() for k, (c, _u, _f) in CONDITION_AXES.items()}
+        kinds[cfg] = ("tilt" if n["tilt"] > 1 else "location"
+                      if max(n["azimuth"], n["elevation"], n["distance"]) > 1 else "none")
+    return kinds
+
+
+def _seed_warning(fig: Figure, seeds: Dict[str, int], labels: Dict[str, str]) -> None:
+    """A red line under the panels (the figure's x label, so the layout makes room for it)
+    when a configuration has fewer than MIN_SEEDS seeds."""
+    few = {c: n for c, n in seeds.items() if n < MIN_SEEDS}
+    if not few:
+        return
+    if len(few) == len(seeds) and len(set(few.values())) == 1:
+        who = (f"every configuration has {next(iter(few.values()))} seed(s)" if len(seeds) > 1
+               else f"{next(iter(few.values()))} seed(s) only")
+    else:
+        who = "; ".join(f"{labels[c]} (n = {n})" for c, n in few.items())
+    fig.supxlabel(textwrap.fill(f"Warning: fewer than {MIN_SEEDS} seeds — {who}: the "
+                                f"intervals over seeds are not reliable.", 140),
+                  color="#b2182b", fontsize=9.5, fontweight="bold", gid="seed_warning")
+
+
+def condition_curves(results: Results, x: str = "tilt", confidence: float = 0.95,
+                     n_boot: int = 2000, seed: int = 0,
+                     table: Optional[pd.DataFrame] = None) -> Figure:
+    """Final test mode per input condition against a condition coordinate ``x`` (``"tilt"``,
+    SE3; or ``"azimuth"``, ``"elevation"``, ``"distance"`` for conditions that vary along that
+    one coordinate), one series per configuration in categorical colours (SE3a beside SE3b when
+    their folders are read together with ``open_many``).
+
+    Left: final test success rate; right: the learned wrist bank, the mean of p_R given the H
+    and V modes (``R_mean_bank``, deg). Per condition and configuration: the mean over seeds
+    (large marker), a 95% (``confidence``) **percentile bootstrap** interval over seeds
+    (``n_boot`` resamples of the per-seed values, ``default_rng(seed)``; it lies within the
+    range of the seeds' values, so within [0, 1] for the success rate; no interval with one
+    seed) as a vertical bar, and each seed's value as a small point just right of it. Training
+    conditions (grid nodes) have filled markers on a solid line, off-grid conditions
+    (``test_conditions = "offgrid"`` or ``"both"``) open markers on a dotted line. A
+    configuration's series are shifted a little along x so that intervals do not overlap.
+    Below 3 seeds a red warning names the configurations.
+
+    Built only from ``results.test_conditions(final=True)`` (or ``table``, that frame); the
+    numbers are those of :func:`ilgm_analysis.stats.condition_statistics`. Raises ValueError
+    when no configuration's conditions vary along ``x``."""
+    from .stats import condition_statistics
+    if x not in CONDITION_AXES:
+        raise ValueError(f"x must be one of {list(CONDITION_AXES)}, not {x!r}")
+    col, unit, conv = CONDITION_AXES[x]
+    t = final_conditions(results) if table is None else table
+    others = [c for k, (c, _u, _f) in CONDITION_AXES.items() if k != x]
+    nx = t.groupby("config", sort=False)[col].nunique()
+    cfgs = [c for c in results.configs["config"] if nx.get(c, 0) > 1]
+    if not cfgs:
+        raise ValueError(f"{results.sweep}: no {x} conditions — {col} takes one value in the "
+                         f"test conditions of every configuration; condition_curves needs a "
+                         f"sweep whose test conditions vary the object {x} (SE3 for tilt)")
+    t = t[t["config"].isin(cfgs)]
+    mixed = [c for c in cfgs if any(t.loc[t["config"] == c, o].nunique() > 1 for o in others)]
+    if mixed:
+        raise ValueError(f"{results.sweep}: the test conditions of {len(mixed)} configuration(s) "
+                         f"vary more than the {x}; use location_maps for location grids")
+    bank_deg = np.degrees(t["R_mean_bank"].to_numpy(float))
+    t = t.assign(R_mean_bank_deg=bank_deg, _x=t[col].map(conv))
+    panels = [("success_rate", "final test success rate", "test success per object " + x),
+              ("R_mean_bank_deg", "learned wrist bank (deg)",
+               "learned wrist bank per object " + x)]
+    labels = results.configs.set_index("config")["label"].to_dict()
+    seeds = t.groupby("config", sort=False)["key"].nunique().to_dict()
+    colors = dict(zip(results.configs["config"], config_colors(len(results.configs))))
+    # The x step of the finest configuration's own conditions (configurations with other
+    # tilt ranges interleave, which must not shrink the dodge to nothing).
+    step = min(float(np.diff(np.unique(np.round(g.to_numpy(float), 9))).min())
+               for _, g in t.groupby("config")["_x"])
+    slot = 0.7 * step / len(cfgs)  # each configuration's share of one x step
+
+    fig = Figure(figsize=(13.0, 5.2), layout="constrained")
+    axes = fig.subplots(1, 2)
+    for ax, (metric, ylabel, title) in zip(axes, panels):
+        stats = condition_statistics(results, metric, confidence, n_boot, seed, table=t)
+        stats = stats.assign(_x=stats[col].map(conv))
+        for i, cfg in enumerate(cfgs):
+            color = colors[cfg]
+            dx = (i - (len(cfgs) - 1) / 2.0) * slot
+            s = stats[stats["config"] == cfg]
+            runs = t[t["config"] == cfg]
+            for on, style in ((1, "on_grid"), (0, "off_grid")):
+                d = s[s["on_grid"] == on].sort_values("_x")
+                if d.empty:
+                    continue
+                filled = on == 1
+                ax.plot(d["_x"] + dx, d["mean"], ls="-" if filled else ":", lw=1.6 if filled
+                        else 1.1, color=color, marker="o", ms=6.5 if filled else 6.0,
+                        mfc=color if filled else "none", mec=color, mew=1.3,
+                        gid=f"mean:{cfg}:{style}", zorder=3)
+                ok = d["n"] >= 2
+                ax.vlines((d["_x"] + dx)[ok], d["boot_low"][ok], d["boot_high"][ok],
+                          color=color, lw=1.3, alpha=0.85, gid=f"interval:{cfg}:{style}",
+                          zorder=2)
+                r = runs[runs["on_grid"] == on]
+                reps = sorted(r["replicate"].unique())
+                off = {rep: dx + slot * (0.18 + 0.22 * k / max(1, len(reps) - 1))
+                       for k, rep in enumerate(reps)}
+                ax.scatter(r["_x"] + r["replicate"].map(off), r[metric], s=9, lw=0.7,
+                           facecolors=color if filled else "none", edgecolors=color,
+                           alpha=0.6, gid=f"seeds:{cfg}:{style}", zorder=2)
+        ax.set_xlabel(f"object {x} ({unit})")
+        ax.set_ylabel(ylabel)
+        ax.set_title(title, fontsize=10.5)
+        ax.grid(alpha=0.3)
+        if metric == "success_rate":
+            ax.set_ylim(-0.03, 1.03)
+        elif not np.isfinite(bank_deg).any():
+            ax.text(0.5, 0.5, "no learned wrist rotation (no R layer)", ha="center",
+                    transform=ax.transAxes, color="#555555")
+        else:
+            ax.axhline(0.0, color="#999999", lw=0.8, zorder=1)
+    from matplotlib.lines import Line2D
+    handles = [Line2D([], [], color=colors[c], lw=2.0, marker="o",
+                      label=f"{labels[c]} (n = {seeds[c]} seeds)") for c in cfgs]
+    handles += [Line2D([], [], color="#444444", ls="-", marker="o", mfc="#444444",
+                       label="training condition (grid node)"),
+                Line2D([], [], color="#444444", ls=":", marker="o", mfc="none",
+                       label="off-grid condition (not trained)"),
+                Line2D([], [], color="#444444", ls="none", marker="o", ms=3, alpha=0.6,
+                       label="one seed"),
+                Line2D([], [], color="#444444", ls="none", marker="|", ms=12, mew=1.3,
+                       label=f"{int(round(confidence * 100))}% interval (bootstrap over seeds)")]
+    axes[1].legend(handles=handles, fontsize=8, frameon=False, loc="upper left",
+                   bbox_to_anchor=(1.02, 1.0))
+    fig.suptitle(f"Final test mode per object {x}: mean over seeds", fontsize=11.5)
+    _seed_warning(fig, {c: seeds[c] for c in cfgs}, labels)
     return fig
 
 
-def location_maps(results: Results, values: Sequence[str] = ("H_azimuth", "R_bank_mean"),
-                  config: Optional[str] = None, snapshot: int = -1,
-                  table: Optional[pd.DataFrame] = None) -> Figure:
-    """SE4: learned parameters over the object's location grid (azimuth × elevation), mean
-    over seeds of one configuration (default the first)."""
-    t = mode_table(results, snapshot) if table is None else table
-    if t.empty:
-        raise ValueError("no complete run with weights")
-    config = config or t["config"].iloc[0]
-    t = t[t["config"] == config]
-    values = [v for v in values if v in t]
-    fig = Figure(figsize=(4.6 * len(values) + 0.6, 4.2), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(1, len(values)))
-    for ax, v in zip(axes, values):
-        m = t.groupby(["azimuth_deg", "elevation_deg"])[v].mean().unstack()
-        mesh = ax.pcolormesh(_edges(m.index.to_numpy()), _edges(m.columns.to_numpy()),
-                             m.to_numpy().T, cmap="coolwarm", shading="flat")
-        fig.colorbar(mesh, ax=ax, label=v.replace("_", " ") + " (deg)", shrink=0.85)
-        ax.set_xlabel("object azimuth (deg)")
-        ax.set_ylabel("object elevation (deg)")
-        ax.set_title(v.replace("_", " "), fontsize=10)
-    fig.suptitle(f"{t['label'].iloc[0]}: learned modes over object location (mean over "
-                 f"{t['key'].nunique()} seeds)", fontsize=10.5)
+def _via_frontal(azimuth, elevation) -> np.ndarray:
+    """Unit via-point offset directions (rad; the engine's sign convention: x forward, y left,
+    z up, offset (−cos e cos a, −cos e sin a, sin e)) as rows (x, y, z)."""
+    az, el = np.asarray(azimuth, float), np.asarray(elevation, float)
+    return np.stack([-np.cos(el) * np.cos(az), -np.cos(el) * np.sin(az), np.sin(el)], axis=-1)
+
+
+def location_directions(t: pd.DataFrame, h: str = "mode") -> pd.DataFrame:
+    """Per configuration × training location of a final test-mode table (``test_conditions
+    (final=True)``): the seeds' H via-point offset directions averaged as unit vectors.
+    Columns config, condition, object_azimuth, object_elevation, n, then ``u``, ``v`` (the
+    normalised mean direction seen from the front, in the map's axes: u toward increasing
+    object azimuth, v up; length 1 = a via point straight beside or above the object, 0 =
+    straight behind it, toward the shoulder) and ``agreement`` (length of the mean of the
+    seeds' unit vectors: 1 when every seed has the same direction)."""
+    az, el = f"H_{h}_azimuth", f"H_{h}_elevation"
+    on = t[(t["on_grid"] == 1) & np.isfinite(t[az]) & np.isfinite(t[el])]
+    w = _via_frontal(on[az], on[el])
+    d = on[["config", "condition", "object_azimuth", "object_elevation"]].assign(
+        wx=w[:, 0], wy=w[:, 1], wz=w[:, 2])
+    g = d.groupby(["config", "condition"], sort=False).agg(
+        object_azimuth=("object_azimuth", "first"), object_elevation=("object_elevation", "first"),
+        n=("wx", "size"), wx=("wx", "mean"), wy=("wy", "mean"), wz=("wz", "mean")).reset_index()
+    norm = np.sqrt(g["wx"] ** 2 + g["wy"] ** 2 + g["wz"] ** 2)
+    safe = norm.where(norm > 0)
+    # The map's x axis is the object azimuth, which grows toward −y (MODEL.md's placement).
+    return g.assign(u=-g["wy"] / safe, v=g["wz"] / safe, agreement=norm).drop(
+        columns=["wx", "wy", "wz"])
+
+
+def location_maps(results: Results, h: str = "mode", table: Optional[pd.DataFrame] = None,
+                  max_configs: int = 6, vmax: Optional[float] = None) -> Figure:
+    """Final test mode over the object's location grid (azimuth × elevation, SE4), one row of
+    two panels per configuration (up to ``max_configs``):
+
+    - left: the final test success rate per location, mean over seeds of the per-seed rates
+      (seeds whose location got no test trial do not count; grey: no seed had a trial);
+      training locations (grid nodes) as squares, off-grid locations (``test_conditions =
+      "offgrid"`` / ``"both"``) as circles, on one colour scale from 0 to ``vmax`` for every
+      panel (default: the highest mean rounded up to a tenth, so that low rates stay
+      distinguishable; pass 1.0 to compare figures);
+    - right: where the learned hand position (``h``: ``"mode"`` = most probable H unit,
+      ``"mean"`` = means of p_H) puts the via point relative to the object at each training
+      location: an arrow from the location along the via-point offset direction seen from the
+      front (:func:`location_directions`: the seeds' unit vectors averaged and normalised; a
+      full-length arrow is a via point straight beside or above the object, a dot one
+      straight behind it); arrow colour = how well the seeds agree (length of the mean unit
+      vector, 1 = every seed the same direction).
+
+    Built only from ``results.test_conditions(final=True)`` (or ``table``). A location grid
+    with several distances is averaged over distance. Raises ValueError when no configuration
+    has location conditions."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.colors import Normalize
+    from matplotlib.patches import Ellipse, Rectangle
+    from .stats import condition_statistics
+    if h not in ("mode", "mean"):
+        raise ValueError(f"h must be 'mode' or 'mean', not {h!r}")
+    t = final_conditions(results) if table is None else table
+    kinds = condition_kinds(results, t)
+    cfgs = [c for c in results.configs["config"] if kinds.get(c) == "location"]
+    if not cfgs:
+        raise ValueError(f"{results.sweep}: no location conditions — the object's azimuth, "
+                         f"elevation and distance take one value in the test conditions of "
+                         f"every configuration; location_maps needs a sweep over object "
+                         f"locations (SE4)")
+    cfgs = cfgs[:max_configs]
+    t = t[t["config"].isin(cfgs)]
+    labels = results.configs.set_index("config")["label"].to_dict()
+    seeds = t.groupby("config", sort=False)["key"].nunique().to_dict()
+    stats = condition_statistics(results, "success_rate", n_boot=0, table=t)
+    several_d = t.groupby("config")["object_distance"].nunique().max() > 1
+    if several_d:
+        stats = (stats.groupby(["config", "on_grid", "object_azimuth", "object_elevation"],
+                               sort=False)["mean"].mean().reset_index())
+    dirs = location_directions(t, h)
+    if vmax is None:
+        top = float(np.nanmax(stats["mean"])) if np.isfinite(stats["mean"]).any() else 1.0
+        vmax = min(1.0, max(0.1, math.ceil(top * 10 - 1e-9) / 10))
+    norm = Normalize(0.0, vmax)
+    cmap = colormaps["viridis"].copy()
+    cmap.set_bad("#d0d0d0")
+    fig = Figure(figsize=(12.5, 5.4 * len(cfgs) + 0.6), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(len(cfgs), 2, squeeze=False))
+    success_mappable = arrow_mappable = None
+    for row, cfg in zip(axes, cfgs):
+        s = stats[stats["config"] == cfg]
+        on = s[s["on_grid"] == 1]
+        az_n = np.unique(np.round(np.degrees(on["object_azimuth"].to_numpy(float)), 9))
+        el_n = np.unique(np.round(np.degrees(on["object_elevation"].to_numpy(float)), 9))
+        daz = float(np.diff(az_n).min()) if az_n.size > 1 else 10.0
+        del_ = float(np.diff(el_n).min()) if el_n.size > 1 else 10.0
+        ax = row[0]
+        for flag, shape in ((1, "node"), (0, "offgrid")):
+            d = s[s["on_grid"] == flag]
+            if d.empty:
+                continue
+            xa, ya = np.degrees(d["object_azimuth"]), np.degrees(d["object_elevation"])
+            w, hgt = 0.62 * daz, 0.62 * del_
+            patches = ([Rectangle((a - w / 2, e - hgt / 2), w, hgt) for a, e in zip(xa, ya)]
+                       if flag == 1 else [Ellipse((a, e), w, hgt) for a, e in zip(xa, ya)])
+            pc = PatchCollection(patches, cmap=cmap, norm=norm, edgecolor="#333333"
+                                 if flag == 1 else "#777777", linewidth=0.5,
+                                 gid=f"success:{cfg}:{'on_grid' if flag else 'off_grid'}")
+            pc.set_array(np.ma.masked_invalid(d["mean"].to_numpy(float)))
+            ax.add_collection(pc)
+            success_mappable = pc
+        allx = np.degrees(s["object_azimuth"].to_numpy(float))
+        ally = np.degrees(s["object_elevation"].to_numpy(float))
+        ax.set_xlim(allx.min() - 0.6 * daz, allx.max() + 0.6 * daz)
+        ax.set_ylim(ally.min() - 0.6 * del_, ally.max() + 0.6 * del_)
+        ax.set_aspect("equal")
+        ax.set_title(f"{_short(labels[cfg])}\nfinal test success (mean over {seeds[cfg]} seeds)"
+                     + ("; mean over distances" if several_d else ""), fontsize=9.5)
+        ax = row[1]
+        d = dirs[dirs["config"] == cfg]
+        xa, ya = np.degrees(d["object_azimuth"]), np.degrees(d["object_elevation"])
+        ax.scatter(xa, ya, s=6, color="#555555", zorder=1)
+        q = ax.quiver(xa, ya, d["u"] * 0.9 * daz, d["v"] * 0.9 * del_, d["agreement"],
+                      cmap="plasma", norm=Normalize(0.0, 1.0), angles="xy", scale_units="xy",
+                      scale=1.0, width=0.006, zorder=2, gid=f"direction:{cfg}")
+        arrow_mappable = q
+        ax.set_xlim(xa.min() - 1.2 * daz, xa.max() + 1.2 * daz)
+        ax.set_ylim(ya.min() - 1.2 * del_, ya.max() + 1.2 * del_)
+        ax.set_aspect("equal")
+        ax.set_title(f"{_short(labels[cfg])}\nvia point relative to the object, seen from the "
+                     f"front (H {h})", fontsize=9.5)
+        for a in row:
+            a.set_xlabel("object azimuth (deg)")
+            a.set_ylabel("object elevation (deg)")
+            a.grid(alpha=0.25)
+    fig.colorbar(success_mappable, ax=axes[:, 0], shrink=0.8, label="final test success rate "
+                 "(square: grid node, circle: off-grid)")
+    fig.colorbar(arrow_mappable, ax=axes[:, 1], shrink=0.8,
+                 label="seed agreement (1 = every seed the same direction)")
+    fig.suptitle("Final test mode over the object's location: success and learned hand "
+                 "position", fontsize=11.5)
+    _seed_warning(fig, {c: seeds[c] for c in cfgs}, labels)
     return fig
 
 

@@ -255,13 +255,24 @@ SE3 = [
          "    print('this sweep does not vary affordance_sees_condition; final success:')\n"
          "    display(stats.final_statistics(res))"),
     code("fig = figures.final_success_heatmap(res)\nfig"),
-    md("## Bank vs tilt\n\nThe expected bank E[bank] under the learned p_R (given the most "
-       "likely H and V) at each tilt condition. With tilt input it can follow the tilt; blind "
-       "to the tilt, A gives the same plan for every tilt, so the line is flat."),
-    code("modes = figures.mode_table(res)\n"
-         "modes.groupby(['label', 'tilt_deg'])[['R_bank', 'R_bank_mean']].mean().unstack(0)"
-         " if not modes.empty else modes"),
-    code("figures.mode_vs_condition(res, x='tilt_deg', y='R_bank_mean', table=modes)"),
+    md("## Success and bank per tilt\n\n"
+       "The final test mode per tilt, as the engine stored it for every test condition "
+       "(`/test_conditions`): the success rate and the learned bank, the mean of p_R given the "
+       "most likely H and V units. With tilt input the bank can follow the tilt; blind to the "
+       "tilt, A gives the same plan for every tilt, so its bank line is flat. With "
+       "`test_conditions = \"both\"` the off-grid tilts (open markers, halfway between the "
+       "trained ones and half a step beyond the ends) show how the plans carry over to tilts "
+       "that were never trained."),
+    code("figures.condition_curves(res)"),
+    code("tc = res.configs[['config', 'label']].merge(res.test_conditions(final=True), on='config')\n"
+         "tc = tc.assign(tilt_deg=np.degrees(tc['object_tilt']).round(1),\n"
+         "               bank_deg=np.degrees(tc['R_mean_bank']))\n"
+         "tc.pivot_table(index=['on_grid', 'tilt_deg'], columns='label',\n"
+         "               values=['success_rate', 'bank_deg']).round(3)"),
+    md("The same numbers with their intervals across seeds (`stats.condition_statistics`; "
+       "`boot_low`/`boot_high`: percentile bootstrap over seeds)."),
+    code("stats.condition_statistics(res)[['label', 'condition', 'on_grid', 'object_tilt', 'n',\n"
+         "                                  'mean', 'boot_low', 'boot_high']].head(12)"),
     code("figures.wrist_rotation_maps(res)"),
     md("Babbling success per tilt condition (from the per-attempt tables, when recorded)."),
     code("cs = stats.condition_success(res)\n"
@@ -284,24 +295,32 @@ SE4 = [
          "      '| grid:', cfg['obj_locMER_code_len'], 'x', cfg['obj_locPAR_code_len'])\n"
          "figures.learning_curves(res)"),
     code("stats.final_statistics(res)"),
-    md("## H and R modes over location\n\nFor every location of the grid: the most likely "
-       "via-point azimuth (H) and the expected bank (R, given the most likely H and V), mean "
-       "over seeds."),
-    code("modes = figures.mode_table(res)\nmodes.head()"),
-    code("figures.location_maps(res, values=[v for v in ('H_azimuth', 'H_elevation', 'R_bank_mean')\n"
-         "                                    if v in modes], table=modes)"),
-    md("How smooth? Mean absolute change of each mode between neighbouring grid locations "
-       "(degrees), against the spacing of the H grid."),
-    code("def roughness(df, col):\n"
-         "    m = df.groupby(['azimuth_deg', 'elevation_deg'])[col].mean().unstack().to_numpy()\n"
-         "    return float(np.nanmean(np.abs(np.diff(m, axis=0)))), "
-         "float(np.nanmean(np.abs(np.diff(m, axis=1))))\n"
-         "L = layers.layers_of(cfg)\n"
-         "print('H azimuth spacing (deg):', float(np.diff(L.H.values[0])[0]) if L.H.shape[0] > 1 else 0)\n"
-         "for col in ('H_azimuth', 'R_bank_mean'):\n"
-         "    if col in modes:\n"
-         "        print(col, 'mean |step| along azimuth, elevation:', roughness(modes, col))"),
-    md("## Off the grid\n\nThe learned p_H for a location between grid points (A's Gaussian "
+    md("## Success and hand position over location\n\n"
+       "The final test mode per location, as the engine stored it (`/test_conditions`). Left: "
+       "the success rate, mean over seeds (squares: the trained grid nodes; circles: off-grid "
+       "locations, with `test_conditions = \"both\"`). Right: where the most likely H unit "
+       "puts the via point relative to the object, seen from the front, averaged over seeds; "
+       "the colour says how well the seeds agree."),
+    code("figures.location_maps(res)"),
+    md("How smooth? Per run, the mean angle between the H mode directions of neighbouring "
+       "grid locations against that of random pairs of locations (ratio near 0: smooth, near "
+       "1: unrelated to the location), and the correlation of the mode's azimuth and elevation "
+       "with the object's (definitions: `stats.location_smoothness`)."),
+    code("stats.location_smoothness(res)"),
+    code("stats.smoothness_statistics(res)"),
+    md("The learned bank per location (mean of p_R given the H and V modes, mean over seeds, "
+       "deg)."),
+    code("tc = res.test_conditions(final=True)\n"
+         "on = tc[tc['on_grid'] == 1]\n"
+         "on.assign(azimuth_deg=np.degrees(on['object_azimuth']).round(1),\n"
+         "          elevation_deg=np.degrees(on['object_elevation']).round(1),\n"
+         "          bank_deg=np.degrees(on['R_mean_bank'])).pivot_table(\n"
+         "    index='elevation_deg', columns='azimuth_deg', values='bank_deg').round(1)"),
+    md("## Off the grid\n\nFinal test success on the trained grid nodes and on the off-grid "
+       "locations (when the sweep tested them), mean over runs."),
+    code("tc.groupby('on_grid')[['trials', 'successes']].sum()"
+         ".assign(success_rate=lambda d: d['successes'] / d['trials'])"),
+    md("The learned p_H for a location between grid points (A's Gaussian "
        "bump is centred off the grid) next to its neighbours on the grid."),
     code("c = layers.layers_of(cfg).conditions\n"
          "az = sorted(c['azimuth_deg'].unique()); el = sorted(c['elevation_deg'].unique())\n"

@@ -4,7 +4,9 @@
 A figure that does not apply to a sweep is left out with a note in the HTML (and in
 ``report.json``): the heat map when nothing is swept (a single swept axis gets an axis ×
 replicate heat map), the Wrist Rotation map when the configuration has no R layer (SE1a), the
-grasp picture when no run recorded a successful grasp.
+grasp picture when no run recorded a successful grasp, the per-tilt curves when the test
+conditions do not vary the object tilt (SE3 has them), the location maps when they do not vary
+the object location (SE4 has them).
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ REPORT_DPI = 110
 FIGURES = {
     "learning_curves": "Learning curves",
     "final_success_heatmap": "Final test success",
+    "condition_curves": "Test success and learned wrist bank per object tilt",
+    "location_maps": "Test success and learned hand position over object location",
     "hand_position_map": "Learned Hand Position map",
     "wrist_rotation_map": "Learned Wrist Rotation map",
     "grasp_types": "Grasp types",
@@ -99,6 +103,8 @@ def make_report(path, out_dir: "os.PathLike[str] | str | None" = None,
         if note:
             notes["final_success_heatmap"] = note
 
+    _condition_figures(results, out, figs, notes, seed)
+
     have_weights = any(results.run(k).n_snapshots > 0 for k in results.complete_runs["key"])
     if not have_weights:
         notes["hand_position_map"] = "the runs hold no weight snapshots ([output] weights = false)"
@@ -137,6 +143,42 @@ def make_report(path, out_dir: "os.PathLike[str] | str | None" = None,
             "notes": notes, "generated": datetime.now(timezone.utc).isoformat()}
     (out / "report.json").write_text(json.dumps(meta, indent=1), encoding="utf-8")
     return html_path
+
+
+def _condition_figures(results: Results, out: Path, figs: Dict, notes: Dict, seed: int) -> None:
+    """The figures of the final test mode per input condition: per-tilt curves for tilt
+    conditions, location maps for location conditions, a note for what does not apply."""
+    try:
+        table = F.final_conditions(results)
+    except ValueError as e:
+        notes["condition_curves"] = notes["location_maps"] = f"skipped: {e}"
+        return
+    kinds = set(F.condition_kinds(results, table).values())
+    if "tilt" in kinds:
+        _save(F.condition_curves(results, seed=seed, table=table), out, "condition_curves", figs)
+        notes["condition_curves"] = (
+            "mean over seeds with a 95% percentile-bootstrap interval over seeds; filled "
+            "markers: training tilts" + ("; open markers: off-grid tilts, never trained"
+                                         if (table["on_grid"] == 0).any() else
+                                         " (no off-grid tilts: test_conditions = training)"))
+    else:
+        notes["condition_curves"] = ("not drawn: the test conditions do not vary the object "
+                                     "tilt (" + _kinds_text(kinds) + ")")
+    if "location" in kinds:
+        _save(F.location_maps(results, table=table), out, "location_maps", figs)
+        notes["location_maps"] = ("squares: grid nodes (training locations), circles: off-grid "
+                                  "locations; arrows: the via point of the most probable H unit "
+                                  "relative to the object, seen from the front, averaged over "
+                                  "seeds")
+    else:
+        notes["location_maps"] = ("not drawn: the test conditions do not vary the object "
+                                  "location (" + _kinds_text(kinds) + ")")
+
+
+def _kinds_text(kinds) -> str:
+    if kinds <= {"none"}:
+        return "one placement of the object in every run"
+    return "they vary the object " + " and ".join(sorted(k for k in kinds if k != "none"))
 
 
 def _comparisons(results: Results, seed: int) -> pd.DataFrame:

@@ -49,11 +49,19 @@ def check_report(html_path, expected, skipped):
     return html
 
 
+#: Notes of the per-condition figures when the sweep's conditions are of the other kind.
+NO_TILT = {"condition_curves": "do not vary the object tilt"}
+NO_LOCATION = {"location_maps": "do not vary the object location"}
+
+
 def test_report_single_axis_sweep_without_R(se1a_dir, tmp_path):
-    """SE1a: one swept axis (heat map = axis x replicate), no R layer (map skipped)."""
+    """SE1a: one swept axis (heat map = axis x replicate), no R layer (map skipped), one
+    object placement (neither per-condition figure)."""
     html_path = make_report(se1a_dir, tmp_path / "report")
-    expected = [s for s in FIGURES if s != "wrist_rotation_map"]
-    html = check_report(html_path, expected, {"wrist_rotation_map": "no R layer"})
+    skipped = {"wrist_rotation_map": "no R layer", **NO_TILT, **NO_LOCATION}
+    expected = [s for s in FIGURES if s not in skipped]
+    html = check_report(html_path, expected, skipped)
+    assert "one placement of the object" in html
     assert "axis × replicate" in html
     res = open_results(se1a_dir)
     for label in res.configs["label"]:
@@ -62,13 +70,24 @@ def test_report_single_axis_sweep_without_R(se1a_dir, tmp_path):
 
 
 def test_report_two_axes_with_R(se3_dir, tmp_path):
-    """SE3 test sweep: two swept dimensions (one a zip pair), an R layer: every figure."""
+    """SE3 test sweep: two swept dimensions (one a zip pair), an R layer, tilt conditions:
+    every figure but the location maps."""
     html_path = make_report(se3_dir, tmp_path / "report")
-    html = check_report(html_path, list(FIGURES), {})
+    html = check_report(html_path, [s for s in FIGURES if s not in NO_LOCATION], NO_LOCATION)
+    assert "no off-grid tilts" in html  # this sweep tests the training tilts only
     res = open_results(se3_dir)
     mode, keys, _ = figures.heatmap_axes(res)
     assert mode == "grid" and keys == ["affordance_sees_condition", "maxTILT"]
     assert figures._axis_label(res, "maxTILT") == "maxTILT (paired with tilt_code_len)"
+
+
+def test_report_of_two_folders_has_the_tilt_curves(sweeps, tmp_path):
+    """SE3a and SE3b read together: the per-tilt curves with off-grid tilts, no location
+    maps."""
+    html_path = make_report([sweeps("se3a"), sweeps("se3b")], tmp_path / "report")
+    meta = json.loads((html_path.parent / "report.json").read_text())
+    assert "condition_curves" in meta["figures"] and "location_maps" not in meta["figures"]
+    assert "open markers: off-grid tilts" in meta["notes"]["condition_curves"]
 
 
 def test_report_command_line_from_repo_root(se1a_dir, tmp_path):
@@ -88,11 +107,12 @@ def test_report_command_line_from_repo_root(se1a_dir, tmp_path):
 
 
 def test_report_with_nothing_swept(sweeps, tmp_path):
-    """One configuration (SE4 test sweep): the heat map is skipped with a note."""
+    """One configuration (SE4 test sweep): the heat map is skipped with a note; location
+    conditions: the location maps, not the tilt curves."""
     results_dir = sweeps("se4")
     html_path = make_report(results_dir, tmp_path / "report")
-    expected = [s for s in FIGURES if s != "final_success_heatmap"]
-    skipped = {"final_success_heatmap": "nothing is swept"}
+    skipped = {"final_success_heatmap": "nothing is swept", **NO_TILT}
+    expected = [s for s in FIGURES if s not in skipped]
     res = open_results(results_dir)
     if sum(res.run(k).n_postures for k in res.complete_runs["key"]) == 0:
         expected.remove("grasp_posture")  # a tiny SE4 run may not grasp at all

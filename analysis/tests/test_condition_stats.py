@@ -98,3 +98,22 @@ def test_smoothness_statistics_across_seeds(sweeps):
                                                                           object_elevation=0.0))
     with pytest.raises(ValueError, match="H_mode_elevation"):
         stats.location_smoothness(two.drop(columns="H_mode_elevation"))
+
+
+def test_stored_modes_are_the_modes_of_the_stored_weights(sweeps):
+    """The engine's H and R modes per training tilt (/test_conditions) equal the modes that
+    figures.mode_table recomputes from the final weight snapshot with layers.py, so figures
+    built on either show the same plans."""
+    from ilgm_analysis import figures
+    res = ia.open_results(sweeps("se3b"))
+    t = res.test_conditions(final=True)
+    t = t[t["on_grid"] == 1]
+    m = figures.mode_table(res)
+    j = m.merge(t, on=["key", "condition"])
+    assert len(j) == len(t) == len(m) == 2 * 10
+    assert (t["attempt"] == res.run(t["key"].iloc[0]).snapshot_attempts()[-1]).all()
+    for mine, stored in (("H_azimuth", "H_mode_azimuth"), ("H_elevation", "H_mode_elevation"),
+                         ("R_bank", "R_mode_bank"), ("R_pitch", "R_mode_pitch"),
+                         ("R_bank_mean", "R_mean_bank")):
+        np.testing.assert_allclose(np.radians(j[mine]), j[stored], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(j["H_radius"], j["H_mode_radius"], rtol=0, atol=1e-9)

@@ -35,12 +35,11 @@ std::string vec(const sim::Vec3& p) {
   return s.str();
 }
 
-const char* part_name(int part) {
-  static const char* names[] = {"thumb metacarpal", "thumb proximal", "thumb distal",
-                                "index proximal",   "index distal",   "middle proximal",
-                                "middle distal",    "ring proximal",  "ring distal",
-                                "little proximal",  "little distal",  "palm"};
-  return part >= 0 && part <= sim::kPalm ? names[part] : "?";
+/// A hand part's name for people: "thumb distal" (sim::part_name with spaces).
+std::string part_name(int part) {
+  std::string name = sim::part_name(part);
+  for (char& c : name) c = c == '_' ? ' ' : c;
+  return name;
 }
 
 const char* joint_name(int j) {
@@ -71,7 +70,7 @@ const char* side_name(sim::ContactSide s) {
 std::string parts(sim::TouchMask mask) {
   std::string s;
   for (int p = 0; p <= sim::kPalm; ++p)
-    if (mask & sim::part_bit(p)) s += (s.empty() ? "" : ", ") + std::string(part_name(p));
+    if (mask & sim::part_bit(p)) s += (s.empty() ? "" : ", ") + part_name(p);
   return s.empty() ? "none" : s;
 }
 

@@ -30,7 +30,8 @@ int cmd_babble(const Args& args) {
       "end in (outcomes), and for the grasps whose stability E was computed: contacts per\n"
       "grasp, the palm's part, the fingers' net push relative to the palm, the three parts\n"
       "of E, how many the slip term alone makes unstable, and the finger contacts whose\n"
-      "force direction lies outside the friction cone, by side. The learner can only\n"
+      "force direction lies outside the friction cone, by side, and each grasp type's\n"
+      "stability rate (the type of a grasp's contacts, stable or not). The learner can only\n"
       "reinforce what babbling finds: this says where a preset's random success goes.\n";
   ConfigFlags flags;
   std::uint64_t seed = 1;
@@ -86,6 +87,15 @@ int cmd_babble(const Args& args) {
       out << "    " << std::left << std::setw(8) << side_names[k] << std::right << std::setw(9)
           << s.side_contacts[k] << " contacts, "
           << percent(s.side_outside_cone[k], s.side_contacts[k]) << " outside\n";
+    }
+  }
+  if (n > 0) {
+    out << "  evaluated grasps by the type of their contacts, and the share of each that is "
+           "stable:\n";
+    for (int g = 0; g < sim::kNumGraspTypes; ++g) {
+      out << "    " << std::left << std::setw(10) << sim::grasp_type_name(static_cast<sim::GraspType>(g))
+          << std::right << std::setw(7) << s.evaluated_types[g] << " grasps, "
+          << percent(s.stable_types[g], s.evaluated_types[g]) << " stable\n";
     }
   }
   const std::int64_t successes = s.outcomes[static_cast<int>(sim::Outcome::kSuccess)];

@@ -40,6 +40,11 @@ void count_evaluated(const Config& config, const sim::AttemptTrace& trace, Babbl
   }
   s.with_thumb += thumb;
   s.fingers_push_away += list.finger_push_along_palm > 0.0;
+  const sim::GraspType type = sim::classify_grasp(list);
+  if (type != sim::GraspType::kNone) {
+    ++s.evaluated_types[static_cast<int>(type)];
+    s.stable_types[static_cast<int>(type)] += trace.evaluation.outcome == sim::Outcome::kSuccess;
+  }
 }
 
 }  // namespace

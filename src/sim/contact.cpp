@@ -8,12 +8,22 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 
 #include "ilgm/core/error.hpp"
 
 namespace ilgm::sim {
 
 // ---- hand topology --------------------------------------------------------------------------
+
+const char* part_name(int part) {
+  static const char* const names[] = {
+      "thumb_metacarpal", "thumb_proximal",  "thumb_distal",  "index_proximal",
+      "index_distal",     "middle_proximal", "middle_distal", "ring_proximal",
+      "ring_distal",      "little_proximal", "little_distal", "palm"};
+  static_assert(std::size(names) == kNumHandParts, "one name per hand part");
+  return part >= 0 && part < kNumHandParts ? names[part] : "?";
+}
 
 Finger finger_of(Segment segment) {
   switch (segment) {

@@ -293,6 +293,60 @@ TEST(CliBabble, PrintsOutcomesThatAddUpAndNamesBadFlags) {
   EXPECT_NE(key.output.find("palm_rule"), std::string::npos) << key.output;
 }
 
+// `ilgm learn --trials N --trials-csv FILE`: N traced test trials of the final weights, one CSV
+// row each, whose outcomes and grasp types agree with the other columns.
+TEST(CliLearn, TracedTrialsOfTheFinalWeights) {
+  ilgm::test::TempDir dir;
+  const std::string csv = dir.path("trials.csv");
+  const Result r = run_ilgm({"learn", "--preset", "SE3b", "--seed", "3", "--set", "MAXBABBLE=600",
+                             "--set", "snapshot_every=300", "--set", "curve_block=300",
+                             "--set", "test_conditions=both",
+                             "--trials", "40", "--trials-csv", csv});
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("final test per condition"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("off-grid test success"), std::string::npos) << r.output;
+  std::ifstream in(csv);
+  std::string header, line;
+  ASSERT_TRUE(std::getline(in, header));
+  EXPECT_EQ(header.rfind("trial,condition,object_tilt_deg,", 0), 0u) << header;
+  const auto column = [&](const std::string& name) {
+    std::istringstream h(header);
+    std::string c;
+    for (int i = 0; std::getline(h, c, ','); ++i)
+      if (c == name) return i;
+    return -1;
+  };
+  const int outcome = column("outcome"), type = column("grasp_type"), parts = column("parts"),
+            condition = column("condition"), palm = column("palm");
+  ASSERT_GE(std::min({outcome, type, parts, condition, palm}), 0) << header;
+  int rows = 0, successes = 0;
+  std::map<int, int> per_condition;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::istringstream row(line);
+    for (std::string x; std::getline(row, x, ',');) f.push_back(x);
+    f.resize(std::max<std::size_t>(f.size(), 30));  // trailing empty fields
+    ++rows;
+    ++per_condition[std::stoi(f[condition])];
+    if (f[outcome] == "success") {
+      ++successes;
+      EXPECT_NE(f[type], "none") << line;
+      EXPECT_FALSE(f[parts].empty()) << line;
+      if (f[type] == "power") EXPECT_NE(f[palm], "none") << line;
+    } else {
+      EXPECT_EQ(f[type], f[outcome] == "reach1_failed" ? "" : "none") << line;
+    }
+  }
+  EXPECT_EQ(rows, 40);
+  EXPECT_EQ(per_condition.size(), 10u);  // the training tilts, 4 trials each
+  for (const auto& [c, n] : per_condition) EXPECT_EQ(n, 4) << c;
+  EXPECT_GT(successes, 0);
+
+  const Result half = run_ilgm({"learn", "--trials", "5"});
+  EXPECT_EQ(half.status, 2) << half.output;
+  EXPECT_NE(half.output.find("--trials-csv"), std::string::npos) << half.output;
+}
+
 // The single-learner commands share one integer parse for --seed: a negative or fractional
 // seed is an error naming the flag (it used to wrap around or be truncated).
 TEST(CliSingleLearner, SeedMustBeANonNegativeInteger) {

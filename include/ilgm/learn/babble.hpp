@@ -42,6 +42,9 @@ struct BabbleStats {
   /// the friction cone (tangential/normal > friction_coeff, so the contact slips).
   std::array<std::int64_t, kNumContactSides> side_contacts{}, side_outside_cone{};
   std::array<std::int64_t, sim::kNumGraspTypes> grasp_types{};  ///< of the successes
+  /// Evaluated grasps by the grasp type of their contact list (sim::classify_grasp, as if they
+  /// were stable), and how many of those were stable: each type's stability rate.
+  std::array<std::int64_t, sim::kNumGraspTypes> evaluated_types{}, stable_types{};
 };
 
 /// `attempts` random babbling attempts of `config`'s learner world (see the file comment),

@@ -39,6 +39,10 @@ using TouchMask = std::uint32_t;
 constexpr TouchMask part_bit(int part) { return TouchMask{1} << part; }
 inline constexpr TouchMask kAllSegmentsMask = (TouchMask{1} << kNumSegments) - 1;
 
+/// The name of hand part `part` (a Segment, or kPalm): "thumb_metacarpal", ..., "little_distal",
+/// "palm"; "?" out of range.
+const char* part_name(int part);
+
 /// The finger a segment belongs to.
 Finger finger_of(Segment segment);
 /// `segment` and every segment distal to it on the same finger.

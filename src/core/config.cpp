@@ -187,7 +187,8 @@ std::vector<KeySpec> build_keys() {
   // stability
   k.push_back(real_key("contact_tolerance", "stability", &C::contact_tolerance, 0, 1e3, "mu", "a segment this close to the object touches it"));
   k.push_back(real_key("palmThreshold", "stability", &C::palmThreshold, 0, 1e5, "mu", "palm acts as a virtual finger within this distance of the object"));
-  k.push_back(string_key("palm_rule", "stability", &C::palm_rule, {"counteract", "push", "geometric"}, "palm as virtual finger: counteract the fingers' net push either way; push back only when they push toward it; or geometric (the original simulator's: within palmThreshold, pushing away from the palm with magnitude >= 1)"));
+  k.push_back(string_key("palm_rule", "stability", &C::palm_rule, {"counteract", "push", "geometric"}, "palm as virtual finger: counteract the fingers' net push either way; push back only when they push toward it; or geometric (the original simulator's: within palmThreshold by distance alone, pushing away from the palm)"));
+  k.push_back(real_key("palm_min_force", "stability", &C::palm_min_force, 0, 1e6, "", "lower bound of the palm's force magnitude (0: free; the original simulator: 1)"));
   k.push_back(real_key("torque_scale", "stability", &C::torque_scale, 1e-6, 1e9, "mu", "net torque is divided by this"));
   k.push_back(real_key("slipCost", "stability", &C::slipCost, 0, 1e6, "", "weight of the slip term of E"));
   k.push_back(real_key("friction_coeff", "stability", &C::friction_coeff, 0, 1e3, "", "slip counts where tangential/normal exceeds this"));

@@ -91,6 +91,7 @@ ContactModel make_contact_model(const Config& config, ContactEngine engine) {
   m.palm_half_thickness_mu = 0.5 * config.palm_thickness;
   m.contact_tolerance_mu = config.contact_tolerance;
   m.palm_threshold_mu = config.palmThreshold;
+  m.palm_min_force = config.palm_min_force;
   m.palm_rule = config_choice<PalmRule>(
       "palm_rule", config.palm_rule,
       {{"counteract", PalmRule::kCounteract}, {"push", PalmRule::kPush}, {"geometric", PalmRule::kGeometric}});
@@ -416,7 +417,7 @@ ContactList contact_list(const ContactModel& model, ContactData& data, const Han
   palm_contact.part = kPalm;
   palm_contact.u_force_W =
       counteract && push_along_normal > 0.0 ? Vec3(-palm.n_palmar_W) : palm.n_palmar_W;
-  palm_contact.min_magnitude = 0.0;
+  palm_contact.min_magnitude = model.palm_min_force;
   palm_contact.slips = false;
   if (model.palm_rule == PalmRule::kGeometric) {
     // The original simulator's test (Hand.java:275-292): where the line through o along
@@ -432,7 +433,6 @@ ContactList contact_list(const ContactModel& model, ContactData& data, const Han
         palm_contact.p_W = g;
         palm_contact.n_W = outward_normal(model.object, data.object_pose(), g);
         palm_contact.u_force_W = n;
-        palm_contact.min_magnitude = 1.0;
         palm_contact.virtual_palm = !slab;
         list.palm_contact = true;
       }

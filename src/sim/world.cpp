@@ -347,6 +347,8 @@ AttemptResult GraspWorld::evaluate(const JointVector& q, const ArmFrames& frames
   result.final_joints = q;
   q_enclosed_ = q;
   enclosed_ = true;
+  enclosed_contacts_ = contacts;
+  min_E_known_ = false;
   if (trace_ != nullptr) {
     trace_->contacts = contacts;
     trace_->evaluation = g;
@@ -356,11 +358,42 @@ AttemptResult GraspWorld::evaluate(const JointVector& q, const ArmFrames& frames
 
 AttemptResult GraspWorld::regrasp(Rng& rng) {
   if (!enclosed_) throw RunError("regrasp() without an enclosing grasp()");
+  const WorldModel& m = *model_;
   JointVector q = q_enclosed_;
   ArmFrames frames;
-  compute_arm_frames(model_->arm(), q, frames);
+  compute_arm_frames(m.arm(), q, frames);
   enclose(q, frames);  // every joint free again: touching ones block at once
-  return evaluate(q, frames, rng);
+  if (q != q_enclosed_) return evaluate(q, frames, rng);
+  // The same posture: the same contacts. Only the force search can differ between repeats.
+  const ContactList& contacts = enclosed_contacts_;
+  const Vec3& o = data_.object_pose().p_centre_W;
+  const bool searched = !contacts.object_behind_palm && contacts.count >= 2;
+  if (searched && !min_E_known_) {
+    enclosed_min_E_ = deterministic_force_search(m.stability(),
+                                                 make_force_system(m.stability(), contacts, o))
+                          .cost.E;
+    min_E_known_ = true;
+  }
+  if (searched && !grasp_is_stable(m.reward(), enclosed_min_E_)) {
+    AttemptResult result;
+    result.outcome = Outcome::kUnstable;
+    result.E = enclosed_min_E_;
+    result.reward = m.reward().neg_reinforcement;
+    result.n_contacts = contacts.count;
+    result.palm_contact = contacts.palm_contact;
+    result.final_joints = q;
+    return result;
+  }
+  const GraspEvaluation g = evaluate_grasp(m.stability(), m.reward(), contacts, o, rng);
+  AttemptResult result;
+  result.outcome = g.outcome;
+  result.E = g.E;
+  result.reward = g.reward;
+  result.n_contacts = g.n_contacts;
+  result.palm_contact = g.palm_contact;
+  result.grasp_type = g.grasp_type;
+  result.final_joints = q;
+  return result;
 }
 
 }  // namespace ilgm::sim

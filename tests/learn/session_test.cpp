@@ -425,6 +425,7 @@ TEST(Session, ReEnclosureLearnsAgainFromEveryTouchedGraspWithinTheAttempt) {
   for (const std::int64_t repeats : {1, 4}) {
     SCOPED_TRACE(repeats);
     Config once = c, again = c;
+    once.re_enclose = false;
     again.re_enclose = true;
     again.re_enclose_repeats = repeats;
     SyntheticWorld w1 = bank_world(), w2 = bank_world();

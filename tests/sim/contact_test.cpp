@@ -590,9 +590,11 @@ TEST(ContactList, PalmRuleCounteractHoldsAgainstFingersPushingAway) {
 }
 
 // palm_rule "geometric" (the original's): the palm joins by distance alone, whichever way the
-// fingers push, always pushing the object away from the palm with magnitude >= 1.
-TEST(ContactList, PalmRuleGeometricJoinsByDistanceAlonePushingAwayWithAtLeastOne) {
-  World w(with_palm_rule("geometric"));
+// fingers push, always pushing the object away from the palm, with magnitude >= palm_min_force.
+TEST(ContactList, PalmRuleGeometricJoinsByDistanceAlonePushingAway) {
+  Config c = with_palm_rule("geometric");
+  c.palm_min_force = 1.0;
+  World w(c);
   for (const double axis_sign : {-1.0, +1.0}) {
     const HandPose h = one_finger_under(w, 100 - 15, axis_sign);
     const ContactList list = contact_list(w.model, w.data, h);

@@ -376,6 +376,38 @@ TEST(GraspWorld, RegraspClosesAgainFromTheLastGraspAndEvaluatesAgain) {
   EXPECT_EQ(touched_grasps, 20);
 }
 
+// A repeat of a grasp that no force magnitudes make stable fails without a search (and draws
+// no random number); one that could be stable is searched again.
+TEST(GraspWorld, RegraspSkipsTheSearchOnlyWhereNoMagnitudesAreStable) {
+  const Config c = preset("SE1b");  // stochastic force search
+  const WorldModel model(c);
+  GraspWorld world(model);
+  Rng rng(5), plans(6);
+  int hopeless = 0, searched = 0;
+  for (int i = 0; i < 3000 && (hopeless < 10 || searched < 10); ++i) {
+    HandPositionPlan h{plans.uniform(-0.5, 1.5), plans.uniform(-1.0, 1.0), 400.0};
+    WristPlan r{plans.uniform(-3.1, 0.1), plans.uniform(-1.5, 1.5), 0.0};
+    if (!world.reach_via_point(h)) continue;
+    const AttemptResult first = world.grasp(r, plans.uniform01(), rng);
+    if (first.outcome != Outcome::kSuccess && first.outcome != Outcome::kUnstable) continue;
+    Rng before = rng;
+    const AttemptResult again = world.regrasp(rng);
+    if (again.final_joints != first.final_joints) continue;  // the fingers moved: a new grasp
+    const bool drew = rng.next_u64() != before.next_u64();
+    if (!drew) {
+      ++hopeless;
+      EXPECT_EQ(again.outcome, Outcome::kUnstable);
+      EXPECT_EQ(again.reward, c.negReinforcement);
+      EXPECT_GE(again.E, c.costThreshold);
+      EXPECT_LE(again.E, first.E + 1e-9);  // the minimum, never above what the search found
+    } else {
+      ++searched;
+    }
+  }
+  EXPECT_GE(hopeless, 10);
+  EXPECT_GE(searched, 10);
+}
+
 TEST(GraspWorld, RejectsUnsupportedSwitches) {
   Config c = preset("SE1b");
   c.Reach2Target = "PINKY9";

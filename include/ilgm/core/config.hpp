@@ -53,13 +53,17 @@ struct Config {
   /// trained: between and just outside the condition grid's nodes, layers.hpp) or "both";
   /// test_attempts trials for each of the two sets evaluated.
   std::string test_conditions = "training";
-  /// The original's repeated re-enclosure of touched grasps (MODEL.md §7): after a grasp whose
-  /// approach touched the object, the hand closes again from where it stopped, the grasp is
-  /// evaluated again (a new force search) and every connection learns again with that reward,
-  /// re_enclose_repeats times; the attempt counts once. The original stays in its grasp phase
-  /// after a touched grasp until its grasp counter is 1 mod 30 (Object3d.java:2443-2447), so a
-  /// touched grasp is reinforced about 30 times (29 measured by shared/tools/mnsbench).
-  bool re_enclose = false;
+  /// The original's repeated re-enclosure of touched grasps (docs/MODEL.md §7): after a grasp
+  /// whose approach touched the object, the hand closes again from where it stopped, the grasp
+  /// is evaluated again (a new force search) and every connection learns again with that
+  /// reward, re_enclose_repeats times; the attempt counts once. Reason for true
+  /// (docs/EXPERIMENTS.md, "SE3"): the original simulator, whose runs the paper reports, stays
+  /// in its grasp phase after a touched grasp until its grasp counter is 1 mod 30
+  /// (Object3d.java:2443-2447), so it reinforces every touched grasp about 30 times (29.0
+  /// repeats per touched trial, measured); without that, SE3b's tilt-specific circuit learns
+  /// from too little (SE3b below SE3a at the paper's length, above it at 10 times the length).
+  /// false: one reinforcement per attempt, as the paper's simulation loop reads (Appendix 1).
+  bool re_enclose = true;
   std::int64_t re_enclose_repeats = 29;  ///< extra evaluations of a touched grasp (re_enclose)
   bool record_attempts = false;         ///< keep the per-attempt table
   std::int64_t posture_samples = 16;    ///< final postures of successful grasps kept for pictures
@@ -188,8 +192,13 @@ struct Config {
   /// "geometric": the original simulator's rule (Hand.java:275-292): by distance alone (the
   /// point where the line through the object centre along the palm normal leaves the object
   /// toward the palm, within palmThreshold of the palm centre), the palm pushing away from
-  /// itself with magnitude >= 1 like every finger.
+  /// itself (with palm_min_force = 1, the original's whole rule).
   std::string palm_rule = "counteract";
+  /// The palm's force magnitude is >= this (MODEL.md §4.8: free, 0). The original simulator
+  /// bounds every contact's magnitude below by 1, the palm's too (ContactList.java:146-156),
+  /// and its palm force stays at exactly 1 in 94-99.5 % of the grasps with a palm contact
+  /// (measured with shared/tools/mnsbench).
+  double palm_min_force = 0.0;
   double torque_scale = 100.0;
   double slipCost = 0.1;
   double friction_coeff = 1.0;

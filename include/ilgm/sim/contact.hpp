@@ -64,7 +64,7 @@ enum class ContactEngine : std::int8_t { kAnalytic = 0, kFcl = 1 };
 enum class PalmRule : std::int8_t {
   kCounteract = 0,  ///< within palmThreshold, against the fingers' net push along n_palmar
   kPush = 1,        ///< only when the fingers push toward the palm; the palm pushes back
-  kGeometric = 2,   ///< the original simulator's: by distance alone, pushing along n_palmar, f >= 1
+  kGeometric = 2,   ///< the original simulator's: by distance alone, pushing along n_palmar
 };
 
 /// Immutable contact model built from Config.
@@ -74,6 +74,7 @@ struct ContactModel {
   double palm_half_thickness_mu = 15.0;
   double contact_tolerance_mu = 1.0;
   double palm_threshold_mu = 125.0;  ///< palmThreshold
+  double palm_min_force = 0.0;       ///< palm_min_force: the palm's force magnitude is >= this
   PalmRule palm_rule = PalmRule::kCounteract;
   ContactEngine engine = ContactEngine::kAnalytic;
 };
@@ -181,14 +182,13 @@ struct ContactList {
 ///     contact, touching or virtual, whenever N·n_palmar != 0 (touching: always), with its
 ///     force along −sign(N·n_palmar)·n_palmar, against the fingers' push (n_palmar when
 ///     N·n_palmar <= 0, as kPush).
-///   Under these two the palm's magnitude is free, >= 0.
 ///   - kGeometric (the original simulator, Hand.java:275-292): the line through the object
 ///     centre o along n_palmar meets the object's surface nearest the palm at g = o − t·n_palmar;
 ///     if g is within palmThreshold of the palm centre (a Euclidean distance, lateral offset
-///     included), the palm is a contact at g pushing along n_palmar with magnitude >= 1, like
-///     every finger's (ContactList.java MIN_FTOR); the fingers' forces play no part, nor
-///     whether the slab touches.
-///   The palm never slips.
+///     included), the palm is a contact at g pushing along n_palmar; the fingers' forces play no
+///     part, nor whether the slab touches.
+///   The palm's magnitude is >= palm_min_force (0: free, MODEL.md §4.8; the original's 1, the
+///   minimum of every contact there, ContactList.java MIN_FTOR). The palm never slips.
 ContactList contact_list(const ContactModel& model, ContactData& data, const HandPose& hand);
 
 }  // namespace ilgm::sim

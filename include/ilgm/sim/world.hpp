@@ -155,7 +155,11 @@ class GraspWorld final : public Environment {
   /// reach_via_point() succeeded (throws RunError otherwise).
   AttemptResult grasp(const std::optional<WristPlan>& wrist, double v, Rng& rng) override;
   /// Enclosure from the last grasp's final posture, then steps 8–10 (see Environment).
-  /// Throws RunError unless the last grasp() touched the object.
+  /// Throws RunError unless the last grasp() touched the object. Where the fingers do not move
+  /// (they stopped on the object, or at a limit) the contact list is the last one; if no force
+  /// magnitudes make it stable (its global minimum of E, the deterministic search's, is not
+  /// below costThreshold) the repeat fails without a search: a stochastic search never goes
+  /// below that minimum. E is then that minimum, and no random number is drawn.
   AttemptResult regrasp(Rng& rng) override;
 
   /// Attach (non-null) or detach (null) a trace filled by the following calls.
@@ -195,6 +199,9 @@ class GraspWorld final : public Environment {
   bool via_valid_ = false;
   JointVector q_enclosed_ = JointVector::Zero();  ///< final posture of the last enclosing grasp
   bool enclosed_ = false;                         ///< the last grasp() enclosed the object
+  ContactList enclosed_contacts_;  ///< its contact list (regrasp() reuses it while q stays)
+  double enclosed_min_E_ = 0.0;    ///< the least E of those contacts at any force magnitudes
+  bool min_E_known_ = false;       ///< enclosed_min_E_ computed
   HandPose pose_;                   ///< scratch: hand pose of the last contact check
   TouchMask initial_touching_ = 0;  ///< segments already touching when the enclosure began
   AttemptTrace* trace_ = nullptr;

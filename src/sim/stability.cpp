@@ -193,7 +193,9 @@ StabilityResult stochastic_force_search(const StabilityModel& model, const Force
   ILGM_DEMAND(system.n >= 1, "force search on an empty contact list");
   const int n = system.n;
   Magnitudes f = Magnitudes::Zero();
-  for (int i = 0; i < n; ++i) f[i] = rng.uniform(model.init_range[0], model.init_range[1]);
+  // A start below a contact's bound (a palm_min_force above force_init_range) starts at it.
+  for (int i = 0; i < n; ++i)
+    f[i] = std::max(system.lower[i], rng.uniform(model.init_range[0], model.init_range[1]));
   Vec3 F = system.force_per_unit * f;
   Vec3 T = system.torque_per_unit * f;
   double E = cost_from(system, F, T, model.slip_cost);

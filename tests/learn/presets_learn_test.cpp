@@ -1,16 +1,19 @@
-// Every preset learns (MODEL.md §6): a real learner (learn::Learner) against the simulated world
-// (sim::GraspWorld), at CI size (MAXBABBLE, snapshot_every and test_attempts reduced, every other
-// value as in the paper's tables), over several seeds: the final test success (α = 0, learning
-// off) is clearly above the test success of the untrained network at attempt 0, the random
-// baseline the learner reports as its first TestPoint.
+// Every preset learns (docs/MODEL.md §6) to the level it reaches at CI size: a real learner
+// (learn::Learner) against the simulated world (sim::GraspWorld), MAXBABBLE, snapshot_every and
+// test_attempts reduced where the paper's length is long (every other value as in the paper's
+// tables), 3 seeds pooled, 200 test trials each.
 //
-// Full-length numbers (5 seeds, docs/EXPERIMENTS.md, with palm_rule "counteract"): test success
-// at attempt 0 -> at the end
-//   SE1a (1000)   8.0% -> 86.0%      SE1b (10000)  5.0% -> 67.8%    SE2 (45000)  3.2% -> 55.0%
-//   SE3a (20000)  4.6% -> 43.1%      SE3b (20000)  3.3% -> 37.0%    SE4 (10000)  5.9% -> 19.0%
-// CI size here: SE1a 1000, SE1b 10000, SE3a/SE3b 20000 and SE4 10000 (the paper's), SE2 6000,
-// 3 seeds, 200 test trials. (Under MODEL.md's literal palm rule, palm_rule "push", SE4 did not
-// learn: 1.3% -> 2.2%; see docs/EXPERIMENTS.md section 3.)
+// Each bar is the level measured at this size over 20 other seeds (master seed 77, the same
+// settings) less 4 standard deviations of a 3-seed mean, so a correct model fails it about once
+// in 30,000 draws of seeds while a model that learns clearly less fails it: 20-seed mean (sd of
+// one seed) at the final test, and the bar:
+//   SE1a (1000)  0.993 (0.006) -> 0.97     SE1b (10000) 0.760 (0.044) -> 0.65
+//   SE2 (6000)   0.517 (0.083) -> 0.32     SE3a (20000) 0.487 (0.029) -> 0.42
+//   SE3b (20000) 0.559 (0.043) -> 0.46     SE4 (10000)  0.250 (0.028) -> 0.18
+// Measured with `ilgm run` of one sweep per preset: base the preset, MAXBABBLE and
+// snapshot_every the size above, test_attempts 200, replicates 20. The untrained network's test
+// success (the first TestPoint) is 0.03-0.11 for every preset; full-length numbers are in
+// docs/EXPERIMENTS.md.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -60,26 +63,31 @@ Pooled learn_preset(const std::string& name, std::int64_t max_babble, std::int64
   return p;
 }
 
-// Clearly above: the pooled final rate is at least twice the pooled baseline and at least
-// 2 percentage points above it, and the difference is more than 2 standard errors.
-void expect_learned(const std::string& name, const Pooled& p) {
+// The pooled final rate reaches `bar`, and it is clearly above the untrained network's: more
+// than 2 standard errors above the pooled baseline.
+void expect_learned(const std::string& name, const Pooled& p, double bar) {
   ASSERT_GT(p.final_trials, 0);
   const double b = static_cast<double>(p.baseline_successes) / p.baseline_trials;
   const double f = static_cast<double>(p.final_successes) / p.final_trials;
   const double se = std::sqrt(b * (1 - b) / p.baseline_trials + f * (1 - f) / p.final_trials);
   EXPECT_GT(p.positive_rewards, 0) << name << ": no babbling attempt was ever rewarded";
-  EXPECT_GE(f, 2.0 * b) << name << ": baseline " << b << ", final " << f;
-  EXPECT_GE(f - b, 0.02) << name << ": baseline " << b << ", final " << f;
+  EXPECT_GE(f, bar) << name << ": baseline " << b << ", final " << f;
   EXPECT_GT(f - b, 2.0 * se) << name << ": baseline " << b << ", final " << f << ", se " << se;
 }
 
-TEST(PresetsLearn, SE1a) { expect_learned("SE1a", learn_preset("SE1a", 1000, 200, {1, 2, 3})); }
-TEST(PresetsLearn, SE2) { expect_learned("SE2", learn_preset("SE2", 6000, 200, {1, 2, 3})); }
-TEST(PresetsLearn, SE1b) { expect_learned("SE1b", learn_preset("SE1b", 10000, 200, {1, 2, 3})); }
-TEST(PresetsLearn, SE3a) { expect_learned("SE3a", learn_preset("SE3a", 20000, 200, {1, 2, 3})); }
-TEST(PresetsLearn, SE3b) { expect_learned("SE3b", learn_preset("SE3b", 20000, 200, {1, 2, 3})); }
+TEST(PresetsLearn, SE1a) { expect_learned("SE1a", learn_preset("SE1a", 1000, 200, {1, 2, 3}), 0.97); }
+TEST(PresetsLearn, SE2) { expect_learned("SE2", learn_preset("SE2", 6000, 200, {1, 2, 3}), 0.32); }
+TEST(PresetsLearn, SE1b) {
+  expect_learned("SE1b", learn_preset("SE1b", 10000, 200, {1, 2, 3}), 0.65);
+}
+TEST(PresetsLearn, SE3a) {
+  expect_learned("SE3a", learn_preset("SE3a", 20000, 200, {1, 2, 3}), 0.42);
+}
+TEST(PresetsLearn, SE3b) {
+  expect_learned("SE3b", learn_preset("SE3b", 20000, 200, {1, 2, 3}), 0.46);
+}
 TEST(PresetsLearn, SE4) {
-  expect_learned("SE4", learn_preset("SE4", 10000, 200, {1, 2, 3}));
+  expect_learned("SE4", learn_preset("SE4", 10000, 200, {1, 2, 3}), 0.18);
 }
 
 }  // namespace

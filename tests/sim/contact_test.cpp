@@ -16,6 +16,7 @@
 #include "hand_fixture.hpp"
 #include "ilgm/core/rng.hpp"
 #include "ilgm/sim/contact.hpp"
+#include "ilgm/sim/stability.hpp"
 
 namespace ilgm::sim {
 namespace {
@@ -627,6 +628,31 @@ TEST(ContactList, PalmRuleGeometricJoinsByDistanceAlonePushingAway) {
   EXPECT_EQ(contact_list(w.model, w.data, side).count, 1);
   // Beyond palmThreshold straight ahead: no palm.
   EXPECT_EQ(contact_list(w.model, w.data, one_finger_under(w, 130 - 15, -1)).count, 1);
+}
+
+// palm_min_force bounds the palm's magnitude from below under every rule, and the searches
+// honour the bound.
+TEST(ContactList, PalmMinForceBoundsThePalmsMagnitude) {
+  for (const char* rule : {"counteract", "push", "geometric"}) {
+    for (const double bound : {0.0, 1.0, 2.5}) {
+      Config c = with_palm_rule(rule);
+      c.palm_min_force = bound;
+      World w(c);
+      const ContactList list = contact_list(w.model, w.data, one_finger_under(w, 100 - 15, +1));
+      ASSERT_TRUE(list.palm_contact) << rule;
+      const Contact& palm = list.contacts[list.count - 1];
+      EXPECT_EQ(palm.part, kPalm);
+      EXPECT_EQ(palm.min_magnitude, bound) << rule;
+      for (const char* search : {"stochastic", "deterministic"}) {
+        Config cs = c;
+        cs.force_search = search;
+        Rng rng(2);
+        const StabilityResult r = minimize_stability_cost(
+            make_stability_model(cs), list, w.data.object_pose().p_centre_W, rng);
+        EXPECT_GE(r.magnitudes[list.count - 1], bound) << rule << " " << search;
+      }
+    }
+  }
 }
 
 TEST(ContactList, NoVirtualPalmWhenTheObjectIsFar) {

@@ -96,7 +96,8 @@ struct StabilityResult {
   int iterations = 0;  ///< search iterations used
 };
 
-/// The original random local search: f_i ~ U[init_range), then repeatedly pick one contact
+/// The original random local search: f_i ~ U[init_range) (raised to the contact's lower bound
+/// where that is higher), then repeatedly pick one contact
 /// uniformly, add ±U[perturb_range) (clamped at its lower bound), keep the change unless E
 /// rises; stop when E <= target or after max_iterations. Draws from `rng`.
 StabilityResult stochastic_force_search(const StabilityModel& model, const ForceSystem& system,

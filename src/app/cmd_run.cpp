@@ -1,7 +1,7 @@
 // `ilgm run SWEEP.toml [--output DIR] [--set KEY=VALUE ...] [--threads N] [--shard K --of N]
 //  [--fail-fast] [--no-index]`: expands the sweep, writes the manifest, runs the learners
 // concurrently, writes one HDF5 file per run, then index.h5 and summary.csv
-// (../shared/ENGINE.md "Execution").
+// (README.md "Using it"; docs/SWEEPS.md).
 #include <unistd.h>
 
 #include <cstdio>

@@ -1,6 +1,6 @@
 // ilgm/core/config.hpp — every knob of ILGM in one configuration structure.
 //
-// Config holds every parameter of ../shared/MODEL.md and of the paper's tables (Appendix 3) with
+// Config holds every parameter of docs/MODEL.md and of the paper's tables (Appendix 3) with
 // its default. Values are stored in the units a user writes them: lengths in model units (mu),
 // angles in degrees (fields end in _deg; the simulation converts to radians once, when it builds
 // its immutable model). Keys use the paper's own names where the paper has one (Randomness,
@@ -175,29 +175,28 @@ struct Config {
   // ---- contacts and stability (MODEL.md §4.8–4.10) -------------------------------------------
   double contact_tolerance = 1.0;    ///< mu: a segment within this distance touches
   double palmThreshold = 125.0;      ///< mu
-  /// The palm as a virtual finger (MODEL.md §4.8). "push", the text of MODEL.md and of the
-  /// paper ("the movement of the object due to finger contact is towards the palm"): only when
-  /// the fingers' net normal force pushes the object toward the palm, the palm pushing back along
-  /// its normal. "counteract": within palmThreshold the palm's force is along its normal against
-  /// the fingers' net push, whichever way that points ("to counteract the force exerted by the
+  /// The palm as a virtual finger (docs/MODEL.md §4.8). "push", the paper's text ("the
+  /// movement of the object due to finger contact is towards the palm"): only when the fingers'
+  /// net normal force pushes the object toward the palm, the palm pushing back along its
+  /// normal. "counteract": within palmThreshold the palm's force is along its normal against the
+  /// fingers' net push, whichever way that points ("to counteract the force exerted by the
   /// fingers", the paper); where the fingers push toward the palm this is "push" unchanged.
-  /// Reason for "counteract" (docs/EXPERIMENTS.md section 3): in MODEL.md's hand no phalanx
-  /// reaches past the equator of the 110-mu sphere, so the fingers press the sphere away from the
-  /// palm (in 98 % of evaluated random SE1a grasps); under "push" the palm joined 0.1 % of them
-  /// (`ilgm babble --preset SE1a --attempts 10000 --set palm_rule=push`), making the power grasps
-  /// that MODEL.md §6 and the paper report for SE1a impossible. Had the original taken "the
-  /// movement due to finger contact" along the contacts' outward normals (a sign convention that
-  /// cannot be checked here), its rule would add the palm in these grasps (in exactly them when
-  /// every finger force points into the object).
   /// "geometric": the original simulator's rule (Hand.java:275-292): by distance alone (the
   /// point where the line through the object centre along the palm normal leaves the object
   /// toward the palm, within palmThreshold of the palm centre), the palm pushing away from
   /// itself (with palm_min_force = 1, the original's whole rule).
+  /// Reason for "counteract" (docs/MODEL.md §8, docs/EXPERIMENTS.md "The palm"): in this hand no
+  /// phalanx reaches past the equator of the 110-mu sphere or the 100-mu rod, and the thumb
+  /// opposes the fingers' pads, so the fingers press the object away from the palm (98 % of
+  /// evaluated random SE1a grasps, `ilgm babble --preset SE1a`). Under "push" the palm joins
+  /// 0.1 % of them and under "geometric" it adds a push nothing balances: neither lets SE1b or
+  /// SE3 learn the power grasps the paper reports. Its cost is SE2: on the thin coin it makes
+  /// whole-hand grasps more reliable than pinches, and the paper's precision grips do not emerge.
   std::string palm_rule = "counteract";
   /// The palm's force magnitude is >= this (MODEL.md §4.8: free, 0). The original simulator
   /// bounds every contact's magnitude below by 1, the palm's too (ContactList.java:146-156),
   /// and its palm force stays at exactly 1 in 94-99.5 % of the grasps with a palm contact
-  /// (measured with shared/tools/mnsbench).
+  /// (measured: docs/EXPERIMENTS.md, "The original simulator").
   double palm_min_force = 0.0;
   double torque_scale = 100.0;
   double slipCost = 0.1;

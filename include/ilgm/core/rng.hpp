@@ -7,7 +7,7 @@
 // Rng is PCG32 (O'Neill 2014, XSH-RR output on a 64-bit LCG state with a selectable stream);
 // the distributions below are written here so their results are the same everywhere.
 // Seeds of runs come from derive_seed(), a SeedSequence-style mixer of
-// (master seed, configuration hash, replicate): see ../shared/ENGINE.md "Runs".
+// (master seed, configuration hash, replicate): see docs/SWEEPS.md "Run identity".
 #pragma once
 
 #include <cstdint>

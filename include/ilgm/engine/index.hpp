@@ -1,5 +1,5 @@
 // ilgm/engine/index.hpp — `index.h5` and `summary.csv` of a results directory
-// (../shared/ENGINE.md "Output"; layout in docs/HDF5.md).
+// (layout in docs/HDF5.md).
 //
 // index.h5 stacks every run's curves without copying them: `/curves` [run, block, metric] and
 // `/test_curves` [run, snapshot, metric] are HDF5 virtual datasets whose rows map the datasets

@@ -1,7 +1,7 @@
 // ilgm/engine/manifest.hpp — manifest.json, the list of every run of a results directory.
 //
-// `ilgm run` writes <dir>/manifest.json before any run starts (../shared/ENGINE.md
-// "Execution"): the sweep (name, file, base, master seed, axes, output settings) and every run
+// `ilgm run` writes <dir>/manifest.json before any run starts (docs/SWEEPS.md "The
+// manifest"): the sweep (name, file, base, master seed, axes, output settings) and every run
 // with its key, replicate, seed, configuration hash, varied values and full configuration.
 // Status reports and notebooks read it to know what the directory should hold.
 //

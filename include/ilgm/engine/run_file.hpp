@@ -1,6 +1,6 @@
 // ilgm/engine/run_file.hpp — one run's HDF5 result file: writing it as records arrive,
 // publishing it atomically, recording failures, checking a file before trusting it, and content
-// hashes of its datasets (../shared/ENGINE.md "Output"; the layout is docs/HDF5.md).
+// hashes of its datasets (the layout is docs/HDF5.md).
 //
 // A run's files live in `<results dir>/runs/`:
 //   <key>.h5           the published, complete run file (never exists half-written)

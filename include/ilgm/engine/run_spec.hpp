@@ -1,7 +1,7 @@
 // ilgm/engine/run_spec.hpp — one run of a sweep, and the sweep's output settings.
 //
 // A run is one independent learner: one resolved configuration plus one replicate index
-// (../shared/ENGINE.md "Runs"). Its key names its files and is a content hash of the canonical
+// (docs/SWEEPS.md "Run identity"). Its key names its files and is a content hash of the canonical
 // configuration and the replicate; its seed derives from (master seed, configuration hash,
 // replicate). Neither depends on time, order or a counter.
 #pragma once

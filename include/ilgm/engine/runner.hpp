@@ -1,4 +1,4 @@
-// ilgm/engine/runner.hpp — runs many learners concurrently (../shared/ENGINE.md "Execution").
+// ilgm/engine/runner.hpp — runs many learners concurrently (README.md "Using it").
 //
 // Learners run on OpenMP worker threads, one learner per thread, dynamic scheduling, the runs
 // expected to be longest first (expected_attempts). Each learner

@@ -3,8 +3,7 @@
 // A sweep file names a base (a paper preset SE1a..SE4 or another sweep file), fixes some keys
 // ([set]), varies others ([product] grids, [[zip]] groups of paired lists, ranges, linspace) and
 // repeats every configuration over a seeds axis ([seeds]). The format is documented with
-// examples in docs/SWEEPS.md; the contract it serves is ../shared/ENGINE.md "Sweep files" and
-// "Runs: identity, seeds, determinism".
+// examples in docs/SWEEPS.md (also its "Run identity": keys, seeds, determinism).
 //
 // Run identity never depends on the order of the file, on the other runs or on sharding:
 //   config_json = canonical_json(config)

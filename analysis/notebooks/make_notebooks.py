@@ -76,7 +76,7 @@ TOUR = [
     md("# A tour of `ilgm_analysis`\n\n"
        "From a sweep's results directory to the run table, curves, statistics across seeds, "
        "the learned maps and a picture of a learned grasp. The on-disk layout is "
-       "`docs/HDF5.md`; the model is MODEL.md.\n\n"
+       "`docs/HDF5.md`; the model is `docs/MODEL.md`.\n\n"
        + source_note("./build/src/app/ilgm run sweeps/default.toml", "default")),
     code(SETUP.format(default="default")),
     md("## The run table\n\nOne row per run (one learner = one configuration × one "

@@ -508,7 +508,8 @@ TEST_F(SweepTest, BadOverridesNameTheFlagAndKey) {
 
 TEST(CommittedSweeps, EveryFileInSweepsParses) {
   std::size_t files = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(ILGM_SOURCE_DIR "/sweeps")) {
+  for (const auto& entry :
+       std::filesystem::recursive_directory_iterator(ILGM_SOURCE_DIR "/sweeps")) {
     if (entry.path().extension() != ".toml") continue;
     ++files;
     SCOPED_TRACE(entry.path().string());
@@ -516,7 +517,7 @@ TEST(CommittedSweeps, EveryFileInSweepsParses) {
     EXPECT_FALSE(s.runs.empty());
     EXPECT_EQ(s.output.dir, "results/" + s.name);
   }
-  EXPECT_GE(files, 3u);
+  EXPECT_GE(files, 25u);  // sweeps/, sweeps/paper/, sweeps/diagnosis/
 }
 
 TEST(CommittedSweeps, TheExampleOfDocsSweepsMdExpandsAsDocumented) {

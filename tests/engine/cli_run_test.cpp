@@ -332,7 +332,9 @@ TEST(CliLearn, TracedTrialsOfTheFinalWeights) {
       ++successes;
       EXPECT_NE(f[type], "none") << line;
       EXPECT_FALSE(f[parts].empty()) << line;
-      if (f[type] == "power") EXPECT_NE(f[palm], "none") << line;
+      if (f[type] == "power") {
+        EXPECT_NE(f[palm], "none") << line;
+      }
     } else {
       EXPECT_EQ(f[type], f[outcome] == "reach1_failed" ? "" : "none") << line;
     }

@@ -14,6 +14,16 @@
 // snapshot_every the size above, test_attempts 200, replicates 20. The untrained network's test
 // success (the first TestPoint) is 0.03-0.11 for every preset; full-length numbers are in
 // docs/EXPERIMENTS.md.
+//
+// These bars cannot see the sign of the failed-approach rewards, and are not meant to: at this
+// size the approach touches the object in every attempt of every preset and reach 1 fails in at
+// most 5 of 1,500 attempts (BlockStats.no_contact and reach1_failures, seeds 1-3), so flipping
+// either sign moves no final rate beyond the seed spread (measured: SE1a-SE4 within 0.04 of the
+// correct model). The signs are tested where they act: GraspWorld.NoApproachBudgetMeansNoContact
+// and the HandInside... tests (world_test.cpp), LearningRule.ReachFailureTeachesAToHOnly,
+// Session.FailedReachIsOneAttemptTeachingAToHOnly and, as learning,
+// HandRewardMap.LearnedHandPositionFollowsTheMapAndAvoidsUnreachableViaPoints; each of them
+// fails with a flipped sign.
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -96,8 +96,11 @@ void BM_ReachAndGrasp(benchmark::State& state, const char* preset_name) {
   }
 }
 
-void BM_Learner(benchmark::State& state, const char* preset_name) {
+// re_enclose = false is the model without the original's 29 re-enclosures of every touching
+// grasp (docs/MODEL.md §8): the benchmark reports what the default costs beside it.
+void BM_Learner(benchmark::State& state, const char* preset_name, bool re_enclose = true) {
   Config c = preset(preset_name);
+  c.re_enclose = re_enclose;
   c.MAXBABBLE = 4000;
   c.snapshot_every = 2000;
   c.curve_block = std::min<std::int64_t>(c.curve_block, 2000);
@@ -128,6 +131,8 @@ BENCHMARK_CAPTURE(BM_Learner, SE2, "SE2")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Learner, SE3a, "SE3a")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Learner, SE3b, "SE3b")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Learner, SE4, "SE4")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Learner, SE1b_no_re_enclose, "SE1b", false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Learner, SE3b_no_re_enclose, "SE3b", false)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace ilgm::sim

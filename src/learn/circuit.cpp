@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "ilgm/core/error.hpp"
 
@@ -255,45 +256,91 @@ bool finite_entries(const Eigen::Ref<const Eigen::VectorXd>& x) {
   return (x.array() * 0.0).sum() == 0.0;
 }
 
-/// Row `post` of W += scale · a (a sparse over W's columns). Returns false on a non-finite result.
-bool add_to_row(Eigen::MatrixXd& W, int post, double scale, const SparseCode& a) {
+/// Row `post` of W += (eta · r) · a (a sparse over W's columns) for each r of rewards[0..count),
+/// in that order. Returns false on a non-finite result.
+bool add_to_row(Eigen::MatrixXd& W, int post, double eta, const double* rewards, std::size_t count,
+                const SparseCode& a) {
   bool finite = true;
   for (std::size_t k = 0; k < a.units.size(); ++k) {
     double& w = W(post, a.units[k]);
-    w += scale * a.values[k];
+    for (std::size_t j = 0; j < count; ++j) w += (eta * rewards[j]) * a.values[k];
     finite = finite && std::isfinite(w);
   }
   return finite;
+}
+
+/// x += c_j · y for each c_j of coefs[0..count), in that order, with x and y of length n.
+/// Each x_i stays in a register through its `count` additions (the order of additions per x_i,
+/// so its bits, as `count` separate axpys); a grasp with its re-enclosures is 30 of them.
+void repeated_axpy(double* x, const double* y, Eigen::Index n, const double* coefs,
+                   std::size_t count) {
+  // Four independent sums per pass: enough to hide the adds' latency, few enough to stay in
+  // registers over all `count` coefficients.
+  Eigen::Index i = 0;
+  for (; i + 4 <= n; i += 4) {
+    double x0 = x[i], x1 = x[i + 1], x2 = x[i + 2], x3 = x[i + 3];
+    const double y0 = y[i], y1 = y[i + 1], y2 = y[i + 2], y3 = y[i + 3];
+    for (std::size_t j = 0; j < count; ++j) {
+      const double c = coefs[j];
+      x0 += c * y0;
+      x1 += c * y1;
+      x2 += c * y2;
+      x3 += c * y3;
+    }
+    x[i] = x0;
+    x[i + 1] = x1;
+    x[i + 2] = x2;
+    x[i + 3] = x3;
+  }
+  for (; i < n; ++i) {
+    double xi = x[i];
+    for (std::size_t j = 0; j < count; ++j) xi += coefs[j] * y[i];
+    x[i] = xi;
+  }
 }
 
 }  // namespace
 
 bool learn_grasp(const CircuitModel& m, const SparseCode& a, int h_unit, int v_unit,
                  const Eigen::VectorXd& y_R, double rs, CircuitWeights& w) {
+  return learn_grasp_repeated(m, a, h_unit, v_unit, y_R, &rs, 1, w);
+}
+
+// Every weight changes by a sum of per-reward terms, added in reward order; the loops run over
+// weights outside and rewards inside, which leaves each weight's sequence of additions (so its
+// bits) as `count` separate steps would.
+bool learn_grasp_repeated(const CircuitModel& m, const SparseCode& a, int h_unit, int v_unit,
+                          const Eigen::VectorXd& y_R, const double* rewards, std::size_t count,
+                          CircuitWeights& w) {
   // A→H and A→V: post code one-hot, so ΔW = η·rs·e_post ⊗ a touches one row.
-  bool finite = add_to_row(w.W_AH, h_unit, m.eta.AH * rs, a);
-  finite = add_to_row(w.W_AV, v_unit, m.eta.AV * rs, a) && finite;
+  bool finite = add_to_row(w.W_AH, h_unit, m.eta.AH, rewards, count, a);
+  finite = add_to_row(w.W_AV, v_unit, m.eta.AV, rewards, count, a) && finite;
   if (!m.has_R) return finite;
   // A→R, H→R, V→R: post code y_R, pre codes a (sparse), h and v (one-hot): column axpys.
+  const Eigen::Index n = y_R.size();
+  thread_local std::vector<double> coefs;
+  coefs.resize(count);
+  auto update_column = [&](Eigen::MatrixXd& W, int column) {
+    repeated_axpy(W.col(column).data(), y_R.data(), n, coefs.data(), count);
+    return finite_entries(W.col(column));
+  };
   for (std::size_t k = 0; k < a.units.size(); ++k) {
-    auto col = w.W_AR.col(a.units[k]);
-    col.noalias() += (m.eta.AR * rs * a.values[k]) * y_R;
-    finite = finite && finite_entries(col);
+    for (std::size_t j = 0; j < count; ++j) coefs[j] = m.eta.AR * rewards[j] * a.values[k];
+    finite = update_column(w.W_AR, a.units[k]) && finite;
   }
-  auto col_h = w.W_HR.col(h_unit);
-  col_h.noalias() += (m.eta.HR * rs) * y_R;
-  finite = finite && finite_entries(col_h);
+  for (std::size_t j = 0; j < count; ++j) coefs[j] = m.eta.HR * rewards[j];
+  finite = update_column(w.W_HR, h_unit) && finite;
   if (m.use_VR) {
-    auto col_v = w.W_VR.col(v_unit);
-    col_v.noalias() += (m.eta.VR * rs) * y_R;
-    finite = finite && finite_entries(col_v);
+    for (std::size_t j = 0; j < count; ++j) coefs[j] = m.eta.VR * rewards[j];
+    finite = update_column(w.W_VR, v_unit) && finite;
   }
   return finite;
 }
 
 bool learn_reach_failure(const CircuitModel& m, const SparseCode& a, int h_unit,
                          CircuitWeights& w) {
-  return add_to_row(w.W_AH, h_unit, m.eta.AH * m.reach_fail_reward, a);
+  const double rs = m.reach_fail_reward;
+  return add_to_row(w.W_AH, h_unit, m.eta.AH, &rs, 1, a);
 }
 
 namespace {

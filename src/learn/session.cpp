@@ -357,18 +357,22 @@ SessionSummary Learner::run(sim::Environment& world, ResultSink& sink,
         throw RunError(at_attempt(attempt) + "the reward is not finite (" +
                        std::to_string(result.reward) + ")");
       }
-      if (!learn_grasp(m, a, h, v, buffers_.y_R, result.reward, weights_)) {
-        throw RunError(at_attempt(attempt) + "a connection weight is no longer finite");
-      }
+      // The re-enclosures depend on the posture, not on the weights: their rewards are taken
+      // first and learned with the grasp's own in one pass, in the order they came.
+      rewards_.assign(1, result.reward);
       if (s.re_enclose_repeats > 0 && sim::touched(result.outcome)) {
         for (std::int64_t k = 0; k < s.re_enclose_repeats; ++k) {
           const sim::AttemptResult again = world.regrasp(rng_);
-          if (!std::isfinite(again.reward) ||
-              !learn_grasp(m, a, h, v, buffers_.y_R, again.reward, weights_)) {
+          if (!std::isfinite(again.reward)) {
             throw RunError(at_attempt(attempt) + "re-enclosure " + std::to_string(k + 1) +
-                           ": the reward or a weight is no longer finite");
+                           ": the reward is not finite (" + std::to_string(again.reward) + ")");
           }
+          rewards_.push_back(again.reward);
         }
+      }
+      if (!learn_grasp_repeated(m, a, h, v, buffers_.y_R, rewards_.data(), rewards_.size(),
+                                weights_)) {
+        throw RunError(at_attempt(attempt) + "a connection weight is no longer finite");
       }
       rec.attempt = attempt;
       rec.v_unit = v;

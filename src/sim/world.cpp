@@ -349,6 +349,7 @@ AttemptResult GraspWorld::evaluate(const JointVector& q, const ArmFrames& frames
   enclosed_ = true;
   enclosed_contacts_ = contacts;
   min_E_known_ = false;
+  enclosure_settled_ = false;
   if (trace_ != nullptr) {
     trace_->contacts = contacts;
     trace_->evaluation = g;
@@ -359,11 +360,16 @@ AttemptResult GraspWorld::evaluate(const JointVector& q, const ArmFrames& frames
 AttemptResult GraspWorld::regrasp(Rng& rng) {
   if (!enclosed_) throw RunError("regrasp() without an enclosing grasp()");
   const WorldModel& m = *model_;
-  JointVector q = q_enclosed_;
-  ArmFrames frames;
-  compute_arm_frames(m.arm(), q, frames);
-  enclose(q, frames);  // every joint free again: touching ones block at once
-  if (q != q_enclosed_) return evaluate(q, frames, rng);
+  const JointVector& q = q_enclosed_;
+  // A traced grasp re-encloses every time, so the trace counts each enclosure's steps.
+  if (!enclosure_settled_ || trace_ != nullptr) {
+    JointVector q_again = q_enclosed_;
+    ArmFrames frames;
+    compute_arm_frames(m.arm(), q_again, frames);
+    enclose(q_again, frames);  // every joint free again: touching ones block at once
+    if (q_again != q_enclosed_) return evaluate(q_again, frames, rng);
+    enclosure_settled_ = true;
+  }
   // The same posture: the same contacts. Only the force search can differ between repeats.
   const ContactList& contacts = enclosed_contacts_;
   const Vec3& o = data_.object_pose().p_centre_W;

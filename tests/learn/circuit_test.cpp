@@ -534,6 +534,52 @@ TEST(LearningRule, GraspUpdateIsEtaRewardOuterProductOnAllFiveConnections) {
   }
 }
 
+// A grasp and its re-enclosures are learned in one pass (session.cpp); each weight must end with
+// the bits of the same updates applied one reward at a time, in order, as the rule is written.
+TEST(LearningRule, RepeatedGraspUpdateEqualsTheUpdatesOneByOneBitForBit) {
+  LearningFixture f;
+  f.c.hand_rotPITCH_code_len = 3;  // R of 3·3·2 = 18 units: not a multiple of four
+  f.m = build_circuit_model(f.c);
+  f.w = initial_weights(f.m);
+  Rng rng(5);
+  for (auto* W : {&f.w.W_AH, &f.w.W_AV, &f.w.W_AR, &f.w.W_HR, &f.w.W_VR}) {
+    for (Eigen::Index i = 0; i < W->size(); ++i) W->data()[i] = rng.uniform(-1.0, 1.0);
+  }
+  const CircuitModel& m = f.m;
+  ASSERT_EQ(m.R.size() % 4, 2);
+  const int condition = 5, h = 2, v = 2, r = 11;
+  CircuitBuffers b(m);
+  Eigen::VectorXd y(m.R.size());
+  wrist_output_code(m, r, b, y);
+  std::vector<double> rewards;
+  for (int k = 0; k < 30; ++k) rewards.push_back(rng.uniform(-1.0, 1.5));
+  const SparseCode& a = m.conditions.affordance_codes[condition];
+
+  CircuitWeights one_by_one = f.w;
+  for (double rs : rewards) {
+    for (std::size_t k = 0; k < a.units.size(); ++k) {
+      one_by_one.W_AH(h, a.units[k]) += (m.eta.AH * rs) * a.values[k];
+      one_by_one.W_AV(v, a.units[k]) += (m.eta.AV * rs) * a.values[k];
+      one_by_one.W_AR.col(a.units[k]) += (m.eta.AR * rs * a.values[k]) * y;
+    }
+    one_by_one.W_HR.col(h) += (m.eta.HR * rs) * y;
+    one_by_one.W_VR.col(v) += (m.eta.VR * rs) * y;
+  }
+  CircuitWeights repeated = f.w;
+  ASSERT_TRUE(learn_grasp_repeated(m, a, h, v, y, rewards.data(), rewards.size(), repeated));
+  EXPECT_EQ(repeated.W_AH, one_by_one.W_AH);
+  EXPECT_EQ(repeated.W_AV, one_by_one.W_AV);
+  EXPECT_EQ(repeated.W_AR, one_by_one.W_AR);
+  EXPECT_EQ(repeated.W_HR, one_by_one.W_HR);
+  EXPECT_EQ(repeated.W_VR, one_by_one.W_VR);
+  EXPECT_NE(repeated.W_AR, f.w.W_AR);
+
+  CircuitWeights singly = f.w;
+  for (double rs : rewards) ASSERT_TRUE(learn_grasp(m, a, h, v, y, rs, singly));
+  EXPECT_EQ(singly.W_AR, one_by_one.W_AR);
+  EXPECT_EQ(singly.W_HR, one_by_one.W_HR);
+}
+
 TEST(LearningRule, ReachFailureTeachesAToHOnly) {
   LearningFixture f;
   const CircuitModel& m = f.m;

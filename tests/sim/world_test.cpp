@@ -376,6 +376,38 @@ TEST(GraspWorld, RegraspClosesAgainFromTheLastGraspAndEvaluatesAgain) {
   EXPECT_EQ(touched_grasps, 20);
 }
 
+// regrasp() re-encloses an unchanged grasp once and then reuses it; a traced world re-encloses
+// on every call. Both must give the same repeats, bit for bit, under the stochastic search.
+TEST(GraspWorld, RegraspOfASettledEnclosureEqualsEnclosingAgainEveryTime) {
+  const Config c = preset("SE1b");
+  const WorldModel model(c);
+  GraspWorld cached(model), traced(model);
+  AttemptTrace trace;
+  traced.set_trace(&trace);
+  Rng rng_cached(8), rng_traced(8), plans(9);
+  int touched_grasps = 0;
+  for (int i = 0; i < 600 && touched_grasps < 15; ++i) {
+    HandPositionPlan h{plans.uniform(-0.5, 1.5), plans.uniform(-1.0, 1.0), 400.0};
+    WristPlan r{plans.uniform(-3.1, 0.1), plans.uniform(-1.5, 1.5), 0.0};
+    const double v = plans.uniform01();
+    const bool reached = cached.reach_via_point(h);
+    ASSERT_EQ(traced.reach_via_point(h), reached);
+    if (!reached) continue;
+    const AttemptResult first = cached.grasp(r, v, rng_cached);
+    ASSERT_EQ(traced.grasp(r, v, rng_traced).reward, first.reward);
+    if (!touched(first.outcome)) continue;
+    ++touched_grasps;
+    for (int k = 0; k < 29; ++k) {
+      const AttemptResult a = cached.regrasp(rng_cached), b = traced.regrasp(rng_traced);
+      EXPECT_EQ(a.outcome, b.outcome) << "grasp " << i << " repeat " << k;
+      EXPECT_EQ(a.reward, b.reward) << "grasp " << i << " repeat " << k;
+      EXPECT_EQ(a.final_joints, b.final_joints) << "grasp " << i << " repeat " << k;
+    }
+    EXPECT_EQ(rng_cached.next_u64(), rng_traced.next_u64()) << "grasp " << i;
+  }
+  EXPECT_EQ(touched_grasps, 15);
+}
+
 // A repeat of a grasp that no force magnitudes make stable fails without a search (and draws
 // no random number); one that could be stable is searched again.
 TEST(GraspWorld, RegraspSkipsTheSearchOnlyWhereNoMagnitudesAreStable) {

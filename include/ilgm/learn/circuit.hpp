@@ -133,6 +133,13 @@ double virtual_finger_value(const CircuitModel& model, int v_unit);
 /// Returns false if a weight it changed is no longer finite.
 bool learn_grasp(const CircuitModel& model, const SparseCode& a, int h_unit, int v_unit,
                  const Eigen::VectorXd& y_R, double rs, CircuitWeights& weights);
+/// learn_grasp() once for each of rewards[0..count) in that order, with the same a, h, v and
+/// y_R (a grasp and its re-enclosures): bit for bit the same weights as `count` calls, faster
+/// because each weight takes all its updates while it is in cache and is checked once.
+/// Returns false if a weight it changed is no longer finite afterwards.
+bool learn_grasp_repeated(const CircuitModel& model, const SparseCode& a, int h_unit, int v_unit,
+                          const Eigen::VectorXd& y_R, const double* rewards, std::size_t count,
+                          CircuitWeights& weights);
 /// The reach-1 failure step (MODEL.md §4.4): ΔW_AH = η_AH · reach_fail_reward · h ⊗ a only.
 /// Returns false if a weight it changed is no longer finite.
 bool learn_reach_failure(const CircuitModel& model, const SparseCode& a, int h_unit,

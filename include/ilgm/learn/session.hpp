@@ -129,6 +129,7 @@ class Learner {
   Rng posture_rng_;  ///< reservoir sampling of postures only
   CircuitWeights weights_;
   CircuitBuffers buffers_;
+  std::vector<double> rewards_;  ///< scratch: a grasp's reward, then its re-enclosures'
   bool ran_ = false;
 };
 

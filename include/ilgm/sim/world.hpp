@@ -202,6 +202,9 @@ class GraspWorld final : public Environment {
   ContactList enclosed_contacts_;  ///< its contact list (regrasp() reuses it while q stays)
   double enclosed_min_E_ = 0.0;    ///< the least E of those contacts at any force magnitudes
   bool min_E_known_ = false;       ///< enclosed_min_E_ computed
+  /// Re-enclosing from q_enclosed_ returned q_enclosed_: the enclosure is deterministic, so
+  /// every further regrasp() of this grasp would too, and skips it.
+  bool enclosure_settled_ = false;
   HandPose pose_;                   ///< scratch: hand pose of the last contact check
   TouchMask initial_touching_ = 0;  ///< segments already touching when the enclosure began
   AttemptTrace* trace_ = nullptr;

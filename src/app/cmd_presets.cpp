@@ -32,7 +32,7 @@ int cmd_presets(const Args& args) {
     std::cout << "  " << std::left << std::setw(6) << name << preset_description(name) << '\n';
   }
   std::cout << "\nkeys (" << (preset_name.empty() ? "built-in defaults" : "values of " + preset_name)
-            << "):\n";
+            << "; a run option is not part of a run's identity, docs/SWEEPS.md):\n";
   std::string last_group;
   for (const auto& k : config_keys()) {
     if (!group.empty() && k.group != group) continue;
@@ -52,7 +52,8 @@ int cmd_presets(const Args& args) {
     }
     std::cout << "  " << std::left << std::setw(28) << k.name << std::setw(22)
               << format_value(k.get(config)) << std::setw(26) << range << std::setw(10)
-              << (k.unit.empty() ? "-" : k.unit) << k.meaning << '\n';
+              << (k.unit.empty() ? "-" : k.unit)
+              << (k.role == KeyRole::RunOption ? "(run option) " : "") << k.meaning << '\n';
   }
   return 0;
 }

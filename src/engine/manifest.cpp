@@ -5,6 +5,7 @@
 
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -20,7 +21,9 @@ using nlohmann::json;
 using nlohmann::ordered_json;
 
 constexpr const char* kFormat = "ilgm-manifest";
-constexpr int kFormatVersion = 1;
+// 2: run keys and seeds derive from the Science keys only (identity_json); version 1's from
+// every key, so its runs cannot be resumed under today's keys.
+constexpr int kFormatVersion = 2;
 
 ordered_json run_json(const RunSpec& run) {
   ordered_json j;
@@ -140,6 +143,20 @@ void write_atomically(const fs::path& path, const std::string& text) {
   }
 }
 
+/// A run keeps its key when only run options change, so a complete run file would be kept as
+/// the result of options it was not made with: refuse, naming the first key that differs.
+void refuse_changed_run_options(const fs::path& dir, const RunSpec& before, const RunSpec& now) {
+  if (before.config_json == now.config_json) return;
+  for (const auto& k : config_keys()) {
+    const Value was = k.get(before.config), is = k.get(now.config);
+    if (was == is) continue;
+    throw InputError("results directory '" + dir.string() + "': run " + now.key + " was run with " +
+                     k.name + " = " + format_value(was) + ", now it has " + format_value(is) +
+                     " (a run option: the run keeps its key, so its finished file would stand "
+                     "for the new value): restore the value or choose another --output directory");
+  }
+}
+
 }  // namespace
 
 std::filesystem::path manifest_path(const std::filesystem::path& dir) {
@@ -163,7 +180,9 @@ Manifest read_manifest(const std::filesystem::path& dir) {
     if (j.at("format_version").get<int>() != kFormatVersion) {
       throw InputError(where, "manifest format version " + j.at("format_version").dump() +
                                   " is not supported (this ilgm reads version " +
-                                  std::to_string(kFormatVersion) + ")");
+                                  std::to_string(kFormatVersion) +
+                                  ", whose run keys leave out the run options): use a new "
+                                  "--output directory, or the ilgm that wrote it");
     }
     Manifest m;
     const json& s = j.at("sweep");
@@ -212,11 +231,17 @@ Manifest write_or_check_manifest(const std::filesystem::path& dir, const Sweep& 
                        " (the runs would keep their keys but change their seeds): restore the "
                        "master seed or choose another --output directory");
     }
-    std::set<std::string> current;
-    for (const auto& r : sweep.runs) current.insert(r.key);
+    std::map<std::string, const RunSpec*> current;
+    for (const auto& r : sweep.runs) current.emplace(r.key, &r);
     for (const auto* list : {&old.sweep.runs, &old.earlier_runs}) {
       for (const auto& r : *list) {
-        if (current.insert(r.key).second) m.earlier_runs.push_back(r);
+        const auto it = current.find(r.key);
+        if (it != current.end()) refuse_changed_run_options(dir, r, *it->second);
+      }
+    }
+    for (const auto* list : {&old.sweep.runs, &old.earlier_runs}) {
+      for (const auto& r : *list) {
+        if (current.emplace(r.key, &r).second) m.earlier_runs.push_back(r);
       }
     }
     existing = read_file_text(path);

@@ -746,8 +746,8 @@ void RunFileWriter::Impl::write_config() {
   {
     h5::Handle dset = h5::open_dataset(file, "config_json", temp_path);
     h5::write_attr(dset, "description",
-                   "canonical JSON of the resolved configuration (every key, sorted); its hash "
-                   "is config_hash",
+                   "canonical JSON of the resolved configuration (every key, sorted); "
+                   "config_hash is the hash of its science keys, run options left out",
                    w);
     h5::write_attr(dset, "units", "", w);
   }

@@ -319,6 +319,12 @@ std::vector<Value> read_range(const KeySpec& spec, const toml::table& t,
 Column read_column(const std::string& file, const toml::key& key, const toml::node& node) {
   const SourceLocation where = at(file, key.source(), std::string(key.str()));
   const KeySpec& spec = key_spec(where.key, where);
+  if (spec.role == KeyRole::RunOption) {
+    throw InputError(where,
+                     "is a run option (what is recorded or tested), not part of a run's identity: "
+                     "runs that differ only in it would share their keys; set it in [set] or "
+                     "with --set, and sweep into separate --output directories to compare values");
+  }
   Column col{spec.name, {}, where};
   if (const auto* array = node.as_array()) {
     if (spec.type == ValueType::RealList && !array->empty() && !array->front().is_array()) {
@@ -748,27 +754,40 @@ void validate_at(const Config& config, const std::vector<Dimension>& dims,
   }
 }
 
-RunSpec run_of(const Config& config, const std::string& json, std::uint64_t hash,
-               std::int64_t replicate, std::uint64_t master_seed) {
+/// One configuration's identity, shared by its replicates.
+struct Identity {
+  std::string config_json;  ///< canonical_json: every key
+  std::string identity;     ///< identity_json: the Science keys
+  std::uint64_t hash = 0;   ///< sha256_u64(identity)
+};
+
+Identity identity_of(const Config& config) {
+  Identity id{canonical_json(config), identity_json(config), 0};
+  id.hash = sha256_u64(id.identity);
+  return id;
+}
+
+RunSpec run_of(const Config& config, const Identity& id, std::int64_t replicate,
+               std::uint64_t master_seed) {
+  const std::uint64_t hash = id.hash;
   RunSpec run;
   run.config = config;
-  run.config_json = json;
+  run.config_json = id.config_json;
   run.config_hash = hash;
   run.replicate = replicate;
-  run.key = run_key(json, replicate);
+  run.key = run_key(id.identity, replicate);
   run.seed = derive_seed({master_seed, hash, static_cast<std::uint64_t>(replicate)});
   return run;
 }
 
 }  // namespace
 
-std::string run_key(const std::string& config_json, std::int64_t replicate) {
-  return sha256_hex(config_json + "\n" + std::to_string(replicate)).substr(0, 16);
+std::string run_key(const std::string& identity, std::int64_t replicate) {
+  return sha256_hex(identity + "\n" + std::to_string(replicate)).substr(0, 16);
 }
 
 RunSpec make_run(const Config& config, std::int64_t replicate, std::uint64_t master_seed) {
-  const std::string json = canonical_json(config);
-  return run_of(config, json, sha256_u64(json), replicate, master_seed);
+  return run_of(config, identity_of(config), replicate, master_seed);
 }
 
 Sweep load_sweep(const std::filesystem::path& path, const std::vector<std::string>& set_overrides) {
@@ -836,10 +855,9 @@ Sweep load_sweep(const std::filesystem::path& path, const std::vector<std::strin
       }
     }
     validate_at(config, file.dims, origin, varied, fallback, root_preset);
-    const std::string json = canonical_json(config);
-    const std::uint64_t hash = sha256_u64(json);
+    const Identity id = identity_of(config);
     for (const std::int64_t replicate : file.replicates) {
-      RunSpec run = run_of(config, json, hash, replicate, sweep.master_seed);
+      RunSpec run = run_of(config, id, replicate, sweep.master_seed);
       run.varied = varied;
       // Distinct axis values, distinct zip rows and distinct replicates make every run unique.
       ILGM_DEMAND(keys.insert(run.key).second, "duplicate run key " + run.key + " in " + shown);

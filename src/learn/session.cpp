@@ -9,20 +9,7 @@
 
 namespace ilgm::learn {
 
-SessionSettings session_settings(const Config& c) {
-  SessionSettings s;
-  s.MAXBABBLE = c.MAXBABBLE;
-  s.MAXROTATE = c.MAXROTATE;
-  s.MAXREACH = c.MAXREACH;
-  s.snapshot_every = c.snapshot_every;
-  s.curve_block = c.curve_block;
-  s.test_attempts = c.test_attempts;
-  s.record_attempts = c.record_attempts;
-  s.posture_samples = c.posture_samples;
-  s.fail_at_attempt = c.fail_at_attempt;
-  s.re_enclose_repeats = c.re_enclose ? c.re_enclose_repeats : 0;
-  return s;
-}
+std::int64_t re_enclosures(const Config& c) { return c.re_enclose ? c.re_enclose_repeats : 0; }
 
 namespace {
 
@@ -191,23 +178,23 @@ Learner::Learner(const Config& config, std::uint64_t seed)
             validate(config);
             return std::make_shared<const CircuitModel>(build_circuit_model(config));
           }(),
-          session_settings(config), seed) {}
+          config, seed) {}
 
-Learner::Learner(std::shared_ptr<const CircuitModel> model, const SessionSettings& settings,
+Learner::Learner(std::shared_ptr<const CircuitModel> model, const Config& config,
                  std::uint64_t seed)
     : model_(std::move(model)),
-      settings_(settings),
+      config_(config),
       seed_(seed),
       rng_(seed),
       posture_rng_(derive_seed({seed, kPostureStreamTag})),
       weights_(initial_weights(*model_)),
       buffers_(*model_) {
-  ILGM_DEMAND(settings_.MAXBABBLE >= 1 && settings_.MAXROTATE >= 1 && settings_.MAXREACH >= 1,
+  ILGM_DEMAND(config_.MAXBABBLE >= 1 && config_.MAXROTATE >= 1 && config_.MAXREACH >= 1,
               "session counts must be positive");
   ILGM_DEMAND(
-      settings_.snapshot_every >= 1 && settings_.curve_block >= 1 && settings_.test_attempts >= 1,
+      config_.snapshot_every >= 1 && config_.curve_block >= 1 && config_.test_attempts >= 1,
       "snapshot_every, curve_block and test_attempts must be positive");
-  ILGM_DEMAND(settings_.posture_samples >= 0, "posture_samples must not be negative");
+  ILGM_DEMAND(config_.posture_samples >= 0, "posture_samples must not be negative");
 }
 
 SessionSummary Learner::run(sim::Environment& world, ResultSink& sink,
@@ -215,7 +202,8 @@ SessionSummary Learner::run(sim::Environment& world, ResultSink& sink,
   ILGM_DEMAND(!ran_, "a Learner runs one session");
   ran_ = true;
   const CircuitModel& m = *model_;
-  const SessionSettings& s = settings_;
+  const Config& s = config_;
+  const std::int64_t re_enclose_repeats = re_enclosures(s);
   SessionSummary summary;
 
   std::int64_t attempt = 0;         // attempts done
@@ -360,8 +348,8 @@ SessionSummary Learner::run(sim::Environment& world, ResultSink& sink,
       // The re-enclosures depend on the posture, not on the weights: their rewards are taken
       // first and learned with the grasp's own in one pass, in the order they came.
       rewards_.assign(1, result.reward);
-      if (s.re_enclose_repeats > 0 && sim::touched(result.outcome)) {
-        for (std::int64_t k = 0; k < s.re_enclose_repeats; ++k) {
+      if (re_enclose_repeats > 0 && sim::touched(result.outcome)) {
+        for (std::int64_t k = 0; k < re_enclose_repeats; ++k) {
           const sim::AttemptResult again = world.regrasp(rng_);
           if (!std::isfinite(again.reward)) {
             throw RunError(at_attempt(attempt) + "re-enclosure " + std::to_string(k + 1) +

@@ -2,22 +2,92 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <set>
 
 namespace ilgm {
 namespace {
 
-TEST(ConfigKeys, NamesAreUniqueAndEveryKeyRoundTrips) {
+/// A valid value of `k` other than `v` (inside the key's range and choices).
+Value other_value(const KeySpec& k, const Value& v) {
+  auto nudge = [&k](double x) {
+    const double step = std::max(1.0, std::abs(x) * 0.25);
+    return x + step <= k.max ? x + step : x - step >= k.min ? x - step : (k.min + k.max) / 2;
+  };
+  switch (k.type) {
+    case ValueType::Bool: return !std::get<bool>(v);
+    case ValueType::Int: {
+      const auto x = std::get<std::int64_t>(v);
+      return x + 1 <= static_cast<std::int64_t>(k.max) ? x + 1 : x - 1;
+    }
+    case ValueType::Real: return nudge(std::get<double>(v));
+    case ValueType::String:
+      for (const auto& choice : k.choices) {
+        if (choice != std::get<std::string>(v)) return choice;
+      }
+      break;
+    case ValueType::RealList: {
+      auto list = std::get<std::vector<double>>(v);
+      for (double& x : list) x = nudge(x);
+      return list;
+    }
+  }
+  ADD_FAILURE() << k.name << " has no second value";
+  return v;
+}
+
+/// The keys whose values differ between a and b.
+std::set<std::string> differing_keys(const Config& a, const Config& b) {
+  std::set<std::string> out;
+  for (const auto& k : config_keys()) {
+    if (k.get(a) != k.get(b)) out.insert(k.name);
+  }
+  return out;
+}
+
+TEST(ConfigKeys, NamesAreUniqueAndEveryKeySetsItsOwnFieldOnly) {
   std::set<std::string> names;
   const Config defaults;
   for (const auto& k : config_keys()) {
     EXPECT_TRUE(names.insert(k.name).second) << "duplicate key " << k.name;
     EXPECT_FALSE(k.meaning.empty()) << k.name;
     Config c;
-    set_value(c, k.name, k.get(defaults), {});
-    EXPECT_EQ(format_value(k.get(c)), format_value(k.get(defaults))) << k.name;
+    const Value v = other_value(k, k.get(defaults));
+    ASSERT_NE(v, k.get(defaults)) << k.name;
+    set_value(c, k.name, v, {});
+    EXPECT_EQ(k.get(c), v) << k.name;
+    EXPECT_EQ(get_value(c, k.name), v) << k.name;
+    EXPECT_EQ(differing_keys(c, defaults), std::set<std::string>{k.name}) << k.name;
+    const Config back = config_from_json(canonical_json(c), {});
+    EXPECT_EQ(k.get(back), v) << k.name << " does not survive the canonical JSON";
   }
   EXPECT_GT(names.size(), 100u);
+}
+
+// A run's identity is its Science keys: each of them, changed, changes identity_json (none can
+// drop out of the run key), and no run option does.
+TEST(ConfigKeys, IdentityHoldsEveryScienceKeyAndNoRunOption) {
+  const std::set<std::string> run_options{"record_attempts", "posture_samples", "fail_at_attempt",
+                                          "snapshot_every",  "curve_block",     "test_attempts",
+                                          "test_conditions"};
+  std::set<std::string> found;
+  for (const auto& name : preset_names()) {
+    const Config base = preset(name);
+    const std::string identity = identity_json(base);
+    for (const auto& k : config_keys()) {
+      Config c = base;
+      set_value(c, k.name, other_value(k, k.get(base)), {});
+      if (k.role == KeyRole::RunOption) {
+        found.insert(k.name);
+        EXPECT_EQ(identity_json(c), identity) << name << ": run option " << k.name;
+        EXPECT_NE(canonical_json(c), canonical_json(base)) << name << " " << k.name;
+      } else {
+        EXPECT_NE(identity_json(c), identity) << name << ": science key " << k.name;
+      }
+    }
+  }
+  EXPECT_EQ(found, run_options);
 }
 
 TEST(ConfigKeys, DefaultsAreInsideTheirOwnRangesAndValid) {

@@ -210,12 +210,12 @@ TEST_F(CliRun, AFailingRunIsReportedWhileTheOthersComplete) {
   const std::string sweep = tmp_.write("fail.toml", R"(name = "cli-fail"
 base = "SE1a"
 [set]
-MAXBABBLE = 60
-snapshot_every = 30
-curve_block = 30
+snapshot_every = 20
+curve_block = 20
 test_attempts = 10
+fail_at_attempt = 25
 [product]
-fail_at_attempt = [-1, 25]
+MAXBABBLE = [20, 60]
 [seeds]
 replicates = 2
 )");

@@ -155,6 +155,26 @@ TEST(Manifest, ChangingTheMasterSeedIsAnError) {
   }
 }
 
+// A run option changes no run's key, so a finished run file would stand for a value it was
+// not made with: another value in the same directory is refused, naming the key.
+TEST(Manifest, ChangingARunOptionIsAnError) {
+  test::TempDir tmp;
+  const std::string dir = tmp.path("out");
+  const std::string text = kSweep;
+  write_or_check_manifest(dir, load_sweep(tmp.write("m.toml", text)));
+  write_or_check_manifest(dir, load_sweep(tmp.write("m.toml", text), {"posture_samples=16"}));
+  try {
+    write_or_check_manifest(dir, load_sweep(tmp.write("m.toml", text), {"posture_samples=0"}));
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("posture_samples = 16, now it has 0"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("another --output"), std::string::npos) << msg;
+  }
+  // a science key makes other runs, which join the directory
+  EXPECT_NO_THROW(write_or_check_manifest(dir, load_sweep(tmp.write("m.toml", text), {"eta=0.25"})));
+}
+
 TEST(Manifest, MissingOrDamagedManifestIsAnInputError) {
   test::TempDir tmp;
   EXPECT_THROW(read_manifest(tmp.path("nothing")), InputError);

@@ -80,11 +80,14 @@ TEST_F(SweepTest, KeyAndSeedFollowTheDocumentedFormulas) {
       load_sweep(write("one.toml", "base = \"SE2\"\nmaster_seed = 99\n[seeds]\nlist = [5]\n"));
   ASSERT_EQ(s.runs.size(), 1u);
   const RunSpec& run = s.runs[0];
-  const std::string json = canonical_json(preset("SE2"));
-  EXPECT_EQ(run.config_json, json);
-  EXPECT_EQ(run.config_hash, sha256_u64(json));
-  EXPECT_EQ(run.key, sha256_hex(json + "\n5").substr(0, 16));
-  EXPECT_EQ(run.seed, derive_seed({99, sha256_u64(json), 5}));
+  EXPECT_EQ(run.config_json, canonical_json(preset("SE2")));
+  const std::string identity = identity_json(preset("SE2"));
+  EXPECT_NE(identity, run.config_json);
+  EXPECT_EQ(identity.find("posture_samples"), std::string::npos);
+  EXPECT_NE(identity.find("Randomness"), std::string::npos);
+  EXPECT_EQ(run.config_hash, sha256_u64(identity));
+  EXPECT_EQ(run.key, sha256_hex(identity + "\n5").substr(0, 16));
+  EXPECT_EQ(run.seed, derive_seed({99, sha256_u64(identity), 5}));
   EXPECT_EQ(s.name, "one");  // file stem
   EXPECT_TRUE(run.varied.empty());
 }
@@ -259,6 +262,24 @@ TEST_F(SweepTest, SetOnASweptKeyFixesItAndKeepsTheRunsIdentity) {
 
 // ---- identity is stable ------------------------------------------------------------------------
 
+// What a run records or how it is tested is not what it is: the same keys and seeds.
+TEST_F(SweepTest, RunOptionsLeaveEveryKeyAndSeedUnchanged) {
+  const auto path = write("g.toml", kGrid);
+  const Keyed plain = keyed(load_sweep(path));
+  const Sweep recorded =
+      load_sweep(path, {"posture_samples=0", "record_attempts=true", "snapshot_every=50",
+                        "curve_block=25", "test_attempts=7", "fail_at_attempt=99"});
+  ASSERT_EQ(recorded.runs.size(), plain.size());
+  for (const auto& r : recorded.runs) {
+    ASSERT_EQ(plain.count(r.key), 1u) << r.key;
+    EXPECT_EQ(plain.at(r.key), r.seed);
+    EXPECT_EQ(r.config.posture_samples, 0);
+    EXPECT_TRUE(r.config.record_attempts);
+  }
+  const Sweep other = load_sweep(path, {"eta=0.25"});
+  for (const auto& r : other.runs) EXPECT_EQ(plain.count(r.key), 0u) << "a science key";
+}
+
 TEST_F(SweepTest, AddingAnAxisValueOrReplicateLeavesExistingRunsUnchanged) {
   const Sweep small = load_sweep(write("s.toml", kGrid));
   std::string bigger = kGrid;
@@ -419,6 +440,12 @@ INSTANTIATE_TEST_SUITE_P(
                 "snapshot_every",
                 "must not exceed MAXBABBLE (50) (snapshot_every = 100 is the value of preset SE1a) "
                 "(in the run with MAXBABBLE = 50)"},
+        BadCase{"run_option_axis",
+                "base = \"SE1a\"\n[product]\nRandomness = [0.5, 0.6]\nposture_samples = [0, 16]\n",
+                4, "posture_samples", "is a run option"},
+        BadCase{"run_option_zip",
+                "base = \"SE1a\"\n[[zip]]\nRandomness = [0.5, 0.6]\ntest_attempts = [10, 20]\n",
+                4, "test_attempts", "is a run option"},
         BadCase{"missing_base", "name = \"x\"\n", 1, "base", "missing"}),
     [](const auto& info) { return std::string(info.param.label); });
 

@@ -1,9 +1,9 @@
 // ilgm/engine/run_spec.hpp — one run of a sweep, and the sweep's output settings.
 //
 // A run is one independent learner: one resolved configuration plus one replicate index
-// (docs/SWEEPS.md "Run identity"). Its key names its files and is a content hash of the canonical
-// configuration and the replicate; its seed derives from (master seed, configuration hash,
-// replicate). Neither depends on time, order or a counter.
+// (docs/SWEEPS.md "Run identity"). Its key names its files and is a content hash of the
+// configuration's Science keys and the replicate; its seed derives from (master seed,
+// configuration hash, replicate). Neither depends on time, order, a counter or a run option.
 #pragma once
 
 #include <cstdint>
@@ -18,8 +18,8 @@ namespace ilgm::engine {
 struct RunSpec {
   std::string key;              ///< hex content hash of (canonical config, replicate); file stem
   Config config;                ///< the resolved configuration
-  std::string config_json;      ///< canonical_json(config)
-  std::uint64_t config_hash = 0;  ///< 64-bit content hash of config_json
+  std::string config_json;      ///< canonical_json(config): every key, run options too
+  std::uint64_t config_hash = 0;  ///< 64-bit content hash of identity_json(config)
   std::int64_t replicate = 0;   ///< replicate index from the seeds axis
   std::uint64_t seed = 0;       ///< derive_seed({master_seed, config_hash, replicate})
   /// The keys whose values differ from the sweep's base (after fixed overrides are NOT counted:

@@ -5,13 +5,15 @@
 // repeats every configuration over a seeds axis ([seeds]). The format is documented with
 // examples in docs/SWEEPS.md (also its "Run identity": keys, seeds, determinism).
 //
-// Run identity never depends on the order of the file, on the other runs or on sharding:
-//   config_json = canonical_json(config)
-//   config_hash = sha256_u64(config_json)
-//   key         = first 16 hex digits of sha256(config_json + "\n" + decimal replicate)
+// Run identity never depends on the order of the file, on the other runs, on sharding or on
+// the run options (the keys of role RunOption in config_keys.inc: what is recorded and tested):
+//   identity    = identity_json(config)   (the Science keys, sorted)
+//   config_hash = sha256_u64(identity)
+//   key         = first 16 hex digits of sha256(identity + "\n" + decimal replicate)
 //   seed        = derive_seed({master_seed, config_hash, replicate})
-// so adding a value to an axis, reordering the file or cutting the run list into shards leaves
-// the key and the seed of every existing run unchanged.
+// so adding a value to an axis, reordering the file, cutting the run list into shards or
+// recording more leaves the key and the seed of every existing run unchanged. Run options
+// cannot be axes: runs that differ only in them would share their keys.
 //
 // Every problem with the input is an InputError whose message names the file, the line and the
 // key (or the --set flag), raised before anything runs.
@@ -42,18 +44,19 @@ namespace ilgm::engine {
 /// Throws InputError (file, line, key in the message) for: a missing or unreadable file, TOML
 /// syntax errors (file:line:column), unknown tables or keys (with the nearest valid name), wrong
 /// types, out-of-range values, invalid configurations, zip lists of unequal length, an empty
-/// axis or zero replicates, a key swept twice or both fixed and swept in one file, duplicate
+/// axis or zero replicates, a run option as an axis, a key swept twice or both fixed and swept in one file, duplicate
 /// values or zip rows (two runs with the same configuration and replicate), an unknown preset
 /// (with suggestion) and a base cycle.
 Sweep load_sweep(const std::filesystem::path& path,
                  const std::vector<std::string>& set_overrides = {});
 
-/// The run of `config` with replicate `replicate` under `master_seed`: fills config_json,
-/// config_hash, key and seed by the formulas above (varied is left empty).
+/// The run of `config` with replicate `replicate` under `master_seed`: fills config_json
+/// (canonical_json, every key), config_hash, key and seed by the formulas above (varied is left
+/// empty).
 RunSpec make_run(const Config& config, std::int64_t replicate, std::uint64_t master_seed);
 
-/// The key of the run (config_json, replicate): 16 lower-case hex digits.
-std::string run_key(const std::string& config_json, std::int64_t replicate);
+/// The key of the run (identity_json of its configuration, replicate): 16 lower-case hex digits.
+std::string run_key(const std::string& identity, std::int64_t replicate);
 
 /// The k-th (1-based) of n shards of `runs`, 1 <= k <= n.
 ///

@@ -54,22 +54,9 @@
 
 namespace ilgm::learn {
 
-/// The session's own knobs (MODEL.md §5.5, Config group "session"/"output"/"testing").
-struct SessionSettings {
-  std::int64_t MAXBABBLE = 1000;
-  std::int64_t MAXROTATE = 1;
-  std::int64_t MAXREACH = 1;
-  std::int64_t snapshot_every = 100;
-  std::int64_t curve_block = 100;
-  std::int64_t test_attempts = 100;
-  bool record_attempts = false;
-  std::int64_t posture_samples = 16;
-  std::int64_t fail_at_attempt = -1;
-  /// Extra evaluations and reinforcements of a touched grasp (Config re_enclose, MODEL.md §7);
-  /// 0 when re_enclose is off.
-  std::int64_t re_enclose_repeats = 0;
-};
-SessionSettings session_settings(const Config& config);
+/// Extra evaluations and reinforcements of a touched grasp: re_enclose_repeats when
+/// re_enclose, else 0 (docs/MODEL.md §7).
+std::int64_t re_enclosures(const Config& config);
 
 /// Tags of the generator streams derived from a learner's seed.
 inline constexpr std::uint64_t kTestStreamTag = 0x7465737400000001ULL;     // "test"
@@ -105,9 +92,8 @@ class Learner {
   /// A learner for `config` (validated with ilgm::validate, may throw InputError) whose
   /// learning generator is Rng(seed).
   Learner(const Config& config, std::uint64_t seed);
-  /// A learner sharing an already built model.
-  Learner(std::shared_ptr<const CircuitModel> model, const SessionSettings& settings,
-          std::uint64_t seed);
+  /// A learner of `config` sharing an already built model of it.
+  Learner(std::shared_ptr<const CircuitModel> model, const Config& config, std::uint64_t seed);
 
   /// Runs the whole session against `world`, reporting to `sink` (see the header comment).
   /// `stop` (may be null) is read between attempts; when it is true the run returns at once
@@ -117,13 +103,13 @@ class Learner {
                      const std::atomic<bool>* stop = nullptr, const ProgressFn& progress = {});
 
   const CircuitModel& model() const { return *model_; }
-  const SessionSettings& settings() const { return settings_; }
+  const Config& config() const { return config_; }
   const CircuitWeights& weights() const { return weights_; }
   std::uint64_t seed() const { return seed_; }
 
  private:
   std::shared_ptr<const CircuitModel> model_;
-  SessionSettings settings_;
+  Config config_;  ///< the session's counts, schedule and what it records
   std::uint64_t seed_;
   Rng rng_;          ///< learning: picks, condition draws, the world's own randomness
   Rng posture_rng_;  ///< reservoir sampling of postures only

@@ -68,6 +68,12 @@ Records make_records(std::int64_t replicate, bool with_attempts, const std::stri
       t.successes = rng.uniform_int(static_cast<std::uint32_t>(t.trials));
       t.success_rate = static_cast<double>(t.successes) / static_cast<double>(t.trials);
       t.mean_E = rng.uniform(0, 2);
+      learn::ConditionResult one;  // SE1a and SE1b test one condition; the writer needs its row
+      one.trials = t.trials;
+      one.successes = t.successes;
+      one.success_rate = t.success_rate;
+      one.mean_E = t.mean_E;
+      t.conditions.push_back(one);
       r.tests.push_back(t);
     }
     if (a == c.MAXBABBLE) break;
@@ -162,8 +168,8 @@ void BM_WriteSE1bRunDefault(benchmark::State& state) {
 }
 BENCHMARK(BM_WriteSE1bRunDefault)->Unit(benchmark::kMillisecond);
 
-/// One SE1a run file with the default output: the shortest runs (90 ms of learner CPU), where
-/// the per-file cost weighs most (bench/README.md, "engine: sweeps").
+/// One SE1a run file with the default output: the shortest runs (1000 attempts), where the
+/// per-file cost weighs most (bench/README.md, "engine: sweeps").
 void BM_WriteSE1aRunDefault(benchmark::State& state) {
   const Records records = make_records(0, false, "SE1a");
   Dir dir("write_se1a");

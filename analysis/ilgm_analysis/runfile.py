@@ -98,8 +98,7 @@ POSTURE_COLUMNS = [
 METRIC_TABLES = {"curve": (CURVE_COLUMNS, True), "test": (TEST_COLUMNS, True),
                  "postures": (POSTURE_COLUMNS, False)}
 #: Columns of the 2-D tables that hold integers (counts, indices, codes), stored as exact
-#: float64 values and returned as these dtypes (as the typed datasets of format 2 were read);
-#: every other column is float64. ``grasp_type`` (code -1..3) becomes a categorical.
+#: float64 values and returned as these dtypes; every other column is float64. ``grasp_type`` (code -1..3) becomes a categorical.
 INTEGER_COLUMNS = {
     "curve": {c: np.int64 for c in ("block", "first_attempt", "attempts", "successes",
                                     "reach1_failures", "no_contact", "hand_in_object",

@@ -1,6 +1,6 @@
 // What the objects of a run file cost in libhdf5 itself, apart from ilgm's writer: the floor
 // under the per-file cost of the documented layout (docs/HDF5.md), and what other layouts of the
-// same columns would save (bench/README.md, "engine: the per-file floor"). Plain HDF5 calls, one
+// same columns would save (bench/README.md, "engine: libhdf5's objects"). Plain HDF5 calls, one
 // file per iteration in the system temporary directory, created and closed (no fsync).
 #include <benchmark/benchmark.h>
 #include <hdf5.h>

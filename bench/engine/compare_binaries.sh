@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Two builds of ilgm against each other on the same sweep, in one series, so that the machine's
-# drift hits both alike (bench/README.md, "engine: sweeps", session 8).
+# drift hits both alike (bench/README.md, "engine: two builds compared").
 #
 #   [RUNS=32] [PRESET=SE1a] [TABLE=true] bench/engine/compare_binaries.sh OLD_ILGM NEW_ILGM [REPS]
 #   (REPS default 15)

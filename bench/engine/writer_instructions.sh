@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # What the writer thread costs, counted in instructions by callgrind: repeatable to about 1 % (how
 # often the writer wakes depends on timing), where this VM's timings drift by more than the
-# changes being measured (bench/README.md, "engine: sweeps", session 9). Instructions are not time (system calls, page faults and cache misses are
-# not in them), so this compares builds of the writer; the time it takes is ilgm run's report.
+# changes being measured (bench/README.md, "engine: writer instructions"). Instructions are not
+# time (system calls, page faults and cache misses are not in them), so this compares builds of
+# the writer; the time it takes is ilgm run's report.
 #
 #   [PRESET=SE1a] [ATTEMPTS=false] bench/engine/writer_instructions.sh [ILGM ...]
 #

@@ -4,10 +4,10 @@
 // libhdf5's own pipeline makes, and clears, a new zlib stream (~256 KB) for every chunk, and
 // needs a chunk buffer and a fill of its own; a writer that filters its chunks here keeps one
 // compressor per thread. Deflate is libdeflate's (1.8x faster than zlib's level 1 on the
-// per-attempt table, and 6 % smaller: bench/README.md, "engine: sweeps", session 12). Its
+// per-attempt table, and 6 % smaller, measured over the chunks of real SE1b run files). Its
 // streams are in the zlib format that libhdf5's deflate filter reads, so any HDF5 reader reads
 // the chunks through its usual filters (a test inflates every chunk and reads every dataset
-// back through libhdf5); they are not the bytes zlib would have made.
+// back through libhdf5); they are not the bytes zlib would make.
 #pragma once
 
 #include <array>

@@ -170,9 +170,9 @@ std::string attr_where(const std::string& where, const std::string& name) {
 }
 
 /// Types and the scalar space every attribute write uses, made once and shared: a run file
-/// has ~230 attributes, and a scalar string attribute took 10 library calls (type, space,
-/// existence check, create, write, three closes), a number 6; each now takes 3 (bench/README.md,
-/// "engine: sweeps", session 6). The types are locked (read-only; the library closes them at
+/// has ~230 attributes, and with its own type and space a scalar string attribute would take
+/// 10 library calls (type, space, existence check, create, write, three closes), a number 6;
+/// with the shared ones each takes 3. The types are locked (read-only; the library closes them at
 /// exit) and the space is never modified, so they stay valid for the life of the process.
 hid_t locked(Handle type, const char* what) {
   check(H5Tlock(type), what, "H5Tlock");
@@ -419,9 +419,9 @@ void write_string_dataset(hid_t loc, const std::string& name, const std::string&
   const std::string w = where + ": dataset '" + name + "'";
   Handle type = string_type();
   Handle space = simple_space({}, w);
-  // The property lists are made once per process (made and closed per call, the property
-  // lists of a run file were a few per cent of what a short run's file cost the writer:
-  // bench/README.md, "engine: sweeps", session 9). Callers hold enter()'s lock.
+  // The property lists are made once per process: made and closed per call, the property
+  // lists of a run file would cost the writer about 5 % more instructions per short run's file
+  // (counted with bench/engine/writer_instructions.sh). Callers hold enter()'s lock.
   static const Handle dcpl = [&] {
     Handle p = plist_handle(H5Pcreate(H5P_DATASET_CREATE), w, "H5Pcreate");
     check(H5Pset_obj_track_times(p, false), w, "H5Pset_obj_track_times");

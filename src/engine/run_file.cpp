@@ -227,9 +227,9 @@ namespace {
 void write_file_atomically(const std::string& path, const std::string& text);
 void fsync_path(const std::string& path, bool directory);
 
-/// The property lists every run file uses, made once per process (made and closed per file
-/// and per dataset, they were a few per cent of what a short run's file cost the writer:
-/// bench/README.md, "engine: sweeps", session 9). Used under h5::enter() only.
+/// The property lists every run file uses, made once per process: made and closed per file
+/// and per dataset they would cost the writer about 5 % more instructions per short run's file
+/// (counted with bench/engine/writer_instructions.sh). Used under h5::enter() only.
 struct WriterPlists {
   h5::Handle file_access;     ///< HDF5 1.8 format and later; strong close
   h5::Handle file_create;     ///< no object times; small chunk B-tree nodes
@@ -283,9 +283,10 @@ class AppendColumn {
     }
     check(H5Pset_obj_track_times(dcpl, false), where_, "H5Pset_obj_track_times");
     // No chunk cache: rows are buffered here and written a whole chunk at a time, never read
-    // back. libhdf5's default cache (1 MB per dataset) kept written chunks in memory until the
-    // file closed, so a long run's per-attempt table grew the writer by up to 1 MB per column
-    // (bench/README.md, "engine: sweeps", session 6).
+    // back. libhdf5's default cache (1 MB per dataset) keeps written chunks in memory until the
+    // file closes, so a long run's per-attempt table would grow the writer by up to 1 MB per
+    // column; without it the sweep's memory stays flat in the runs' length (bench/README.md,
+    // "engine: sweeps", peak RSS).
     dataset_ =
         h5::dataset_handle(H5Dcreate2(group, def.name.c_str(), def.file_type, space, H5P_DEFAULT,
                                       dcpl, writer_plists(where_).no_chunk_cache),
@@ -406,8 +407,8 @@ class AppendColumn {
     capacity_ = chunk_rows;
     // Chunks whose memory layout is the file's (native = little-endian IEEE here) go to disk
     // whole with H5Dwrite_chunk, filtered here: no chunk buffer, fill, conversion or deflate
-    // state per chunk in libhdf5 (each H5Dwrite of a weight matrix cleared three chunk-sized
-    // buffers; bench/README.md).
+    // state per chunk in libhdf5 (each H5Dwrite of a weight matrix clears three chunk-sized
+    // buffers).
     element_bytes_ = H5Tget_size(mem_type_);
     direct_ = H5Tequal(mem_type_, def.file_type) > 0;
     deflate_level_ = direct_ ? compression : 0;
@@ -516,8 +517,8 @@ hsize_t table_chunk_rows(const Config& config) {
 /// Weight snapshots per chunk: the run's snapshots in as few chunks of at most
 /// kWeightChunkBytes as possible, split evenly (so the last chunk is nearly full too); at least
 /// one. The writer buffers one chunk per matrix, so that is also its memory per matrix. A chunk
-/// per snapshot had cost a write system call per matrix and snapshot, a fifth of what a short
-/// run's file cost the writer (bench/README.md, "engine: sweeps", session 8).
+/// per snapshot would cost a write system call per matrix and snapshot, about a fifth of what a
+/// short run's file costs the writer.
 constexpr std::size_t kWeightChunkBytes = 64 * 1024;
 hsize_t snapshots_per_chunk(const Config& config, const std::vector<hsize_t>& matrix_shape) {
   std::size_t bytes = sizeof(double);
@@ -551,8 +552,7 @@ void write_config_attr(hid_t group, const KeySpec& key, const Value& value, cons
 /// A group whose attributes are all kept in its object header (compact storage), not in the
 /// dense storage (a fractal heap and a B-tree) libhdf5 chooses beyond 8 attributes: the
 /// configuration's attributes that a run rewrites in its copy of the skeleton are rewritten in
-/// place there (and copying such a group had been twice as fast: bench/README.md, "engine:
-/// sweeps", session 8).
+/// place there (and libhdf5 copies such a group about twice as fast).
 h5::Handle compact_group(hid_t file, const char* name, unsigned attributes, const std::string& w) {
   h5::Handle gcpl = h5::plist_handle(H5Pcreate(H5P_GROUP_CREATE), w, "H5Pcreate");
   h5::check(H5Pset_obj_track_times(gcpl, false), w, "H5Pset_obj_track_times");
@@ -683,9 +683,9 @@ struct SkeletonKey {
 /// matrices, whose shapes the first snapshot gives), made object by object as one run's file
 /// and read back; each following run's file starts as one write of them, and its identity,
 /// configuration and per-configuration attributes are then rewritten in place. Creating a
-/// file's groups, tables and attributes one by one had been most of what a short run's file
-/// cost the writer (bench/README.md, "engine: sweeps", session 9); a reader sees the same
-/// datasets and attributes either way. Used under h5::enter() only.
+/// file's groups, tables and attributes one by one would take the writer about 70 % more
+/// instructions per short run's file (counted with bench/engine/writer_instructions.sh); a
+/// reader sees the same datasets and attributes either way. Used under h5::enter() only.
 struct RunSkeleton {
   SkeletonKey key;
   std::vector<Value> values;  ///< the image's configuration, one value per config_keys() entry
@@ -843,8 +843,8 @@ void RunFileWriter::Impl::patch_skeleton(const std::string& skeleton_sweep,
 void RunFileWriter::Impl::define_objects(bool existing) {
   const std::string& w = temp_path;
   // The small tables (curve, test, postures) are one float64 [row, metric] dataset each: every
-  // dataset costs libhdf5 30-50 us to create and close, which made one dataset per column the
-  // main per-file cost of short runs (bench/README.md, "engine: sweeps", session 7). They and
+  // dataset costs libhdf5 30-60 us to create and close, which would make one dataset per column
+  // the main per-file cost of short runs (bench/README.md, "engine: libhdf5's objects"). They and
   // the snapshot attempts are a few hundred bytes: deflate would save nothing there and cost a
   // compressor's time per chunk written, so only the per-attempt table uses
   // `compression`.

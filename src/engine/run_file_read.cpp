@@ -199,9 +199,9 @@ RunStatus inspect_run_file(const std::string& path, const std::string& expected_
     }
     const std::int64_t version = h5::read_attr_int64(file, "format_version", path);
     if (version != kRunFormatVersion) {
-      // Older files are rerun rather than read: format 1 came from an engine whose results
-      // differ (before the hand_in_object outcome), format 2 stored the small tables as one
-      // dataset per column.
+      // Files of another version are rerun rather than read (docs/HDF5.md, "Root attributes"):
+      // format 1 holds results of a model without the hand_in_object outcome, format 2 stores
+      // the small tables as one dataset per column, format 3 has no per-condition test tables.
       return {RunState::kCorrupt,
               path + ": format_version " + std::to_string(version) + " (this ilgm writes and reads " +
                   std::to_string(kRunFormatVersion) +

@@ -32,7 +32,7 @@ struct Fail {
   std::string reason;
 };
 /// Rows of the per-attempt table travel in batches: one queue message (a lock, a wake-up of the
-/// writer) per attempt cost more than the attempt itself (bench/README.md, "engine: sweeps").
+/// writer) per attempt would cost more than the attempt itself.
 using AttemptBatch = std::vector<learn::AttemptRecord>;
 constexpr std::size_t kAttemptBatchRows = 256;  // 256 x 48 bytes: 12 KiB per message
 using Payload = std::variant<Begin, learn::BlockStats, learn::TestPoint, learn::WeightSnapshot,
@@ -265,8 +265,9 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
   }
 
   // Longest runs first, ties in list order: with dynamic scheduling, a long run that starts
-  // last keeps one thread busy while the others are idle (a sweep over MAXBABBLE in list order:
-  // bench/README.md, "engine: sweeps", session 6). Results do not depend on the order.
+  // last keeps one thread busy while the others are idle (a sweep of SE1b over MAXBABBLE 1500,
+  // 3000, 6000 and 12000 runs at a parallel efficiency of 0.92 in list order, 0.99 longest
+  // first). Results do not depend on the order.
   std::vector<std::int64_t> cost(runs.size(), 0);
   for (const std::size_t i : todo) cost[i] = expected_attempts(runs[i].config);
   std::stable_sort(todo.begin(), todo.end(),

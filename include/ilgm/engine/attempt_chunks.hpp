@@ -3,8 +3,8 @@
 //
 // A run file stores its per-attempt table (record_attempts = true) as chunks of every column,
 // shuffled and deflated (docs/HDF5.md). That filtering is most of what the table costs, and on
-// the one writer thread it took its CPU time from whichever learner shared the writer's core,
-// so the sweep waited for that learner (bench/README.md, "engine: sweeps", session 11). An
+// the one writer thread it would take its CPU time from whichever learner shares the writer's
+// core, so the sweep would wait for that learner. An
 // AttemptChunkEncoder, which calls no HDF5 function, lets each learner thread encode its own
 // rows; the writer only stores the chunks (RunFileWriter::on_attempt_chunk), byte for byte
 // what it would have made of the rows itself (it uses the same encoder for rows).
@@ -22,8 +22,8 @@ namespace ilgm::engine {
 
 /// Rows per chunk of the per-attempt table, one row per babbling attempt (MAXBABBLE rows): as
 /// few chunks of at most 4096 rows as hold them, split evenly. A chunk is filtered whole, fill
-/// included, so a fixed 4096 rows made an SE1a table (1000 rows) compress four times the bytes
-/// it holds (bench/README.md, "engine: sweeps", session 9).
+/// included, so a fixed 4096 rows would make an SE1a table (1000 rows) compress four times the
+/// bytes it holds.
 std::int64_t attempt_chunk_rows(const Config& config);
 
 /// One chunk of every column of the table, as the run file stores it.

@@ -8,8 +8,8 @@
 //
 // The writer takes the items in batches (pop_batch): it sleeps until the queue reaches its
 // high-water mark (half of either bound) or a short time has passed, so a learner's push does
-// not wake it (a futex call, and a context switch on a core a learner was using) for every
-// record (bench/README.md, "engine: sweeps", session 7). Every push that leaves the queue at
+// not wake it (a futex call, and a context switch on a core a learner is using) for every
+// record. Every push that leaves the queue at
 // or above that mark calls the on_high_water hook, with which the runner gives the writer its
 // normal priority back (ilgm/engine/thread_priority.hpp).
 #pragma once

@@ -1,8 +1,8 @@
 // ilgm/engine/publisher.hpp — publishes closed run files in groups, on a thread of its own.
 //
 // Making a file durable costs the machine one writeback and one disk-cache flush; for runs of
-// ~0.1 s that was the largest part of what their output cost (bench/README.md, "engine:
-// sweeps", session 8). The writer thread hands each closed run file to a RunPublisher and goes
+// ~0.1 s, one fsync per file and per directory would be the largest part of what their output
+// costs (docs/HDF5.md, "Publication, validity, failures"). The writer thread hands each closed run file to a RunPublisher and goes
 // on writing; the publisher waits until the first file of a group has waited `delay` (or the
 // group holds `batch` files), then publishes the group with publish_run_files(): one syncfs,
 // the renames, one directory fsync. It makes only POSIX calls, no HDF5 ones, so the writer

@@ -92,16 +92,16 @@ class RunStore {
   virtual double thread_cpu_seconds() const { return 0.0; }
   /// The deflate level at which the learners' threads encode the per-attempt table themselves
   /// and send its chunks (RunOutput::on_attempt_chunk), so that each pays for its own table
-  /// and the writer does not take that time from one of them (bench/README.md, "engine:
-  /// sweeps", session 11); none (the default): they send the rows (on_attempt).
+  /// and the writer does not take that time from one of them; none (the default): they send
+  /// the rows (on_attempt).
   virtual std::optional<int> attempt_chunk_compression() const { return std::nullopt; }
   /// No run starts after the ones in progress, so the learners leave CPU time free from now
   /// on, and the sweep ends when the last of them, and its output, is done. Called once, on
   /// the writer thread, after the batch in which the writer first sees this; from then on the
   /// writer also calls start_writeback() on the open outputs after every batch. A store that
   /// holds results back (the HDF5 store's groups of files) sends them to disk now, while the
-  /// last learners run, rather than all at the sweep's end (bench/README.md, "engine:
-  /// sweeps", session 12). Default: nothing.
+  /// last learners run, rather than all at the sweep's end, which then waits only a few
+  /// milliseconds for its output (bench/README.md, "engine: sweeps"). Default: nothing.
   virtual void last_runs_started() {}
 };
 
@@ -130,8 +130,8 @@ struct RunnerOptions {
   std::size_t queue_capacity = 256;  ///< messages in flight to the writer (a message: one block,
                                      ///< test point, snapshot, posture, or 256 attempt rows)
   /// Bytes in flight to the writer (0: no bound but queue_capacity). 2 MiB holds ~7 SE1b
-  /// weight snapshots and keeps an SE1b sweep's peak RSS at 26 MiB (4 MiB: 29, 8 MiB: 29-33;
-  /// bench/README.md, "engine: sweeps", session 11).
+  /// weight snapshots and keeps an SE1b sweep's peak RSS at 26 MiB (bench/README.md, "engine:
+  /// sweeps"); a bound of 4 MiB gave 29 MiB, 8 MiB 29-33 MiB.
   std::size_t queue_bytes = std::size_t{2} << 20;
   bool live_progress = false;    ///< rewrite one progress line (a terminal)
   double log_interval_s = 10.0;  ///< plain progress lines this often when not live

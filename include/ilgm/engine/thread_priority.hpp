@@ -1,9 +1,11 @@
 // ilgm/engine/thread_priority.hpp — the writer thread's CPU priority (Linux scheduling policy).
 //
 // The writer runs under SCHED_IDLE: it takes the CPU time the learners leave rather than
-// preempting one of them whenever it wakes. On 2 cores that cut what the default output adds
-// to a 32-run SE1a sweep's CPU time from +2.2-2.8 % to +1.5-2.0 % in three series, and its
-// wall time from +2.4-3.1 % to +2.4-2.8 % (bench/README.md, "engine: sweeps", session 10). It
+// preempting one of them whenever it wakes. On 2 cores, a writer at normal priority made the
+// default output add +2.2-2.8 % to a 32-run SE1a sweep's CPU time in three series, under
+// SCHED_IDLE +1.5-2.0 % (wall time +2.4-3.1 % and +2.4-2.8 %; paired series of whole
+// sweeps, the two builds alternating). A lower weight, not the absence of wake-up preemption
+// (SCHED_BATCH), is what helps; nice would do too but cannot be undone without privilege. It
 // must never hold the learners up for other work on the machine, so it gets the normal policy
 // (SCHED_OTHER, at the process's nice value) back as soon as the queue to it reaches its
 // high-water mark (half full, in messages or in bytes: ilgm/engine/bounded_queue.hpp), well

@@ -350,7 +350,7 @@ TEST(CliLearn, TracedTrialsOfTheFinalWeights) {
 }
 
 // The single-learner commands share one integer parse for --seed: a negative or fractional
-// seed is an error naming the flag (it used to wrap around or be truncated).
+// seed is an error naming the flag, not a seed silently wrapped around or truncated.
 TEST(CliSingleLearner, SeedMustBeANonNegativeInteger) {
   for (const std::vector<std::string>& args :
        {std::vector<std::string>{"learn", "--seed", "-1"},

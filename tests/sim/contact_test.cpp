@@ -462,8 +462,8 @@ TEST(ContactList, EnclosedSphereContactsAreGeometricallyConsistent) {
     const SegmentPose& seg = h.segments[c.part];
     EXPECT_NEAR(c.u_force_W.dot(seg.u_joint_axis_W), 0, 1e-12);
     // The lever ends on the phalanx's skeleton: for a sphere, the axis point nearest the
-    // centre. (This test used to check the lever to the surface point c.p_W, which encoded a
-    // fault: see ContactList.PadContactNearTheJointPushesAlongTheNormal.)
+    // centre, not the surface point c.p_W: with the lever to the surface a pad contact near
+    // its joint slips (ContactList.PadContactNearTheJointPushesAlongTheNormal).
     const Vec3 e = seg.p_end_W - seg.p_start_W;
     const double t = std::clamp((w.o() - seg.p_start_W).dot(e) / e.squaredNorm(), 0.0, 1.0);
     const Vec3 p_axis = seg.p_start_W + t * e;

@@ -83,8 +83,9 @@ TEST_F(Kinematics, StartPostureFingersAndThumb) {
 // ---- single arm joints from the start posture ------------------------------------------------
 
 TEST_F(Kinematics, ShoulderFlexionRaisesTheArmForward) {
-  // +90° about −y turns the hanging arm forward: elbow (800, 0, 0); the forearm, forward before,
-  // now points up: wrist (800, 0, 700); the palm, down before, faces forward (+x).
+  // +90° about −y turns the hanging arm forward: elbow (800, 0, 0); the forearm, forward in the
+  // start posture, points up: wrist (800, 0, 700); the palm, down in the start posture, faces
+  // forward (+x).
   JointVector q = start;
   q[kShoulderFlex] = 90 * kDeg;
   const ArmFrames f = frames(q);
@@ -255,8 +256,8 @@ TEST_F(Kinematics, ClosingBringsTheThumbPadToTheIndexAndMiddlePads) {
   }
   EXPECT_GT(open_index, 4.0 * radius);
   // Thumb against index (the opposition of the precision and side grips, MODEL.md §6). The
-  // middle pad is not enough: the old thumb, curling under the palm, crossed the middle
-  // finger's curled distal segment (24.6 mu) but stayed 82.6 mu from the index.
+  // middle pad is not enough: a thumb curling under the palm crosses the middle finger's
+  // curled distal segment (24.6 mu) but stays 82.6 mu from the index.
   EXPECT_LT(closest_index, 2.0 * radius) << "index " << closest_index;
   EXPECT_LT(closest_middle, 4.0 * radius) << "middle " << closest_middle;
 }
@@ -381,8 +382,8 @@ TEST_F(Kinematics, OwnJointAxesPredictFlexionMotion) {
 TEST_F(Kinematics, FlexionClosesTowardThePalm) {
   // From the open hand every long-finger phalanx's own joint and the thumb's CMC flexion move
   // the segment's end toward p; the thumb's MCP and IP curl it toward d, the fingers (its pad
-  // faces them: opposition). The thumb part of this test used to require p for MCP/IP too,
-  // which encoded the first version's thumb that curled under the palm.
+  // faces them: opposition). Requiring p for the thumb's MCP/IP too would describe a thumb
+  // that curls under the palm, whose pad never meets a finger pad (MODEL.md §2).
   const HandPose pose = hand_pose(model, start);
   for (int s = 0; s < kNumSegments; ++s) {
     const SegmentPose& seg = pose.segments[s];

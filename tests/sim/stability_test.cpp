@@ -389,10 +389,10 @@ TEST(GraspType, HandBuiltContactSets) {
 // End to end on the fixture hand: the palm on top of the sphere, the fingers closed on it by
 // the reflex, then the contact list, both searches and the grasp type. The fingers touch the
 // sphere's upper half and press it away from the palm: under palm_rule "push" the palm takes no
-// force; under "counteract" (the default) it holds against that push and E drops. (This test
-// used to assert E ≈ 0.79 > costThreshold, a value of the old force directions whose lever ended
-// on the object surface; with the lever on the phalanx axis E is ≈ 0.70. Whether it passes the
-// threshold is not an identity; the reward's consistency with E is.)
+// force; under "counteract" (the default) it holds against that push and E drops. The test
+// asserts the reward's consistency with E, not whether E passes costThreshold: E here (≈ 0.70
+// with the force lever on the phalanx axis) sits close to the threshold, and which side of it
+// it falls on depends on modelling details that are not identities.
 double enclosed_sphere_end_to_end(const std::string& palm_rule) {
   Config c;
   c.palm_rule = palm_rule;

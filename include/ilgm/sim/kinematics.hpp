@@ -46,8 +46,8 @@
 // Opposition (MODEL.md §2, §6): CMC flexion swings the abducted thumb out of the palm plane to
 // the palmar side (90°: pointing along p below the radial palm edge), and MCP/IP then curl its
 // pad toward d, where the flexing index and middle pads arrive (they curl toward p, then −d).
-// The first version curled MCP/IP toward −z_T1 (−r at 90° CMC: under the palm toward the
-// little finger), so the thumb pad never met a finger pad and precision/side grips could not
+// Curling MCP/IP toward −z_T1 instead (−r at 90° CMC: under the palm toward the little finger)
+// would keep the thumb pad from ever meeting a finger pad, and no precision or side grip could
 // form.
 // The thumb's segments point along y of their frame: at zero thumb angles along +r, i.e.
 // radially outward in the palm plane (MODEL.md §2). A "+" rotation of every hand joint about

@@ -197,7 +197,7 @@ Manifest read_manifest(const std::filesystem::path& dir) {
     m.sweep.output.enabled = o.at("enabled").get<bool>();
     m.sweep.output.write_weights = o.at("weights").get<bool>();
     m.sweep.output.compression = o.at("compression").get<int>();
-    m.sweep.output.weights_compression = o.value("weights_compression", 0);  // absent in older manifests
+    m.sweep.output.weights_compression = o.at("weights_compression").get<int>();
     for (const auto& r : j.at("runs"))
       m.sweep.runs.push_back(run_from_json(r, m.sweep.master_seed, where));
     for (const auto& r : j.at("earlier_runs"))

@@ -34,12 +34,12 @@ struct OutputSettings {
   bool write_weights = true;    ///< weight snapshots in the run files
   /// Deflate level 0..9 of the per-attempt table (the small tables are never filtered). 1:
   /// on real SE1b tables it stores 6 % more bytes than level 4 (4.64x against 4.92x) for
-  /// about 2 ms less CPU per run (bench/README.md, "engine: sweeps", session 7).
+  /// about 2 ms less CPU per run.
   int compression = 1;
   /// Deflate level 0..9 for weight snapshots (deflate without shuffle). Default 0: level 1
   /// stores SE1a's weights 7.4x smaller, but those of longer runs (SE1b, SE2, SE4), where most
   /// weights change between snapshots, only 1.16-1.36x for 9-160 ms of CPU per run
-  /// (docs/HDF5.md; bench/README.md, "engine: sweeps", session 10).
+  /// (docs/HDF5.md).
   int weights_compression = 0;
 };
 

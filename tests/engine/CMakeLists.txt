@@ -10,11 +10,25 @@ set_tests_properties(engine_plan_default PROPERTIES LABELS engine
                      PASS_REGULAR_EXPRESSION "8 runs \\(2 configurations x 4 replicates\\)")
 add_test(NAME engine_plan_shard COMMAND ilgm plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml --shard 2 --of 3)
 set_tests_properties(engine_plan_shard PROPERTIES LABELS engine PASS_REGULAR_EXPRESSION "shard 2 of 3: 3 of 8 runs")
-add_test(NAME engine_plan_bad_set COMMAND ilgm plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml --set Randomnes=1)
-set_tests_properties(engine_plan_bad_set PROPERTIES LABELS engine WILL_FAIL TRUE)
-add_test(NAME engine_plan_bad_set_message COMMAND ilgm plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml --set Randomnes=1)
-set_tests_properties(engine_plan_bad_set_message PROPERTIES LABELS engine
-                     PASS_REGULAR_EXPRESSION "--set: key 'Randomnes': unknown key \\(did you mean 'Randomness'\\?\\)")
+# Bad input exits with code 2, with a message (WILL_FAIL would pass on any non-zero exit, a
+# crash or an internal error included). cmake/expect_exit.cmake checks both:
+# ilgm_expect_exit(NAME n REGEX output-regex [TIMEOUT s] [WORKING_DIRECTORY d] COMMAND cmd...)
+function(ilgm_expect_exit)
+  cmake_parse_arguments(E "" "NAME;REGEX;TIMEOUT;WORKING_DIRECTORY" "COMMAND" ${ARGN})
+  if(NOT E_TIMEOUT)
+    set(E_TIMEOUT 60)
+  endif()
+  add_test(NAME ${E_NAME}
+           COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=2 "-DOUTPUT_REGEX=${E_REGEX}" -DTIMEOUT=${E_TIMEOUT}
+                   -P ${CMAKE_SOURCE_DIR}/cmake/expect_exit.cmake -- ${E_COMMAND})
+  set_tests_properties(${E_NAME} PROPERTIES LABELS engine)
+  if(E_WORKING_DIRECTORY)
+    set_tests_properties(${E_NAME} PROPERTIES WORKING_DIRECTORY ${E_WORKING_DIRECTORY})
+  endif()
+endfunction()
+ilgm_expect_exit(NAME engine_plan_bad_set
+  REGEX "--set: key 'Randomnes': unknown key \\(did you mean 'Randomness'\\?\\)"
+  COMMAND $<TARGET_FILE:ilgm> plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml --set Randomnes=1)
 
 ilgm_add_test(engine_runner_tests SOURCES runner_test.cpp LIBS ilgm_engine)
 

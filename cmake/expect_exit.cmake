@@ -1,0 +1,35 @@
+# Runs a command and passes only if it exits with EXIT_CODE and its output (stdout and stderr
+# together) matches OUTPUT_REGEX; a test with WILL_FAIL would pass on any non-zero exit, a crash
+# included. TIMEOUT (seconds, default 60) bounds a command that might hang.
+#
+#   cmake -DEXIT_CODE=2 "-DOUTPUT_REGEX=unknown key" -P expect_exit.cmake -- COMMAND [ARGS...]
+cmake_minimum_required(VERSION 3.16)
+set(command "")
+set(after_dashes FALSE)
+math(EXPR last "${CMAKE_ARGC} - 1")
+foreach(i RANGE 0 ${last})
+  if(after_dashes)
+    list(APPEND command "${CMAKE_ARGV${i}}")
+  elseif("${CMAKE_ARGV${i}}" STREQUAL "--")
+    set(after_dashes TRUE)
+  endif()
+endforeach()
+if(NOT command)
+  message(FATAL_ERROR "expect_exit.cmake: no command after --")
+endif()
+if(NOT DEFINED EXIT_CODE)
+  message(FATAL_ERROR "expect_exit.cmake: EXIT_CODE is not set")
+endif()
+if(NOT DEFINED TIMEOUT)
+  set(TIMEOUT 60)
+endif()
+execute_process(COMMAND ${command} RESULT_VARIABLE code OUTPUT_VARIABLE out ERROR_VARIABLE err
+                TIMEOUT ${TIMEOUT})
+set(output "${out}${err}")
+if(NOT "${code}" STREQUAL "${EXIT_CODE}")
+  message(FATAL_ERROR "expected exit code ${EXIT_CODE}, got '${code}' from: ${command}\n${output}")
+endif()
+if(DEFINED OUTPUT_REGEX AND NOT output MATCHES "${OUTPUT_REGEX}")
+  message(FATAL_ERROR "the output of ${command} does not match '${OUTPUT_REGEX}':\n${output}")
+endif()
+message(STATUS "exit code ${code} and output as expected")

@@ -523,6 +523,7 @@ SweepFile parse_sweep_file(const fs::path& path, const std::string& shown,
   f.path = path;
   f.shown = shown;
   f.name = path.stem().string();
+  bool named = false;  // an explicit name = (else the stem names the sweep)
   const std::string& file = shown;
   // Every key of the file, in file order, for "swept twice" / "fixed and swept" errors.
   std::vector<std::pair<SourceLocation, std::string>> occurrences;  // (where, section)
@@ -545,6 +546,7 @@ SweepFile parse_sweep_file(const fs::path& path, const std::string& shown,
     };
     if (field == "name") {
       f.name = expect_string();
+      named = true;
       if (!valid_name(f.name))
         throw InputError(
             kw, "sweep name '" + f.name +
@@ -602,6 +604,15 @@ SweepFile parse_sweep_file(const fs::path& path, const std::string& shown,
                    {"name", "base", "master_seed", "description", "set", "product", "zip", "seeds",
                     "output"});
     }
+  }
+  // The top file's stem names the sweep unless it says name = : it names the results
+  // directory just the same ("...toml" has stem "..", which would write next to results/).
+  if (!named && where.file.empty() && !valid_name(f.name)) {
+    throw InputError(SourceLocation{file, 0, ""},
+                     "the file name gives the sweep name '" + f.name +
+                         "', which must be letters, digits, '_', '-' or '.' and not '.' or '..' "
+                         "(it names the results directory): rename the file or write name = "
+                         "\"...\"");
   }
   if (!has_base) {
     throw InputError(SourceLocation{file, 1, "base"},

@@ -30,6 +30,13 @@ ilgm_expect_exit(NAME engine_plan_bad_set
   REGEX "--set: key 'Randomnes': unknown key \\(did you mean 'Randomness'\\?\\)"
   COMMAND $<TARGET_FILE:ilgm> plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml --set Randomnes=1)
 
+# Limits at the door (docs/SWEEPS.md, "Limits"): each refused at once, naming what is wrong.
+# A sweep named ".." by its file name would write next to results/.
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/stem/...toml "base = \"SE1a\"\n")
+ilgm_expect_exit(NAME engine_plan_dotdot_stem
+  REGEX "stem/\\.\\.\\.toml: the file name gives the sweep name '\\.\\.'"
+  COMMAND $<TARGET_FILE:ilgm> plan ${CMAKE_CURRENT_BINARY_DIR}/stem/...toml)
+
 ilgm_add_test(engine_runner_tests SOURCES runner_test.cpp LIBS ilgm_engine)
 
 # Storage of results: run files, index.h5, summary.csv, content hashes, statistics.

@@ -469,6 +469,30 @@ TEST_F(SweepTest, MissingOrUnreadableFile) {
   EXPECT_THROW(load_sweep(dir_.path("")), InputError);  // a directory
 }
 
+// ---- limits at the door (docs/SWEEPS.md, "Limits") --------------------------------------------
+
+std::string error_of(const std::string& path, const std::vector<std::string>& overrides = {}) {
+  try {
+    load_sweep(path, overrides);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST_F(SweepTest, AFileStemIsCheckedLikeAnExplicitName) {
+  // "...toml" has stem "..": the sweep would write into results/.. (and its summary.csv).
+  const auto dots = write("...toml", "base = \"SE1a\"\n");
+  const std::string msg = error_of(dots);
+  EXPECT_NE(msg.find(dots + ": the file name gives the sweep name '..'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("rename the file or write name ="), std::string::npos) << msg;
+  EXPECT_NE(error_of(write("a b.toml", "base = \"SE1a\"\n")).find("sweep name 'a b'"),
+            std::string::npos);
+  // an explicit valid name makes the stem irrelevant; a base file's stem names nothing
+  EXPECT_EQ(load_sweep(write("x y.toml", "name = \"xy\"\nbase = \"SE1a\"\n")).name, "xy");
+  EXPECT_EQ(load_sweep(write("child.toml", "base = \"...toml\"\n")).name, "child");
+}
+
 TEST_F(SweepTest, BadOverridesNameTheFlagAndKey) {
   const auto path = write("g.toml", kGrid);
   auto message = [&](const std::string& override_) {

@@ -487,20 +487,32 @@ bool valid_name(const std::string& name) {
   });
 }
 
+/// The largest sweep file (and base sweep file) read, in bytes (docs/SWEEPS.md, "Limits"): the
+/// largest committed sweep is under 1 KB, so anything near this is not a sweep file.
+constexpr std::uintmax_t kMaxSweepFileBytes = std::uintmax_t{1} << 20;  // 1 MiB
+
 std::string read_text(const fs::path& path, const SourceLocation& where, const std::string& what) {
+  const std::string cannot = "cannot read " + what + " '" + path.string() + "': ";
   std::error_code ec;
-  if (!fs::exists(path, ec))
-    throw InputError(where, "cannot read " + what + " '" + path.string() + "': no such file");
-  if (fs::is_directory(path, ec))
-    throw InputError(where, "cannot read " + what + " '" + path.string() + "': it is a directory");
+  const fs::file_status status = fs::status(path, ec);  // follows symbolic links
+  if (!fs::exists(status)) throw InputError(where, cannot + "no such file");
+  if (fs::is_directory(status)) throw InputError(where, cannot + "it is a directory");
+  // A FIFO, a device (/dev/zero) or a socket could be read forever or block: regular files only.
+  if (!fs::is_regular_file(status))
+    throw InputError(where, cannot + "it is not a regular file (a FIFO or a device?)");
+  const std::string too_large =
+      cannot + "larger than the limit of " + std::to_string(kMaxSweepFileBytes) + " bytes (1 MiB)";
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (!ec && size > kMaxSweepFileBytes) throw InputError(where, too_large);
   std::ifstream in(path, std::ios::binary);
-  if (!in.is_open())
-    throw InputError(where, "cannot read " + what + " '" + path.string() + "': cannot open it");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad())
-    throw InputError(where, "cannot read " + what + " '" + path.string() + "': read error");
-  return text.str();
+  if (!in.is_open()) throw InputError(where, cannot + "cannot open it");
+  // Read at most one byte more than the limit: the file may have grown since it was measured.
+  std::string text(static_cast<std::size_t>(kMaxSweepFileBytes) + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  if (in.bad()) throw InputError(where, cannot + "read error");
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > kMaxSweepFileBytes) throw InputError(where, too_large);
+  return text;
 }
 
 /// Parses and checks one sweep file (its base is not resolved here). `where` is the location

@@ -36,6 +36,16 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/stem/...toml "base = \"SE1a\"\n")
 ilgm_expect_exit(NAME engine_plan_dotdot_stem
   REGEX "stem/\\.\\.\\.toml: the file name gives the sweep name '\\.\\.'"
   COMMAND $<TARGET_FILE:ilgm> plan ${CMAKE_CURRENT_BINARY_DIR}/stem/...toml)
+# A device or a FIFO was read forever (/dev/zero) or blocked (a FIFO without a writer). /dev/null
+# stands for the devices (before the fix it read as an empty file; /dev/zero would fill the
+# memory until the timeout).
+ilgm_expect_exit(NAME engine_plan_dev_null TIMEOUT 20
+  REGEX "cannot read sweep file '/dev/null': it is not a regular file"
+  COMMAND $<TARGET_FILE:ilgm> plan /dev/null)
+ilgm_expect_exit(NAME engine_plan_fifo TIMEOUT 20 WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+  REGEX "cannot read sweep file 'fifo.toml': it is not a regular file"
+  COMMAND sh -c "rm -f fifo.toml && mkfifo fifo.toml && exec \"$1\" plan fifo.toml" sh
+          $<TARGET_FILE:ilgm>)
 
 ilgm_add_test(engine_runner_tests SOURCES runner_test.cpp LIBS ilgm_engine)
 

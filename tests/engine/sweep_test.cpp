@@ -493,6 +493,36 @@ TEST_F(SweepTest, AFileStemIsCheckedLikeAnExplicitName) {
   EXPECT_EQ(load_sweep(write("child.toml", "base = \"...toml\"\n")).name, "child");
 }
 
+TEST_F(SweepTest, OnlyRegularFilesBelowTheSizeLimitAreRead) {
+  // A device or a FIFO could be read forever (/dev/zero) or block. /dev/null stands for them
+  // here: before the fix it read as an empty file (a missing base), /dev/zero would have filled
+  // the memory.
+  std::string msg = error_of("/dev/null");
+  EXPECT_NE(msg.find("cannot read sweep file '/dev/null': it is not a regular file"),
+            std::string::npos)
+      << msg;
+  const auto device = write("device.toml", "\nbase = \"/dev/null\"\n");
+  msg = error_of(device);
+  EXPECT_NE(msg.find(device + ":2: key 'base': cannot read base sweep file '/dev/null': it is not "
+                              "a regular file"),
+            std::string::npos)
+      << msg;
+  // 1 MiB is read, one byte more is not (a comment makes the size).
+  const std::string head = "base = \"SE1a\"\n#";
+  const std::string fits(std::size_t{1} << 20, 'x');
+  const auto at_limit = write("limit.toml", head + fits.substr(head.size() + 1) + "\n");
+  ASSERT_EQ(std::filesystem::file_size(at_limit), std::uintmax_t{1} << 20);
+  EXPECT_EQ(load_sweep(at_limit).runs.size(), 1u);
+  const auto over = write("over.toml", head + fits.substr(head.size()) + "\n");
+  msg = error_of(over);
+  EXPECT_NE(msg.find("cannot read sweep file '" + over +
+                     "': larger than the limit of 1048576 bytes (1 MiB)"),
+            std::string::npos)
+      << msg;
+  const auto via_base = write("via.toml", "base = \"over.toml\"\n");
+  EXPECT_NE(error_of(via_base).find("cannot read base sweep file"), std::string::npos);
+}
+
 TEST_F(SweepTest, BadOverridesNameTheFlagAndKey) {
   const auto path = write("g.toml", kGrid);
   auto message = [&](const std::string& override_) {

@@ -19,5 +19,5 @@ add_library(ilgm_engine
   index.cpp
   statistics.cpp
 )
-target_link_libraries(ilgm_engine PUBLIC ilgm_core ilgm_sim OpenMP::OpenMP_CXX Threads::Threads
+target_link_libraries(ilgm_engine PUBLIC ilgm_core ilgm_sim ilgm_learn OpenMP::OpenMP_CXX Threads::Threads
                       PRIVATE tomlplusplus::tomlplusplus HDF5::HDF5 PkgConfig::LIBDEFLATE ilgm_build_flags)

@@ -19,6 +19,7 @@
 
 #include "ilgm/core/hash.hpp"
 #include "ilgm/core/rng.hpp"
+#include "ilgm/learn/circuit.hpp"
 
 namespace ilgm::engine {
 namespace {
@@ -736,15 +737,17 @@ std::string describe_point(const std::map<std::string, Value>& varied) {
   return text;
 }
 
-/// validate(), with the error moved to where the offending key was set. If the sweep never set
-/// it (its value comes from the base), the error points at a key the message names that the
-/// sweep did set ("must not exceed MAXBABBLE" -> the MAXBABBLE line), else at the base line.
+/// validate() and the learner's memory bound, with the error moved to where the offending key
+/// was set. If the sweep never set it (its value comes from the base), the error points at a key
+/// the message names that the sweep did set ("must not exceed MAXBABBLE" -> the MAXBABBLE line),
+/// else at the base line.
 void validate_at(const Config& config, const std::vector<Dimension>& dims,
                  const std::map<std::string, SourceLocation>& origin,
                  const std::map<std::string, Value>& varied, const SourceLocation& base_line,
                  const std::string& preset_name) {
   try {
     validate(config, {});
+    learn::check_learner_memory(config);  // before any run allocates it (docs/SWEEPS.md)
   } catch (const InputError& e) {
     const std::string key = e.where().key;
     std::string message = std::string(e.what()).substr(e.where().prefix().size());

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "ilgm/core/error.hpp"
@@ -398,6 +400,174 @@ LearnedModes learned_modes(const CircuitModel& m, const CircuitWeights& w, const
 bool all_finite(const CircuitWeights& w) {
   return w.W_AH.allFinite() && w.W_AV.allFinite() && w.W_AR.allFinite() && w.W_HR.allFinite() &&
          w.W_VR.allFinite();
+}
+
+// ---- the memory bound ------------------------------------------------------------------------
+
+namespace {
+
+using u64 = std::uint64_t;
+constexpr u64 kSaturated = std::numeric_limits<u64>::max();
+
+u64 mul(u64 a, u64 b) { return (a != 0 && b > kSaturated / a) ? kSaturated : a * b; }
+u64 add(u64 a, u64 b) { return a > kSaturated - b ? kSaturated : a + b; }
+
+/// A layer (or the condition grid) and the keys whose values size it.
+struct SizedLayer {
+  const char* name = "";
+  u64 units = 0;
+  std::vector<std::pair<const char*, std::int64_t>> keys;  ///< key and its value
+};
+
+SizedLayer layer(const char* name, std::vector<std::pair<const char*, std::int64_t>> keys) {
+  SizedLayer l{name, 1, std::move(keys)};
+  for (const auto& k : l.keys)
+    l.units = mul(l.units, static_cast<u64>(std::max<std::int64_t>(k.second, 0)));
+  return l;
+}
+
+/// The condition grid of build_conditions().
+SizedLayer condition_grid(const Config& c) {
+  if (c.condition == "tilt") return layer("conditions", {{"tilt_code_len", c.tilt_code_len}});
+  if (c.condition == "location") {
+    return layer("conditions", {{"obj_locMER_code_len", c.obj_locMER_code_len},
+                                {"obj_locPAR_code_len", c.obj_locPAR_code_len},
+                                {"obj_locRAD_code_len", c.obj_locRAD_code_len}});
+  }
+  return layer("conditions", {});
+}
+
+/// One term of the estimate: what it is, its bytes, and the layers that size it.
+struct Term {
+  std::string what;
+  u64 bytes = 0;
+  std::vector<const SizedLayer*> layers;
+};
+
+/// Copies of the weights a learner's run holds at once (see learner_memory_bytes()).
+constexpr u64 kWeightCopies = 5;
+
+std::vector<Term> memory_terms(const Config& c, SizedLayer& H, SizedLayer& V, SizedLayer& R,
+                               SizedLayer& A, SizedLayer& grid) {
+  H = layer("H", {{"hand_locMER_code_len", c.hand_locMER_code_len},
+                  {"hand_locPAR_code_len", c.hand_locPAR_code_len},
+                  {"hand_locRAD_code_len", c.hand_locRAD_code_len}});
+  V = layer("V", {{"virtual_finger_code_len", c.virtual_finger_code_len}});
+  if (c.auto_hand_orientation) {
+    R = SizedLayer{"R", 0, {}};
+  } else {
+    R = layer("R", {{"hand_rotBANK_code_len", c.hand_rotBANK_code_len},
+                    {"hand_rotPITCH_code_len", c.hand_rotPITCH_code_len},
+                    {"hand_rotHEADING_code_len", c.hand_rotHEADING_code_len}});
+  }
+  grid = condition_grid(c);
+  const bool sees = c.affordance_sees_condition && c.condition != "none";
+  A = sees ? grid : layer("A", {});
+  A.name = "A";
+  const u64 d = sizeof(double);
+  std::vector<Term> terms;
+  auto matrix = [&](const char* name, const SizedLayer& post, const SizedLayer& pre) {
+    terms.push_back(Term{std::string(name) + " [" + post.name + " x " + pre.name + " = " +
+                             std::to_string(post.units) + " x " + std::to_string(pre.units) + "]",
+                         mul(kWeightCopies, mul(d, mul(post.units, pre.units))),
+                         {&post, &pre}});
+  };
+  matrix("W_AH", H, A);
+  matrix("W_AV", V, A);
+  matrix("W_AR", R, A);
+  matrix("W_HR", R, H);
+  matrix("W_VR", R, V);
+  // CircuitBuffers: p_H, p_V, p_R, y_R; drive (doubles) and fired (ints) of the largest layer.
+  const u64 largest = std::max({H.units, V.units, R.units});
+  terms.push_back(
+      Term{"the layers' scratch vectors",
+           add(mul(d, add(add(H.units, V.units), mul(2, R.units))), mul(d + sizeof(int), largest)),
+           {&H, &V, &R}});
+  // The conditions (ConditionSet): a placement and an affordance code per condition, a test per
+  // training condition and per off-grid position, each with its code; a ConditionResult per
+  // test in a test point (the learner's and the writer queue's copy).
+  u64 offgrid = 0;
+  if (c.test_conditions != "training" && c.condition != "none") {
+    offgrid = 1;
+    for (const auto& k : grid.keys) {
+      const auto n = static_cast<u64>(std::max<std::int64_t>(k.second, 0));
+      offgrid = mul(offgrid, n >= 2 ? n + 1 : 1);
+    }
+  }
+  const u64 training = c.test_conditions != "offgrid" ? grid.units : 0;
+  const u64 tests = add(training, offgrid);
+  // Nonzero entries of one affordance code: 1, or for a Gaussian location bump the units within
+  // the distance where exp(−D²/(2·obj_encode_var)) underflows to 0 (D² < 1490·var).
+  u64 nonzeros = 1;
+  if (sees && c.condition == "location" && c.obj_encode_var > 0.0) {
+    const double reach = std::sqrt(1490.0 * c.obj_encode_var);
+    const u64 across = reach >= 1e9 ? kSaturated : 2 * static_cast<u64>(reach) + 2;
+    for (const auto& k : grid.keys)
+      nonzeros =
+          mul(nonzeros, std::min(static_cast<u64>(std::max<std::int64_t>(k.second, 1)), across));
+  }
+  const u64 code = add(sizeof(SparseCode), mul(nonzeros, sizeof(int) + sizeof(double)));
+  const u64 per_condition = add(sizeof(sim::Condition), code);
+  const u64 per_test = add(add(sizeof(TestCondition), code), mul(2, sizeof(ConditionResult)) + 16);
+  terms.push_back(Term{"the input conditions and their tests (" + std::to_string(grid.units) +
+                           " conditions, " + std::to_string(tests) + " tests, codes of up to " +
+                           std::to_string(nonzeros) + " units)",
+                       add(mul(grid.units, per_condition), mul(tests, per_test)),
+                       {&grid}});
+  return terms;
+}
+
+std::string format_bytes(u64 bytes) {
+  if (bytes == kSaturated) return "more than 16 EiB";
+  const char* units[] = {"bytes", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"};
+  double value = static_cast<double>(bytes);
+  int unit = 0;
+  while (value >= 1024.0 && unit < 6) value /= 1024.0, ++unit;
+  char text[64];
+  std::snprintf(text, sizeof text, unit == 0 ? "%.0f %s" : "%.1f %s", value, units[unit]);
+  return text;
+}
+
+}  // namespace
+
+std::uint64_t learner_memory_bytes(const Config& config) {
+  SizedLayer H, V, R, A, grid;
+  u64 total = 0;
+  for (const Term& t : memory_terms(config, H, V, R, A, grid)) total = add(total, t.bytes);
+  return total;
+}
+
+void check_learner_memory(const Config& config) {
+  SizedLayer H, V, R, A, grid;
+  const std::vector<Term> terms = memory_terms(config, H, V, R, A, grid);
+  u64 total = 0;
+  for (const Term& t : terms) total = add(total, t.bytes);
+  if (total <= kMaxLearnerBytes) return;
+  const Term& big = *std::max_element(
+      terms.begin(), terms.end(), [](const Term& a, const Term& b) { return a.bytes < b.bytes; });
+  // The keys behind the largest term: the code lengths above 1 of its layers, larger layers
+  // first; the error's key is the largest of them.
+  std::vector<const SizedLayer*> layers = big.layers;
+  std::stable_sort(layers.begin(), layers.end(),
+                   [](const SizedLayer* a, const SizedLayer* b) { return a->units > b->units; });
+  std::string keys;
+  const char* key = nullptr;
+  std::int64_t key_value = 0;
+  for (const SizedLayer* l : layers) {
+    for (const auto& [name, value] : l->keys) {
+      if (value <= 1) continue;
+      bool seen = keys.find(std::string(name) + " = ") != std::string::npos;
+      if (seen) continue;
+      keys += (keys.empty() ? "" : ", ") + std::string(name) + " = " + std::to_string(value);
+      if (value > key_value) key = name, key_value = value;
+    }
+  }
+  std::string message = "a learner would need about " + format_bytes(total) +
+                        ", more than the limit of " + format_bytes(kMaxLearnerBytes) +
+                        " per learner (docs/SWEEPS.md, \"Limits\"): " + big.what + " alone needs " +
+                        format_bytes(big.bytes);
+  if (!keys.empty()) message += ", from " + keys + "; make these code lengths smaller";
+  throw InputError(SourceLocation{"", 0, key != nullptr ? key : ""}, message);
 }
 
 }  // namespace ilgm::learn

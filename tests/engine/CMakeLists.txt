@@ -46,6 +46,12 @@ ilgm_expect_exit(NAME engine_plan_fifo TIMEOUT 20 WORKING_DIRECTORY ${CMAKE_CURR
   REGEX "cannot read sweep file 'fifo.toml': it is not a regular file"
   COMMAND sh -c "rm -f fifo.toml && mkfifo fifo.toml && exec \"$1\" plan fifo.toml" sh
           $<TARGET_FILE:ilgm>)
+# 10^9 H units passed plan and failed every run with an internal error.
+ilgm_expect_exit(NAME engine_plan_learner_memory
+  REGEX "--set: key 'hand_locMER_code_len': a learner would need about [0-9.]+ GiB, more than the limit of 2\\.0 GiB per learner"
+  COMMAND $<TARGET_FILE:ilgm> plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml
+          --set hand_locMER_code_len=1000 --set hand_locPAR_code_len=1000
+          --set hand_locRAD_code_len=1000)
 
 ilgm_add_test(engine_runner_tests SOURCES runner_test.cpp LIBS ilgm_engine)
 

@@ -419,7 +419,15 @@ INSTANTIATE_TEST_SUITE_P(
                 "snapshot_every",
                 "must not exceed MAXBABBLE (50) (snapshot_every = 100 is the value of preset SE1a) "
                 "(in the run with MAXBABBLE = 50)"},
-        BadCase{"missing_base", "name = \"x\"\n", 1, "base", "missing"}),
+        BadCase{"missing_base", "name = \"x\"\n", 1, "base", "missing"},
+        // 10^9 H units: would pass and then fail every run with an internal error.
+        BadCase{"learner_memory",
+                "base = \"SE1b\"\n[set]\nhand_locMER_code_len = 1000\nhand_locPAR_code_len = "
+                "1000\nhand_locRAD_code_len = 1000\n",
+                3, "hand_locMER_code_len",
+                "GiB per learner (docs/SWEEPS.md, \"Limits\"): W_HR [R x H = 726 x 1000000000] "
+                "alone needs 26.4 TiB, from hand_locMER_code_len = 1000, hand_locPAR_code_len = "
+                "1000, hand_locRAD_code_len = 1000, hand_rotBANK_code_len = 11"}),
     [](const auto& info) { return std::string(info.param.label); });
 
 TEST_F(SweepTest, SyntaxErrorsGiveFileLineAndColumn) {
@@ -521,6 +529,29 @@ TEST_F(SweepTest, OnlyRegularFilesBelowTheSizeLimitAreRead) {
       << msg;
   const auto via_base = write("via.toml", "base = \"over.toml\"\n");
   EXPECT_NE(error_of(via_base).find("cannot read base sweep file"), std::string::npos);
+}
+
+TEST_F(SweepTest, TheLearnerMemoryBoundIsCheckedOnEveryRunOfTheGrid) {
+  // Only the grid point with 1000 x 1000 H units is too large; the error says which one.
+  const auto path = write("big.toml",
+                          "base = \"SE1a\"\n[set]\nhand_locPAR_code_len = 1000\n"
+                          "hand_locRAD_code_len = 1000\n[product]\n"
+                          "hand_locMER_code_len = [1, 1000]\n");
+  const std::string msg = error_of(path);
+  EXPECT_NE(msg.find(path + ":6: key 'hand_locMER_code_len': a learner would need about "),
+            std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find("W_AH [H x A = 1000000000 x 1] alone needs 37.3 GiB, from "
+                     "hand_locMER_code_len = 1000, hand_locPAR_code_len = 1000, "
+                     "hand_locRAD_code_len = 1000; make these code lengths smaller"),
+            std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find("(in the run with hand_locMER_code_len = 1000)"), std::string::npos) << msg;
+  // the same through --set, and the smaller point alone passes (10^6 H units, 38 MiB)
+  EXPECT_NE(error_of(path, {"hand_locMER_code_len=1000"})
+                .find("--set: key 'hand_locMER_code_len': a learner would need"),
+            std::string::npos);
+  EXPECT_EQ(load_sweep(path, {"hand_locMER_code_len=1"}).runs.size(), 1u);
 }
 
 TEST_F(SweepTest, BadOverridesNameTheFlagAndKey) {

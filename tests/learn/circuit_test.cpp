@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "ilgm/core/config.hpp"
@@ -620,6 +622,94 @@ TEST(LearningRule, NonFiniteResultIsReported) {
   EXPECT_FALSE(learn_grasp(f.m, f.m.conditions.affordance_codes[0], 0, 0, y,
                            std::numeric_limits<double>::infinity(), f.w));
   EXPECT_FALSE(all_finite(f.w));
+}
+
+// ---- the memory bound ------------------------------------------------------------------------
+
+/// What the built circuit of `c` actually holds: the five matrices' entries, and the affordance
+/// code entries of its conditions and tests.
+struct Built {
+  std::uint64_t weights = 0, code_entries = 0, tests = 0;
+};
+Built built(const Config& c) {
+  const CircuitModel m = build_circuit_model(c);
+  const CircuitWeights w = initial_weights(m);
+  Built b;
+  for (const auto* W : {&w.W_AH, &w.W_AV, &w.W_AR, &w.W_HR, &w.W_VR}) b.weights += W->size();
+  for (const auto& code : m.conditions.affordance_codes) b.code_entries += code.units.size();
+  for (const auto& t : m.conditions.tests) b.code_entries += t.affordance_code.units.size();
+  b.tests = m.conditions.tests.size();
+  return b;
+}
+
+TEST(MemoryBound, TheEstimateCountsTheMatricesTheCircuitBuilds) {
+  std::vector<Config> configs;
+  for (const auto& name : preset_names()) configs.push_back(preset(name));
+  Config location = preset("SE4");  // a Gaussian bump over a 5 x 4 x 3 location grid
+  location.obj_locMER_code_len = 5, location.obj_locPAR_code_len = 4;
+  location.obj_locRAD_code_len = 3, location.obj_encode_var = 2.0;
+  location.test_conditions = "both";
+  configs.push_back(location);
+  Config tilt = preset("SE3b");
+  tilt.tilt_code_len = 17, tilt.hand_locRAD_code_len = 3, tilt.virtual_finger_code_len = 7;
+  configs.push_back(tilt);
+  for (const Config& c : configs) {
+    SCOPED_TRACE(c.condition + " " + std::to_string(c.hand_locMER_code_len));
+    const Built b = built(c);
+    const std::uint64_t estimate = learner_memory_bytes(c);
+    // five copies of every weight; codes and tests on top; no more than 64 KiB besides
+    EXPECT_GE(estimate, 5 * 8 * b.weights + 12 * b.code_entries);
+    EXPECT_LE(estimate, 5 * 8 * b.weights + 12 * b.code_entries + 2048 * (b.tests + 1) + 65536);
+    EXPECT_LT(estimate, std::uint64_t{4} << 20);  // the paper's layouts: at most 3.6 MiB
+    EXPECT_NO_THROW(check_learner_memory(c));
+  }
+}
+
+TEST(MemoryBound, TooLargeLayersNameTheirKeysAndWhatTheyNeed) {
+  Config c = preset("SE1a");  // no R layer: W_AH [H x 1] dominates
+  c.hand_locMER_code_len = c.hand_locPAR_code_len = 1000;
+  c.hand_locRAD_code_len = 20;  // 2 * 10^7 H units: 5 * 8 * 2e7 = 763 MiB of W_AH, fits
+  EXPECT_NO_THROW(check_learner_memory(c));
+  EXPECT_LE(learner_memory_bytes(c), kMaxLearnerBytes);
+  c.hand_locRAD_code_len = 60;  // 6 * 10^7: 2.2 GiB of W_AH alone
+  EXPECT_GT(learner_memory_bytes(c), kMaxLearnerBytes);
+  try {
+    check_learner_memory(c);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.where().key, "hand_locMER_code_len");
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("more than the limit of 2.0 GiB per learner"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("W_AH [H x A = 60000000 x 1] alone needs 2.2 GiB, from "
+                       "hand_locMER_code_len = 1000, hand_locPAR_code_len = 1000, "
+                       "hand_locRAD_code_len = 60"),
+              std::string::npos)
+        << msg;
+  }
+  // The largest key values saturate instead of wrapping around.
+  Config huge = preset("SE4");
+  for (auto* len :
+       {&huge.hand_locMER_code_len, &huge.hand_locPAR_code_len, &huge.hand_locRAD_code_len,
+        &huge.hand_rotBANK_code_len, &huge.hand_rotPITCH_code_len, &huge.hand_rotHEADING_code_len,
+        &huge.obj_locMER_code_len, &huge.obj_locPAR_code_len, &huge.obj_locRAD_code_len}) {
+    *len = 1000;
+  }
+  huge.affordance_sees_condition = true;
+  EXPECT_EQ(learner_memory_bytes(huge), std::numeric_limits<std::uint64_t>::max());
+  // A location grid seen by A: the conditions' Gaussian codes (O(conditions²)) are counted.
+  Config grid = preset("SE4");
+  grid.affordance_sees_condition = true;
+  grid.obj_locMER_code_len = grid.obj_locPAR_code_len = grid.obj_locRAD_code_len = 50;
+  try {
+    check_learner_memory(grid);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("the input conditions and their tests (125000 conditions"),
+              std::string::npos)
+        << msg;
+    EXPECT_NE(msg.find("obj_locMER_code_len = 50"), std::string::npos) << msg;
+  }
 }
 
 }  // namespace

@@ -25,6 +25,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -153,5 +154,29 @@ LearnedModes learned_modes(const CircuitModel& model, const CircuitWeights& weig
 
 /// True when every weight of every matrix is finite.
 bool all_finite(const CircuitWeights& weights);
+
+/// The most memory one learner may need (docs/SWEEPS.md, "Limits"): 2 GiB. A sweep runs one
+/// learner per thread, so a few threads of learners at the bound still fit a workstation, while
+/// the paper's layouts need at most 3.6 MiB (SE4; SE1b 1.3 MiB): a configuration near the bound
+/// is a typo (1000 x 1000 x 1000 H units), not an experiment.
+constexpr std::uint64_t kMaxLearnerBytes = std::uint64_t{2} << 30;
+
+/// An estimate of the peak memory of one learner of `config`, in bytes (saturating at
+/// UINT64_MAX), computed from the key values alone (nothing is allocated). It counts five
+/// copies of the five weight matrices W_AH [H×A], W_AV [V×A], W_AR [R×A], W_HR [R×H] and W_VR
+/// [R×V] (the learner's; the snapshot it takes; the writer queue's copy of that snapshot, made
+/// while the snapshot still exists; the run file's buffered chunk of it and its compressed
+/// copy — counted whether or not the weights are written), the layers' scratch vectors, and the
+/// input conditions with their affordance codes and test results. Layer sizes as built by
+/// build_circuit_model(): H = hand_locMER × hand_locPAR × hand_locRAD code lengths,
+/// V = virtual_finger_code_len, R = hand_rotBANK × PITCH × HEADING (0 with
+/// auto_hand_orientation), A = the condition grid (tilt_code_len, or the obj_loc code lengths)
+/// when affordance_sees_condition, else 1.
+std::uint64_t learner_memory_bytes(const Config& config);
+
+/// Throws InputError when learner_memory_bytes(config) exceeds kMaxLearnerBytes. The error's
+/// key is the largest code length behind the largest term, and its message names every key
+/// behind that term with its value and what the learner and that term would need.
+void check_learner_memory(const Config& config);
 
 }  // namespace ilgm::learn

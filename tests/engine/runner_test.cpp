@@ -300,11 +300,22 @@ TEST(EngineRunner, ReportsTheCpuTimeOfTheLearnersAndOfTheWriter) {
     EXPECT_DOUBLE_EQ(report.learner_cpu_seconds, sum);
     EXPECT_GE(report.writer_cpu_seconds, 4 * 0.020 + 0.5);  // the writer's and the store's
   }
-  // with a store that does nothing, the writer only receives the records
+  // With a store that does nothing, the writer only receives the records: its time is its own
+  // thread's (not the process's, which holds the learners' 4 x 50 ms), and the learners' time
+  // is theirs (not the writer's).
+  const LearnerFn busy = [](const RunSpec& run, learn::ResultSink& sink,
+                            const std::atomic<bool>& stop,
+                            const std::function<void(std::int64_t)>& progress) {
+    burn_cpu(0.050);
+    stand_in_learner(run, sink, stop, progress);
+  };
   MemoryStore cheap;
-  const SweepReport report = run_with(runs, cheap, 2);
+  const SweepReport report = run_with(runs, cheap, 2, false, busy);
+  ASSERT_EQ(report.done, 4);
   EXPECT_GT(report.writer_cpu_seconds, 0.0);
-  EXPECT_GT(report.learner_cpu_seconds, 0.0);
+  EXPECT_LT(report.writer_cpu_seconds, 0.100);
+  EXPECT_GE(report.learner_cpu_seconds, 4 * 0.050);
+  EXPECT_LT(report.learner_cpu_seconds, 4 * 0.050 + 0.5);
 }
 
 TEST(EngineRunner, ASuccessfulRerunClearsAnEarlierFailure) {

@@ -62,6 +62,8 @@ ilgm_add_test(engine_store_tests
   LIBS ilgm_engine HDF5::HDF5 ZLIB::ZLIB)
 # h5_attr_test.cpp tests the engine's private HDF5 helpers (src/engine/h5.hpp).
 target_include_directories(engine_store_tests PRIVATE ${CMAKE_SOURCE_DIR}/src/engine)
+# run_file_test.cpp runs `ilgm hash`: building the tests builds the program.
+add_dependencies(engine_store_tests ilgm)
 
 # `ilgm run` end to end with real learners (runs the built program).
 ilgm_add_test(engine_cli_run_tests SOURCES cli_run_test.cpp LIBS ilgm_engine)

@@ -8,6 +8,7 @@
 
 #include "ilgm/engine/index.hpp"
 #include "ilgm/engine/statistics.hpp"
+#include "skip_or_fail.hpp"
 #include "store_test_util.hpp"
 
 namespace ilgm::engine {
@@ -319,7 +320,7 @@ TEST(Index, SummaryAgainstHandComputedStatistics) {
 
 TEST(Index, H5pyReadsTheIndexAndTheRunFiles) {
   if (run_command("/usr/bin/python3 -c 'import h5py'").first != 0) {
-    GTEST_SKIP() << "/usr/bin/python3 with h5py not available";
+    ILGM_SKIP_OR_FAIL("/usr/bin/python3 with h5py not available");
   }
   TempDir dir("h5py");
   const SweepOnDisk sweep(dir.str());

@@ -16,6 +16,7 @@
 
 #include "ilgm/build_info.hpp"
 #include "ilgm/core/error.hpp"
+#include "skip_or_fail.hpp"
 #include "store_test_util.hpp"
 
 namespace ilgm::engine {
@@ -453,7 +454,8 @@ TEST(RunFile, EveryDatasetDocumentsItself) {
 }
 
 TEST(RunFile, StandardToolsReadIt) {
-  if (!have_command("h5dump") || !have_command("h5ls")) GTEST_SKIP() << "hdf5-tools not installed";
+  if (!have_command("h5dump") || !have_command("h5ls"))
+    ILGM_SKIP_OR_FAIL("h5dump or h5ls not installed (Debian package hdf5-tools)");
   TempDir dir("tools");
   const Config config = small_config();
   const std::string path = write_run(dir.str(), make_spec(config, 0), synthesize(config, 2));
@@ -1301,7 +1303,7 @@ TEST(RunFile, HashOfAFileThatIsNotHdf5IsAnInputError) {
 
 TEST(RunFile, HashCommandPrintsTheSameHashes) {
   const std::string ilgm = std::string(ILGM_BINARY_DIR) + "/src/app/ilgm";
-  if (!fs::exists(ilgm)) GTEST_SKIP() << ilgm << " not built";
+  if (!fs::exists(ilgm)) ILGM_SKIP_OR_FAIL(ilgm << " not built (cmake --build build --target ilgm)");
   TempDir dir("hash_cli");
   const Config config = small_config();
   const std::string path = write_run(dir.str(), make_spec(config, 0), synthesize(config, 13));

@@ -22,6 +22,7 @@
 #include "ilgm/engine/bounded_queue.hpp"
 #include "ilgm/engine/progress.hpp"
 #include "ilgm/engine/thread_priority.hpp"
+#include "skip_or_fail.hpp"
 
 namespace ilgm::engine {
 namespace {
@@ -504,7 +505,7 @@ bool idle_policy_allowed() {
 }
 
 TEST(ThreadPriority, SwitchesItsThreadBetweenIdleAndNormalFromAnyThread) {
-  if (!idle_policy_allowed()) GTEST_SKIP() << "SCHED_IDLE is refused on this system";
+  if (!idle_policy_allowed()) ILGM_SKIP_OR_FAIL("SCHED_IDLE is refused on this system");
   ThreadPriority priority;
   EXPECT_FALSE(priority.lower());  // no thread yet
   std::atomic<pid_t> tid{0};
@@ -776,7 +777,7 @@ class PolicyStore final : public RunStore {
 };
 
 TEST(EngineRunner, TheWriterIsIdlePriorityUntilTheQueueToItIsHalfFullAndAtTheEnd) {
-  if (!idle_policy_allowed()) GTEST_SKIP() << "SCHED_IDLE is refused on this system";
+  if (!idle_policy_allowed()) ILGM_SKIP_OR_FAIL("SCHED_IDLE is refused on this system");
   const auto runs = make_runs(4, 200);
   std::atomic<bool> stop{false};
   {

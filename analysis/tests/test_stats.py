@@ -80,11 +80,47 @@ def test_permutation_monte_carlo_matches_exact():
     assert mc == pytest.approx(exact, abs=0.025)
 
 
+def _t_quantile(q, df):
+    """The q-quantile of Student's t with df degrees of freedom, by bisection on the CDF, the
+    density integrated with Simpson's rule (independent of scipy)."""
+    coef = math.exp(math.lgamma((df + 1) / 2) - math.lgamma(df / 2)) / math.sqrt(df * math.pi)
+
+    def cdf(x):  # x >= 0
+        n = 20000
+        h = x / n
+        f = [coef * (1 + (i * h) ** 2 / df) ** (-(df + 1) / 2) for i in range(n + 1)]
+        return 0.5 + h / 3 * (f[0] + f[-1] + 4 * sum(f[1:-1:2]) + 2 * sum(f[2:-1:2]))
+
+    lo, hi = 0.0, 50.0
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if cdf(mid) < q else (lo, mid)
+    return (lo + hi) / 2
+
+
+def test_t_quantile_helper_matches_the_table():
+    assert _t_quantile(0.975, 4) == pytest.approx(2.776445, abs=1e-6)
+    assert _t_quantile(0.95, 10) == pytest.approx(1.812461, abs=1e-6)
+
+
 def test_compare_fields():
     c = stats.compare([0.1, 0.2, 0.3], [0.5, 0.6, 0.7, 0.8])
     assert c.n_a == 3 and c.n_b == 4
     assert c.difference == pytest.approx(0.65 - 0.2)
     assert c.ci_low < c.difference < c.ci_high
+    # Welch interval by hand: se^2 = 0.01/3 + (0.05/3)/4 = 0.0075, df = 4.95915...; the t
+    # quantile from the t density integrated numerically (no scipy, which stats itself uses).
+    se2 = 0.01 / 3 + (0.05 / 3) / 4
+    df = se2 ** 2 / ((0.01 / 3) ** 2 / 2 + ((0.05 / 3) / 4) ** 2 / 3)
+    half = _t_quantile(0.975, df) * math.sqrt(se2)
+    assert c.ci_low == pytest.approx(0.45 - half, abs=1e-9)
+    assert c.ci_high == pytest.approx(0.45 + half, abs=1e-9)
+    # equal sizes and variances: df = 4 exactly, t(0.975, 4) = 2.776445 (table)
+    c4 = stats.compare([0.1, 0.2, 0.3], [0.5, 0.6, 0.7])
+    assert c4.welch_df == pytest.approx(4.0)
+    half4 = 2.776445 * math.sqrt(2 * 0.01 / 3)
+    assert c4.ci_low == pytest.approx(0.4 - half4, abs=1e-6)
+    assert c4.ci_high == pytest.approx(0.4 + half4, abs=1e-6)
     assert c.exact and c.permutations == 35
     # The most extreme split out of 35 (and its mirror cannot occur with unequal n): p = 1/35.
     assert c.permutation_p == pytest.approx(1 / 35)

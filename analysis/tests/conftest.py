@@ -10,10 +10,13 @@ tiny (200 attempts per learner) so that the whole suite stays near two minutes o
 
 from __future__ import annotations
 
+import csv
 import os
+import struct
 import subprocess
 import sys
 import textwrap
+import zlib
 from pathlib import Path
 
 import pytest
@@ -145,6 +148,59 @@ def ilgm_binary() -> Path:
         pytest.fail(f"{path} has no working 'ilgm run' command (exit {probe.returncode}): "
                     f"{(probe.stderr or probe.stdout).strip()[:300]}", pytrace=False)
     return path
+
+
+def engine_final_test(results_dir) -> dict:
+    """Per configuration hash: n, mean, sd, ci95_low, ci95_high of the test success rate at the
+    last test step, as the engine (C++, not ilgm_analysis) wrote them to summary.csv."""
+    last = {}
+    with open(Path(results_dir) / "summary.csv", newline="") as f:
+        for row in csv.DictReader(f):
+            if row["curve"] != "test" or row["metric"] != "success_rate":
+                continue
+            step = int(row["step"])
+            if row["config"] not in last or step > last[row["config"]][0]:
+                last[row["config"]] = (step, row)
+    if not last:
+        pytest.fail(f"{results_dir}/summary.csv has no test success_rate rows", pytrace=False)
+    return {config: {k: float(row[k]) for k in ("n", "mean", "sd", "ci95_low", "ci95_high")}
+            for config, (_, row) in last.items()}
+
+
+def png_pixels(data: bytes):
+    """Decodes a PNG's structure without an image library: checks the signature and every
+    chunk's CRC, reads IHDR and inflates the IDAT stream, whose length must match the declared
+    size. Returns (width, height, channels, filtered scanlines as bytes)."""
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
+    pos, idat, ihdr = 8, b"", None
+    while pos < len(data):
+        (n,) = struct.unpack(">I", data[pos:pos + 4])
+        kind, body = data[pos + 4:pos + 8], data[pos + 8:pos + 8 + n]
+        (crc,) = struct.unpack(">I", data[pos + 8 + n:pos + 12 + n])
+        assert zlib.crc32(kind + body) & 0xFFFFFFFF == crc, f"bad CRC of chunk {kind!r}"
+        if kind == b"IHDR":
+            ihdr = struct.unpack(">IIBBBBB", body)
+        elif kind == b"IDAT":
+            idat += body
+        elif kind == b"IEND":
+            break
+        pos += 12 + n
+    assert ihdr is not None, "no IHDR chunk"
+    width, height, depth, color, _, _, interlace = ihdr
+    assert depth == 8 and interlace == 0, ihdr
+    channels = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}[color]
+    raw = zlib.decompress(idat)
+    assert len(raw) == height * (1 + width * channels), "pixel data does not fit the header"
+    return width, height, channels, raw
+
+
+def drawn_share(raw: bytes, width: int, channels: int) -> float:
+    """Share of nonzero filtered pixel bytes (filter-type bytes left out). A blank canvas filters
+    to zeros (every row equals the one above, every pixel its left neighbour); lines, text and
+    filled areas do not."""
+    import numpy as np
+    rows = np.frombuffer(raw, dtype=np.uint8).reshape(-1, 1 + width * channels)[:, 1:]
+    return float(np.count_nonzero(rows)) / rows.size
 
 
 @pytest.fixture(scope="session")

@@ -1,11 +1,12 @@
-"""The report: every figure exists as a PNG of the size it was drawn at and as an SVG, the HTML
-references each of them (or says why a figure does not apply), from the package and from the
-command line."""
+"""The report: every figure exists as a PNG of the size it was drawn at, with something drawn
+on it, and as an SVG; the HTML references each of them (or says why a figure does not apply),
+gives the run counts and the engine's numbers in its summary table; from the package and from
+the command line."""
 
 import json
+import math
 import os
 import re
-import struct
 import subprocess
 import sys
 
@@ -14,30 +15,40 @@ import pytest
 from ilgm_analysis import figures, open_results
 from ilgm_analysis.report import FIGURES, REPORT_DPI, make_report
 
-from conftest import REPO
+from conftest import REPO, drawn_share, engine_final_test, png_pixels
 
 
 def png_size(path):
-    data = path.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
-    assert data[12:16] == b"IHDR"
-    return struct.unpack(">II", data[16:24])
+    w, h, _, _ = png_pixels(path.read_bytes())
+    return w, h
 
 
-def check_report(html_path, expected, skipped):
+def cell(v) -> str:
+    return "–" if math.isnan(v) else f"{v:.3f}"
+
+
+def check_report(html_path, expected, skipped, results_dir=None, runs=None, configs=None,
+                 varied=None):
+    """The report in html_path's folder: every expected figure as a PNG of its drawn size with
+    something drawn on it and an SVG, each referenced by the HTML; every skipped figure's note.
+    With results_dir: the run and configuration counts in the HTML, and its summary table
+    holding the engine's numbers (summary.csv, written by the C++ engine) for every
+    configuration."""
     out = html_path.parent
     html = html_path.read_text()
     meta = json.loads((out / "report.json").read_text())
     assert set(meta["figures"]) == set(expected), meta["notes"]
     for stem in expected:
         png, svg = out / f"{stem}.png", out / f"{stem}.svg"
-        w, h = png_size(png)
+        w, h, channels, raw = png_pixels(png.read_bytes())
         inches = meta["figures"][stem]["inches"]
         # the drawn size in pixels (matplotlib truncates the product to whole pixels)
         assert abs(w - inches[0] * REPORT_DPI) <= 1 and abs(h - inches[1] * REPORT_DPI) <= 1, stem
         assert w >= 600 and h >= 300, (stem, w, h)
-        assert png.stat().st_size > 10_000, stem  # a drawn figure, not an empty canvas
-        assert "<svg" in svg.read_text()[:2000]
+        # a drawn figure, not an empty canvas (which filters to all zeros)
+        assert drawn_share(raw, w, channels) > 0.01, stem
+        svg_text = svg.read_text()
+        assert "<svg" in svg_text[:2000] and svg_text.count("<path") >= 10, stem
         assert f"src='{stem}.png'" in html and f"href='{stem}.svg'" in html
     for stem, pattern in skipped.items():
         assert not (out / f"{stem}.png").exists()
@@ -46,6 +57,15 @@ def check_report(html_path, expected, skipped):
     for heading in FIGURES.values():
         assert heading in html
     assert "Summary" in html and "summary_table.csv" in html
+    if results_dir is not None:
+        assert (f"{runs} complete runs; {configs} configurations; varied keys: {varied}."
+                in html), re.search(r"Results: .*?</p>", html).group(0)
+        final = engine_final_test(results_dir)
+        assert len(final) == configs
+        for config, f in final.items():
+            cells = (f"<td>{int(f['n'])}</td><td>{cell(f['mean'])}</td><td>{cell(f['sd'])}</td>"
+                     f"<td>[{cell(f['ci95_low'])}, {cell(f['ci95_high'])}]</td>")
+            assert cells in html, (config, cells)
     return html
 
 
@@ -54,13 +74,20 @@ NO_TILT = {"condition_curves": "do not vary the object tilt"}
 NO_LOCATION = {"location_maps": "do not vary the object location"}
 
 
-def test_report_single_axis_sweep_without_R(se1a_dir, tmp_path):
+@pytest.fixture(scope="module")
+def se1a_report(se1a_dir, tmp_path_factory):
+    return make_report(se1a_dir, tmp_path_factory.mktemp("se1a_report") / "report")
+
+
+def test_report_single_axis_sweep_without_R(se1a_dir, se1a_report):
     """SE1a: one swept axis (heat map = axis x replicate), no R layer (map skipped), one
     object placement (neither per-condition figure)."""
-    html_path = make_report(se1a_dir, tmp_path / "report")
+    html_path = se1a_report
     skipped = {"wrist_rotation_map": "no R layer", **NO_TILT, **NO_LOCATION}
     expected = [s for s in FIGURES if s not in skipped]
-    html = check_report(html_path, expected, skipped)
+    # conftest.SWEEPS["se1a"]: Randomness 0.85, 1.0 x 3 replicates
+    html = check_report(html_path, expected, skipped, se1a_dir, runs=6, configs=2,
+                        varied="Randomness")
     assert "one placement of the object" in html
     assert "axis × replicate" in html
     res = open_results(se1a_dir)
@@ -69,11 +96,21 @@ def test_report_single_axis_sweep_without_R(se1a_dir, tmp_path):
     assert figures.heatmap_axes(res)[0] == "replicate"
 
 
-def test_report_two_axes_with_R(se3_dir, tmp_path):
+def test_report_two_axes_with_R(se3_dir, se1a_report, tmp_path):
     """SE3 test sweep: two swept dimensions (one a zip pair), an R layer, tilt conditions:
     every figure but the location maps."""
     html_path = make_report(se3_dir, tmp_path / "report")
-    html = check_report(html_path, [s for s in FIGURES if s not in NO_LOCATION], NO_LOCATION)
+    # conftest.SWEEPS["se3"]: 2 (affordance_sees_condition) x 2 (zip) configurations x 2
+    html = check_report(html_path, [s for s in FIGURES if s not in NO_LOCATION], NO_LOCATION,
+                        se3_dir, runs=8, configs=4,
+                        varied="affordance_sees_condition, maxTILT, tilt_code_len")
+    # Other data, other pictures: the figures both reports draw differ pixel for pixel.
+    for stem in ("learning_curves", "final_success_heatmap", "hand_position_map", "grasp_types"):
+        if not (html_path.parent / f"{stem}.png").exists():
+            continue
+        mine = png_pixels((html_path.parent / f"{stem}.png").read_bytes())
+        other = png_pixels((se1a_report.parent / f"{stem}.png").read_bytes())
+        assert mine[3] != other[3], f"{stem}.png is the same picture for SE1a and SE3 data"
     assert "no off-grid tilts" in html  # this sweep tests the training tilts only
     res = open_results(se3_dir)
     mode, keys, _ = figures.heatmap_axes(res)
@@ -117,7 +154,8 @@ def test_report_with_nothing_swept(sweeps, tmp_path):
     if sum(res.run(k).n_postures for k in res.complete_runs["key"]) == 0:
         expected.remove("grasp_posture")  # a tiny SE4 run may not grasp at all
         skipped["grasp_posture"] = "no run holds a final posture"
-    check_report(html_path, expected, skipped)
+    # conftest.SWEEPS["se4"]: nothing swept, 2 replicates
+    check_report(html_path, expected, skipped, results_dir, runs=2, configs=1, varied="none")
 
 
 def test_the_pictured_grasp_is_of_the_most_frequent_type(se1a):

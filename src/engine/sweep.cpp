@@ -19,6 +19,7 @@
 
 #include "ilgm/core/hash.hpp"
 #include "ilgm/core/rng.hpp"
+#include "ilgm/learn/circuit.hpp"
 
 namespace ilgm::engine {
 namespace {
@@ -493,20 +494,32 @@ bool valid_name(const std::string& name) {
   });
 }
 
+/// The largest sweep file (and base sweep file) read, in bytes (docs/SWEEPS.md, "Limits"): the
+/// largest committed sweep is under 1 KB, so anything near this is not a sweep file.
+constexpr std::uintmax_t kMaxSweepFileBytes = std::uintmax_t{1} << 20;  // 1 MiB
+
 std::string read_text(const fs::path& path, const SourceLocation& where, const std::string& what) {
+  const std::string cannot = "cannot read " + what + " '" + path.string() + "': ";
   std::error_code ec;
-  if (!fs::exists(path, ec))
-    throw InputError(where, "cannot read " + what + " '" + path.string() + "': no such file");
-  if (fs::is_directory(path, ec))
-    throw InputError(where, "cannot read " + what + " '" + path.string() + "': it is a directory");
+  const fs::file_status status = fs::status(path, ec);  // follows symbolic links
+  if (!fs::exists(status)) throw InputError(where, cannot + "no such file");
+  if (fs::is_directory(status)) throw InputError(where, cannot + "it is a directory");
+  // A FIFO, a device (/dev/zero) or a socket could be read forever or block: regular files only.
+  if (!fs::is_regular_file(status))
+    throw InputError(where, cannot + "it is not a regular file (a FIFO or a device?)");
+  const std::string too_large =
+      cannot + "larger than the limit of " + std::to_string(kMaxSweepFileBytes) + " bytes (1 MiB)";
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (!ec && size > kMaxSweepFileBytes) throw InputError(where, too_large);
   std::ifstream in(path, std::ios::binary);
-  if (!in.is_open())
-    throw InputError(where, "cannot read " + what + " '" + path.string() + "': cannot open it");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad())
-    throw InputError(where, "cannot read " + what + " '" + path.string() + "': read error");
-  return text.str();
+  if (!in.is_open()) throw InputError(where, cannot + "cannot open it");
+  // Read at most one byte more than the limit: the file may have grown since it was measured.
+  std::string text(static_cast<std::size_t>(kMaxSweepFileBytes) + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  if (in.bad()) throw InputError(where, cannot + "read error");
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > kMaxSweepFileBytes) throw InputError(where, too_large);
+  return text;
 }
 
 /// Parses and checks one sweep file (its base is not resolved here). `where` is the location
@@ -529,6 +542,7 @@ SweepFile parse_sweep_file(const fs::path& path, const std::string& shown,
   f.path = path;
   f.shown = shown;
   f.name = path.stem().string();
+  bool named = false;  // an explicit name = (else the stem names the sweep)
   const std::string& file = shown;
   // Every key of the file, in file order, for "swept twice" / "fixed and swept" errors.
   std::vector<std::pair<SourceLocation, std::string>> occurrences;  // (where, section)
@@ -551,6 +565,7 @@ SweepFile parse_sweep_file(const fs::path& path, const std::string& shown,
     };
     if (field == "name") {
       f.name = expect_string();
+      named = true;
       if (!valid_name(f.name))
         throw InputError(
             kw, "sweep name '" + f.name +
@@ -608,6 +623,15 @@ SweepFile parse_sweep_file(const fs::path& path, const std::string& shown,
                    {"name", "base", "master_seed", "description", "set", "product", "zip", "seeds",
                     "output"});
     }
+  }
+  // The top file's stem names the sweep unless it says name = : it names the results
+  // directory just the same ("...toml" has stem "..", which would write next to results/).
+  if (!named && where.file.empty() && !valid_name(f.name)) {
+    throw InputError(SourceLocation{file, 0, ""},
+                     "the file name gives the sweep name '" + f.name +
+                         "', which must be letters, digits, '_', '-' or '.' and not '.' or '..' "
+                         "(it names the results directory): rename the file or write name = "
+                         "\"...\"");
   }
   if (!has_base) {
     throw InputError(SourceLocation{file, 1, "base"},
@@ -719,15 +743,17 @@ std::string describe_point(const std::map<std::string, Value>& varied) {
   return text;
 }
 
-/// validate(), with the error moved to where the offending key was set. If the sweep never set
-/// it (its value comes from the base), the error points at a key the message names that the
-/// sweep did set ("must not exceed MAXBABBLE" -> the MAXBABBLE line), else at the base line.
+/// validate() and the learner's memory bound, with the error moved to where the offending key
+/// was set. If the sweep never set it (its value comes from the base), the error points at a key
+/// the message names that the sweep did set ("must not exceed MAXBABBLE" -> the MAXBABBLE line),
+/// else at the base line.
 void validate_at(const Config& config, const std::vector<Dimension>& dims,
                  const std::map<std::string, SourceLocation>& origin,
                  const std::map<std::string, Value>& varied, const SourceLocation& base_line,
                  const std::string& preset_name) {
   try {
     validate(config, {});
+    learn::check_learner_memory(config);  // before any run allocates it (docs/SWEEPS.md)
   } catch (const InputError& e) {
     const std::string key = e.where().key;
     std::string message = std::string(e.what()).substr(e.where().prefix().size());

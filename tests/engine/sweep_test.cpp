@@ -446,7 +446,15 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"run_option_zip",
                 "base = \"SE1a\"\n[[zip]]\nRandomness = [0.5, 0.6]\ntest_attempts = [10, 20]\n",
                 4, "test_attempts", "is a run option"},
-        BadCase{"missing_base", "name = \"x\"\n", 1, "base", "missing"}),
+        BadCase{"missing_base", "name = \"x\"\n", 1, "base", "missing"},
+        // 10^9 H units: would pass and then fail every run with an internal error.
+        BadCase{"learner_memory",
+                "base = \"SE1b\"\n[set]\nhand_locMER_code_len = 1000\nhand_locPAR_code_len = "
+                "1000\nhand_locRAD_code_len = 1000\n",
+                3, "hand_locMER_code_len",
+                "GiB per learner (docs/SWEEPS.md, \"Limits\"): W_HR [R x H = 726 x 1000000000] "
+                "alone needs 26.4 TiB, from hand_locMER_code_len = 1000, hand_locPAR_code_len = "
+                "1000, hand_locRAD_code_len = 1000, hand_rotBANK_code_len = 11"}),
     [](const auto& info) { return std::string(info.param.label); });
 
 TEST_F(SweepTest, SyntaxErrorsGiveFileLineAndColumn) {
@@ -494,6 +502,83 @@ TEST_F(SweepTest, MissingOrUnreadableFile) {
     EXPECT_NE(std::string(e.what()).find("no such file"), std::string::npos) << e.what();
   }
   EXPECT_THROW(load_sweep(dir_.path("")), InputError);  // a directory
+}
+
+// ---- limits at the door (docs/SWEEPS.md, "Limits") --------------------------------------------
+
+std::string error_of(const std::string& path, const std::vector<std::string>& overrides = {}) {
+  try {
+    load_sweep(path, overrides);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST_F(SweepTest, AFileStemIsCheckedLikeAnExplicitName) {
+  // "...toml" has stem "..": the sweep would write into results/.. (and its summary.csv).
+  const auto dots = write("...toml", "base = \"SE1a\"\n");
+  const std::string msg = error_of(dots);
+  EXPECT_NE(msg.find(dots + ": the file name gives the sweep name '..'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("rename the file or write name ="), std::string::npos) << msg;
+  EXPECT_NE(error_of(write("a b.toml", "base = \"SE1a\"\n")).find("sweep name 'a b'"),
+            std::string::npos);
+  // an explicit valid name makes the stem irrelevant; a base file's stem names nothing
+  EXPECT_EQ(load_sweep(write("x y.toml", "name = \"xy\"\nbase = \"SE1a\"\n")).name, "xy");
+  EXPECT_EQ(load_sweep(write("child.toml", "base = \"...toml\"\n")).name, "child");
+}
+
+TEST_F(SweepTest, OnlyRegularFilesBelowTheSizeLimitAreRead) {
+  // A device or a FIFO could be read forever (/dev/zero) or block. /dev/null stands for them
+  // here: before the fix it read as an empty file (a missing base), /dev/zero would have filled
+  // the memory.
+  std::string msg = error_of("/dev/null");
+  EXPECT_NE(msg.find("cannot read sweep file '/dev/null': it is not a regular file"),
+            std::string::npos)
+      << msg;
+  const auto device = write("device.toml", "\nbase = \"/dev/null\"\n");
+  msg = error_of(device);
+  EXPECT_NE(msg.find(device + ":2: key 'base': cannot read base sweep file '/dev/null': it is not "
+                              "a regular file"),
+            std::string::npos)
+      << msg;
+  // 1 MiB is read, one byte more is not (a comment makes the size).
+  const std::string head = "base = \"SE1a\"\n#";
+  const std::string fits(std::size_t{1} << 20, 'x');
+  const auto at_limit = write("limit.toml", head + fits.substr(head.size() + 1) + "\n");
+  ASSERT_EQ(std::filesystem::file_size(at_limit), std::uintmax_t{1} << 20);
+  EXPECT_EQ(load_sweep(at_limit).runs.size(), 1u);
+  const auto over = write("over.toml", head + fits.substr(head.size()) + "\n");
+  msg = error_of(over);
+  EXPECT_NE(msg.find("cannot read sweep file '" + over +
+                     "': larger than the limit of 1048576 bytes (1 MiB)"),
+            std::string::npos)
+      << msg;
+  const auto via_base = write("via.toml", "base = \"over.toml\"\n");
+  EXPECT_NE(error_of(via_base).find("cannot read base sweep file"), std::string::npos);
+}
+
+TEST_F(SweepTest, TheLearnerMemoryBoundIsCheckedOnEveryRunOfTheGrid) {
+  // Only the grid point with 1000 x 1000 H units is too large; the error says which one.
+  const auto path = write("big.toml",
+                          "base = \"SE1a\"\n[set]\nhand_locPAR_code_len = 1000\n"
+                          "hand_locRAD_code_len = 1000\n[product]\n"
+                          "hand_locMER_code_len = [1, 1000]\n");
+  const std::string msg = error_of(path);
+  EXPECT_NE(msg.find(path + ":6: key 'hand_locMER_code_len': a learner would need about "),
+            std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find("W_AH [H x A = 1000000000 x 1] alone needs 37.3 GiB, from "
+                     "hand_locMER_code_len = 1000, hand_locPAR_code_len = 1000, "
+                     "hand_locRAD_code_len = 1000; make these code lengths smaller"),
+            std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find("(in the run with hand_locMER_code_len = 1000)"), std::string::npos) << msg;
+  // the same through --set, and the smaller point alone passes (10^6 H units, 38 MiB)
+  EXPECT_NE(error_of(path, {"hand_locMER_code_len=1000"})
+                .find("--set: key 'hand_locMER_code_len': a learner would need"),
+            std::string::npos);
+  EXPECT_EQ(load_sweep(path, {"hand_locMER_code_len=1"}).runs.size(), 1u);
 }
 
 TEST_F(SweepTest, BadOverridesNameTheFlagAndKey) {

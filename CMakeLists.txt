@@ -26,6 +26,9 @@ pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)                      # command lines (Debian libcli11-dev)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)         # SHA-256 (libssl-dev's libcrypto)
+find_package(Boost 1.74 REQUIRED CONFIG)                 # Boost.Math's Student t (header-only)
 
 # Warnings and sanitizers, applied through one interface target every ilgm target links.
 add_library(ilgm_build_flags INTERFACE)

@@ -8,6 +8,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git time bc
   libeigen3-dev libfcl-dev libccd-dev libhdf5-dev hdf5-tools libdeflate-dev
   libtomlplusplus-dev nlohmann-json3-dev
+  libcli11-dev libssl-dev libboost-math-dev   # command lines, SHA-256 (libcrypto), Student t
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   clang libomp-dev libclang-rt-14-dev   # ThreadSanitizer build: clang with libomp and Archer
   python3 python3-numpy python3-h5py python3-pandas python3-matplotlib python3-scipy

@@ -14,6 +14,7 @@
 #include <optional>
 #include <vector>
 
+#include "ilgm/core/units.hpp"
 #include "ilgm/learn/memory_sink.hpp"
 #include "ilgm/learn/session.hpp"
 #include "ilgm/sim/world.hpp"
@@ -21,7 +22,7 @@
 namespace ilgm::sim {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
+constexpr double kDeg = kRadPerDeg;
 
 struct PlannedAttempt {
   HandPositionPlan h;

@@ -6,12 +6,13 @@
 #include <cmath>
 
 #include "ilgm/core/rng.hpp"
+#include "ilgm/core/units.hpp"
 #include "ilgm/sim/reach.hpp"
 
 namespace {
 
 using namespace ilgm::sim;
-constexpr double kDeg = M_PI / 180.0;
+constexpr double kDeg = ilgm::kRadPerDeg;
 
 // A few in-limit postures to cycle through, so no result can be folded away.
 std::array<JointVector, 16> postures(const ArmHandModel& model) {

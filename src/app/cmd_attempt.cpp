@@ -11,14 +11,14 @@
 #include "commands.hpp"
 #include "config_args.hpp"
 #include "ilgm/core/error.hpp"
+#include "ilgm/core/units.hpp"
 #include "ilgm/sim/world.hpp"
 
 namespace ilgm::app {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-double rad(double deg) { return deg * kPi / 180.0; }
-double deg(double rad) { return rad * 180.0 / kPi; }
+double rad(double deg) { return deg_to_rad_muldiv(deg); }
+double deg(double rad) { return rad_to_deg_muldiv(rad); }
 
 double number_flag(const std::string& flag, const std::string& text) {
   char* end = nullptr;

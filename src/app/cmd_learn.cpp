@@ -13,6 +13,7 @@
 #include "commands.hpp"
 #include "config_args.hpp"
 #include "ilgm/core/error.hpp"
+#include "ilgm/core/units.hpp"
 #include "ilgm/learn/memory_sink.hpp"
 #include "ilgm/learn/session.hpp"
 #include "ilgm/sim/world.hpp"
@@ -21,7 +22,7 @@ namespace ilgm::app {
 
 namespace {
 
-constexpr double kDeg = 180.0 / 3.14159265358979323846;
+constexpr double kDeg = kDegPerRad;
 
 /// E of `contacts` without its palm contact (NaN when fewer than 2 contacts remain).
 double E_without_palm(const sim::WorldModel& model, const sim::ContactList& contacts,

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "ilgm/core/units.hpp"
+
 namespace ilgm {
 
 Rng::Rng(std::uint64_t seed, std::uint64_t stream) {
@@ -36,7 +38,8 @@ double Rng::normal() {
   const double u1 = 1.0 - uniform01();
   const double u2 = uniform01();
   const double radius = std::sqrt(-2.0 * std::log(u1));
-  const double angle = 6.283185307179586476925286766559 * u2;
+  static_assert(kTwoPi == 6.283185307179586476925286766559, "the 2π Box-Muller always used");
+  const double angle = kTwoPi * u2;
   spare_normal_ = radius * std::sin(angle);
   has_spare_ = true;
   return radius * std::cos(angle);

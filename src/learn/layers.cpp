@@ -7,7 +7,6 @@
 
 namespace ilgm::learn {
 
-double deg_to_rad(double degrees) { return degrees * (3.14159265358979323846 / 180.0); }
 
 std::vector<double> evenly_spaced(std::int64_t n, double first, double last, double single) {
   ILGM_DEMAND(n >= 1, "a layer dimension needs at least one unit");

@@ -3,6 +3,8 @@
 #include <cstdarg>
 #include <cstdio>
 
+#include "ilgm/core/units.hpp"
+
 namespace ilgm::learn {
 
 namespace {
@@ -48,7 +50,7 @@ std::string format_curves(const std::vector<BlockStats>& blocks,
   }
   if (!tests.empty() && tests.back().conditions.size() > 1) {
     const TestPoint& last = tests.back();
-    constexpr double kDeg = 180.0 / 3.14159265358979323846;
+    constexpr double kDeg = kDegPerRad;
     if (last.offgrid_trials > 0) {
       appendf(out, "off-grid test success %.4f over %lld trials (on the grid: %.4f)\n",
               last.offgrid_success_rate, static_cast<long long>(last.offgrid_trials),

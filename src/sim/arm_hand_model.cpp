@@ -5,11 +5,11 @@
 #include <string>
 
 #include "ilgm/core/error.hpp"
+#include "ilgm/core/units.hpp"
 
 namespace ilgm::sim {
 namespace {
 
-constexpr double kDegToRad = M_PI / 180.0;
 
 [[noreturn]] void fail(const char* key, const std::string& message) {
   throw InputError(SourceLocation{"", 0, key}, message);
@@ -27,8 +27,8 @@ void set_limits(JointVector& lower, JointVector& upper, Joint joint,
   if (!std::isfinite(limits_deg[0]) || !std::isfinite(limits_deg[1]))
     fail(key, "limits must be finite");
   if (limits_deg[0] > limits_deg[1]) fail(key, "lower limit above upper limit");
-  lower[joint] = limits_deg[0] * kDegToRad;
-  upper[joint] = limits_deg[1] * kDegToRad;
+  lower[joint] = limits_deg[0] * kRadPerDeg;
+  upper[joint] = limits_deg[1] * kRadPerDeg;
 }
 
 Vec3 hand_point_from_rd(const std::array<double, 2>& rd) { return Vec3(rd[1], rd[0], 0.0); }
@@ -108,8 +108,8 @@ ArmHandModel::ArmHandModel(const Config& c) {
 
   // Start posture: arm and wrist as configured (must be within limits), fingers open.
   start_.setZero();
-  for (int i = 0; i < 4; ++i) start_[kShoulderFlex + i] = c.start_arm_deg[i] * kDegToRad;
-  for (int i = 0; i < 3; ++i) start_[kWristPitch + i] = c.start_wrist_deg[i] * kDegToRad;
+  for (int i = 0; i < 4; ++i) start_[kShoulderFlex + i] = c.start_arm_deg[i] * kRadPerDeg;
+  for (int i = 0; i < 3; ++i) start_[kWristPitch + i] = c.start_wrist_deg[i] * kRadPerDeg;
   for (int j = 0; j < kWristPitch; ++j) {
     if (!(start_[j] >= lower_rad_[j] && start_[j] <= upper_rad_[j])) {
       fail("start_arm_deg",

@@ -9,11 +9,11 @@
 #include <limits>
 
 #include "ilgm/core/error.hpp"
+#include "ilgm/core/units.hpp"
 
 namespace ilgm::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 Mat3 rotation_x(double angle_rad) {
   const double c = std::cos(angle_rad), s = std::sin(angle_rad);

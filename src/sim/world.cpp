@@ -5,12 +5,11 @@
 #include <limits>
 
 #include "ilgm/core/error.hpp"
+#include "ilgm/core/units.hpp"
 
 namespace ilgm::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-double deg_to_rad(double deg) { return deg * kPi / 180.0; }
 
 /// A step is subdivided at most this many times (down to 1/16 of an enclosure step).
 constexpr int kMaxSubdivision = 4;
@@ -54,9 +53,9 @@ WorldModel::WorldModel(const Config& config)
       config_choice<bool>("via_inside", config.via_inside, {{"retreat", true}, {"fail", false}});
   via_retreat_step_mu_ = config.via_retreat_step;
   via_retreat_max_mu_ = config.via_retreat_max;
-  default_condition_.tilt_rad = deg_to_rad(config.object_tilt_deg);
-  default_condition_.azimuth_rad = deg_to_rad(config.object_azimuth_deg);
-  default_condition_.elevation_rad = deg_to_rad(config.object_elevation_deg);
+  default_condition_.tilt_rad = deg_to_rad_muldiv(config.object_tilt_deg);
+  default_condition_.azimuth_rad = deg_to_rad_muldiv(config.object_azimuth_deg);
+  default_condition_.elevation_rad = deg_to_rad_muldiv(config.object_elevation_deg);
   default_condition_.distance_mu = config.object_distance;
 }
 

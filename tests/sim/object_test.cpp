@@ -6,12 +6,12 @@
 #include <cmath>
 
 #include "ilgm/core/rng.hpp"
+#include "ilgm/core/units.hpp"
 #include "ilgm/sim/object.hpp"
 
 namespace ilgm::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 ObjectModel model_of(const std::string& name) {
   Config c;

@@ -9,11 +9,12 @@
 #include <cmath>
 
 #include "ilgm/core/rng.hpp"
+#include "ilgm/core/units.hpp"
 
 namespace ilgm::sim {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
+constexpr double kDeg = kRadPerDeg;
 
 Config with_method(const char* method) {
   Config c;

@@ -18,12 +18,14 @@
 #include <vector>
 
 #include "ilgm/core/config.hpp"
+#include "ilgm/core/units.hpp"
 #include "ilgm/sim/environment.hpp"
 
 namespace ilgm::learn {
 
-/// Degrees to radians (the one conversion of the learner; Config stores degrees).
-double deg_to_rad(double degrees);
+/// Degrees to radians, degrees * (π / 180) (the one conversion of the learner; Config stores
+/// degrees): ilgm/core/units.hpp's.
+using ilgm::deg_to_rad;
 
 /// Preferred values of `n` >= 1 units evenly spaced from `first` to `last` (first may exceed
 /// last: R's bank runs 10 -> -180 deg). One unit gets `single` (MODEL.md §5.1: the range centre,

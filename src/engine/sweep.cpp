@@ -19,6 +19,7 @@
 
 #include "ilgm/core/hash.hpp"
 #include "ilgm/core/rng.hpp"
+#include "ilgm/core/suggest.hpp"
 
 namespace ilgm::engine {
 namespace {
@@ -107,33 +108,16 @@ std::string describe_node(const toml::node& n) {
   }
 }
 
-std::size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
-  std::iota(prev.begin(), prev.end(), std::size_t{0});
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      cur[j] =
-          std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
-    }
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
-}
-
-/// "unknown ... 'x' (did you mean 'y'?)" among a fixed set of words.
+/// "unknown ... 'x' (did you mean 'y'? valid: ...)" among a fixed set of words; without the
+/// suggestion when no word is close (ilgm/core/suggest.hpp).
 [[noreturn]] void unknown_word(const SourceLocation& where, const std::string& what,
                                const std::string& word, const std::vector<std::string>& valid) {
-  std::string best;
-  std::size_t best_distance = std::numeric_limits<std::size_t>::max();
   std::string all;
-  for (const auto& v : valid) {
-    const std::size_t d = edit_distance(word, v);
-    if (d < best_distance) best_distance = d, best = v;
-    all += (all.empty() ? "" : ", ") + v;
-  }
-  throw InputError(where, "unknown " + what + " '" + word + "' (did you mean '" + best +
-                              "'? valid: " + all + ")");
+  for (const auto& v : valid) all += (all.empty() ? "" : ", ") + v;
+  const std::string best = nearest(word, valid);
+  throw InputError(where, "unknown " + what + " '" + word + "' (" +
+                              (best.empty() ? "" : "did you mean '" + best + "'? ") +
+                              "valid: " + all + ")");
 }
 
 double tidy_zero(double x) { return x == 0.0 ? 0.0 : x; }  // -0.0 would change the JSON

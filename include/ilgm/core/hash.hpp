@@ -1,8 +1,9 @@
-// ilgm/core/hash.hpp — content hashes (SHA-256, FIPS 180-4).
+// ilgm/core/hash.hpp — content hashes (SHA-256, FIPS 180-4, computed by OpenSSL's libcrypto).
 //
 // Used for run keys (hash of the canonical configuration and replicate), configuration hashes
-// (seed derivation) and dataset content hashes (determinism checks). Written here so the result
-// is the same on every machine; it is not used for security.
+// (seed derivation) and dataset content hashes (determinism checks). SHA-256 is a fixed
+// function, so the result is the same on every machine; it is not used for security. The
+// known-answer tests (tests/core/hash_test.cpp) pin the digests the run keys depend on.
 #pragma once
 
 #include <array>
@@ -16,17 +17,19 @@ namespace ilgm {
 class Sha256 {
  public:
   Sha256();
+  ~Sha256();
+  Sha256(Sha256&& other) noexcept;
+  Sha256& operator=(Sha256&& other) noexcept;
+  Sha256(const Sha256&) = delete;
+  Sha256& operator=(const Sha256&) = delete;
+
   void update(const void* data, std::size_t size);
   void update(std::string_view text) { update(text.data(), text.size()); }
   /// The digest; the object must not be updated afterwards.
   std::array<std::uint8_t, 32> finish();
 
  private:
-  void compress(const std::uint8_t* block);
-  std::array<std::uint32_t, 8> state_;
-  std::array<std::uint8_t, 64> buffer_{};
-  std::size_t buffered_ = 0;
-  std::uint64_t total_bytes_ = 0;
+  void* ctx_;  ///< OpenSSL's EVP_MD_CTX (kept out of this header)
 };
 
 /// Lower-case hex SHA-256 of `data`.

@@ -20,4 +20,5 @@ add_library(ilgm_engine
   statistics.cpp
 )
 target_link_libraries(ilgm_engine PUBLIC ilgm_core ilgm_sim OpenMP::OpenMP_CXX Threads::Threads
-                      PRIVATE tomlplusplus::tomlplusplus HDF5::HDF5 PkgConfig::LIBDEFLATE ilgm_build_flags)
+                      PRIVATE tomlplusplus::tomlplusplus HDF5::HDF5 PkgConfig::LIBDEFLATE Boost::headers
+                              ilgm_build_flags)

@@ -6,20 +6,30 @@
 #include <cmath>
 #include <limits>
 
+#include "ilgm/core/units.hpp"
+
 namespace ilgm::engine {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
-TEST(Statistics, IncompleteBetaIdentities) {
-  for (double x : {0.0, 0.1, 0.37, 0.5, 0.9, 1.0}) {
-    EXPECT_NEAR(regularized_incomplete_beta(x, 1.0, 1.0), x, 1e-15);  // uniform
-    EXPECT_NEAR(regularized_incomplete_beta(x, 3.0, 1.0), std::pow(x, 3.0), 1e-14);
-    EXPECT_NEAR(regularized_incomplete_beta(x, 1.0, 2.5), 1.0 - std::pow(1.0 - x, 2.5), 1e-14);
-    // symmetry I_x(a, b) = 1 - I_{1-x}(b, a)
-    EXPECT_NEAR(regularized_incomplete_beta(x, 2.3, 7.1),
-                1.0 - regularized_incomplete_beta(1.0 - x, 7.1, 2.3), 1e-14);
-  }
+// The t factor of a 10-seed confidence interval, t(0.975, 9), checked against the closed form
+// of the cdf for odd degrees of freedom: F(t) = 1/2 + (θ + sin θ cos θ (1 + 2/3 cos²θ +
+// 8/15 cos⁴θ + 16/35 cos⁶θ)) / π, θ = atan(t / 3). It is 2.26215716279820; the value
+// 2.2621571627409915 sometimes quoted has F = 0.9749999999977.
+TEST(Statistics, TQuantileOfTenSeeds) {
+  const auto cdf9 = [](double t) {
+    const double th = std::atan(t / 3.0), c = std::cos(th);
+    return 0.5 + (th + std::sin(th) * c *
+                           (1 + 2.0 / 3 * c * c + 8.0 / 15 * std::pow(c, 4) +
+                            16.0 / 35 * std::pow(c, 6))) /
+                     kPi;
+  };
+  const double t = student_t_quantile(0.975, 9);
+  EXPECT_NEAR(t, 2.26215716279820, 1e-13);
+  EXPECT_NEAR(cdf9(t), 0.975, 1e-15);
+  EXPECT_NEAR(student_t_cdf(t, 9), 0.975, 1e-15);
+  EXPECT_NEAR(student_t_quantile(0.025, 9), -t, 1e-15);
+  EXPECT_NEAR(student_t_quantile(0.975, 2), 0.95 / std::sqrt(2 * 0.975 * 0.025), 4e-15);
+  EXPECT_EQ(student_t_quantile(0.5, 7), 0.0);
 }
 
 TEST(Statistics, TQuantileMatchesClosedForms) {

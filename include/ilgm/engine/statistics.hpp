@@ -1,8 +1,9 @@
 // ilgm/engine/statistics.hpp — the across-seed statistics of summary.csv: sample mean,
 // standard deviation and the Student-t 95% confidence interval of the mean.
 //
-// Written here (no statistics library in the dependency set) and tested against the identities
-// of the t distribution (ν = 1 is Cauchy, ν = 2 has a closed form) and published table values.
+// The t distribution is Boost.Math's (boost/math/distributions/students_t.hpp); the tests check
+// it against the identities of the t distribution (ν = 1 is Cauchy, ν = 2 has a closed form)
+// and published table values.
 #pragma once
 
 #include <cstddef>
@@ -10,15 +11,12 @@
 
 namespace ilgm::engine {
 
-/// Regularised incomplete beta function I_x(a, b), a, b > 0, x in [0, 1] (continued fraction,
-/// relative accuracy ~1e-14).
-double regularized_incomplete_beta(double x, double a, double b);
-
 /// P(T <= t) for Student's t distribution with `df` > 0 degrees of freedom.
 double student_t_cdf(double t, double df);
 
 /// The p-quantile of Student's t with `df` > 0 degrees of freedom, p in (0, 1): the t with
-/// student_t_cdf(t, df) = p (to ~1e-12 relative). Throws InternalError outside the domain.
+/// student_t_cdf(t, df) = p (Boost.Math: to about 1e-15 relative). Throws InternalError
+/// outside the domain.
 double student_t_quantile(double p, double df);
 
 /// Summary of one sample (NaN values are left out and not counted).

@@ -101,7 +101,7 @@ if(ILGM_BUILD_TESTS)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
                          PROPERTIES LABELS ${part} ENVIRONMENT "OMP_NUM_THREADS=2")
   endfunction()
-  foreach(part IN LISTS ILGM_PARTS)
+  foreach(part IN LISTS ILGM_PARTS ITEMS app)
     if(EXISTS ${CMAKE_SOURCE_DIR}/tests/${part}/CMakeLists.txt)
       add_subdirectory(tests/${part})
     endif()

@@ -1,13 +1,13 @@
 // `ilgm attempt --preset NAME --azimuth A --elevation B --bank K --pitch P [--heading H]
 //  [--radius R] [--v V] [--tilt T] [--seed S] [--set KEY=VALUE ...]`: one whole grasp attempt
 // (MODEL.md §4 steps 3–10) from given plan values (degrees), with everything that happened.
-#include <cmath>
-#include <cstdlib>
 #include <iomanip>
+#include <limits>
 #include <iostream>
 #include <optional>
 #include <sstream>
 
+#include "cli.hpp"
 #include "commands.hpp"
 #include "config_args.hpp"
 #include "ilgm/core/error.hpp"
@@ -19,15 +19,6 @@ namespace {
 
 double rad(double deg) { return deg_to_rad_muldiv(deg); }
 double deg(double rad) { return rad_to_deg_muldiv(rad); }
-
-double number_flag(const std::string& flag, const std::string& text) {
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v)) {
-    throw InputError(SourceLocation{flag, 0, ""}, "expected a number, got '" + text + "'");
-  }
-  return v;
-}
 
 std::string vec(const sim::Vec3& p) {
   std::ostringstream s;
@@ -98,30 +89,19 @@ int cmd_attempt(const Args& args) {
   double azimuth = 0, elevation = 0, bank = 0, pitch = 0, heading = 0, v = 0.5;
   std::optional<double> radius, tilt;
   std::uint64_t seed = 1;
-  bool have_bank = false, have_pitch = false;
-  const bool go = parse_command_flags(args, kUsage, flags, [&](const auto& a, const auto& value) {
-    if (a == "--azimuth")
-      azimuth = number_flag(a, value);
-    else if (a == "--elevation")
-      elevation = number_flag(a, value);
-    else if (a == "--bank")
-      bank = number_flag(a, value), have_bank = true;
-    else if (a == "--pitch")
-      pitch = number_flag(a, value), have_pitch = true;
-    else if (a == "--heading")
-      heading = number_flag(a, value);
-    else if (a == "--radius")
-      radius = number_flag(a, value);
-    else if (a == "--v")
-      v = number_flag(a, value);
-    else if (a == "--tilt")
-      tilt = number_flag(a, value);
-    else if (a == "--seed")
-      seed = integer_flag(a, value, 0);
-    else
-      unknown_flag(a, "attempt");
-  });
-  if (!go) return 0;
+  CommandLine line("attempt", kUsage);
+  flags.add_to(line);
+  line.add_number("--azimuth", azimuth);
+  line.add_number("--elevation", elevation);
+  const CLI::Option* bank_flag = line.add_number("--bank", bank);
+  const CLI::Option* pitch_flag = line.add_number("--pitch", pitch);
+  line.add_number("--heading", heading);
+  line.add_number("--radius", radius);
+  line.add_number("--v", v);
+  line.add_number("--tilt", tilt);
+  line.add_integer("--seed", seed, 0, std::numeric_limits<std::uint64_t>::max());
+  if (!line.parse(args)) return 0;
+  const bool have_bank = bank_flag->count() > 0, have_pitch = pitch_flag->count() > 0;
   if (v < 0.0 || v > 1.0) throw InputError(SourceLocation{"--v", 0, ""}, "v must be in [0, 1]");
   const Config config = flags.config();
   const sim::WorldModel model(config);

@@ -1,10 +1,11 @@
 // `ilgm babble [--preset NAME] [--attempts N] [--seed S] [--set KEY=VALUE ...]`: random
 // babbling attempts without learning, and what they end in (learn::babble).
-#include <cstdlib>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <sstream>
 
+#include "cli.hpp"
 #include "commands.hpp"
 #include "config_args.hpp"
 #include "ilgm/core/error.hpp"
@@ -36,16 +37,11 @@ int cmd_babble(const Args& args) {
   ConfigFlags flags;
   std::uint64_t seed = 1;
   std::int64_t attempts = 10000;
-  const bool go =
-      parse_command_flags(args, kUsage, flags, [&](const auto& flag, const auto& value) {
-        if (flag == "--seed")
-          seed = integer_flag(flag, value, 0);
-        else if (flag == "--attempts")
-          attempts = static_cast<std::int64_t>(integer_flag(flag, value, 1));
-        else
-          unknown_flag(flag, "babble");
-      });
-  if (!go) return 0;
+  CommandLine line("babble", kUsage);
+  flags.add_to(line);
+  line.add_integer("--seed", seed, 0, std::numeric_limits<std::uint64_t>::max());
+  line.add_integer("--attempts", attempts, 1, std::numeric_limits<std::int64_t>::max());
+  if (!line.parse(args)) return 0;
   const std::string& preset_name = flags.preset;
   const Config config = flags.config();
   const learn::BabbleStats s = learn::babble(config, attempts, seed);

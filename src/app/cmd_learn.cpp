@@ -10,6 +10,7 @@
 #include <iostream>
 #include <limits>
 
+#include "cli.hpp"
 #include "commands.hpp"
 #include "config_args.hpp"
 #include "ilgm/core/error.hpp"
@@ -137,17 +138,12 @@ int cmd_learn(const Args& args) {
   std::uint64_t seed = 1;
   std::int64_t trials = 0;
   std::string csv;
-  const bool go = parse_command_flags(args, kUsage, flags, [&](const auto& flag, const auto& value) {
-    if (flag == "--seed")
-      seed = integer_flag(flag, value, 0);
-    else if (flag == "--trials")
-      trials = static_cast<std::int64_t>(integer_flag(flag, value, 1));
-    else if (flag == "--trials-csv")
-      csv = value;
-    else
-      unknown_flag(flag, "learn");
-  });
-  if (!go) return 0;
+  CommandLine line("learn", kUsage);
+  flags.add_to(line);
+  line.add_integer("--seed", seed, 0, std::numeric_limits<std::uint64_t>::max());
+  line.add_integer("--trials", trials, 1, std::numeric_limits<std::int64_t>::max());
+  line.add_text("--trials-csv", csv);
+  if (!line.parse(args)) return 0;
   if ((trials > 0) != !csv.empty()) {
     throw InputError(SourceLocation{trials > 0 ? "--trials-csv" : "--trials", 0, ""},
                      "--trials and --trials-csv go together");

@@ -1,9 +1,11 @@
 // `ilgm presets [--preset NAME] [--group GROUP]`: every key with its default (or the preset's
 // value), range, unit and meaning; the presets and what they show.
+#include <algorithm>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
 
+#include "cli.hpp"
 #include "commands.hpp"
 #include "ilgm/core/config.hpp"
 
@@ -12,20 +14,20 @@ namespace ilgm::app {
 int cmd_presets(const Args& args) {
   std::string preset_name;
   std::string group;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--help" || args[i] == "-h") {
-      std::cout << "usage: ilgm presets [--preset NAME] [--group GROUP]\n"
-                   "Lists every configuration key (the names sweep files and --set use) with its\n"
-                   "default, or its value in preset NAME, its range, unit and meaning.\n";
-      return 0;
-    }
-    if ((args[i] == "--preset" || args[i] == "--group") && i + 1 < args.size()) {
-      (args[i] == "--preset" ? preset_name : group) = args[i + 1];
-      ++i;
-    } else {
-      throw InputError("unknown argument '" + args[i] + "' (see 'ilgm presets --help')");
-    }
+  std::vector<std::string> groups;  // every group, in the order of the keys
+  for (const auto& k : config_keys()) {
+    if (std::find(groups.begin(), groups.end(), k.group) == groups.end()) groups.push_back(k.group);
   }
+  std::string group_list;
+  for (const auto& g : groups) group_list += (group_list.empty() ? "" : ", ") + g;
+  CommandLine line("presets",
+                   "usage: ilgm presets [--preset NAME] [--group GROUP]\n"
+                   "Lists every configuration key (the names sweep files and --set use) with its\n"
+                   "default, or its value in preset NAME, its range, unit and meaning.\n"
+                   "GROUP is one of: " + group_list + ".\n");
+  line.add_preset(preset_name);
+  line.add_choice("--group", group, groups, "group");
+  if (!line.parse(args)) return 0;
   const Config config = preset_name.empty() ? Config{} : preset(preset_name);
   std::cout << "presets:\n";
   for (const auto& name : preset_names()) {

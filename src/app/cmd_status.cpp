@@ -4,6 +4,7 @@
 #include <iostream>
 #include <map>
 
+#include "cli.hpp"
 #include "commands.hpp"
 #include "ilgm/core/error.hpp"
 #include "ilgm/engine/index.hpp"
@@ -15,15 +16,9 @@ namespace {
 
 std::string directory_argument(const Args& args, const char* command, const char* usage) {
   std::string dir;
-  for (const auto& a : args) {
-    if (a == "--help" || a == "-h") {
-      std::cout << usage;
-      return "";
-    }
-    if (!a.empty() && a[0] == '-') throw InputError(std::string("unknown flag '") + a + "' (see 'ilgm " + command + " --help')");
-    if (!dir.empty()) throw InputError(std::string("ilgm ") + command + " takes one results directory");
-    dir = a;
-  }
+  CommandLine line(command, usage);
+  line.add_positional("DIR", "the results directory", dir);
+  if (!line.parse(args)) return "";
   if (dir.empty()) throw InputError(std::string("missing results directory (usage: ilgm ") + command + " DIR)");
   return dir;
 }

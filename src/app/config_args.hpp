@@ -1,12 +1,11 @@
 // src/app/config_args.hpp — `--preset NAME` and `--set KEY=VALUE` for the single-learner
-// commands (`ilgm attempt`, `ilgm learn`).
+// commands (`ilgm attempt`, `ilgm learn`, `ilgm babble`).
 #pragma once
 
-#include <cstdint>
-#include <functional>
 #include <string>
 #include <vector>
 
+#include "cli.hpp"
 #include "ilgm/core/config.hpp"
 
 namespace ilgm::app {
@@ -20,21 +19,12 @@ Config config_from_flags(const std::string& preset_name, const std::vector<std::
 struct ConfigFlags {
   std::string preset;
   std::vector<std::string> overrides;
+  /// Adds --preset and --set to `line`.
+  void add_to(CommandLine& line) {
+    line.add_preset(preset);
+    line.add_set(overrides);
+  }
   Config config() const { return config_from_flags(preset, overrides); }
 };
-
-/// The flag loop of the single-learner commands: `args` are "--flag value" pairs. --preset and
-/// --set go into `flags`; every other pair goes to `other(flag, value)`, which must throw
-/// InputError for a flag it does not know (see unknown_flag). --help or -h prints `usage` and
-/// returns false; a flag without a value throws InputError naming it.
-bool parse_command_flags(const std::vector<std::string>& args, const char* usage, ConfigFlags& flags,
-                         const std::function<void(const std::string&, const std::string&)>& other);
-
-/// The value of an integer flag such as --seed: decimal digits only, at least `min`; otherwise
-/// InputError naming the flag.
-std::uint64_t integer_flag(const std::string& flag, const std::string& text, std::uint64_t min);
-
-/// InputError "unknown argument 'FLAG' (see 'ilgm COMMAND --help')".
-[[noreturn]] void unknown_flag(const std::string& flag, const std::string& command);
 
 }  // namespace ilgm::app

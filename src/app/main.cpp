@@ -1,4 +1,6 @@
-// ilgm — Infant Learning to Grasp Model: command-line entry point.
+// ilgm — Infant Learning to Grasp Model: command-line entry point. It picks the command; each
+// command parses its own arguments (cli.hpp). Bad input of any command exits with status 2 and
+// `ilgm <command>: error: <message>` on stderr.
 #include <cstring>
 #include <functional>
 #include <iostream>
@@ -7,6 +9,7 @@
 #include "commands.hpp"
 #include "ilgm/build_info.hpp"
 #include "ilgm/core/error.hpp"
+#include "ilgm/core/suggest.hpp"
 
 namespace {
 
@@ -57,7 +60,10 @@ int main(int argc, char** argv) {
   }
   const auto it = commands().find(argv[1]);
   if (it == commands().end()) {
-    std::cerr << "ilgm: unknown command '" << argv[1] << "'\n\n";
+    std::vector<std::string> names;
+    for (const auto& entry : commands()) names.push_back(entry.first);
+    std::cerr << "ilgm: error: unknown command '" << argv[1] << "'"
+              << ilgm::did_you_mean(argv[1], names) << "\n\n";
     usage(std::cerr);
     return 2;
   }

@@ -1,21 +1,5 @@
 ilgm_add_test(engine_sweep_tests SOURCES sweep_test.cpp manifest_test.cpp LIBS ilgm_engine)
 
-# The shared CLI flags live in src/app (the program, not a library): compiled into their test.
-ilgm_add_test(engine_cli_tests SOURCES cli_test.cpp ${CMAKE_SOURCE_DIR}/src/app/cli.cpp LIBS ilgm_core)
-target_include_directories(engine_cli_tests PRIVATE ${CMAKE_SOURCE_DIR}/src/app)
-
-# `ilgm plan` end to end: the quick-start sweep and a shard of it, and an error that names the key.
-add_test(NAME engine_plan_default COMMAND ilgm plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml)
-set_tests_properties(engine_plan_default PROPERTIES LABELS engine
-                     PASS_REGULAR_EXPRESSION "8 runs \\(2 configurations x 4 replicates\\)")
-add_test(NAME engine_plan_shard COMMAND ilgm plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml --shard 2 --of 3)
-set_tests_properties(engine_plan_shard PROPERTIES LABELS engine PASS_REGULAR_EXPRESSION "shard 2 of 3: 3 of 8 runs")
-add_test(NAME engine_plan_bad_set COMMAND ilgm plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml --set Randomnes=1)
-set_tests_properties(engine_plan_bad_set PROPERTIES LABELS engine WILL_FAIL TRUE)
-add_test(NAME engine_plan_bad_set_message COMMAND ilgm plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml --set Randomnes=1)
-set_tests_properties(engine_plan_bad_set_message PROPERTIES LABELS engine
-                     PASS_REGULAR_EXPRESSION "--set: key 'Randomnes': unknown key \\(did you mean 'Randomness'\\?\\)")
-
 ilgm_add_test(engine_runner_tests SOURCES runner_test.cpp LIBS ilgm_engine)
 
 # Storage of results: run files, index.h5, summary.csv, content hashes, statistics.
@@ -25,7 +9,3 @@ ilgm_add_test(engine_store_tests
   LIBS ilgm_engine HDF5::HDF5 ZLIB::ZLIB)
 # h5_attr_test.cpp tests the engine's private HDF5 helpers (src/engine/h5.hpp).
 target_include_directories(engine_store_tests PRIVATE ${CMAKE_SOURCE_DIR}/src/engine)
-
-# `ilgm run` end to end with real learners (runs the built program).
-ilgm_add_test(engine_cli_run_tests SOURCES cli_run_test.cpp LIBS ilgm_engine)
-add_dependencies(engine_cli_run_tests ilgm)

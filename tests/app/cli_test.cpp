@@ -46,15 +46,18 @@ TEST(Cli, Defaults) {
 }
 
 TEST(Cli, ErrorsNameTheFlag) {
-  EXPECT_NE(
-      error_of({"x.toml", "--threads", "many"}).find("--threads: expected a positive integer"),
-      std::string::npos);
+  EXPECT_NE(error_of({"x.toml", "--threads", "many"})
+                .find("--threads: expected an integer in 1..1024, got 'many'"),
+            std::string::npos);
   EXPECT_NE(error_of({"x.toml", "--threads", "0"}).find("--threads"), std::string::npos);
+  EXPECT_NE(error_of({"x.toml", "--threads", "1025"}).find("in 1..1024"), std::string::npos);
+  EXPECT_NE(error_of({"x.toml", "--thread", "2"}).find("(did you mean '--threads'?)"),
+            std::string::npos);
   EXPECT_NE(error_of({"x.toml", "--shard", "1"}).find("--shard needs --of"), std::string::npos);
   EXPECT_NE(error_of({"x.toml", "--of", "2"}).find("--of needs --shard"), std::string::npos);
   EXPECT_NE(error_of({"x.toml", "--shard", "3", "--of", "2"}).find("--shard 3 --of 2"),
             std::string::npos);
-  EXPECT_NE(error_of({"x.toml", "--set", "eta"}).find("--set 'eta': expected KEY=VALUE"),
+  EXPECT_NE(error_of({"x.toml", "--set", "eta"}).find("--set: 'eta': expected KEY=VALUE"),
             std::string::npos);
   EXPECT_NE(error_of({"x.toml", "--output"}).find("--output: missing value"), std::string::npos);
   EXPECT_NE(error_of({"x.toml", "--fail-fast=1"}).find("--fail-fast: takes no value"),
@@ -66,6 +69,18 @@ TEST(Cli, ErrorsNameTheFlag) {
             std::string::npos);
   EXPECT_NE(error_of({}).find("missing the sweep file"), std::string::npos);
   EXPECT_NE(error_of({"a.toml", "b.toml"}).find("unexpected argument 'b.toml'"), std::string::npos);
+}
+
+TEST(Cli, SetKeysAreConfigurationKeys) {
+  EXPECT_EQ(set_syntax_error("eta=0.1"), "");
+  EXPECT_EQ(set_syntax_error(" eta =0.1"), "");  // trimmed, as the sweep's --set trims
+  EXPECT_EQ(set_syntax_error("Randomnes=1"),
+            "key 'Randomnes': unknown key (did you mean 'Randomness'?)");
+  EXPECT_NE(set_syntax_error("replicates=1").find("belongs in a sweep file (under [seeds]"),
+            std::string::npos);
+  EXPECT_NE(set_syntax_error("zzzzzzzz=1").find("unknown key ('ilgm presets' lists the keys)"),
+            std::string::npos);
+  EXPECT_EQ(set_syntax_error("=1"), "'=1': expected KEY=VALUE");
 }
 
 TEST(Cli, HelpListsOnlyAcceptedFlags) {

@@ -4,6 +4,9 @@ project(ilgm VERSION 0.1.0 LANGUAGES C CXX)
 # ---- options -----------------------------------------------------------------------------
 option(ILGM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(ILGM_BUILD_BENCH "Build the google/benchmark benchmarks" ON)
+# Test-only hooks compiled into the program: ILGM_INJECT_FAULT (`ilgm run` fails chosen runs on
+# purpose). Off in a plain build, which then ignores the variable; scripts/test.sh turns it on.
+option(ILGM_TEST_HOOKS "Compile in test-only hooks (ILGM_INJECT_FAULT fault injection)" OFF)
 set(ILGM_SANITIZE "" CACHE STRING "Sanitizer build: '', 'address' (address+undefined) or 'thread'")
 
 set(CMAKE_CXX_STANDARD 17)

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Runs every test of ilgm: the GoogleTest suite in a Release build, the same suite under
-# AddressSanitizer + UndefinedBehaviorSanitizer, the engine tests under ThreadSanitizer, the
-# Slurm job-array tests on a single-node cluster, and the Python analysis tests (pytest,
-# notebooks). Installs missing Debian packages first (as root).
+# AddressSanitizer + UndefinedBehaviorSanitizer, the engine and app tests under
+# ThreadSanitizer, the Slurm job-array tests on a single-node cluster, and the Python analysis
+# tests (pytest, notebooks). Every build has the test hooks on (-DILGM_TEST_HOOKS=ON). Installs missing Debian packages first (as root).
 #
 #   scripts/test.sh            everything (what CI runs)
 #   scripts/test.sh --quick    the Release suite only (for quick iterations)
@@ -29,8 +29,11 @@ run_suite() {  # run_suite BUILD_DIR SANITIZER [ctest label]
   # tool (libgomp's barriers are invisible to TSan and give false reports).
   [[ $sanitize == thread ]] && compilers=(-DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++)
   echo "== build $dir (sanitize='${sanitize}')"
+  # ILGM_TEST_HOOKS compiles in the fault injection (ILGM_INJECT_FAULT) that the run tests and
+  # the Slurm tests (which use build/) need; a build without it ignores the variable.
   cmake -S . -B "$dir" "${compilers[@]}" -G Ninja -DCMAKE_BUILD_TYPE=$([[ -z $sanitize ]] && echo Release || echo RelWithDebInfo) \
-        -DILGM_SANITIZE="$sanitize" -DILGM_BUILD_BENCH=$([[ -z $sanitize ]] && echo ON || echo OFF) >/dev/null
+        -DILGM_SANITIZE="$sanitize" -DILGM_BUILD_BENCH=$([[ -z $sanitize ]] && echo ON || echo OFF) \
+        -DILGM_TEST_HOOKS=ON >/dev/null
   cmake --build "$dir" -j "$jobs"
   echo "== ctest $dir"
   local args=(--test-dir "$dir" --output-on-failure -j "$jobs")
@@ -44,11 +47,11 @@ run_suite() {  # run_suite BUILD_DIR SANITIZER [ctest label]
 case $mode in
   quick) run_suite build "" ;;
   address) run_suite build-asan address ;;
-  thread) run_suite build-tsan thread engine ;;
+  thread) run_suite build-tsan thread 'engine|app' ;;
   all)
     run_suite build ""
     run_suite build-asan address
-    run_suite build-tsan thread engine
+    run_suite build-tsan thread 'engine|app'
     echo "== Slurm job-array tests"
     ILGM="$root/build/src/app/ilgm" tests/slurm/test_slurm.sh
     if [[ -d analysis/tests ]]; then

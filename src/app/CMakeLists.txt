@@ -3,3 +3,6 @@ add_executable(ilgm main.cpp cli.cpp cmd_presets.cpp cmd_plan.cpp cmd_hash.cpp c
   cmd_run.cpp learner.cpp config_args.cpp cmd_attempt.cpp cmd_learn.cpp
   cmd_babble.cpp)
 target_link_libraries(ilgm PRIVATE ilgm_core ilgm_sim ilgm_learn ilgm_engine CLI11::CLI11 ilgm_build_flags)
+if(ILGM_TEST_HOOKS)
+  target_compile_definitions(ilgm PRIVATE ILGM_TEST_HOOKS)
+endif()

@@ -5,7 +5,7 @@
 #include <unistd.h>
 
 #include <cstdio>
-#include <cstdlib>
+#include <cstdlib>  // std::getenv (ILGM_TEST_HOOKS)
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -118,10 +118,14 @@ void print_summary(const std::string& summary_path, const std::vector<std::strin
   for (std::string row; std::getline(lines, row);) out << "  " << row << '\n';
 }
 
-/// Test-only fault injection that does not change any run's identity:
-/// ILGM_INJECT_FAULT=shard:K fails every run of shard K; key:PREFIX fails runs whose key starts
-/// with PREFIX. The run then fails at its start with a reason naming the variable.
-engine::LearnerFn with_injected_fault(engine::LearnerFn learner, int shard) {
+/// Test-only fault injection that does not change any run's identity, compiled in only when
+/// CMake's ILGM_TEST_HOOKS option is on (scripts/test.sh turns it on; a plain build ignores the
+/// variable): ILGM_INJECT_FAULT=shard:K fails every run of shard K; key:PREFIX fails runs whose
+/// key starts with PREFIX. The run then fails at its start with a reason naming the variable.
+engine::LearnerFn with_injected_fault(engine::LearnerFn learner, [[maybe_unused]] int shard) {
+#ifndef ILGM_TEST_HOOKS
+  return learner;
+#else
   const char* spec = std::getenv("ILGM_INJECT_FAULT");
   if (spec == nullptr || *spec == '\0') return learner;
   const std::string text(spec);
@@ -141,6 +145,7 @@ engine::LearnerFn with_injected_fault(engine::LearnerFn learner, int shard) {
     };
   }
   throw InputError("ILGM_INJECT_FAULT: expected shard:K or key:PREFIX, got '" + text + "'");
+#endif
 }
 
 }  // namespace
@@ -157,6 +162,8 @@ int cmd_run(const Args& args) {
               << sweep_options_help(kAllSweepFlags);
     return 0;
   }
+  // A bad ILGM_INJECT_FAULT is bad input: rejected before the manifest is written.
+  const engine::LearnerFn learner = with_injected_fault(ilgm_learner(), options.shard);
   engine::Sweep sweep = engine::load_sweep(options.sweep_file, options.set_overrides);
   if (!options.output_dir.empty()) sweep.output.dir = options.output_dir;
   const std::string dir = sweep.output.dir;
@@ -177,7 +184,6 @@ int cmd_run(const Args& args) {
   runner.live_progress = ::isatty(STDERR_FILENO) == 1;
   runner.progress_out = &log;
   std::atomic<bool>& stop = engine::install_stop_handlers();
-  const engine::LearnerFn learner = with_injected_fault(ilgm_learner(), options.shard);
   const engine::SweepReport report = engine::run_all(runs, *store, learner, runner, stop);
 
   if (report.skipped == static_cast<int>(runs.size())) {

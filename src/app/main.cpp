@@ -55,7 +55,11 @@ int main(int argc, char** argv) {
   }
   if (std::strcmp(argv[1], "--version") == 0) {
     std::cout << "ilgm " << ilgm::build_info::kVersion << " (" << ilgm::build_info::kGitCommit
-              << ")\n";
+              << ")"
+#ifdef ILGM_TEST_HOOKS
+              << " with test hooks (ILGM_INJECT_FAULT)"
+#endif
+              << '\n';
     return 0;
   }
   const auto it = commands().find(argv[1]);

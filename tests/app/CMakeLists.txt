@@ -21,7 +21,11 @@ add_test(NAME app_plan_bad_set_message COMMAND ilgm plan ${CMAKE_SOURCE_DIR}/swe
 set_tests_properties(app_plan_bad_set_message PROPERTIES LABELS app
                      PASS_REGULAR_EXPRESSION "--set: key 'Randomnes': unknown key \\(did you mean 'Randomness'\\?\\)")
 
-# `ilgm run` end to end with real learners (runs the built program).
+# `ilgm run` end to end with real learners (runs the built program). With ILGM_TEST_HOOKS it
+# also checks the fault injection; without, that the program ignores ILGM_INJECT_FAULT.
 ilgm_add_test(app_cli_run_tests SOURCES cli_run_test.cpp LIBS ilgm_engine)
 target_include_directories(app_cli_run_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/engine)  # temp_dir.hpp
 add_dependencies(app_cli_run_tests ilgm)
+if(ILGM_TEST_HOOKS)
+  target_compile_definitions(app_cli_run_tests PRIVATE ILGM_TEST_HOOKS)
+endif()

@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -227,6 +228,34 @@ replicates = 2
   EXPECT_EQ(status.status, 1);
   EXPECT_NE(status.output.find("failed   2"), std::string::npos) << status.output;
   EXPECT_NE(status.output.find("attempt 25"), std::string::npos) << status.output;
+}
+
+// ILGM_INJECT_FAULT (src/app/cmd_run.cpp) exists only in builds with the CMake option
+// ILGM_TEST_HOOKS: there it fails the chosen runs; a plain build ignores the variable.
+TEST_F(CliRun, FaultInjectionOnlyInTestHookBuilds) {
+  ASSERT_EQ(setenv("ILGM_INJECT_FAULT", "shard:1", 1), 0);
+  const Result r = run_ilgm({"run", sweep_, "--output", dir("fault"), "--set", "MAXBABBLE=40",
+                             "--set", "snapshot_every=40", "--set", "curve_block=40"});
+  unsetenv("ILGM_INJECT_FAULT");
+#ifdef ILGM_TEST_HOOKS
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("0 done"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("injected fault (ILGM_INJECT_FAULT=shard:1)"), std::string::npos)
+      << r.output;
+  EXPECT_NE(run_ilgm({"--version"}).output.find("test hooks"), std::string::npos);
+  ASSERT_EQ(setenv("ILGM_INJECT_FAULT", "bogus", 1), 0);
+  const Result bad = run_ilgm({"run", sweep_, "--output", dir("bogus")});
+  unsetenv("ILGM_INJECT_FAULT");
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("ILGM_INJECT_FAULT: expected shard:K or key:PREFIX"),
+            std::string::npos)
+      << bad.output;
+  EXPECT_FALSE(fs::exists(dir("bogus"))) << "bad input writes nothing";
+#else
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output.find("injected fault"), std::string::npos) << r.output;
+  EXPECT_EQ(run_ilgm({"--version"}).output.find("test hooks"), std::string::npos);
+#endif
 }
 
 TEST_F(CliRun, BadInputNamesFileLineAndKeyAndRunsNothing) {

@@ -14,6 +14,12 @@ set -uo pipefail
 cd "$(dirname "$0")/../.."
 root=$PWD
 ILGM=$(realpath "${ILGM:-build/src/app/ilgm}")
+# The forced failure below needs ILGM_INJECT_FAULT, compiled in only with -DILGM_TEST_HOOKS=ON
+# (scripts/test.sh configures build/ so).
+if ! "$ILGM" --version | grep -q "test hooks"; then
+  echo "test_slurm: $ILGM was built without -DILGM_TEST_HOOKS=ON (no ILGM_INJECT_FAULT)" >&2
+  exit 1
+fi
 work=$(mktemp -d /tmp/ilgm-slurm-test.XXXXXX)
 state=$work/cluster
 passed=0 failed=0

@@ -4,6 +4,9 @@ project(ilgm VERSION 0.1.0 LANGUAGES C CXX)
 # ---- options -----------------------------------------------------------------------------
 option(ILGM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(ILGM_BUILD_BENCH "Build the google/benchmark benchmarks" ON)
+# Test-only hooks compiled into the program: ILGM_INJECT_FAULT (`ilgm run` fails chosen runs on
+# purpose). Off in a plain build, which then ignores the variable; scripts/test.sh turns it on.
+option(ILGM_TEST_HOOKS "Compile in test-only hooks (ILGM_INJECT_FAULT fault injection)" OFF)
 set(ILGM_SANITIZE "" CACHE STRING "Sanitizer build: '', 'address' (address+undefined) or 'thread'")
 
 set(CMAKE_CXX_STANDARD 17)
@@ -26,6 +29,9 @@ pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)                      # command lines (Debian libcli11-dev)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)         # SHA-256 (libssl-dev's libcrypto)
+find_package(Boost 1.74 REQUIRED CONFIG)                 # Boost.Math's Student t (header-only)
 
 # Warnings and sanitizers, applied through one interface target every ilgm target links.
 add_library(ilgm_build_flags INTERFACE)
@@ -98,7 +104,7 @@ if(ILGM_BUILD_TESTS)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
                          PROPERTIES LABELS ${part} ENVIRONMENT "OMP_NUM_THREADS=2")
   endfunction()
-  foreach(part IN LISTS ILGM_PARTS)
+  foreach(part IN LISTS ILGM_PARTS ITEMS app)
     if(EXISTS ${CMAKE_SOURCE_DIR}/tests/${part}/CMakeLists.txt)
       add_subdirectory(tests/${part})
     endif()

@@ -8,6 +8,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "ilgm/core/suggest.hpp"
+
 namespace ilgm {
 namespace {
 
@@ -98,25 +100,6 @@ std::vector<KeySpec> build_keys() {
   return k;
 }
 
-std::string lower(std::string_view s) {
-  std::string out(s);
-  for (char& ch : out) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-  return out;
-}
-
-std::size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t sub = prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1);
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, sub});
-    }
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
-}
 
 std::string range_text(const KeySpec& k) {
   std::ostringstream out;
@@ -141,18 +124,23 @@ const KeySpec* find_key(std::string_view name) {
   return it == index.end() ? nullptr : it->second;
 }
 
-std::string nearest_key(std::string_view name) {
-  const std::string target = lower(name);
-  std::string best;
-  std::size_t best_distance = std::numeric_limits<std::size_t>::max();
-  for (const auto& k : config_keys()) {
-    const std::size_t d = edit_distance(target, lower(k.name));
-    if (d < best_distance) {
-      best_distance = d;
-      best = k.name;
-    }
-  }
-  return best;
+namespace {
+
+const std::vector<std::string>& key_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n;
+    for (const auto& k : config_keys()) n.push_back(k.name);
+    return n;
+  }();
+  return names;
+}
+
+}  // namespace
+
+std::string nearest_key(std::string_view name) { return nearest(name, key_names()); }
+
+std::string unknown_key_message(std::string_view name) {
+  return "unknown key" + did_you_mean(name, key_names());
 }
 
 std::string type_name(ValueType type) {
@@ -194,7 +182,7 @@ void set_value(Config& config, std::string_view key, const Value& value, SourceL
   where.key = std::string(key);
   const KeySpec* spec = find_key(key);
   if (spec == nullptr) {
-    throw InputError(where, "unknown key (did you mean '" + nearest_key(key) + "'?)");
+    throw InputError(where, unknown_key_message(key));
   }
   auto wrong_type = [&] {
     throw InputError(where, "wrong type: expected " + type_name(spec->type) +
@@ -261,7 +249,7 @@ Value get_value(const Config& config, std::string_view key) {
   const KeySpec* spec = find_key(key);
   if (spec == nullptr) {
     throw InputError(SourceLocation{"", 0, std::string(key)},
-                     "unknown key (did you mean '" + nearest_key(key) + "'?)");
+                     unknown_key_message(key));
   }
   return spec->get(config);
 }
@@ -508,14 +496,9 @@ Config preset(std::string_view name) {
     c.curve_block = 500;
     c.test_attempts = 200;
   } else {
-    std::string best;
-    std::size_t best_distance = std::numeric_limits<std::size_t>::max();
-    for (const auto& p : preset_names()) {
-      const std::size_t d = edit_distance(lower(name), lower(p));
-      if (d < best_distance) best_distance = d, best = p;
-    }
-    throw InputError("unknown preset '" + std::string(name) + "' (did you mean '" + best +
-                     "'? presets: SE1a, SE1b, SE2, SE3a, SE3b, SE4)");
+    throw InputError("unknown preset '" + std::string(name) + "'" +
+                     did_you_mean(name, preset_names()) +
+                     " (presets: SE1a, SE1b, SE2, SE3a, SE3b, SE4)");
   }
   return c;
 }

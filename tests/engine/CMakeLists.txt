@@ -1,58 +1,5 @@
 ilgm_add_test(engine_sweep_tests SOURCES sweep_test.cpp manifest_test.cpp LIBS ilgm_engine)
 
-# The shared CLI flags live in src/app (the program, not a library): compiled into their test.
-ilgm_add_test(engine_cli_tests SOURCES cli_test.cpp ${CMAKE_SOURCE_DIR}/src/app/cli.cpp LIBS ilgm_core)
-target_include_directories(engine_cli_tests PRIVATE ${CMAKE_SOURCE_DIR}/src/app)
-
-# `ilgm plan` end to end: the quick-start sweep and a shard of it, and an error that names the key.
-add_test(NAME engine_plan_default COMMAND ilgm plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml)
-set_tests_properties(engine_plan_default PROPERTIES LABELS engine
-                     PASS_REGULAR_EXPRESSION "8 runs \\(2 configurations x 4 replicates\\)")
-add_test(NAME engine_plan_shard COMMAND ilgm plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml --shard 2 --of 3)
-set_tests_properties(engine_plan_shard PROPERTIES LABELS engine PASS_REGULAR_EXPRESSION "shard 2 of 3: 3 of 8 runs")
-# Bad input exits with code 2, with a message (WILL_FAIL would pass on any non-zero exit, a
-# crash or an internal error included). cmake/expect_exit.cmake checks both:
-# ilgm_expect_exit(NAME n REGEX output-regex [TIMEOUT s] [WORKING_DIRECTORY d] COMMAND cmd...)
-function(ilgm_expect_exit)
-  cmake_parse_arguments(E "" "NAME;REGEX;TIMEOUT;WORKING_DIRECTORY" "COMMAND" ${ARGN})
-  if(NOT E_TIMEOUT)
-    set(E_TIMEOUT 60)
-  endif()
-  add_test(NAME ${E_NAME}
-           COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=2 "-DOUTPUT_REGEX=${E_REGEX}" -DTIMEOUT=${E_TIMEOUT}
-                   -P ${CMAKE_SOURCE_DIR}/cmake/expect_exit.cmake -- ${E_COMMAND})
-  set_tests_properties(${E_NAME} PROPERTIES LABELS engine)
-  if(E_WORKING_DIRECTORY)
-    set_tests_properties(${E_NAME} PROPERTIES WORKING_DIRECTORY ${E_WORKING_DIRECTORY})
-  endif()
-endfunction()
-ilgm_expect_exit(NAME engine_plan_bad_set
-  REGEX "--set: key 'Randomnes': unknown key \\(did you mean 'Randomness'\\?\\)"
-  COMMAND $<TARGET_FILE:ilgm> plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml --set Randomnes=1)
-
-# Limits at the door (docs/SWEEPS.md, "Limits"): each refused at once, naming what is wrong.
-# A sweep named ".." by its file name would write next to results/.
-file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/stem/...toml "base = \"SE1a\"\n")
-ilgm_expect_exit(NAME engine_plan_dotdot_stem
-  REGEX "stem/\\.\\.\\.toml: the file name gives the sweep name '\\.\\.'"
-  COMMAND $<TARGET_FILE:ilgm> plan ${CMAKE_CURRENT_BINARY_DIR}/stem/...toml)
-# A device or a FIFO was read forever (/dev/zero) or blocked (a FIFO without a writer). /dev/null
-# stands for the devices (before the fix it read as an empty file; /dev/zero would fill the
-# memory until the timeout).
-ilgm_expect_exit(NAME engine_plan_dev_null TIMEOUT 20
-  REGEX "cannot read sweep file '/dev/null': it is not a regular file"
-  COMMAND $<TARGET_FILE:ilgm> plan /dev/null)
-ilgm_expect_exit(NAME engine_plan_fifo TIMEOUT 20 WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-  REGEX "cannot read sweep file 'fifo.toml': it is not a regular file"
-  COMMAND sh -c "rm -f fifo.toml && mkfifo fifo.toml && exec \"$1\" plan fifo.toml" sh
-          $<TARGET_FILE:ilgm>)
-# 10^9 H units passed plan and failed every run with an internal error.
-ilgm_expect_exit(NAME engine_plan_learner_memory
-  REGEX "--set: key 'hand_locMER_code_len': a learner would need about [0-9.]+ GiB, more than the limit of 2\\.0 GiB per learner"
-  COMMAND $<TARGET_FILE:ilgm> plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml
-          --set hand_locMER_code_len=1000 --set hand_locPAR_code_len=1000
-          --set hand_locRAD_code_len=1000)
-
 ilgm_add_test(engine_runner_tests SOURCES runner_test.cpp LIBS ilgm_engine)
 
 # Storage of results: run files, index.h5, summary.csv, content hashes, statistics.
@@ -64,7 +11,3 @@ ilgm_add_test(engine_store_tests
 target_include_directories(engine_store_tests PRIVATE ${CMAKE_SOURCE_DIR}/src/engine)
 # run_file_test.cpp runs `ilgm hash`: building the tests builds the program.
 add_dependencies(engine_store_tests ilgm)
-
-# `ilgm run` end to end with real learners (runs the built program).
-ilgm_add_test(engine_cli_run_tests SOURCES cli_run_test.cpp LIBS ilgm_engine)
-add_dependencies(engine_cli_run_tests ilgm)

@@ -79,8 +79,11 @@ configure_file(cmake/build_info.hpp.in ${CMAKE_BINARY_DIR}/generated/ilgm/build_
 
 # ---- the parts of the system: include/ilgm/<part>, src/<part>, tests/<part> --------------
 # core (configuration, random numbers, errors) <- sim (arm, hand, objects, contacts, stability)
-# <- learn (the ILGM circuit and sessions) <- engine (sweeps, runs, HDF5) <- app (the CLI).
-set(ILGM_PARTS core sim learn engine)
+# <- learn (the ILGM circuit and sessions) <- sweep (sweep files, run identity, the manifest)
+# <- store (the RunStore interface and its HDF5 results) <- exec (the concurrent runner)
+# <- app (the CLI). The three engine parts share the namespace ilgm::engine. Each part is one
+# library, ilgm::<part>, linking only the parts below it; tests/layering checks every include.
+set(ILGM_PARTS core sim learn sweep store exec)
 foreach(part IN LISTS ILGM_PARTS)
   if(EXISTS ${CMAKE_SOURCE_DIR}/src/${part}/CMakeLists.txt)
     add_subdirectory(src/${part})
@@ -109,6 +112,11 @@ if(ILGM_BUILD_TESTS)
       add_subdirectory(tests/${part})
     endif()
   endforeach()
+  # The layering above, include by include: a header of a higher part included from a lower one
+  # (or a part that is not listed) fails this test.
+  add_test(NAME layering COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/layering/check_layering.py
+                                 ${CMAKE_SOURCE_DIR} ${ILGM_PARTS} app)
+  set_tests_properties(layering PROPERTIES LABELS layering)
 endif()
 
 if(ILGM_BUILD_BENCH)

@@ -47,11 +47,11 @@ run_suite() {  # run_suite BUILD_DIR SANITIZER [ctest label]
 case $mode in
   quick) run_suite build "" ;;
   address) run_suite build-asan address ;;
-  thread) run_suite build-tsan thread 'engine|app' ;;
+  thread) run_suite build-tsan thread 'sweep|store|exec|app' ;;
   all)
     run_suite build ""
     run_suite build-asan address
-    run_suite build-tsan thread 'engine|app'
+    run_suite build-tsan thread 'sweep|store|exec|app'
     echo "== Slurm job-array tests"
     ILGM="$root/build/src/app/ilgm" tests/slurm/test_slurm.sh
     if [[ -d analysis/tests ]]; then

@@ -9,8 +9,8 @@
 #include "ilgm/core/config.hpp"
 #include "ilgm/core/hash.hpp"
 #include "ilgm/core/rng.hpp"
-#include "ilgm/engine/index.hpp"
-#include "ilgm/engine/run_file.hpp"
+#include "ilgm/store/index.hpp"
+#include "ilgm/store/run_file.hpp"
 
 namespace {
 

@@ -2,7 +2,7 @@
 add_executable(ilgm main.cpp cli.cpp cmd_presets.cpp cmd_plan.cpp cmd_hash.cpp cmd_status.cpp
   cmd_run.cpp learner.cpp config_args.cpp cmd_attempt.cpp cmd_learn.cpp
   cmd_babble.cpp)
-target_link_libraries(ilgm PRIVATE ilgm_core ilgm_sim ilgm_learn ilgm_engine CLI11::CLI11 ilgm_build_flags)
+target_link_libraries(ilgm PRIVATE ilgm_core ilgm_sim ilgm_learn ilgm_sweep ilgm_store ilgm_exec CLI11::CLI11 ilgm_build_flags)
 if(ILGM_TEST_HOOKS)
   target_compile_definitions(ilgm PRIVATE ILGM_TEST_HOOKS)
 endif()

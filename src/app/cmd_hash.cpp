@@ -5,7 +5,7 @@
 #include "cli.hpp"
 #include "commands.hpp"
 #include "ilgm/core/error.hpp"
-#include "ilgm/engine/run_file.hpp"
+#include "ilgm/store/run_file.hpp"
 
 namespace ilgm::app {
 

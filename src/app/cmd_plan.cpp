@@ -7,7 +7,7 @@
 
 #include "cli.hpp"
 #include "commands.hpp"
-#include "ilgm/engine/sweep.hpp"
+#include "ilgm/sweep/sweep.hpp"
 
 namespace ilgm::app {
 namespace {

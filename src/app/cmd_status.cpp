@@ -7,9 +7,9 @@
 #include "cli.hpp"
 #include "commands.hpp"
 #include "ilgm/core/error.hpp"
-#include "ilgm/engine/index.hpp"
-#include "ilgm/engine/manifest.hpp"
-#include "ilgm/engine/run_file.hpp"
+#include "ilgm/store/index.hpp"
+#include "ilgm/sweep/manifest.hpp"
+#include "ilgm/store/run_file.hpp"
 
 namespace ilgm::app {
 namespace {

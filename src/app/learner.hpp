@@ -2,7 +2,7 @@
 // world (sim) and one learning session (learn) per run.
 #pragma once
 
-#include "ilgm/engine/runner.hpp"
+#include "ilgm/exec/runner.hpp"
 
 namespace ilgm::app {
 

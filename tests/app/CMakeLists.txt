@@ -60,8 +60,8 @@ ilgm_expect_exit(NAME app_plan_learner_memory
 
 # `ilgm run` end to end with real learners (runs the built program). With ILGM_TEST_HOOKS it
 # also checks the fault injection; without, that the program ignores ILGM_INJECT_FAULT.
-ilgm_add_test(app_cli_run_tests SOURCES cli_run_test.cpp LIBS ilgm_engine)
-target_include_directories(app_cli_run_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/engine)  # temp_dir.hpp
+ilgm_add_test(app_cli_run_tests SOURCES cli_run_test.cpp LIBS ilgm_exec ilgm_store)
+target_include_directories(app_cli_run_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
 add_dependencies(app_cli_run_tests ilgm)
 if(ILGM_TEST_HOOKS)
   target_compile_definitions(app_cli_run_tests PRIVATE ILGM_TEST_HOOKS)

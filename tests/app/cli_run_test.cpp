@@ -17,8 +17,8 @@
 #include <thread>
 #include <vector>
 
-#include "ilgm/engine/manifest.hpp"
-#include "ilgm/engine/run_file.hpp"
+#include "ilgm/sweep/manifest.hpp"
+#include "ilgm/store/run_file.hpp"
 #include "temp_dir.hpp"
 
 namespace ilgm::engine {

@@ -1,0 +1,206 @@
+// ilgm/store/run_file.hpp — one run's HDF5 result file: writing it as records arrive,
+// publishing it atomically, recording failures, checking a file before trusting it, and content
+// hashes of its datasets (the layout is docs/HDF5.md).
+//
+// A run's files live in `<results dir>/runs/`:
+//   <key>.h5           the published, complete run file (never exists half-written)
+//   <key>.h5.tmp       the file while it is written; left behind only by an interrupted run
+//   <key>.failed.json  why the run failed (reason, time); removed when a later attempt succeeds
+//
+// Threading: every function here calls HDF5, which Debian builds without thread safety. All
+// calls are serialised by one process-wide lock, so concurrent use is safe but not parallel; the
+// engine gives every RunFileWriter to its single writer thread.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ilgm/store/attempt_chunks.hpp"
+#include "ilgm/sweep/run_spec.hpp"
+#include "ilgm/store/run_store.hpp"
+#include "ilgm/learn/results.hpp"
+
+namespace ilgm::engine {
+
+inline constexpr const char* kRunFormat = "ilgm-run";  ///< root attribute `format`
+/// Root attribute `format_version` (docs/HDF5.md): files of another version are rerun.
+inline constexpr std::int64_t kRunFormatVersion = 4;
+
+/// `<results_dir>/runs/<key>.h5`, the published run file.
+std::string run_file_path(const std::string& results_dir, const std::string& key);
+/// `<results_dir>/runs/<key>.h5.tmp`, the file while it is being written.
+std::string run_temp_path(const std::string& results_dir, const std::string& key);
+/// `<results_dir>/runs/<key>.failed.json`, the failure record.
+std::string run_failure_path(const std::string& results_dir, const std::string& key);
+
+/// One column (metric) of a small result table: its name, unit and what it holds. The lists
+/// below are the single description of the tables used by the writer, the checks, the index and
+/// the docs.
+struct ColumnInfo {
+  const char* name;
+  const char* units;  ///< "1" dimensionless, "count", "index", "rad", "mu", "code" (enum), "s"
+  const char* description;
+  bool integer;  ///< an integer (count, index, code), stored exactly as float64
+};
+
+/// Columns of `/curve`, a float64 `[block, metric]` dataset (one row per block of
+/// `curve_block` attempts), in column order.
+const std::vector<ColumnInfo>& curve_columns();
+/// Columns of `/test`, a float64 `[snapshot, metric]` dataset (one row per test-mode
+/// evaluation), in column order.
+const std::vector<ColumnInfo>& test_columns();
+/// Fields of `/conditions`, a float64 `[condition, field]` dataset: the conditions test mode
+/// evaluates (learn::ConditionSet::tests), one row each: on_grid, the object placement, the
+/// fractional grid position.
+const std::vector<ColumnInfo>& condition_columns();
+/// Metrics of `/test_conditions`, a float64 `[snapshot, condition, metric]` dataset: each
+/// test-mode evaluation per condition of `/conditions` (learn::ConditionResult).
+const std::vector<ColumnInfo>& condition_test_columns();
+/// A condition's row of `/conditions` and its row of `/test_conditions`, in column order.
+std::vector<double> condition_row(const learn::ConditionResult& result);
+std::vector<double> condition_test_row(const learn::ConditionResult& result);
+/// Columns of `/postures`, a float64 `[sample, metric]` dataset: attempt, condition, the object
+/// placement, E, grasp_type, then one column per joint (joint_names(), rad).
+const std::vector<ColumnInfo>& posture_columns();
+/// Index of the first joint column in posture_columns().
+inline constexpr std::size_t kPostureFirstJoint = 8;
+/// Names of the arm and hand joints in the order of sim::JointVector (the joint columns of
+/// `/postures`, attribute `joint_names`).
+const std::vector<std::string>& joint_names();
+
+/// When a run ran: recorded as provenance (start/end in ISO 8601 UTC, wall time in seconds).
+struct RunTimes {
+  std::chrono::system_clock::time_point start;
+  std::chrono::system_clock::time_point end;
+  double wall_time_s = 0.0;  ///< measured on a steady clock by the caller
+};
+
+/// A run file written, complete and closed under its temporary name, not yet published.
+struct ClosedRunFile {
+  std::string key;
+  std::string temp_path;     ///< runs/<key>.h5.tmp
+  std::string final_path;    ///< runs/<key>.h5
+  std::string failure_path;  ///< runs/<key>.failed.json, removed once the file is published
+};
+
+/// From this many files on, publish_run_files() makes them durable with one syncfs(2) of their
+/// file system rather than one fsync(2) each.
+inline constexpr std::size_t kSyncFileSystemFrom = 3;
+
+/// Publishes closed run files. First their content is made durable (one syncfs for several
+/// files in one directory, else an fsync each); then each is renamed to its published name
+/// (atomic on POSIX file systems) and its stale failure record removed; then each directory is
+/// fsynced once. A file that cannot be made durable or renamed is deleted and returned with the
+/// reason, and the others are published even so; a directory that cannot be fsynced fails the
+/// files in it, which stay published. Never throws for a file system error.
+std::vector<PublishFailure> publish_run_files(const std::vector<ClosedRunFile>& files);
+
+/// Streams one run's results into `runs/<key>.h5.tmp` as they arrive (memory stays constant:
+/// rows are buffered at most one chunk at a time) and publishes the file with finish().
+/// Records must arrive in the order the learner produces them (blocks 0, 1, 2, ...).
+/// Failures of HDF5 or of the file system throw RunError naming the file and the object.
+class RunFileWriter final : public learn::ResultSink {
+ public:
+  /// Creates `<results_dir>/runs/` if needed and the temporary file (replacing a stale one left
+  /// by an interrupted run), and writes the identity, configuration and build provenance.
+  /// `output.compression` (0..9) is the deflate level of chunked datasets; weights are written
+  /// only when `output.write_weights`; `/attempts` exists when `spec.config.record_attempts`.
+  RunFileWriter(const std::string& results_dir, const RunSpec& spec, const std::string& sweep_name,
+                const OutputSettings& output);
+  /// Aborts (deletes the temporary file) unless finish() succeeded.
+  ~RunFileWriter() override;
+  RunFileWriter(const RunFileWriter&) = delete;
+  RunFileWriter& operator=(const RunFileWriter&) = delete;
+
+  void on_block(const learn::BlockStats& block) override;
+  void on_test(const learn::TestPoint& test) override;
+  void on_snapshot(const learn::WeightSnapshot& snapshot) override;
+  void on_attempt(const learn::AttemptRecord& record) override;
+  /// The next chunk of the per-attempt table, encoded elsewhere by an AttemptChunkEncoder for
+  /// this run's config and `output.compression` (a learner thread's, in a sweep); stored as it
+  /// is. Not between rows given to on_attempt() that do not fill a chunk.
+  void on_attempt_chunk(const AttemptChunk& chunk);
+  void on_posture(const learn::PostureSample& posture) override;
+
+  /// Writes buffered rows and the run-time provenance, sets the root attribute `complete` = 1
+  /// (the last write), closes the file, fsyncs it, renames it to `runs/<key>.h5` (atomic on
+  /// POSIX file systems), fsyncs the directory and removes a stale `<key>.failed.json`:
+  /// publish_run_files({close(times)}), throwing its failure.
+  /// After a throw the writer is unusable; destroy it (or call abort()) to remove the temporary.
+  void finish(const RunTimes& times);
+  /// finish() up to closing the file, which stays complete under its temporary name; the
+  /// temporary is then the caller's, to publish (publish_run_files, RunPublisher) or delete.
+  ClosedRunFile close(const RunTimes& times);
+  /// Closes the file and deletes the temporary. Never throws; idempotent; no-op after finish().
+  void abort() noexcept;
+  /// Starts writing the bytes written to the file so far to disk (sync_file_range, without
+  /// waiting), so that making it durable later has less left to do. Best effort: never
+  /// throws; returns whether writeback was started (false once the file is closed).
+  bool start_writeback() noexcept;
+
+  const std::string& path() const;       ///< the published path, runs/<key>.h5
+  const std::string& temp_path() const;  ///< the temporary path, runs/<key>.h5.tmp
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Records that a run failed: `runs/<key>.failed.json` = {key, replicate, seed, reason, time}
+/// (written to a temporary and renamed). Throws RunError if it cannot be written.
+void write_failure(const std::string& results_dir, const RunSpec& spec, const std::string& reason);
+
+struct FailureRecord {
+  std::string reason;
+  std::string time;  ///< ISO 8601 UTC
+};
+/// The failure record of run `key`, if there is one (an unreadable record gives a reason that
+/// says so rather than an exception).
+std::optional<FailureRecord> read_failure(const std::string& results_dir, const std::string& key);
+
+/// What is known about one run's output. The values are also the codes of the `status` enum
+/// in index.h5.
+enum class RunState : std::int8_t {
+  kComplete = 0,    ///< published, completion marker set, structure valid
+  kIncomplete = 1,  ///< interrupted: a temporary left behind, or the marker not set
+  kFailed = 2,      ///< a failure record and no complete file
+  kCorrupt = 3,     ///< a file at the published name that is not a valid ilgm run file of key
+  kMissing = 4,     ///< nothing on disk: not run yet
+};
+const char* run_state_name(RunState state);
+
+struct RunStatus {
+  RunState state = RunState::kMissing;
+  std::string reason;  ///< why it is not complete (empty when complete)
+  bool complete() const { return state == RunState::kComplete; }
+};
+
+/// Checks one file without trusting it: a path ending in `.tmp` is incomplete without being
+/// opened; otherwise the file must be HDF5, carry `format` = "ilgm-run" with a known
+/// `format_version`, the `key` `expected_key` (when not empty), `complete` = 1, and every
+/// dataset of the layout with consistent lengths. Never throws for a bad file: the reason is
+/// in the status. A missing file is kMissing.
+RunStatus inspect_run_file(const std::string& path, const std::string& expected_key = "");
+
+/// The state of run `key` in a results directory: the published file if it exists (inspected),
+/// else its failure record, else a temporary left behind (incomplete), else missing.
+RunStatus run_status(const std::string& results_dir, const std::string& key);
+
+/// SHA-256 (lower-case hex) of every dataset of an HDF5 file, keyed by its path ("/curve",
+/// "/weights/W_HR"), over its datatype signature, its shape and its data bytes (as stored, in
+/// little-endian order), read in slabs so memory stays bounded. The attributes of each object
+/// are hashed as one more entry "<path>@attrs" (e.g. "/config@attrs"). Excluded, because they
+/// differ between identical runs: the `/provenance` group and the root attribute `sweep`.
+/// Two runs are bit-identical when their maps are equal. Throws InputError naming the file for
+/// a file that cannot be read.
+std::map<std::string, std::string> dataset_hashes(const std::string& path);
+
+/// ISO 8601 UTC text of a time point, millisecond resolution ("2024-05-01T12:34:56.789Z").
+std::string iso8601_utc(std::chrono::system_clock::time_point time);
+
+}  // namespace ilgm::engine

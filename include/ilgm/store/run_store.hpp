@@ -1,0 +1,100 @@
+// ilgm/store/run_store.hpp — where the runner sends each run's results: the RunStore interface
+// (the results directory as the runner sees it) and the RunOutput of one run. The HDF5
+// implementation is ilgm/store/hdf5_store.hpp; the runner (ilgm/exec/runner.hpp) knows only
+// this interface.
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ilgm/learn/results.hpp"
+#include "ilgm/store/attempt_chunks.hpp"
+#include "ilgm/sweep/run_spec.hpp"
+
+namespace ilgm::engine {
+
+/// Where one run's results go; used on the writer thread only.
+class RunOutput : public learn::ResultSink {
+ public:
+  /// Completes the run's output (e.g. closes the file), which the store publishes now or in
+  /// its next publish(). Wall time on a steady clock.
+  virtual void finish(std::chrono::system_clock::time_point start,
+                      std::chrono::system_clock::time_point end, double wall_seconds) = 0;
+  /// Discards everything written (interrupted or failed run).
+  virtual void abort() = 0;
+  /// The next chunk of the per-attempt table, encoded by the learner's thread; sent instead of
+  /// on_attempt() rows only to the outputs of a store whose attempt_chunk_compression() says
+  /// so. This default throws InternalError.
+  virtual void on_attempt_chunk(const AttemptChunk& chunk);
+  /// Starts putting what has been written so far on its way to disk, without waiting for it;
+  /// best effort. The writer calls it after every batch of records once the sweep's last
+  /// runs have started (RunStore::last_runs_started). Default: nothing.
+  virtual void start_writeback() {}
+};
+
+/// An output that keeps nothing (output disabled), and a base for outputs that observe only
+/// some of the records (tests).
+class NullOutput : public RunOutput {
+ public:
+  void on_block(const learn::BlockStats&) override {}
+  void on_test(const learn::TestPoint&) override {}
+  void on_snapshot(const learn::WeightSnapshot&) override {}
+  void on_attempt(const learn::AttemptRecord&) override {}
+  void on_posture(const learn::PostureSample&) override {}
+  void finish(std::chrono::system_clock::time_point, std::chrono::system_clock::time_point,
+              double) override {}
+  void abort() override {}
+};
+
+/// A finished run whose results could not be published, and why.
+struct PublishFailure {
+  std::string key;
+  std::string reason;
+};
+
+/// The results directory as the runner sees it. Called from the main thread before the workers
+/// start (is_complete) and from the writer thread afterwards (open, record_failure).
+class RunStore {
+ public:
+  virtual ~RunStore() = default;
+  /// True if the run's result is complete and valid (it is then skipped).
+  virtual bool is_complete(const RunSpec& run) = 0;
+  virtual std::unique_ptr<RunOutput> open(const RunSpec& run) = 0;
+  /// Records why a run failed, for `ilgm status`.
+  virtual void record_failure(const RunSpec& run, const std::string& reason) = 0;
+  /// A run that succeeded clears an earlier failure record.
+  virtual void clear_failure(const RunSpec& run) = 0;
+  /// A store may publish finished runs in groups (the HDF5 store: one sync of the disk for
+  /// all the files that finished within a second). The writer calls this after every batch of
+  /// records with `all` = false, and once at the end with `all` = true: then everything is
+  /// published before it returns. Returns the runs that could not be published, which the
+  /// runner marks failed; never throws.
+  virtual std::vector<PublishFailure> publish(bool all) {
+    (void)all;
+    return {};
+  }
+  /// CPU time used by the store's own threads so far (the HDF5 store's publisher), counted
+  /// with the writer's in SweepReport::writer_cpu_seconds.
+  virtual double thread_cpu_seconds() const { return 0.0; }
+  /// The deflate level at which the learners' threads encode the per-attempt table themselves
+  /// and send its chunks (RunOutput::on_attempt_chunk), so that each pays for its own table
+  /// and the writer does not take that time from one of them; none (the default): they send
+  /// the rows (on_attempt).
+  virtual std::optional<int> attempt_chunk_compression() const { return std::nullopt; }
+  /// No run starts after the ones in progress, so the learners leave CPU time free from now
+  /// on, and the sweep ends when the last of them, and its output, is done. Called once, on
+  /// the writer thread, after the batch in which the writer first sees this; from then on the
+  /// writer also calls start_writeback() on the open outputs after every batch. A store that
+  /// holds results back (the HDF5 store's groups of files) sends them to disk now, while the
+  /// last learners run, rather than all at the sweep's end, which then waits only a few
+  /// milliseconds for its output (bench/README.md, "engine: sweeps"). Default: nothing.
+  virtual void last_runs_started() {}
+};
+
+/// A store that writes nothing (output disabled; benchmarks of the learners alone).
+std::unique_ptr<RunStore> make_null_store();
+
+}  // namespace ilgm::engine

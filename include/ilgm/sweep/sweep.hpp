@@ -1,0 +1,72 @@
+// ilgm/sweep/sweep.hpp — sweep files (sweeps/*.toml) expanded into run lists, and shards.
+//
+// A sweep file names a base (a paper preset SE1a..SE4 or another sweep file), fixes some keys
+// ([set]), varies others ([product] grids, [[zip]] groups of paired lists, ranges, linspace) and
+// repeats every configuration over a seeds axis ([seeds]). The format is documented with
+// examples in docs/SWEEPS.md (also its "Run identity": keys, seeds, determinism).
+//
+// Run identity never depends on the order of the file, on the other runs, on sharding or on
+// the run options (the keys of role RunOption in config_keys.inc: what is recorded and tested):
+//   identity    = identity_json(config)   (the Science keys, sorted)
+//   config_hash = sha256_u64(identity)
+//   key         = first 16 hex digits of sha256(identity + "\n" + decimal replicate)
+//   seed        = derive_seed({master_seed, config_hash, replicate})
+// so adding a value to an axis, reordering the file, cutting the run list into shards or
+// recording more leaves the key and the seed of every existing run unchanged. Run options
+// cannot be axes: runs that differ only in them would share their keys.
+//
+// Every problem with the input is an InputError whose message names the file, the line and the
+// key (or the --set flag), raised before anything runs.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "ilgm/core/config.hpp"
+#include "ilgm/sweep/run_spec.hpp"
+
+namespace ilgm::engine {
+
+/// Reads the sweep file at `path` and expands it into its runs.
+///
+/// Resolution order: the base (a preset, or a base sweep file whose own base and [set] are
+/// resolved first, recursively; cycles are an error), then this file's [set], then
+/// `set_overrides` in order (each "KEY=VALUE", as given to `--set`; the last one for a key
+/// wins). An override of a swept key removes that key from its axis: the key becomes fixed at
+/// the given value (in a [[zip]] group the other columns stay paired).
+///
+/// Runs come in expansion order: the [product] axes and the [[zip]] groups in file order, the
+/// first slowest (like nested loops), the replicates innermost. Each run's configuration has
+/// passed set_value() checks and validate(). Sweep::output.dir defaults to "results/<name>".
+///
+/// Throws InputError (file, line, key in the message) for: a missing or unreadable file, TOML
+/// syntax errors (file:line:column), unknown tables or keys (with the nearest valid name), wrong
+/// types, out-of-range values, invalid configurations, zip lists of unequal length, an empty
+/// axis or zero replicates, a run option as an axis, a key swept twice or both fixed and swept in one file, duplicate
+/// values or zip rows (two runs with the same configuration and replicate), an unknown preset
+/// (with suggestion) and a base cycle.
+Sweep load_sweep(const std::filesystem::path& path,
+                 const std::vector<std::string>& set_overrides = {});
+
+/// The run of `config` with replicate `replicate` under `master_seed`: fills config_json
+/// (canonical_json, every key), config_hash, key and seed by the formulas above (varied is left
+/// empty).
+RunSpec make_run(const Config& config, std::int64_t replicate, std::uint64_t master_seed);
+
+/// The key of the run (identity_json of its configuration, replicate): 16 lower-case hex digits.
+std::string run_key(const std::string& identity, std::int64_t replicate);
+
+/// The k-th (1-based) of n shards of `runs`, 1 <= k <= n.
+///
+/// The runs are sorted by key and cut into n contiguous blocks whose sizes differ by at most
+/// one (block k holds sorted positions [floor((k-1)·N/n), floor(k·N/n)) of N runs). The shards
+/// are disjoint and their union is `runs`; the result keeps the order of `runs`. The assignment
+/// depends only on the set of keys, never on file order. Adding one run to the sweep moves at
+/// most n-1 existing runs, each to a neighbouring shard (round robin over the sorted list would
+/// move about half of them; key-hash modulo n would move none but balances only on average).
+/// Throws InputError naming "--shard K --of N" if k or n is out of range.
+std::vector<RunSpec> shard_runs(const std::vector<RunSpec>& runs, int k, int n);
+
+}  // namespace ilgm::engine

@@ -1,0 +1,373 @@
+#include "ilgm/exec/runner.hpp"
+
+#include <omp.h>
+
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <optional>
+#include <thread>
+#include <unordered_map>
+#include <variant>
+
+#include "ilgm/core/error.hpp"
+#include "ilgm/exec/bounded_queue.hpp"
+#include "ilgm/exec/progress.hpp"
+#include "ilgm/exec/thread_priority.hpp"
+
+namespace ilgm::engine {
+namespace {
+
+// ---- messages from learners to the writer thread ------------------------------------------------
+
+struct Begin {};
+struct End {
+  std::chrono::system_clock::time_point start, end;
+  double wall_seconds;
+};
+struct Abort {};
+struct Fail {
+  std::string reason;
+};
+/// Rows of the per-attempt table travel in batches: one queue message (a lock, a wake-up of the
+/// writer) per attempt would cost more than the attempt itself.
+using AttemptBatch = std::vector<learn::AttemptRecord>;
+constexpr std::size_t kAttemptBatchRows = 256;  // 256 x 48 bytes: 12 KiB per message
+using Payload = std::variant<Begin, learn::BlockStats, learn::TestPoint, learn::WeightSnapshot,
+                             AttemptBatch, AttemptChunk, learn::PostureSample, End, Abort, Fail>;
+struct Message {
+  std::size_t slot = 0;  ///< index into the runs vector
+  Payload payload;
+};
+
+/// What a message holds, for the queue's byte bound: itself, and the matrices or rows it owns.
+std::size_t message_bytes(const Message& m) {
+  std::size_t owned = 0;
+  if (const auto* s = std::get_if<learn::WeightSnapshot>(&m.payload)) {
+    for (const Eigen::MatrixXd* w : {&s->W_AH, &s->W_AV, &s->W_AR, &s->W_HR, &s->W_VR}) {
+      owned += static_cast<std::size_t>(w->size()) * sizeof(double);
+    }
+  } else if (const auto* rows = std::get_if<AttemptBatch>(&m.payload)) {
+    owned = rows->capacity() * sizeof(learn::AttemptRecord);
+  } else if (const auto* chunk = std::get_if<AttemptChunk>(&m.payload)) {
+    owned = chunk->bytes();
+  } else if (const auto* f = std::get_if<Fail>(&m.payload)) {
+    owned = f->reason.capacity();
+  }
+  return sizeof(Message) + owned;
+}
+
+/// The sink a learner writes to: it only enqueues. Attempt rows are batched, or, for a store
+/// that asks for it, encoded into the run file's chunks here, on the learner's thread
+/// (ilgm/store/attempt_chunks.hpp); flush() sends the last partial batch or chunk and must be
+/// called before the run's End message. Each table's rows keep their order, which is all the
+/// file depends on (tables are independent datasets).
+class QueueSink final : public learn::ResultSink {
+ public:
+  QueueSink(BoundedQueue<Message>& queue, std::size_t slot, const Config& config,
+            std::optional<int> chunk_compression)
+      : queue_(queue), slot_(slot) {
+    if (chunk_compression && config.record_attempts) encoder_.emplace(config, *chunk_compression);
+  }
+  void on_block(const learn::BlockStats& b) override { queue_.push({slot_, b}); }
+  void on_test(const learn::TestPoint& t) override { queue_.push({slot_, t}); }
+  void on_snapshot(const learn::WeightSnapshot& s) override { queue_.push({slot_, s}); }
+  void on_attempt(const learn::AttemptRecord& a) override {
+    if (encoder_) {
+      if (encoder_->add(a)) queue_.push({slot_, encoder_->take()});
+      return;
+    }
+    if (pending_.capacity() == 0) pending_.reserve(kAttemptBatchRows);
+    pending_.push_back(a);
+    if (pending_.size() == kAttemptBatchRows) flush();
+  }
+  void on_posture(const learn::PostureSample& p) override { queue_.push({slot_, p}); }
+  void flush() {
+    if (encoder_ && encoder_->rows() > 0) queue_.push({slot_, encoder_->take()});
+    if (pending_.empty()) return;
+    queue_.push({slot_, std::move(pending_)});
+    pending_ = AttemptBatch();
+  }
+
+ private:
+  BoundedQueue<Message>& queue_;
+  std::size_t slot_;
+  AttemptBatch pending_;
+  std::optional<AttemptChunkEncoder> encoder_;
+};
+
+
+/// How long the writer sleeps before taking what has arrived (unless the queue gets half full):
+/// results reach the files at most this late, and the writer wakes ~100 times a second instead
+/// of once per record.
+constexpr std::chrono::milliseconds kWriterLinger{10};
+
+/// The writer thread's loop: owns every RunOutput. Returns when the queue is closed and drained.
+/// A failure of the output itself (e.g. disk full) fails that run, recorded in `outcomes`.
+void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs, RunStore& store,
+                 std::vector<RunOutcome>& outcomes, std::mutex& outcomes_mutex,
+                 ThreadPriority* priority, const std::atomic<bool>& last_runs_started) {
+  std::map<std::size_t, std::unique_ptr<RunOutput>> open;
+  auto fail_run = [&](std::size_t slot, const std::string& reason) {
+    if (auto it = open.find(slot); it != open.end()) {
+      try {
+        it->second->abort();
+      } catch (...) {
+      }
+      open.erase(it);
+    }
+    try {
+      store.record_failure(runs[slot], reason);
+    } catch (...) {
+    }
+    std::lock_guard<std::mutex> lock(outcomes_mutex);
+    outcomes[slot].status = RunEnd::kFailed;
+    if (outcomes[slot].reason.empty()) outcomes[slot].reason = reason;
+  };
+  auto handle = [&](Message& message) {
+    const std::size_t slot = message.slot;
+    try {
+      std::visit(
+          [&](auto& p) {
+            using T = std::decay_t<decltype(p)>;
+            if constexpr (std::is_same_v<T, Begin>) {
+              open[slot] = store.open(runs[slot]);
+            } else if constexpr (std::is_same_v<T, End>) {
+              auto it = open.find(slot);
+              if (it == open.end()) return;  // the output had failed already
+              it->second->finish(p.start, p.end, p.wall_seconds);
+              open.erase(it);
+              store.clear_failure(runs[slot]);
+            } else if constexpr (std::is_same_v<T, Abort>) {
+              if (auto it = open.find(slot); it != open.end()) {
+                it->second->abort();
+                open.erase(it);
+              }
+            } else if constexpr (std::is_same_v<T, Fail>) {
+              fail_run(slot, p.reason);
+            } else {
+              auto it = open.find(slot);
+              if (it == open.end()) return;
+              if constexpr (std::is_same_v<T, learn::BlockStats>) it->second->on_block(p);
+              if constexpr (std::is_same_v<T, learn::TestPoint>) it->second->on_test(p);
+              if constexpr (std::is_same_v<T, learn::WeightSnapshot>) it->second->on_snapshot(p);
+              if constexpr (std::is_same_v<T, AttemptChunk>) it->second->on_attempt_chunk(p);
+              if constexpr (std::is_same_v<T, AttemptBatch>) {
+                for (const auto& row : p) it->second->on_attempt(row);
+              }
+              if constexpr (std::is_same_v<T, learn::PostureSample>) it->second->on_posture(p);
+            }
+          },
+          message.payload);
+    } catch (const std::exception& e) {
+      fail_run(slot, std::string("writing results failed: ") + e.what());
+    }
+  };
+  std::unordered_map<std::string, std::size_t> slot_of;  // filled at the first publish failure
+  auto publish = [&](bool all) {
+    const std::vector<PublishFailure> failures = store.publish(all);
+    if (failures.empty()) return;
+    if (slot_of.empty()) {
+      for (std::size_t i = 0; i < runs.size(); ++i) slot_of.emplace(runs[i].key, i);
+    }
+    for (const auto& f : failures) {
+      if (auto it = slot_of.find(f.key); it != slot_of.end()) fail_run(it->second, f.reason);
+    }
+  };
+  std::vector<Message> batch;
+  batch.reserve(queue.capacity());
+  std::size_t batch_bytes = 0;
+  bool last_runs = false;  // the store has been told that the last runs have started
+  while (queue.pop_batch(batch, kWriterLinger, &batch_bytes)) {
+    // Raised because the queue reached its high-water mark: back to SCHED_IDLE once caught up.
+    const bool caught_up = batch.size() <= queue.capacity() / 4 &&
+                           (queue.byte_capacity() == 0 || batch_bytes <= queue.byte_capacity() / 4);
+    batch_bytes = 0;
+    for (auto& message : batch) handle(message);
+    batch.clear();  // the records' memory (weight snapshots) is freed here, batch by batch
+    if (!last_runs && last_runs_started.load(std::memory_order_relaxed)) {
+      last_runs = true;
+      store.last_runs_started();
+    }
+    if (last_runs) {
+      for (auto& [slot, output] : open) {
+        try {
+          output->start_writeback();
+        } catch (...) {  // best effort: publishing makes the file durable in any case
+        }
+      }
+    }
+    publish(false);
+    if (priority != nullptr && caught_up && !priority->lowered()) priority->lower();
+  }
+  publish(true);
+  for (auto& [slot, output] : open) {  // only after a broken protocol; never publish these
+    try {
+      output->abort();
+    } catch (...) {
+    }
+  }
+}
+
+}  // namespace
+
+
+
+std::int64_t expected_attempts(const Config& c) {
+  return c.MAXBABBLE + snapshot_count(c) * c.test_attempts;
+}
+
+const char* run_end_name(RunEnd status) {
+  switch (status) {
+    case RunEnd::kDone: return "done";
+    case RunEnd::kSkipped: return "skipped";
+    case RunEnd::kFailed: return "failed";
+    case RunEnd::kInterrupted: return "interrupted";
+    case RunEnd::kNotStarted: return "not started";
+  }
+  return "?";
+}
+
+
+SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const LearnerFn& learner,
+                    const RunnerOptions& options, std::atomic<bool>& stop) {
+  const auto sweep_start = std::chrono::steady_clock::now();
+  SweepReport report;
+  report.runs.resize(runs.size());
+  std::vector<std::size_t> todo;
+  std::int64_t attempts_total = 0;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    report.runs[i].key = runs[i].key;
+    if (store.is_complete(runs[i])) {
+      report.runs[i].status = RunEnd::kSkipped;
+    } else {
+      todo.push_back(i);
+      attempts_total += runs[i].config.MAXBABBLE;
+    }
+  }
+
+  // Longest runs first, ties in list order: with dynamic scheduling, a long run that starts
+  // last keeps one thread busy while the others are idle (a sweep of SE1b over MAXBABBLE 1500,
+  // 3000, 6000 and 12000 runs at a parallel efficiency of 0.92 in list order, 0.99 longest
+  // first). Results do not depend on the order.
+  std::vector<std::int64_t> cost(runs.size(), 0);
+  for (const std::size_t i : todo) cost[i] = expected_attempts(runs[i].config);
+  std::stable_sort(todo.begin(), todo.end(),
+                   [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
+
+  BoundedQueue<Message> queue(options.queue_capacity, options.queue_bytes, message_bytes);
+  std::mutex outcomes_mutex;
+  // The writer takes the CPU time the learners leave (SCHED_IDLE), and is raised to the
+  // learners' priority whenever the queue to it reaches its high-water mark, before a learner
+  // would wait for it (ilgm/exec/thread_priority.hpp).
+  ThreadPriority writer_priority;
+  ThreadPriority* priority = options.idle_priority_writer ? &writer_priority : nullptr;
+  std::atomic<bool> last_runs_started{false};  // set when the last run to do has started
+  if (priority != nullptr) queue.on_high_water([priority] { priority->raise(); });
+  std::thread writer([&] {
+    if (priority != nullptr) {
+      priority->attach();
+      priority->lower();
+    }
+    writer_loop(queue, runs, store, report.runs, outcomes_mutex, priority, last_runs_started);
+    // Read after join(); the store's publisher has published everything by now.
+    report.writer_cpu_seconds = thread_cpu_seconds() + store.thread_cpu_seconds();
+  });
+
+  std::unique_ptr<ProgressReporter> progress;
+  if (options.progress_out != nullptr && !todo.empty()) {
+    progress = std::make_unique<ProgressReporter>(*options.progress_out,
+                                                  static_cast<std::int64_t>(todo.size()),
+                                                  attempts_total, options.live_progress,
+                                                  options.log_interval_s);
+  }
+  std::atomic<std::int64_t> attempts_made{0};
+  const std::optional<int> chunk_compression = store.attempt_chunk_compression();
+  const int threads = options.threads > 0 ? options.threads : omp_get_num_procs();
+  const auto n_todo = static_cast<std::int64_t>(todo.size());
+
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  for (std::int64_t t = 0; t < n_todo; ++t) {
+    const std::size_t slot = todo[static_cast<std::size_t>(t)];
+    if (stop.load()) continue;  // no new run starts after a stop request
+    // dynamic scheduling hands the iterations out in order: this is the last one to start
+    if (t == n_todo - 1) last_runs_started.store(true, std::memory_order_relaxed);
+    const RunSpec& run = runs[slot];
+    std::int64_t made = 0;
+    auto count = [&](std::int64_t n) {
+      made += n;
+      attempts_made.fetch_add(n, std::memory_order_relaxed);
+      if (progress) progress->add_attempts(n);
+    };
+    if (progress) progress->run_started();
+    queue.push({slot, Begin{}});
+    const auto start_time = std::chrono::system_clock::now();
+    const auto start = std::chrono::steady_clock::now();
+    const double cpu_start = thread_cpu_seconds();
+    RunEnd status = RunEnd::kDone;
+    std::string reason;
+    try {
+      QueueSink sink(queue, slot, run.config, chunk_compression);
+      learner(run, sink, stop, count);
+      sink.flush();
+      if (stop.load()) status = RunEnd::kInterrupted;
+    } catch (const std::exception& e) {
+      status = RunEnd::kFailed;
+      reason = e.what();
+    } catch (...) {
+      status = RunEnd::kFailed;
+      reason = "unknown exception";
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double cpu = thread_cpu_seconds() - cpu_start;
+    if (status == RunEnd::kDone) {
+      queue.push({slot, End{start_time, std::chrono::system_clock::now(), wall}});
+    } else if (status == RunEnd::kFailed) {
+      queue.push({slot, Fail{reason}});
+      if (options.fail_fast) stop.store(true);
+    } else {
+      queue.push({slot, Abort{}});
+    }
+    {
+      std::lock_guard<std::mutex> lock(outcomes_mutex);
+      // The writer may already have failed this run (output error); keep its reason.
+      if (report.runs[slot].status != RunEnd::kFailed) {
+        report.runs[slot].status = status;
+        report.runs[slot].reason = reason;
+      }
+      report.runs[slot].wall_seconds = wall;
+      report.runs[slot].cpu_seconds = cpu;
+    }
+    if (progress) {
+      progress->run_finished(status == RunEnd::kFailed, run.config.MAXBABBLE - made);
+    }
+  }
+
+  // Only the writer is left: from now on it must not wait for other work on the machine.
+  const auto learners_done = std::chrono::steady_clock::now();
+  if (priority != nullptr) priority->keep_raised();
+  queue.close();
+  writer.join();
+  report.output_tail_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - learners_done).count();
+  if (progress) progress->finish();
+
+  for (const auto& outcome : report.runs) {
+    report.learner_cpu_seconds += outcome.cpu_seconds;
+    switch (outcome.status) {
+      case RunEnd::kDone: ++report.done; break;
+      case RunEnd::kSkipped: ++report.skipped; break;
+      case RunEnd::kFailed: ++report.failed; break;
+      case RunEnd::kInterrupted: ++report.interrupted; break;
+      case RunEnd::kNotStarted: ++report.not_started; break;
+    }
+  }
+  report.attempts = attempts_made.load();
+  report.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - sweep_start).count();
+  return report;
+}
+
+}  // namespace ilgm::engine

@@ -1,0 +1,506 @@
+// Reading run files without trusting them: completion and structure checks, run status in a
+// results directory, and content hashes of every dataset.
+#include <algorithm>
+#include <cstring>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "h5.hpp"
+#include "ilgm/core/error.hpp"
+#include "ilgm/core/hash.hpp"
+#include "ilgm/store/run_file.hpp"
+#include "run_file_layout.hpp"
+
+namespace ilgm::engine {
+
+namespace fs = std::filesystem;
+
+const char* run_state_name(RunState state) {
+  switch (state) {
+    case RunState::kComplete:
+      return "complete";
+    case RunState::kIncomplete:
+      return "incomplete";
+    case RunState::kFailed:
+      return "failed";
+    case RunState::kCorrupt:
+      return "corrupt";
+    case RunState::kMissing:
+      return "missing";
+  }
+  return "?";
+}
+
+namespace {
+
+bool ends_with(const std::string& text, const std::string& suffix) {
+  return text.size() >= suffix.size() &&
+         text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+h5::Handle open_read_only(const std::string& path) {
+  h5::Handle fapl = h5::file_access(H5F_LIBVER_EARLIEST, path);
+  return h5::file_handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl), path, "open file");
+}
+
+/// Checks that every dataset `names` of `group` exists with `rank` (extra_dims fixed beyond
+/// axis 0, when given) and that all have the same length; returns that length.
+hsize_t check_table(hid_t file, const std::string& path, const std::string& group,
+                    const std::vector<std::string>& names) {
+  if (!h5::link_exists(file, group)) throw RunError(path + ": group " + group + " is missing");
+  h5::Handle g = h5::open_group(file, group, path);
+  std::optional<hsize_t> rows;
+  for (const auto& name : names) {
+    const std::string object = group + "/" + name;
+    if (H5Lexists(g, name.c_str(), H5P_DEFAULT) <= 0) {
+      h5::last_error();
+      throw RunError(path + ": dataset " + object + " is missing");
+    }
+    h5::Handle dset = h5::open_dataset(g, name, path + ": " + group);
+    const auto dims = h5::dataset_dims(dset, path + ": " + object);
+    if (dims.empty()) throw RunError(path + ": dataset " + object + " is a scalar, not a column");
+    if (rows && dims[0] != *rows) {
+      throw RunError(path + ": dataset " + object + " has " + std::to_string(dims[0]) +
+                     " rows, the other columns of " + group + " " + std::to_string(*rows));
+    }
+    rows = dims[0];
+  }
+  return rows.value_or(0);
+}
+
+/// Checks a small table: a float64 `[row, metric]` dataset whose attribute `metrics` names
+/// exactly `columns`, in order; returns its number of rows.
+hsize_t check_metric_table(hid_t file, const std::string& path, const std::string& name,
+                           const std::vector<ColumnInfo>& columns) {
+  if (!h5::link_exists(file, name)) throw RunError(path + ": dataset " + name + " is missing");
+  const std::string w = path + ": " + name;
+  h5::Handle dset = h5::open_dataset(file, name, path);
+  h5::Handle type = h5::type_handle(H5Dget_type(dset), w, "H5Dget_type");
+  if (H5Tget_class(type) != H5T_FLOAT || H5Tget_size(type) != 8) {
+    throw RunError(path + ": dataset " + name + " is not float64");
+  }
+  const auto dims = h5::dataset_dims(dset, w);
+  if (dims.size() != 2 || dims[1] != columns.size()) {
+    throw RunError(path + ": dataset " + name + " is not [row, " + std::to_string(columns.size()) +
+                   " metrics]");
+  }
+  if (!h5::attribute_exists(dset, "metrics")) {
+    throw RunError(path + ": dataset " + name + " has no attribute 'metrics'");
+  }
+  const std::vector<std::string> metrics = h5::read_attr_strings(dset, "metrics", w);
+  if (metrics.size() != columns.size()) {
+    throw RunError(path + ": dataset " + name + ": attribute 'metrics' names " +
+                   std::to_string(metrics.size()) + " columns, expected " +
+                   std::to_string(columns.size()));
+  }
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    if (metrics[i] != columns[i].name) {
+      throw RunError(path + ": dataset " + name + ": column " + std::to_string(i) + " is '" +
+                     metrics[i] + "', expected '" + columns[i].name + "' (attribute 'metrics')");
+    }
+  }
+  return dims[0];
+}
+
+/// Checks that the attribute `metrics` of `dset` names exactly `columns`, in order.
+void check_metric_names(hid_t dset, const std::string& path, const std::string& name,
+                        const std::vector<ColumnInfo>& columns) {
+  const std::string w = path + ": " + name;
+  if (!h5::attribute_exists(dset, "metrics")) {
+    throw RunError(w + " has no attribute 'metrics'");
+  }
+  const std::vector<std::string> metrics = h5::read_attr_strings(dset, "metrics", w);
+  bool same = metrics.size() == columns.size();
+  for (std::size_t i = 0; same && i < columns.size(); ++i) same = metrics[i] == columns[i].name;
+  if (!same) throw RunError(w + ": attribute 'metrics' does not name the columns of this format");
+}
+
+/// `/conditions` [condition, field] and `/test_conditions` [snapshot, condition, metric], one
+/// row per row of /test.
+void check_condition_tables(hid_t file, const std::string& path, hsize_t snapshots) {
+  for (const char* name : {"/conditions", "/test_conditions"}) {
+    if (!h5::link_exists(file, name)) throw RunError(path + ": dataset " + name + " is missing");
+  }
+  h5::Handle conditions = h5::open_dataset(file, "/conditions", path);
+  const auto c = h5::dataset_dims(conditions, path + ": /conditions");
+  if (c.size() != 2 || c[0] == 0 || c[1] != condition_columns().size()) {
+    throw RunError(path + ": dataset /conditions is not [condition, " +
+                   std::to_string(condition_columns().size()) + " fields]");
+  }
+  check_metric_names(conditions, path, "/conditions", condition_columns());
+  h5::Handle tests = h5::open_dataset(file, "/test_conditions", path);
+  const auto t = h5::dataset_dims(tests, path + ": /test_conditions");
+  if (t.size() != 3 || t[0] != snapshots || t[1] != c[0] ||
+      t[2] != condition_test_columns().size()) {
+    throw RunError(path + ": dataset /test_conditions is not [snapshot, condition, metric] with "
+                          "one row per row of /test and one column per row of /conditions");
+  }
+  check_metric_names(tests, path, "/test_conditions", condition_test_columns());
+}
+
+template <class Defs>
+std::vector<std::string> names_of(const Defs& defs) {
+  std::vector<std::string> names;
+  for (const auto& d : defs) names.emplace_back(d.name);
+  return names;
+}
+
+/// Throws RunError with the first structural defect of an ilgm run file.
+void check_structure(hid_t file, const std::string& path) {
+  const std::string json = h5::read_string_dataset(file, "config_json", path);
+  if (!nlohmann::json::accept(json)) throw RunError(path + ": /config_json is not valid JSON");
+  for (const char* group : {"/config", "/provenance"}) {
+    if (!h5::link_exists(file, group)) throw RunError(path + ": group " + group + " is missing");
+  }
+  check_metric_table(file, path, "/curve", curve_columns());
+  const hsize_t snapshots = check_metric_table(file, path, "/test", test_columns());
+  if (snapshots > 0) check_condition_tables(file, path, snapshots);
+  check_metric_table(file, path, "/postures", posture_columns());
+  if (h5::link_exists(file, "/weights")) {
+    const hsize_t snapshots = check_table(file, path, "/weights", {"attempt"});
+    for (const auto& name : layout::weight_names()) {
+      const std::string object = "/weights/" + name;
+      if (!h5::link_exists(file, object)) continue;  // the matrix does not exist in this config
+      h5::Handle dset = h5::open_dataset(file, object, path);
+      const auto dims = h5::dataset_dims(dset, path + ": " + object);
+      if (dims.size() != 3 || dims[0] != snapshots) {
+        throw RunError(path + ": dataset " + object +
+                       " is not [snapshot, post, pre] with one matrix per /weights/attempt");
+      }
+    }
+  }
+  if (h5::link_exists(file, "/attempts")) {
+    check_table(file, path, "/attempts", names_of(layout::attempt_columns()));
+  }
+}
+
+}  // namespace
+
+RunStatus inspect_run_file(const std::string& path, const std::string& expected_key) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return {RunState::kMissing, path + ": no such file"};
+  if (ends_with(path, ".tmp")) {
+    return {RunState::kIncomplete, path + ": temporary file of an unfinished write"};
+  }
+  auto lock = h5::enter();
+  try {
+    const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
+    if (is_hdf5 <= 0) {
+      h5::last_error();
+      return {RunState::kCorrupt, path + ": not an HDF5 file"};
+    }
+    h5::Handle file = open_read_only(path);
+    if (!h5::attribute_exists(file, "format")) {
+      return {RunState::kCorrupt, path + ": not an ilgm run file (no 'format' attribute)"};
+    }
+    const std::string format = h5::read_attr_string(file, "format", path);
+    if (format != kRunFormat) {
+      return {RunState::kCorrupt, path + ": not an ilgm run file (format '" + format + "')"};
+    }
+    const std::int64_t version = h5::read_attr_int64(file, "format_version", path);
+    if (version != kRunFormatVersion) {
+      // Files of another version are rerun rather than read (docs/HDF5.md, "Root attributes"):
+      // format 1 holds results of a model without the hand_in_object outcome, format 2 stores
+      // the small tables as one dataset per column, format 3 has no per-condition test tables.
+      return {RunState::kCorrupt,
+              path + ": format_version " + std::to_string(version) + " (this ilgm writes and reads " +
+                  std::to_string(kRunFormatVersion) +
+                  (version < kRunFormatVersion ? "; written by an older ilgm, rerun it)" : ")")};
+    }
+    const std::string key = h5::read_attr_string(file, "key", path);
+    if (!expected_key.empty() && key != expected_key) {
+      return {RunState::kCorrupt, path + ": holds run " + key + ", expected " + expected_key};
+    }
+    if (!h5::attribute_exists(file, "complete")) {
+      return {RunState::kCorrupt, path + ": no completion marker"};
+    }
+    if (h5::read_attr_int64(file, "complete", path) != 1) {
+      return {RunState::kIncomplete, path + ": completion marker not set (write not finished)"};
+    }
+    check_structure(file, path);
+    return {RunState::kComplete, ""};
+  } catch (const std::exception& e) {
+    h5::last_error();
+    return {RunState::kCorrupt, e.what()};
+  }
+}
+
+RunStatus run_status(const std::string& results_dir, const std::string& key) {
+  std::error_code ec;
+  const std::string path = run_file_path(results_dir, key);
+  if (fs::exists(path, ec)) return inspect_run_file(path, key);
+  if (auto failure = read_failure(results_dir, key)) {
+    return {RunState::kFailed, failure->reason};
+  }
+  const std::string temp = run_temp_path(results_dir, key);
+  if (fs::exists(temp, ec)) return {RunState::kIncomplete, temp + ": interrupted write"};
+  return {RunState::kMissing, "not run yet"};
+}
+
+// ---- content hashes --------------------------------------------------------------------------
+
+namespace {
+
+std::string type_signature(hid_t type, const std::string& where);
+
+std::string order_text(hid_t type) { return H5Tget_order(type) == H5T_ORDER_BE ? "be" : "le"; }
+
+std::string member_signatures(hid_t type, const std::string& where) {
+  std::string out;
+  const int n = h5::check(H5Tget_nmembers(type), where, "H5Tget_nmembers");
+  for (int i = 0; i < n; ++i) {
+    char* name = H5Tget_member_name(type, static_cast<unsigned>(i));
+    if (name == nullptr) h5::fail(where, "H5Tget_member_name");
+    out += std::string(name) + ":";
+    H5free_memory(name);
+    h5::Handle member = h5::type_handle(H5Tget_member_type(type, static_cast<unsigned>(i)), where,
+                                        "H5Tget_member_type");
+    out += type_signature(member, where) + "@" +
+           std::to_string(H5Tget_member_offset(type, static_cast<unsigned>(i))) + ";";
+  }
+  return out;
+}
+
+/// A canonical text of a datatype: class, size, sign, byte order and members.
+std::string type_signature(hid_t type, const std::string& where) {
+  const std::size_t size = H5Tget_size(type);
+  const std::string bits = std::to_string(8 * size);
+  switch (H5Tget_class(type)) {
+    case H5T_INTEGER:
+      return (H5Tget_sign(type) == H5T_SGN_NONE ? "uint" : "int") + bits + order_text(type);
+    case H5T_FLOAT:
+      return "float" + bits + order_text(type);
+    case H5T_STRING:
+      return std::string(H5Tis_variable_str(type) > 0 ? "vstring"
+                                                      : "string" + std::to_string(size)) +
+             (H5Tget_cset(type) == H5T_CSET_UTF8 ? "-utf8" : "-ascii");
+    case H5T_ENUM: {
+      h5::Handle base = h5::type_handle(H5Tget_super(type), where, "H5Tget_super");
+      std::string out = "enum(" + type_signature(base, where) + "){";
+      const int n = h5::check(H5Tget_nmembers(type), where, "H5Tget_nmembers");
+      for (int i = 0; i < n; ++i) {
+        char* name = H5Tget_member_name(type, static_cast<unsigned>(i));
+        if (name == nullptr) h5::fail(where, "H5Tget_member_name");
+        std::vector<unsigned char> value(size);
+        h5::check(H5Tget_member_value(type, static_cast<unsigned>(i), value.data()), where,
+                  "H5Tget_member_value");
+        out += std::string(name) + "=" + to_hex(value.data(), value.size()) + ";";
+        H5free_memory(name);
+      }
+      return out + "}";
+    }
+    case H5T_COMPOUND:
+      return "compound" + std::to_string(size) + "{" + member_signatures(type, where) + "}";
+    case H5T_ARRAY: {
+      const int rank = h5::check(H5Tget_array_ndims(type), where, "H5Tget_array_ndims");
+      std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+      h5::check(H5Tget_array_dims2(type, dims.data()), where, "H5Tget_array_dims2");
+      std::string out = "array[";
+      for (hsize_t d : dims) out += std::to_string(d) + ",";
+      h5::Handle base = h5::type_handle(H5Tget_super(type), where, "H5Tget_super");
+      return out + "](" + type_signature(base, where) + ")";
+    }
+    default:
+      return "class" + std::to_string(static_cast<int>(H5Tget_class(type))) + "-" + bits;
+  }
+}
+
+/// True if raw bytes of `type` hold pointers or references (their hash would mean nothing).
+bool has_variable_data(hid_t type, const std::string& where) {
+  switch (H5Tget_class(type)) {
+    case H5T_STRING:
+      return H5Tis_variable_str(type) > 0;
+    case H5T_VLEN:
+    case H5T_REFERENCE:
+      return true;
+    case H5T_COMPOUND: {
+      const int n = h5::check(H5Tget_nmembers(type), where, "H5Tget_nmembers");
+      for (int i = 0; i < n; ++i) {
+        h5::Handle member = h5::type_handle(H5Tget_member_type(type, static_cast<unsigned>(i)),
+                                            where, "H5Tget_member_type");
+        if (has_variable_data(member, where)) return true;
+      }
+      return false;
+    }
+    case H5T_ARRAY: {
+      h5::Handle base = h5::type_handle(H5Tget_super(type), where, "H5Tget_super");
+      return has_variable_data(base, where);
+    }
+    default:
+      return false;
+  }
+}
+
+void hash_shape(Sha256& sha, const std::vector<hsize_t>& dims) {
+  std::string text = "shape[";
+  for (hsize_t d : dims) text += std::to_string(d) + ",";
+  sha.update(text + "]\n");
+}
+
+void hash_u64(Sha256& sha, std::uint64_t value) {
+  unsigned char bytes[8];
+  for (int i = 0; i < 8; ++i) bytes[i] = static_cast<unsigned char>(value >> (8 * i));
+  sha.update(bytes, 8);
+}
+
+/// The reader of one dataset or attribute: whole for strings, in slabs along axis 0 else.
+struct Source {
+  hid_t id;
+  bool attribute;
+  std::string where;
+};
+
+void hash_values(Sha256& sha, const Source& src) {
+  using h5::Handle;
+  Handle type = h5::type_handle(src.attribute ? H5Aget_type(src.id) : H5Dget_type(src.id),
+                                src.where, "get type");
+  Handle space = h5::space_handle(src.attribute ? H5Aget_space(src.id) : H5Dget_space(src.id),
+                                  src.where, "get space");
+  const int rank = h5::check(H5Sget_simple_extent_ndims(space), src.where, "rank");
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  if (rank > 0)
+    h5::check(H5Sget_simple_extent_dims(space, dims.data(), nullptr), src.where, "dims");
+  const hssize_t points = H5Sget_simple_extent_npoints(space);
+  h5::check(static_cast<herr_t>(points < 0 ? -1 : 0), src.where, "npoints");
+
+  sha.update(type_signature(type, src.where) + "\n");
+  hash_shape(sha, dims);
+  if (points == 0) return;
+
+  if (H5Tget_class(type) == H5T_STRING && H5Tis_variable_str(type) > 0) {
+    Handle mem = h5::string_type();
+    std::vector<char*> texts(static_cast<std::size_t>(points), nullptr);
+    h5::check(src.attribute ? H5Aread(src.id, mem, texts.data())
+                            : H5Dread(src.id, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, texts.data()),
+              src.where, "read strings");
+    for (char* t : texts) {
+      const std::size_t n = t != nullptr ? std::strlen(t) : 0;
+      hash_u64(sha, n);
+      if (n > 0) sha.update(t, n);
+    }
+    H5Dvlen_reclaim(mem, space, H5P_DEFAULT, texts.data());
+    return;
+  }
+  if (has_variable_data(type, src.where)) {
+    throw RunError(src.where + ": datatype not supported by the content hash");
+  }
+  const std::size_t element = H5Tget_size(type);
+  if (src.attribute || rank == 0) {
+    std::vector<unsigned char> bytes(static_cast<std::size_t>(points) * element);
+    h5::check(src.attribute ? H5Aread(src.id, type, bytes.data())
+                            : H5Dread(src.id, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data()),
+              src.where, "read");
+    sha.update(bytes.data(), bytes.size());
+    return;
+  }
+  // Datasets: slabs of whole rows along axis 0, at most ~16 MiB each.
+  std::size_t row_bytes = element;
+  for (std::size_t i = 1; i < dims.size(); ++i) row_bytes *= static_cast<std::size_t>(dims[i]);
+  const hsize_t rows_per_slab = std::max<hsize_t>(
+      1, static_cast<hsize_t>((std::size_t{16} << 20) / std::max<std::size_t>(row_bytes, 1)));
+  std::vector<unsigned char> buffer;
+  for (hsize_t row = 0; row < dims[0]; row += rows_per_slab) {
+    std::vector<hsize_t> start(dims.size(), 0), count = dims;
+    start[0] = row;
+    count[0] = std::min(rows_per_slab, dims[0] - row);
+    h5::check(
+        H5Sselect_hyperslab(space, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
+        src.where, "select slab");
+    Handle mem = h5::simple_space(count, src.where);
+    buffer.resize(static_cast<std::size_t>(count[0]) * row_bytes);
+    h5::check(H5Dread(src.id, type, mem, space, H5P_DEFAULT, buffer.data()), src.where, "read");
+    sha.update(buffer.data(), buffer.size());
+  }
+}
+
+std::string digest_hex(Sha256& sha) {
+  const auto digest = sha.finish();
+  return to_hex(digest.data(), digest.size());
+}
+
+struct AttrWalk {
+  hid_t object;
+  bool root;
+  std::string where;
+  std::vector<std::string> names;
+};
+
+herr_t collect_attribute(hid_t, const char* name, const H5A_info_t*, void* data) {
+  static_cast<AttrWalk*>(data)->names.emplace_back(name);
+  return 0;
+}
+
+/// Hash over all attributes of one object (sorted by name), or nullopt if it has none to hash.
+std::optional<std::string> attributes_hash(hid_t object, bool root, const std::string& where) {
+  AttrWalk walk{object, root, where, {}};
+  hsize_t index = 0;
+  h5::check(H5Aiterate2(object, H5_INDEX_NAME, H5_ITER_INC, &index, collect_attribute, &walk),
+            where, "iterate attributes");
+  std::sort(walk.names.begin(), walk.names.end());
+  Sha256 sha;
+  bool any = false;
+  for (const auto& name : walk.names) {
+    if (root && name == "sweep") continue;  // context, not data: see dataset_hashes()
+    const std::string w = where + ": attribute '" + name + "'";
+    h5::Handle attr = h5::attribute_handle(H5Aopen(object, name.c_str(), H5P_DEFAULT), w, "open");
+    sha.update(name + "\n");
+    hash_values(sha, {attr, true, w});
+    any = true;
+  }
+  if (!any) return std::nullopt;
+  return digest_hex(sha);
+}
+
+struct LinkWalk {
+  std::vector<std::string> paths;  ///< hard links, in visiting order
+};
+
+herr_t collect_link(hid_t, const char* name, const H5L_info_t* info, void* data) {
+  if (info->type == H5L_TYPE_HARD)
+    static_cast<LinkWalk*>(data)->paths.push_back(std::string("/") + name);
+  return 0;
+}
+
+bool in_provenance(const std::string& path) {
+  return path == "/provenance" || path.rfind("/provenance/", 0) == 0;
+}
+
+}  // namespace
+
+std::map<std::string, std::string> dataset_hashes(const std::string& path) {
+  auto lock = h5::enter();
+  std::map<std::string, std::string> hashes;
+  try {
+    std::error_code ec;
+    if (!fs::exists(path, ec)) throw RunError(path + ": no such file");
+    if (H5Fis_hdf5(path.c_str()) <= 0) {
+      h5::last_error();
+      throw RunError(path + ": not an HDF5 file");
+    }
+    h5::Handle file = open_read_only(path);
+    LinkWalk walk;
+    h5::check(H5Lvisit(file, H5_INDEX_NAME, H5_ITER_INC, collect_link, &walk), path, "visit links");
+    if (auto h = attributes_hash(file, true, path + ": /")) hashes["/@attrs"] = *h;
+    for (const auto& object_path : walk.paths) {
+      if (in_provenance(object_path)) continue;
+      const std::string w = path + ": " + object_path;
+      h5::Handle object(h5::check_id(H5Oopen(file, object_path.c_str(), H5P_DEFAULT), w, "open"),
+                        H5Oclose);
+      const H5I_type_t kind = H5Iget_type(object);
+      if (kind == H5I_DATASET) {
+        Sha256 sha;
+        hash_values(sha, {object, false, w});
+        hashes[object_path] = digest_hex(sha);
+      }
+      if (kind == H5I_DATASET || kind == H5I_GROUP) {
+        if (auto h = attributes_hash(object, false, w)) hashes[object_path + "@attrs"] = *h;
+      }
+    }
+  } catch (const RunError& e) {
+    h5::last_error();
+    throw InputError(e.what());
+  }
+  return hashes;
+}
+
+}  // namespace ilgm::engine

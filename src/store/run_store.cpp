@@ -1,0 +1,24 @@
+#include "ilgm/store/run_store.hpp"
+
+#include "ilgm/core/error.hpp"
+
+namespace ilgm::engine {
+namespace {
+
+class NullStore final : public RunStore {
+ public:
+  bool is_complete(const RunSpec&) override { return false; }
+  std::unique_ptr<RunOutput> open(const RunSpec&) override { return std::make_unique<NullOutput>(); }
+  void record_failure(const RunSpec&, const std::string&) override {}
+  void clear_failure(const RunSpec&) override {}
+};
+
+}  // namespace
+
+void RunOutput::on_attempt_chunk(const AttemptChunk&) {
+  throw InternalError("this run output takes the per-attempt table as rows, not as chunks");
+}
+
+std::unique_ptr<RunStore> make_null_store() { return std::make_unique<NullStore>(); }
+
+}  // namespace ilgm::engine

@@ -1,0 +1,58 @@
+#include "ilgm/store/statistics.hpp"
+
+#include <boost/math/distributions/students_t.hpp>
+#include <cmath>
+#include <limits>
+
+#include "ilgm/core/error.hpp"
+
+namespace ilgm::engine {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+}  // namespace
+
+double student_t_cdf(double t, double df) {
+  ILGM_DEMAND(df > 0.0, "student_t_cdf: needs df > 0");
+  if (std::isnan(t)) return kNaN;
+  if (std::isinf(t)) return t > 0 ? 1.0 : 0.0;
+  return boost::math::cdf(boost::math::students_t_distribution<double>(df), t);
+}
+
+double student_t_quantile(double p, double df) {
+  ILGM_DEMAND(df > 0.0 && p > 0.0 && p < 1.0, "student_t_quantile: needs df > 0, 0 < p < 1");
+  return boost::math::quantile(boost::math::students_t_distribution<double>(df), p);
+}
+
+SampleSummary summarize(const std::vector<double>& values) {
+  SampleSummary s;
+  double sum = 0.0;
+  for (double v : values) {
+    if (std::isnan(v)) continue;
+    sum += v;
+    ++s.n;
+  }
+  if (s.n == 0) {
+    s.mean = s.sd = s.ci95_low = s.ci95_high = kNaN;
+    return s;
+  }
+  s.mean = sum / static_cast<double>(s.n);
+  if (s.n < 2) {
+    s.sd = s.ci95_low = s.ci95_high = kNaN;
+    return s;
+  }
+  double squares = 0.0;
+  for (double v : values) {
+    if (!std::isnan(v)) squares += (v - s.mean) * (v - s.mean);
+  }
+  s.sd = std::sqrt(squares / static_cast<double>(s.n - 1));
+  const double half = student_t_quantile(0.975, static_cast<double>(s.n - 1)) * s.sd /
+                      std::sqrt(static_cast<double>(s.n));
+  s.ci95_low = s.mean - half;
+  s.ci95_high = s.mean + half;
+  return s;
+}
+
+}  // namespace ilgm::engine

@@ -1,0 +1,221 @@
+// Publishing closed run files: in groups, durable before visible, one failure alone; the
+// publisher thread's delay, full groups, drain and shutdown; the HDF5 store through the runner.
+#include "ilgm/store/publisher.hpp"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <fstream>
+#include <thread>
+
+#include "ilgm/exec/runner.hpp"  // run_all: a sweep through the HDF5 store
+#include "ilgm/store/hdf5_store.hpp"
+#include "store_test_util.hpp"
+
+namespace ilgm::engine {
+namespace {
+
+using namespace ilgm::engine::testing;
+
+Config tiny_config() {
+  Config c = preset("SE1a");
+  c.MAXBABBLE = 120;
+  c.curve_block = 40;
+  c.snapshot_every = 60;
+  c.test_attempts = 10;
+  return c;
+}
+
+/// Writes run `replicate` of tiny_config() and closes it unpublished.
+ClosedRunFile closed_run(const std::string& dir, std::int64_t replicate) {
+  const RunSpec spec = make_spec(tiny_config(), replicate);
+  RunFileWriter writer(dir, spec, "publish", OutputSettings{});
+  feed(writer, synthesize(spec.config, 100 + static_cast<std::uint64_t>(replicate)));
+  return writer.close(times_at(1700000000, 0.5));
+}
+
+TEST(PublishRunFiles, CloseLeavesACompleteTemporaryThatNoOneTakesForDone) {
+  TempDir dir("close");
+  const ClosedRunFile f = closed_run(dir.str(), 0);
+  EXPECT_EQ(f.final_path, run_file_path(dir.str(), f.key));
+  EXPECT_EQ(f.temp_path, run_temp_path(dir.str(), f.key));
+  EXPECT_TRUE(fs::exists(f.temp_path));
+  EXPECT_FALSE(fs::exists(f.final_path));
+  const RunStatus s = run_status(dir.str(), f.key);
+  EXPECT_EQ(s.state, RunState::kIncomplete) << s.reason;
+}
+
+TEST(PublishRunFiles, SeveralArePublishedAtOnceAndTheirFailureRecordsGo) {
+  TempDir dir("group");
+  std::vector<ClosedRunFile> files;
+  for (int r = 0; r < 5; ++r) {  // more than kSyncFileSystemFrom: the syncfs path
+    files.push_back(closed_run(dir.str(), r));
+    write_failure(dir.str(), make_spec(tiny_config(), r), "an earlier failure");
+  }
+  static_assert(kSyncFileSystemFrom <= 5);
+  EXPECT_TRUE(publish_run_files(files).empty());
+  for (const auto& f : files) {
+    const RunStatus s = run_status(dir.str(), f.key);
+    EXPECT_TRUE(s.complete()) << f.key << ": " << run_state_name(s.state) << " " << s.reason;
+    EXPECT_FALSE(fs::exists(f.temp_path));
+    EXPECT_FALSE(fs::exists(f.failure_path));
+  }
+  // One file alone takes the fsync path and is published the same way.
+  const ClosedRunFile one = closed_run(dir.str(), 9);
+  EXPECT_TRUE(publish_run_files({one}).empty());
+  EXPECT_TRUE(run_status(dir.str(), one.key).complete());
+}
+
+TEST(PublishRunFiles, AFileThatCannotBeRenamedFailsAloneAndIsDeleted) {
+  TempDir dir("rename");
+  std::vector<ClosedRunFile> files;
+  for (int r = 0; r < 4; ++r) files.push_back(closed_run(dir.str(), r));
+  // A non-empty directory where run 2's file should go: rename(2) cannot replace it.
+  fs::create_directories(fs::path(files[2].final_path) / "occupied");
+  const std::vector<PublishFailure> failures = publish_run_files(files);
+  ASSERT_EQ(failures.size(), 1u);
+  EXPECT_EQ(failures[0].key, files[2].key);
+  EXPECT_NE(
+      failures[0].reason.find(files[2].temp_path + ": cannot rename to " + files[2].final_path),
+      std::string::npos)
+      << failures[0].reason;
+  EXPECT_FALSE(fs::exists(files[2].temp_path));
+  for (const int r : {0, 1, 3}) EXPECT_TRUE(run_status(dir.str(), files[r].key).complete()) << r;
+}
+
+TEST(PublishRunFiles, FinishIsCloseAndPublish) {
+  TempDir dir("finish");
+  const RunSpec spec = make_spec(tiny_config(), 0);
+  const std::string path = write_run(dir.str(), spec, synthesize(spec.config, 5));
+  EXPECT_TRUE(run_status(dir.str(), spec.key).complete());
+  EXPECT_FALSE(fs::exists(run_temp_path(dir.str(), spec.key)));
+  // The same content as a file closed and published separately.
+  TempDir other("finish2");
+  RunFileWriter writer(other.str(), spec, "test", OutputSettings{});
+  feed(writer, synthesize(spec.config, 5));
+  ASSERT_TRUE(publish_run_files({writer.close(times_at(1700000000, 1.25))}).empty());
+  EXPECT_EQ(dataset_hashes(path), dataset_hashes(run_file_path(other.str(), spec.key)));
+}
+
+/// Waits (at most a minute: a liveness bound, not a speed one) until `done` holds.
+template <class F>
+bool eventually(F done) {
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::minutes(1);
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > give_up) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+TEST(RunPublisher, AFullGroupIsPublishedWithoutWaitingForTheDelay) {
+  TempDir dir("full");
+  RunPublisher publisher(std::chrono::hours(1), 3);
+  std::vector<ClosedRunFile> files;
+  for (int r = 0; r < 3; ++r) files.push_back(closed_run(dir.str(), r));
+  for (const auto& f : files) publisher.add(f);
+  ASSERT_TRUE(eventually([&] { return publisher.published() == 3; }));
+  for (const auto& f : files) EXPECT_TRUE(run_status(dir.str(), f.key).complete()) << f.key;
+  EXPECT_TRUE(publisher.take_failures().empty());
+  EXPECT_GT(publisher.cpu_seconds(), 0.0);  // its thread's clock, read after the group
+}
+
+TEST(RunPublisher, AGroupIsPublishedOnceItsFirstFileHasWaitedTheDelay) {
+  TempDir dir("delay");
+  RunPublisher publisher(std::chrono::milliseconds(20), 1000);
+  const ClosedRunFile f = closed_run(dir.str(), 0);
+  publisher.add(f);
+  ASSERT_TRUE(eventually([&] { return publisher.published() == 1; }));
+  EXPECT_TRUE(run_status(dir.str(), f.key).complete());
+}
+
+TEST(RunPublisher, AfterPublishAtOnceNoFileWaitsForTheDelay) {
+  TempDir dir("at-once");
+  RunPublisher publisher(std::chrono::hours(1), 1000);
+  const ClosedRunFile first = closed_run(dir.str(), 0), second = closed_run(dir.str(), 1);
+  publisher.add(first);  // would wait an hour
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_EQ(publisher.published(), 0u);
+  publisher.publish_at_once();  // the waiting group goes now
+  ASSERT_TRUE(eventually([&] { return publisher.published() == 1; }));
+  publisher.add(second);  // and every later file as it comes
+  ASSERT_TRUE(eventually([&] { return publisher.published() == 2; }));
+  for (const auto& f : {first, second}) {
+    EXPECT_TRUE(run_status(dir.str(), f.key).complete()) << f.key;
+  }
+  EXPECT_TRUE(publisher.take_failures().empty());
+}
+
+TEST(RunPublisher, DrainPublishesEverythingNowAndTheDestructorTheRest) {
+  TempDir dir("drain");
+  ClosedRunFile last;
+  {
+    RunPublisher publisher(std::chrono::hours(1), 1000);
+    const ClosedRunFile a = closed_run(dir.str(), 0), b = closed_run(dir.str(), 1);
+    publisher.add(a);
+    publisher.add(b);
+    publisher.drain();  // returns although the group is neither due nor full
+    EXPECT_EQ(publisher.published(), 2u);
+    EXPECT_TRUE(run_status(dir.str(), a.key).complete());
+    EXPECT_TRUE(run_status(dir.str(), b.key).complete());
+    publisher.drain();  // nothing left: returns at once
+    last = closed_run(dir.str(), 2);
+    publisher.add(last);
+    EXPECT_FALSE(run_status(dir.str(), last.key).complete());  // an hour before it is due
+  }
+  EXPECT_TRUE(run_status(dir.str(), last.key).complete());
+}
+
+TEST(RunPublisher, FailuresAreKeptUntilTaken) {
+  TempDir dir("failures");
+  RunPublisher publisher(std::chrono::hours(1), 1000);
+  ClosedRunFile f = closed_run(dir.str(), 0);
+  fs::create_directories(fs::path(f.final_path) / "occupied");
+  publisher.add(f);
+  publisher.drain();
+  const auto failures = publisher.take_failures();
+  ASSERT_EQ(failures.size(), 1u);
+  EXPECT_EQ(failures[0].key, f.key);
+  EXPECT_TRUE(publisher.take_failures().empty());
+}
+
+/// A learner that reports a tiny run (the HDF5 store needs nothing more).
+void tiny_learner(const RunSpec& run, learn::ResultSink& sink, const std::atomic<bool>&,
+                  const std::function<void(std::int64_t)>& progress) {
+  learn::BlockStats b;
+  b.attempts = run.config.curve_block;
+  b.successes = run.replicate % 3;
+  sink.on_block(b);
+  progress(run.config.MAXBABBLE);
+}
+
+TEST(Hdf5Store, EveryRunIsPublishedWhenTheSweepEndsAndAPublishFailureFailsItsRun) {
+  TempDir dir("store");
+  std::vector<RunSpec> runs;
+  for (int r = 0; r < 6; ++r) runs.push_back(make_spec(tiny_config(), r));
+  // Run 4's published name is taken by a directory: its publication fails.
+  fs::create_directories(fs::path(run_file_path(dir.str(), runs[4].key)) / "occupied");
+  // Run 0 failed in an earlier sweep: its record goes when its file is published.
+  write_failure(dir.str(), runs[0], "an earlier failure");
+  auto store = make_hdf5_store(dir.str(), "publish", OutputSettings{});
+  std::atomic<bool> stop{false};
+  RunnerOptions options;
+  options.threads = 2;
+  const SweepReport report = run_all(runs, *store, tiny_learner, options, stop);
+  EXPECT_EQ(report.done, 5);
+  ASSERT_EQ(report.failed, 1);
+  EXPECT_EQ(report.runs[4].status, RunEnd::kFailed);
+  EXPECT_NE(report.runs[4].reason.find("cannot rename"), std::string::npos)
+      << report.runs[4].reason;
+  for (int r = 0; r < 6; ++r) {
+    if (r == 4) continue;
+    // Published before run_all returned, well within the publisher's one-second delay.
+    EXPECT_TRUE(run_status(dir.str(), runs[r].key).complete()) << r;
+  }
+  EXPECT_FALSE(read_failure(dir.str(), runs[0].key).has_value());
+  EXPECT_EQ(run_status(dir.str(), runs[4].key).state, RunState::kCorrupt);  // a directory there
+  EXPECT_TRUE(read_failure(dir.str(), runs[4].key).has_value());
+}
+
+}  // namespace
+}  // namespace ilgm::engine

@@ -1,0 +1,219 @@
+// manifest.json: round trip, updates when the sweep grows or shrinks, one sweep per directory.
+#include "ilgm/sweep/manifest.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "ilgm/sweep/sweep.hpp"
+#include "temp_dir.hpp"
+
+namespace ilgm::engine {
+namespace {
+
+constexpr const char* kSweep = R"(
+name = "m"
+base = "SE1a"
+master_seed = 42
+description = "manifest test"
+[set]
+MAXBABBLE = 300
+[product]
+Randomness = [0.5, 0.85]
+plate_size = [[150, 150, 30], [100, 100, 20]]
+[[zip]]
+sampler = ["categorical", "firing"]
+use_VR = [true, false]
+[seeds]
+replicates = 2
+[output]
+compression = 2
+weights_compression = 3
+weights = false
+)";
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+void expect_same_runs(const std::vector<RunSpec>& a, const std::vector<RunSpec>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].key, b[i].key);
+    EXPECT_EQ(a[i].seed, b[i].seed);
+    EXPECT_EQ(a[i].replicate, b[i].replicate);
+    EXPECT_EQ(a[i].config_hash, b[i].config_hash);
+    EXPECT_EQ(a[i].config_json, b[i].config_json);
+    EXPECT_EQ(a[i].varied, b[i].varied);
+  }
+}
+
+TEST(Manifest, RoundTrip) {
+  test::TempDir tmp;
+  const Sweep sweep = load_sweep(tmp.write("m.toml", kSweep));
+  ASSERT_EQ(sweep.runs.size(), 16u);
+  const std::string dir = tmp.path("results/m");
+  write_or_check_manifest(dir, sweep);
+  const Manifest m = read_manifest(dir);
+  EXPECT_EQ(m.sweep.name, "m");
+  EXPECT_EQ(m.sweep.file, sweep.file);
+  EXPECT_EQ(m.sweep.base, "SE1a");
+  EXPECT_EQ(m.sweep.description, "manifest test");
+  EXPECT_EQ(m.sweep.master_seed, 42u);
+  EXPECT_EQ(m.sweep.axes, sweep.axes);
+  EXPECT_EQ(m.sweep.output.dir, "results/m");
+  EXPECT_EQ(m.sweep.output.compression, 2);
+  EXPECT_EQ(m.sweep.output.weights_compression, 3);
+  EXPECT_FALSE(m.sweep.output.write_weights);
+  EXPECT_TRUE(m.sweep.output.enabled);
+  expect_same_runs(m.sweep.runs, sweep.runs);
+  EXPECT_TRUE(m.earlier_runs.empty());
+  // one line per run, so `grep KEY manifest.json` finds it
+  const std::string text = slurp(manifest_path(dir).string());
+  for (const auto& r : sweep.runs)
+    EXPECT_NE(text.find("{\"key\":\"" + r.key + "\""), std::string::npos);
+}
+
+TEST(Manifest, SameSweepAgainChangesNothing) {
+  test::TempDir tmp;
+  const Sweep sweep = load_sweep(tmp.write("m.toml", kSweep));
+  const std::string dir = tmp.path("out");
+  write_or_check_manifest(dir, sweep);
+  const std::string first = slurp(manifest_path(dir).string());
+  write_or_check_manifest(dir, sweep);
+  EXPECT_EQ(slurp(manifest_path(dir).string()), first);
+  std::size_t files = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir)) ++files;
+  EXPECT_EQ(files, 1u) << "no temporary file is left behind";
+}
+
+TEST(Manifest, GrowingAndShrinkingTheSweepKeepsEveryRunListed) {
+  test::TempDir tmp;
+  const std::string dir = tmp.path("out");
+  const Sweep small = load_sweep(tmp.write(
+      "a/m.toml", "name = \"m\"\nbase = \"SE1a\"\n[product]\nRandomness = [0.5, 0.85]\n"));
+  const Sweep big = load_sweep(tmp.write(
+      "b/m.toml", "name = \"m\"\nbase = \"SE1a\"\n[product]\nRandomness = [0.5, 0.7, 0.85]\n"));
+  const Sweep other = load_sweep(
+      tmp.write("c/m.toml", "name = \"m\"\nbase = \"SE1a\"\n[product]\nRandomness = [0.7]\n"));
+  write_or_check_manifest(dir, small);
+  const Manifest grown = write_or_check_manifest(dir, big);
+  expect_same_runs(read_manifest(dir).sweep.runs, big.runs);
+  EXPECT_TRUE(grown.earlier_runs.empty());
+  write_or_check_manifest(dir, other);
+  const Manifest shrunk = read_manifest(dir);
+  expect_same_runs(shrunk.sweep.runs, other.runs);
+  std::set<std::string> earlier;
+  for (const auto& r : shrunk.earlier_runs) earlier.insert(r.key);
+  std::set<std::string> expected;
+  for (const auto& r : big.runs) {
+    if (r.key != other.runs[0].key) expected.insert(r.key);
+  }
+  EXPECT_EQ(earlier, expected);
+  EXPECT_EQ(earlier.size(), 2u);
+  // a value that comes back is a current run again, not listed twice
+  write_or_check_manifest(dir, big);
+  const Manifest back = read_manifest(dir);
+  expect_same_runs(back.sweep.runs, big.runs);
+  EXPECT_TRUE(back.earlier_runs.empty());
+}
+
+TEST(Manifest, AnotherSweepInTheSameDirectoryIsAnError) {
+  test::TempDir tmp;
+  const std::string dir = tmp.path("out");
+  write_or_check_manifest(dir, load_sweep(tmp.write("m.toml", kSweep)));
+  const Sweep intruder = load_sweep(tmp.write("other.toml", "name = \"other\"\nbase = \"SE2\"\n"));
+  try {
+    write_or_check_manifest(dir, intruder);
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(dir), std::string::npos) << msg;
+    EXPECT_NE(msg.find("'m'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("'other'"), std::string::npos) << msg;
+  }
+  EXPECT_EQ(read_manifest(dir).sweep.name, "m");  // untouched
+}
+
+TEST(Manifest, ChangingTheMasterSeedIsAnError) {
+  test::TempDir tmp;
+  const std::string dir = tmp.path("out");
+  const std::string text = kSweep;
+  write_or_check_manifest(dir, load_sweep(tmp.write("m.toml", text)));
+  std::string reseeded = text;
+  reseeded.replace(reseeded.find("master_seed = 42"), 16, "master_seed = 43");
+  try {
+    write_or_check_manifest(dir, load_sweep(tmp.write("m2.toml", reseeded)));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("master_seed 42"), std::string::npos) << e.what();
+  }
+}
+
+// A run option changes no run's key, so a finished run file would stand for a value it was
+// not made with: another value in the same directory is refused, naming the key.
+TEST(Manifest, ChangingARunOptionIsAnError) {
+  test::TempDir tmp;
+  const std::string dir = tmp.path("out");
+  const std::string text = kSweep;
+  write_or_check_manifest(dir, load_sweep(tmp.write("m.toml", text)));
+  write_or_check_manifest(dir, load_sweep(tmp.write("m.toml", text), {"posture_samples=16"}));
+  try {
+    write_or_check_manifest(dir, load_sweep(tmp.write("m.toml", text), {"posture_samples=0"}));
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("posture_samples = 16, now it has 0"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("another --output"), std::string::npos) << msg;
+  }
+  // a science key makes other runs, which join the directory
+  EXPECT_NO_THROW(write_or_check_manifest(dir, load_sweep(tmp.write("m.toml", text), {"eta=0.25"})));
+}
+
+TEST(Manifest, MissingOrDamagedManifestIsAnInputError) {
+  test::TempDir tmp;
+  EXPECT_THROW(read_manifest(tmp.path("nothing")), InputError);
+  const std::string dir = tmp.path("out");
+  const Sweep sweep = load_sweep(tmp.write("m.toml", kSweep));
+  write_or_check_manifest(dir, sweep);
+  std::string text = slurp(manifest_path(dir).string());
+  // edit one run's seed by hand: the manifest no longer agrees with itself
+  const std::string seed = "\"seed\":" + std::to_string(sweep.runs[0].seed);
+  text.replace(text.find(seed), seed.size(), "\"seed\":1");
+  tmp.write("out/manifest.json", text);
+  try {
+    read_manifest(dir);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(sweep.runs[0].key), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("edited or damaged"), std::string::npos) << e.what();
+  }
+  // a manifest of an ilgm with one configuration key less (an older version): said so
+  write_or_check_manifest(tmp.path("out2"), sweep);
+  text = slurp(manifest_path(tmp.path("out2")).string());
+  const std::string key_entry = "\"via_retreat_max\":600.0,";
+  ASSERT_NE(text.find(key_entry), std::string::npos);
+  for (std::size_t at; (at = text.find(key_entry)) != std::string::npos;) {
+    text.erase(at, key_entry.size());
+  }
+  // (its keys hashed another canonical JSON; here the seed stands in for that mismatch)
+  text.replace(text.find(seed), seed.size(), "\"seed\":1");
+  tmp.write("out2/manifest.json", text);
+  try {
+    read_manifest(tmp.path("out2"));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("other configuration keys"), std::string::npos)
+        << e.what();
+  }
+  tmp.write("out/manifest.json", "{ not json");
+  EXPECT_THROW(read_manifest(dir), InputError);
+}
+
+}  // namespace
+}  // namespace ilgm::engine

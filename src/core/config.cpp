@@ -137,8 +137,6 @@ const std::vector<std::string>& key_names() {
 
 }  // namespace
 
-std::string nearest_key(std::string_view name) { return nearest(name, key_names()); }
-
 std::string unknown_key_message(std::string_view name) {
   return "unknown key" + did_you_mean(name, key_names());
 }

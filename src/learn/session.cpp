@@ -9,7 +9,6 @@
 
 namespace ilgm::learn {
 
-std::int64_t re_enclosures(const Config& c) { return c.re_enclose ? c.re_enclose_repeats : 0; }
 
 namespace {
 
@@ -203,7 +202,8 @@ SessionSummary Learner::run(sim::Environment& world, ResultSink& sink,
   ran_ = true;
   const CircuitModel& m = *model_;
   const Config& s = config_;
-  const std::int64_t re_enclose_repeats = re_enclosures(s);
+  // Extra evaluations and reinforcements of a touched grasp (docs/MODEL.md §7).
+  const std::int64_t re_enclose_repeats = s.re_enclose ? s.re_enclose_repeats : 0;
   SessionSummary summary;
 
   std::int64_t attempt = 0;         // attempts done

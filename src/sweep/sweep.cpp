@@ -779,14 +779,13 @@ Identity identity_of(const Config& config) {
 
 RunSpec run_of(const Config& config, const Identity& id, std::int64_t replicate,
                std::uint64_t master_seed) {
-  const std::uint64_t hash = id.hash;
   RunSpec run;
   run.config = config;
   run.config_json = id.config_json;
-  run.config_hash = hash;
+  run.config_hash = id.hash;
   run.replicate = replicate;
   run.key = run_key(id.identity, replicate);
-  run.seed = derive_seed({master_seed, hash, static_cast<std::uint64_t>(replicate)});
+  run.seed = derive_seed({master_seed, id.hash, static_cast<std::uint64_t>(replicate)});
   return run;
 }
 

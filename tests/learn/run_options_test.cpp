@@ -102,8 +102,9 @@ TEST_P(RunOptions, LeaveEveryAttemptAndTheFinalWeightsBitIdentical) {
     covered.insert(v.key);
   }
   for (const auto& k : config_keys()) {
-    if (k.role == KeyRole::RunOption && (k.name != "test_conditions" || base.condition != "none"))
+    if (k.role == KeyRole::RunOption && (k.name != "test_conditions" || base.condition != "none")) {
       EXPECT_TRUE(covered.count(k.name)) << "run option " << k.name << " is not tested";
+    }
   }
 }
 

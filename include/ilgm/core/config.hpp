@@ -70,8 +70,6 @@ struct KeySpec {
 const std::vector<KeySpec>& config_keys();
 /// The key of that exact name, or nullptr.
 const KeySpec* find_key(std::string_view name);
-/// The valid key nearest to `name` (ilgm/core/suggest.hpp: "" when none is near).
-std::string nearest_key(std::string_view name);
 /// "unknown key", with " (did you mean 'X'?)" when a valid key is near.
 std::string unknown_key_message(std::string_view name);
 

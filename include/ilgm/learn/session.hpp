@@ -54,10 +54,6 @@
 
 namespace ilgm::learn {
 
-/// Extra evaluations and reinforcements of a touched grasp: re_enclose_repeats when
-/// re_enclose, else 0 (docs/MODEL.md §7).
-std::int64_t re_enclosures(const Config& config);
-
 /// Tags of the generator streams derived from a learner's seed.
 inline constexpr std::uint64_t kTestStreamTag = 0x7465737400000001ULL;     // "test"
 inline constexpr std::uint64_t kPostureStreamTag = 0x706f737400000002ULL;  // "post"

@@ -158,7 +158,9 @@ int cmd_run(const Args& args) {
                  "Runs every run of the sweep that is not complete yet (resume is the default),\n"
                  "one learner per worker thread, one HDF5 file per run in DIR/runs/, then builds\n"
                  "DIR/index.h5 and DIR/summary.csv. Ctrl-C stops cleanly (finished runs are kept).\n"
-                 "Exit status: 0 all runs complete, 1 a run failed, 2 bad input, 130/143 stopped.\n\n"
+                 "Runs that another live process has claimed (runs/<key>.claim) are skipped and\n"
+                 "listed; it computes them. Exit status: 0 every run complete or held by another\n"
+                 "process, 1 a run failed, 2 bad input, 130/143 stopped.\n\n"
               << sweep_options_help(kAllSweepFlags);
     return 0;
   }
@@ -194,6 +196,9 @@ int cmd_run(const Args& args) {
     if (report.interrupted + report.not_started > 0) {
       log << ", " << report.interrupted << " interrupted, " << report.not_started << " not started";
     }
+    if (report.held_elsewhere > 0) {
+      log << ", " << report.held_elsewhere << " held by another process";
+    }
     log << " in " << engine::ProgressReporter::format_duration(report.wall_seconds) << " ("
         << report.attempts << " attempts)\n";
     if (sweep.output.enabled && report.learner_cpu_seconds > 0) {
@@ -211,6 +216,8 @@ int cmd_run(const Args& args) {
   for (const auto& outcome : report.runs) {
     if (outcome.status == engine::RunEnd::kFailed) {
       log << "  failed " << outcome.key << ": " << outcome.reason << '\n';
+    } else if (outcome.status == engine::RunEnd::kHeldElsewhere) {
+      log << "  skipped " << outcome.key << ": " << outcome.reason << '\n';
     }
   }
   const int signal_number = engine::stop_signal();

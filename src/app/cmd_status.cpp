@@ -45,7 +45,7 @@ int cmd_status(const Args& args) {
             << "  failed   " << counts[engine::RunState::kFailed] << '\n'
             << "  pending  "
             << counts[engine::RunState::kMissing] + counts[engine::RunState::kIncomplete]
-            << " (" << counts[engine::RunState::kIncomplete] << " interrupted)\n";
+            << " (" << counts[engine::RunState::kIncomplete] << " claimed: running or interrupted)\n";
   if (counts[engine::RunState::kCorrupt] > 0) {
     std::cout << "  corrupt  " << counts[engine::RunState::kCorrupt] << '\n';
   }

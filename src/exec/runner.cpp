@@ -126,6 +126,12 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
     outcomes[slot].status = RunEnd::kFailed;
     if (outcomes[slot].reason.empty()) outcomes[slot].reason = reason;
   };
+  auto lost_run = [&](std::size_t slot, const std::string& reason) {
+    store.release(runs[slot]);
+    std::lock_guard<std::mutex> lock(outcomes_mutex);
+    outcomes[slot].status = RunEnd::kHeldElsewhere;
+    outcomes[slot].reason = reason;
+  };
   auto handle = [&](Message& message) {
     const std::size_t slot = message.slot;
     try {
@@ -145,6 +151,7 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
                 it->second->abort();
                 open.erase(it);
               }
+              store.release(runs[slot]);
             } else if constexpr (std::is_same_v<T, Fail>) {
               fail_run(slot, p.reason);
             } else {
@@ -173,7 +180,13 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
       for (std::size_t i = 0; i < runs.size(); ++i) slot_of.emplace(runs[i].key, i);
     }
     for (const auto& f : failures) {
-      if (auto it = slot_of.find(f.key); it != slot_of.end()) fail_run(it->second, f.reason);
+      auto it = slot_of.find(f.key);
+      if (it == slot_of.end()) continue;
+      if (f.lost_claim) {
+        lost_run(it->second, f.reason);
+      } else {
+        fail_run(it->second, f.reason);
+      }
     }
   };
   std::vector<Message> batch;
@@ -226,6 +239,7 @@ const char* run_end_name(RunEnd status) {
     case RunEnd::kFailed: return "failed";
     case RunEnd::kInterrupted: return "interrupted";
     case RunEnd::kNotStarted: return "not started";
+    case RunEnd::kHeldElsewhere: return "held by another process";
   }
   return "?";
 }
@@ -301,6 +315,36 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
       attempts_made.fetch_add(n, std::memory_order_relaxed);
       if (progress) progress->add_attempts(n);
     };
+    // Claimed before it is computed: another process on the same folder may hold it, or have
+    // completed it since this sweep was planned.
+    ClaimResult claim;
+    try {
+      claim = store.claim(run);
+    } catch (const std::exception& e) {
+      queue.push({slot, Fail{std::string("cannot claim the run: ") + e.what()}});
+      {
+        std::lock_guard<std::mutex> lock(outcomes_mutex);
+        report.runs[slot].status = RunEnd::kFailed;
+        report.runs[slot].reason = std::string("cannot claim the run: ") + e.what();
+      }
+      if (progress) {
+        progress->run_started();
+        progress->run_finished(true, run.config.MAXBABBLE);
+      }
+      if (options.fail_fast) stop.store(true);
+      continue;
+    }
+    if (claim.outcome != ClaimOutcome::kClaimed) {
+      std::lock_guard<std::mutex> lock(outcomes_mutex);
+      report.runs[slot].status =
+          claim.outcome == ClaimOutcome::kHeld ? RunEnd::kHeldElsewhere : RunEnd::kSkipped;
+      report.runs[slot].reason = claim.detail;
+      if (progress) {
+        progress->run_started();
+        progress->run_finished(false, run.config.MAXBABBLE);
+      }
+      continue;
+    }
     if (progress) progress->run_started();
     queue.push({slot, Begin{}});
     const auto start_time = std::chrono::system_clock::now();
@@ -362,6 +406,7 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
       case RunEnd::kFailed: ++report.failed; break;
       case RunEnd::kInterrupted: ++report.interrupted; break;
       case RunEnd::kNotStarted: ++report.not_started; break;
+      case RunEnd::kHeldElsewhere: ++report.held_elsewhere; break;
     }
   }
   report.attempts = attempts_made.load();

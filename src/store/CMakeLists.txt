@@ -11,6 +11,7 @@ add_library(ilgm_store
   run_file.cpp
   run_file_layout.cpp
   run_file_read.cpp
+  claims.cpp
   index.cpp
   statistics.cpp
 )

@@ -14,12 +14,14 @@ std::recursive_mutex& library_mutex() {
 
 std::unique_lock<std::recursive_mutex> enter() {
   std::unique_lock<std::recursive_mutex> lock(library_mutex());
-  static const bool quiet = [] {
-    // Errors are reported through exceptions with the stack's message; nothing is printed.
+  // Errors are reported through exceptions with the stack's message; nothing is printed.
+  // A thread-safe libhdf5 (Debian's) keeps this setting per thread, so every thread that calls
+  // HDF5 turns printing off once.
+  thread_local bool quiet = false;
+  if (!quiet) {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    return true;
-  }();
-  (void)quiet;
+    quiet = true;
+  }
   return lock;
 }
 

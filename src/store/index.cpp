@@ -309,10 +309,10 @@ std::vector<std::vector<double>> read_curve(const std::string& path, const std::
   return values;
 }
 
-void write_summary(const std::string& path, const std::string& results_dir,
+void write_summary(const std::string& path, const std::string& temp, const std::string& results_dir,
                    const std::vector<RunSpec>& runs, const std::vector<RunEntry>& entries,
                    const std::vector<std::string>& varied) {
-  const std::string temp = path + ".tmp";
+  // `temp` is in a PrivateDir: no other user can have planted a link there.
   std::ofstream out(temp, std::ios::binary | std::ios::trunc);
   if (!out) throw RunError(temp + ": cannot create");
   out << "config";
@@ -432,7 +432,11 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
     varied.insert(varied.end(), all.begin(), all.end());
   }
 
-  const std::string temp = report.index_path + ".tmp";
+  // Written in a directory of this process's own and renamed into place: a link planted at
+  // index.h5 or summary.csv is replaced, never written through.
+  ensure_real_directory(results_dir);
+  const PrivateDir workspace(results_dir);
+  const std::string temp = workspace.file("index.h5");
   {
     const std::string& w = temp;
     h5::Handle fapl = h5::file_access(H5F_LIBVER_V18, w);
@@ -557,11 +561,9 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
     }
     file.close(w);
   }
-  if (std::rename(temp.c_str(), report.index_path.c_str()) != 0) {
-    throw RunError(temp + ": cannot rename to " + report.index_path + ": " + std::strerror(errno));
-  }
-
-  write_summary(report.summary_path, results_dir, runs, entries, varied);
+  rename_path(temp, report.index_path);
+  write_summary(report.summary_path, workspace.file("summary.csv"), results_dir, runs, entries,
+                varied);
   return report;
 }
 

@@ -3,6 +3,7 @@
 
 #include <fcl/config.h>
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <Eigen/Core>
 
@@ -14,6 +15,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <tuple>
 #include <type_traits>
@@ -31,11 +34,70 @@ namespace fs = std::filesystem;
 std::string run_file_path(const std::string& results_dir, const std::string& key) {
   return (fs::path(results_dir) / "runs" / (key + ".h5")).string();
 }
-std::string run_temp_path(const std::string& results_dir, const std::string& key) {
-  return (fs::path(results_dir) / "runs" / (key + ".h5.tmp")).string();
+std::string run_record_path(const std::string& results_dir, const std::string& key) {
+  return (fs::path(results_dir) / "runs" / (key + ".done.json")).string();
 }
 std::string run_failure_path(const std::string& results_dir, const std::string& key) {
   return (fs::path(results_dir) / "runs" / (key + ".failed.json")).string();
+}
+
+std::string run_workspace(const std::string& results_dir) {
+  static std::mutex mutex;
+  // Destroyed at the process's exit, which removes the directories; those of a killed process
+  // are removed by the next process that writes into the folder.
+  static std::map<std::string, std::unique_ptr<PrivateDir>> dirs;
+  const std::string runs = (fs::path(results_dir) / "runs").string();
+  ensure_real_directory(runs);
+  std::lock_guard<std::mutex> lock(mutex);
+  std::unique_ptr<PrivateDir>& dir = dirs[runs];
+  struct stat st {};
+  if (dir && (::lstat(dir->path().c_str(), &st) != 0 || !S_ISDIR(st.st_mode))) dir.reset();
+  if (!dir) {
+    remove_stale_private_dirs(runs, kClaimLease);
+    dir = std::make_unique<PrivateDir>(runs);
+  }
+  return dir->path();
+}
+
+std::string run_temp_path(const std::string& results_dir, const std::string& key) {
+  return (fs::path(run_workspace(results_dir)) / (key + ".h5")).string();
+}
+
+std::string completion_record_text(const CompletionRecord& r) {
+  nlohmann::json j;
+  j["format"] = "ilgm-record";
+  j["record_version"] = kRecordVersion;
+  j["key"] = r.key;
+  j["file"] = r.file;
+  j["format_version"] = r.format_version;
+  j["bytes"] = r.digest.bytes;
+  j["sha256"] = r.digest.sha256;
+  j["published"] = r.published;
+  return j.dump(1) + "\n";
+}
+
+CompletionRecord parse_completion_record(const std::string& text, const std::string& where) {
+  const auto j = nlohmann::json::parse(text, nullptr, false);
+  try {
+    if (!j.is_object() || j.value("format", std::string()) != "ilgm-record") {
+      throw RunError(where + ": not an ilgm completion record");
+    }
+    if (j.at("record_version").get<int>() != kRecordVersion) {
+      throw RunError(where + ": completion record version " + j.at("record_version").dump() +
+                     " (this ilgm reads " + std::to_string(kRecordVersion) + ")");
+    }
+    CompletionRecord r;
+    r.key = j.at("key").get<std::string>();
+    r.file = j.at("file").get<std::string>();
+    r.format_version = j.at("format_version").get<std::int64_t>();
+    r.digest.bytes = j.at("bytes").get<std::uint64_t>();
+    r.digest.sha256 = j.at("sha256").get<std::string>();
+    r.published = j.value("published", std::string());
+    if (r.digest.sha256.size() != 64) throw RunError(where + ": malformed sha256");
+    return r;
+  } catch (const nlohmann::json::exception& e) {
+    throw RunError(where + ": incomplete completion record (" + e.what() + ")");
+  }
 }
 
 const std::vector<ColumnInfo>& curve_columns() {
@@ -222,10 +284,6 @@ std::string iso8601_utc(std::chrono::system_clock::time_point time) {
 }
 
 namespace {
-
-/// Writes `text` to `path` through a temporary and a rename; fsyncs both.
-void write_file_atomically(const std::string& path, const std::string& text);
-void fsync_path(const std::string& path, bool directory);
 
 /// The property lists every run file uses, made once per process: made and closed per file
 /// and per dataset they would cost the writer about 5 % more instructions per short run's file
@@ -615,7 +673,7 @@ void write_config_group(hid_t file, const Config& config, const std::string& whe
 struct RunFileWriter::Impl {
   enum class State { kOpen, kFinished, kClosed };
 
-  std::string final_path, temp_path, failure_path, runs_dir, sweep_name;
+  std::string final_path, temp_path, record_path, failure_path, runs_dir, sweep_name;
   RunSpec spec;
   OutputSettings output;
   State state = State::kOpen;
@@ -702,24 +760,6 @@ RunSkeleton& run_skeleton() {
 /// A sweep varies a few keys; a configuration further than this from the skeleton's gets a
 /// skeleton of its own.
 constexpr std::size_t kMaxRewrittenKeys = 8;
-
-/// Writes `bytes` as the whole content of a new file at `path` (replacing one there).
-void write_new_file(const std::string& path, const std::string& bytes) {
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
-  if (fd < 0) throw RunError(path + ": cannot create: " + std::strerror(errno));
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      const int e = n < 0 ? errno : EIO;
-      ::close(fd);
-      throw RunError(path + ": cannot write: " + std::strerror(e));
-    }
-    done += static_cast<std::size_t>(n);
-  }
-  if (::close(fd) != 0) throw RunError(path + ": cannot write: " + std::strerror(errno));
-}
 
 }  // namespace
 
@@ -808,7 +848,7 @@ void RunFileWriter::Impl::create() {
     skeleton.image = std::move(image);
     differ.clear();  // the skeleton holds this run's configuration
   } else {
-    write_new_file(temp_path, skeleton.image);
+    ilgm::write_new_file(temp_path, skeleton.image, false);
   }
   file = h5::file_handle(H5Fopen(temp_path.c_str(), H5F_ACC_RDWR, plists.file_access), w,
                          build ? "reopen file" : "open the file written from the skeleton");
@@ -965,12 +1005,12 @@ RunFileWriter::RunFileWriter(const std::string& results_dir, const RunSpec& spec
   m.sweep_name = sweep_name;
   m.output = output;
   m.final_path = run_file_path(results_dir, spec.key);
-  m.temp_path = run_temp_path(results_dir, spec.key);
+  m.record_path = run_record_path(results_dir, spec.key);
   m.failure_path = run_failure_path(results_dir, spec.key);
   m.runs_dir = (fs::path(results_dir) / "runs").string();
+  m.temp_path = run_temp_path(results_dir, spec.key);  // creates runs/ and the private directory
   std::error_code ec;
-  fs::create_directories(m.runs_dir, ec);
-  if (ec) throw RunError(m.runs_dir + ": cannot create directory: " + ec.message());
+  fs::remove(m.temp_path, ec);  // of an earlier writer of this run in this process
   if (output.compression > 0 && H5Zfilter_avail(H5Z_FILTER_DEFLATE) <= 0) {
     throw RunError(m.temp_path + ": the HDF5 library has no deflate filter");
   }
@@ -1179,7 +1219,7 @@ ClosedRunFile RunFileWriter::close(const RunTimes& times) {
   h5::check(H5Fflush(m.file, H5F_SCOPE_LOCAL), w, "flush");
   m.file.close(w);
   m.state = Impl::State::kFinished;  // the temporary is the caller's now
-  return ClosedRunFile{m.spec.key, m.temp_path, m.final_path, m.failure_path};
+  return ClosedRunFile{m.spec.key, m.temp_path, m.final_path, m.record_path, m.failure_path, {}};
 }
 
 namespace {
@@ -1202,12 +1242,32 @@ std::string parent_dir(const std::string& path) { return fs::path(path).parent_p
 std::vector<PublishFailure> publish_run_files(const std::vector<ClosedRunFile>& files) {
   std::vector<PublishFailure> failures;
   std::vector<bool> ok(files.size(), true);
-  auto fail = [&](std::size_t i, const std::string& reason) {
+  std::vector<std::string> record_temp(files.size());
+  auto fail = [&](std::size_t i, const std::string& reason, bool lost_claim = false) {
     ok[i] = false;
     std::error_code ec;
     fs::remove(files[i].temp_path, ec);
-    failures.push_back({files[i].key, reason});
+    if (!record_temp[i].empty()) fs::remove(record_temp[i], ec);
+    failures.push_back({files[i].key, reason, lost_claim});
   };
+  // 0. Only the claimant publishes; the record says what the bytes are.
+  const std::string now = iso8601_utc(std::chrono::system_clock::now());
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    const ClosedRunFile& f = files[i];
+    if (f.claim && !f.claim->held()) {
+      fail(i, f.final_path + ": not published: another process took the run's claim over", true);
+      continue;
+    }
+    try {
+      CompletionRecord r{f.key, fs::path(f.final_path).filename().string(), kRunFormatVersion,
+                         file_digest(f.temp_path), now};
+      record_temp[i] = f.temp_path + ".done.json";
+      fs::remove(record_temp[i]);
+      ilgm::write_new_file(record_temp[i], completion_record_text(r), false);
+    } catch (const std::exception& e) {
+      fail(i, e.what());
+    }
+  }
   // 1. The content on disk before any name is visible: a crash of the machine may lose a
   // file published in this call, never leave its name on partial content.
   const bool one_dir = std::all_of(files.begin(), files.end(), [&](const ClosedRunFile& f) {
@@ -1217,20 +1277,29 @@ std::vector<PublishFailure> publish_run_files(const std::vector<ClosedRunFile>& 
                       sync_file_system(parent_dir(files.front().temp_path));
   if (!synced) {
     for (std::size_t i = 0; i < files.size(); ++i) {
+      if (!ok[i]) continue;
       try {
         fsync_path(files[i].temp_path, false);
+        fsync_path(record_temp[i], false);
       } catch (const std::exception& e) {
         fail(i, e.what());
       }
     }
   }
-  // 2. The names, each atomically; 3. the directories, once each.
+  // 2. The names, each atomically: the old record goes first, so that no record ever stands
+  // beside a file it was not made for; 3. the directories, once each.
   std::vector<std::string> dirs;
   for (std::size_t i = 0; i < files.size(); ++i) {
     if (!ok[i]) continue;
     const ClosedRunFile& f = files[i];
-    if (std::rename(f.temp_path.c_str(), f.final_path.c_str()) != 0) {
-      fail(i, f.temp_path + ": cannot rename to " + f.final_path + ": " + std::strerror(errno));
+    try {
+      if (::unlink(f.record_path.c_str()) != 0 && errno != ENOENT) {
+        throw RunError(f.record_path + ": cannot remove the old record: " + std::strerror(errno));
+      }
+      rename_path(f.temp_path, f.final_path);
+      rename_path(record_temp[i], f.record_path);
+    } catch (const std::exception& e) {
+      fail(i, e.what());
       continue;
     }
     std::error_code ec;
@@ -1249,6 +1318,9 @@ std::vector<PublishFailure> publish_run_files(const std::vector<ClosedRunFile>& 
           failures.push_back({files[i].key, e.what()});
       }
     }
+  }
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    if (ok[i] && files[i].claim) files[i].claim->release();
   }
   return failures;
 }
@@ -1279,58 +1351,24 @@ void RunFileWriter::abort() noexcept {
 
 // ---- failure records -------------------------------------------------------------------------
 
-namespace {
-
-void fsync_path(const std::string& path, bool directory) {
-  const int fd = ::open(path.c_str(), directory ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
-  if (fd < 0) throw RunError(path + ": cannot open for fsync: " + std::strerror(errno));
-  const int rc = ::fsync(fd);
-  const int err = errno;
-  ::close(fd);
-  if (rc != 0 && !(directory && err == EINVAL)) {  // some file systems cannot fsync directories
-    throw RunError(path + ": fsync failed: " + std::strerror(err));
-  }
-}
-
-void write_file_atomically(const std::string& path, const std::string& text) {
-  const std::string temp = path + ".tmp";
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.flush();
-    if (!out) throw RunError(temp + ": cannot write");
-  }
-  fsync_path(temp, false);
-  if (std::rename(temp.c_str(), path.c_str()) != 0) {
-    const std::string reason = std::strerror(errno);
-    std::error_code ec;
-    fs::remove(temp, ec);
-    throw RunError(temp + ": cannot rename to " + path + ": " + reason);
-  }
-}
-
-}  // namespace
-
 void write_failure(const std::string& results_dir, const RunSpec& spec, const std::string& reason) {
   const std::string path = run_failure_path(results_dir, spec.key);
-  std::error_code ec;
-  fs::create_directories(fs::path(path).parent_path(), ec);
-  if (ec) throw RunError(path + ": cannot create directory: " + ec.message());
+  const std::string workspace = run_workspace(results_dir);
   nlohmann::json j;
   j["key"] = spec.key;
   j["replicate"] = spec.replicate;
   j["seed"] = spec.seed;
   j["reason"] = reason;
   j["time"] = iso8601_utc(std::chrono::system_clock::now());
-  write_file_atomically(path, j.dump(2) + "\n");
+  publish_file(workspace, path, j.dump(2) + "\n");
 }
 
 std::optional<FailureRecord> read_failure(const std::string& results_dir, const std::string& key) {
   const std::string path = run_failure_path(results_dir, key);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) return std::nullopt;
   try {
-    const nlohmann::json j = nlohmann::json::parse(in);
+    const nlohmann::json j = nlohmann::json::parse(read_small_file(path));
     return FailureRecord{j.at("reason").get<std::string>(), j.value("time", std::string())};
   } catch (const std::exception& e) {
     return FailureRecord{"unreadable failure record " + path + ": " + e.what(), ""};

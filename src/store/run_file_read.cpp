@@ -1,5 +1,7 @@
 // Reading run files without trusting them: completion and structure checks, run status in a
 // results directory, and content hashes of every dataset.
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
@@ -177,8 +179,10 @@ void check_structure(hid_t file, const std::string& path) {
 }  // namespace
 
 RunStatus inspect_run_file(const std::string& path, const std::string& expected_key) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) return {RunState::kMissing, path + ": no such file"};
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) return {RunState::kMissing, path + ": no such file"};
+  if (S_ISLNK(st.st_mode)) return {RunState::kCorrupt, path + ": is a symbolic link (never followed)"};
+  if (!S_ISREG(st.st_mode)) return {RunState::kCorrupt, path + ": not a regular file"};
   if (ends_with(path, ".tmp")) {
     return {RunState::kIncomplete, path + ": temporary file of an unfinished write"};
   }
@@ -226,14 +230,49 @@ RunStatus inspect_run_file(const std::string& path, const std::string& expected_
 }
 
 RunStatus run_status(const std::string& results_dir, const std::string& key) {
-  std::error_code ec;
   const std::string path = run_file_path(results_dir, key);
-  if (fs::exists(path, ec)) return inspect_run_file(path, key);
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) == 0) {
+    if (S_ISLNK(st.st_mode)) return {RunState::kCorrupt, path + ": is a symbolic link (never followed)"};
+    if (!S_ISREG(st.st_mode)) return {RunState::kCorrupt, path + ": not a regular file"};
+    const std::string record_path = run_record_path(results_dir, key);
+    try {
+      if (::lstat(record_path.c_str(), &st) != 0) {
+        return {RunState::kCorrupt,
+                path + ": no completion record (" + fs::path(record_path).filename().string() +
+                    "): not published by this ilgm, or its publication was cut short; rerun it"};
+      }
+      const CompletionRecord r =
+          parse_completion_record(read_small_file(record_path, 64 * 1024), record_path);
+      if (r.key != key || r.file != fs::path(path).filename().string()) {
+        return {RunState::kCorrupt, record_path + ": records run " + r.key + ", expected " + key};
+      }
+      if (r.format_version != kRunFormatVersion) {
+        return {RunState::kCorrupt,
+                path + ": format_version " + std::to_string(r.format_version) +
+                    " (this ilgm writes and reads " + std::to_string(kRunFormatVersion) +
+                    "; rerun it)"};
+      }
+      const FileDigest d = file_digest(path);
+      if (d.bytes != r.digest.bytes || d.sha256 != r.digest.sha256) {
+        return {RunState::kCorrupt,
+                path + ": damaged: its bytes (" + std::to_string(d.bytes) +
+                    ", SHA-256 " + d.sha256.substr(0, 12) + "...) differ from those recorded at " +
+                    "publication (" + std::to_string(r.digest.bytes) + ", " +
+                    r.digest.sha256.substr(0, 12) + "...)"};
+      }
+      return {RunState::kComplete, ""};
+    } catch (const std::exception& e) {
+      return {RunState::kCorrupt, e.what()};
+    }
+  }
   if (auto failure = read_failure(results_dir, key)) {
     return {RunState::kFailed, failure->reason};
   }
-  const std::string temp = run_temp_path(results_dir, key);
-  if (fs::exists(temp, ec)) return {RunState::kIncomplete, temp + ": interrupted write"};
+  if (auto claim = read_claim(results_dir, key)) {
+    return {RunState::kIncomplete, claim->stale ? "interrupted (" + claim->describe() + ")"
+                                                : "running (" + claim->describe() + ")"};
+  }
   return {RunState::kMissing, "not run yet"};
 }
 

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "ilgm/core/hash.hpp"
+#include "ilgm/core/safe_file.hpp"
 #include "ilgm/core/rng.hpp"
 #include "ilgm/sweep/sweep.hpp"
 
@@ -123,23 +124,37 @@ RunSpec run_from_json(const json& j, std::uint64_t master_seed, const SourceLoca
   return run;
 }
 
+/// Through a file in a directory of this process's own, renamed into place: a link planted at
+/// manifest.json is replaced, never written through.
 void write_atomically(const fs::path& path, const std::string& text) {
-  char host[256] = "host";
-  gethostname(host, sizeof host - 1);
-  const fs::path tmp = path.parent_path() / ("." + path.filename().string() + "." + host + "." +
-                                             std::to_string(getpid()) + ".tmp");
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.flush();
-    if (!out) throw InputError(SourceLocation{tmp.string(), 0, ""}, "cannot write the manifest");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
+  try {
+    const PrivateDir workspace(path.parent_path().string());
+    publish_file(workspace.path(), path.string(), text);
+  } catch (const RunError& e) {
     throw InputError(SourceLocation{path.string(), 0, ""},
-                     "cannot publish the manifest: " + ec.message());
+                     std::string("cannot write the manifest: ") + e.what());
+  }
+}
+
+/// Runs of one folder share the output settings, so that a reader never meets files with and
+/// without weights (or chunked otherwise) side by side.
+void refuse_changed_output(const fs::path& dir, const OutputSettings& before,
+                           const OutputSettings& now) {
+  auto refuse = [&](const char* key, const std::string& was, const std::string& is) {
+    throw InputError("results directory '" + dir.string() + "' holds runs written with [output] " +
+                     key + " = " + was + ", now it is " + is +
+                     ": restore the value or choose another --output directory");
+  };
+  auto b = [](bool v) { return std::string(v ? "true" : "false"); };
+  if (before.write_weights != now.write_weights) {
+    refuse("weights", b(before.write_weights), b(now.write_weights));
+  }
+  if (before.compression != now.compression) {
+    refuse("compression", std::to_string(before.compression), std::to_string(now.compression));
+  }
+  if (before.weights_compression != now.weights_compression) {
+    refuse("weights_compression", std::to_string(before.weights_compression),
+           std::to_string(now.weights_compression));
   }
 }
 
@@ -168,6 +183,7 @@ Manifest read_manifest(const std::filesystem::path& dir) {
   const SourceLocation where{path.string(), 0, ""};
   std::error_code ec;
   if (!fs::exists(path, ec)) throw InputError(where, "no manifest: the directory holds no sweep");
+  if (is_symlink(path.string())) throw InputError(where, "is a symbolic link (never followed)");
   json j;
   try {
     j = json::parse(read_file_text(path));
@@ -230,6 +246,9 @@ Manifest write_or_check_manifest(const std::filesystem::path& dir, const Sweep& 
                        ", now it has " + std::to_string(sweep.master_seed) +
                        " (the runs would keep their keys but change their seeds): restore the "
                        "master seed or choose another --output directory");
+    }
+    if (old.sweep.output.enabled && sweep.output.enabled) {
+      refuse_changed_output(dir, old.sweep.output, sweep.output);
     }
     std::map<std::string, const RunSpec*> current;
     for (const auto& r : sweep.runs) current.emplace(r.key, &r);

@@ -73,6 +73,16 @@ int count_files(const std::string& dir, const std::string& suffix) {
   return n;
 }
 
+/// Private directories (safe_file.hpp) in `dir`.
+int count_private_dirs(const std::string& dir) {
+  int n = 0;
+  if (!fs::exists(dir)) return 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().filename().string().rfind(kPrivateDirPrefix, 0) == 0) ++n;
+  }
+  return n;
+}
+
 /// dataset hashes of every run file of the sweep in `dir`, by run key.
 std::map<std::string, std::map<std::string, std::string>> sweep_hashes(const std::string& dir) {
   std::map<std::string, std::map<std::string, std::string>> all;
@@ -154,9 +164,9 @@ TEST_F(CliRun, ASweepKilledWithSigkillResumesToBitIdenticalResults) {
   std::vector<std::string> args{"run", sweep_, "--output", dir("killed"), "--threads", "2"};
   args.insert(args.end(), set.begin(), set.end());
   const pid_t pid = spawn_ilgm(args, dir("killed.log"));
-  // Wait until a run file is being written (a .tmp exists), then kill without warning.
+  // Wait until a run is being computed (its claim exists), then kill without warning.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (count_files(dir("killed") + "/runs", ".h5.tmp") == 0 && std::chrono::steady_clock::now() < deadline) {
+  while (count_files(dir("killed") + "/runs", ".claim") == 0 && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   ASSERT_EQ(kill(pid, SIGKILL), 0);
@@ -165,15 +175,16 @@ TEST_F(CliRun, ASweepKilledWithSigkillResumesToBitIdenticalResults) {
   ASSERT_TRUE(WIFSIGNALED(raw)) << "the sweep finished before it could be killed";
   const int complete_before = count_files(dir("killed") + "/runs", ".h5");
   EXPECT_LT(complete_before, 6) << "the kill should land before every run is done";
-  EXPECT_GE(count_files(dir("killed") + "/runs", ".h5.tmp"), 1);
+  EXPECT_GE(count_files(dir("killed") + "/runs", ".claim"), 1) << "the claims of the killed runs";
   // No incomplete file is taken as complete.
   for (const auto& run : read_manifest(dir("killed")).sweep.runs) {
     const RunStatus s = run_status(dir("killed"), run.key);
     if (s.complete()) {
       EXPECT_TRUE(fs::exists(run_file_path(dir("killed"), run.key)));
     }
-    if (fs::exists(run_temp_path(dir("killed"), run.key))) {
+    if (fs::exists(run_claim_path(dir("killed"), run.key))) {
       EXPECT_FALSE(s.complete()) << run.key;
+      EXPECT_NE(s.reason.find("interrupted"), std::string::npos) << s.reason;
     }
   }
   const Result status = run_ilgm({"status", dir("killed")});
@@ -184,7 +195,8 @@ TEST_F(CliRun, ASweepKilledWithSigkillResumesToBitIdenticalResults) {
   EXPECT_NE(resumed.output.find(std::to_string(complete_before) + " already complete"), std::string::npos)
       << resumed.output;
   EXPECT_EQ(sweep_hashes(dir("killed")), sweep_hashes(dir("ref")));
-  EXPECT_EQ(count_files(dir("killed") + "/runs", ".h5.tmp"), 0);
+  EXPECT_EQ(count_files(dir("killed") + "/runs", ".claim"), 0) << "stale claims are taken over";
+  EXPECT_EQ(count_private_dirs(dir("killed") + "/runs"), 0) << "the killed process's too";
 }
 
 TEST_F(CliRun, SigintStopsCleanlyKeepingFinishedRuns) {
@@ -193,7 +205,7 @@ TEST_F(CliRun, SigintStopsCleanlyKeepingFinishedRuns) {
                                 "--set", "curve_block=500"};
   const pid_t pid = spawn_ilgm(args, dir("int.log"));
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (count_files(dir("int") + "/runs", ".h5.tmp") == 0 && std::chrono::steady_clock::now() < deadline) {
+  while (count_files(dir("int") + "/runs", ".claim") == 0 && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   ASSERT_EQ(kill(pid, SIGINT), 0);
@@ -201,7 +213,8 @@ TEST_F(CliRun, SigintStopsCleanlyKeepingFinishedRuns) {
   waitpid(pid, &raw, 0);
   ASSERT_TRUE(WIFEXITED(raw));
   EXPECT_EQ(WEXITSTATUS(raw), 128 + SIGINT);
-  EXPECT_EQ(count_files(dir("int") + "/runs", ".h5.tmp"), 0) << "temporaries are removed";
+  EXPECT_EQ(count_files(dir("int") + "/runs", ".claim"), 0) << "claims are released";
+  EXPECT_EQ(count_private_dirs(dir("int") + "/runs"), 0) << "temporaries are removed";
   std::ifstream log(dir("int.log"));
   const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("stopped by signal"), std::string::npos) << text;

@@ -930,6 +930,8 @@ TEST(EngineRunnerHdf5, AFailedRunLeavesNoRunFileButAFailureRecord) {
   EXPECT_EQ(status.state, RunState::kFailed);
   EXPECT_NE(status.reason.find("fault switch at attempt 50"), std::string::npos) << status.reason;
   EXPECT_FALSE(std::filesystem::exists(run_temp_path(tmp.path("r"), runs[1].key)));
+  EXPECT_FALSE(std::filesystem::exists(run_claim_path(tmp.path("r"), runs[1].key)))
+      << "a failed run's claim is released";
   const RunStatus ok = run_status(tmp.path("r"), runs[0].key);
   EXPECT_TRUE(ok.complete()) << run_state_name(ok.state) << ": " << ok.reason;
 }

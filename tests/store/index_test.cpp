@@ -46,7 +46,7 @@ struct SweepOnDisk {
         } else if (r == 0) {
           write_failure(dir, spec, "exploded");
         } else if (r == 2) {
-          std::ofstream(run_temp_path(dir, spec.key)) << "half";
+          write_stale_claim(dir, spec.key);  // interrupted
         }
         runs.push_back(spec);
         records.push_back(std::move(run));

@@ -41,8 +41,9 @@ TEST(PublishRunFiles, CloseLeavesACompleteTemporaryThatNoOneTakesForDone) {
   EXPECT_EQ(f.temp_path, run_temp_path(dir.str(), f.key));
   EXPECT_TRUE(fs::exists(f.temp_path));
   EXPECT_FALSE(fs::exists(f.final_path));
+  // Unpublished, it is in no one's view: the run is not complete, and not even begun.
   const RunStatus s = run_status(dir.str(), f.key);
-  EXPECT_EQ(s.state, RunState::kIncomplete) << s.reason;
+  EXPECT_EQ(s.state, RunState::kMissing) << s.reason;
 }
 
 TEST(PublishRunFiles, SeveralArePublishedAtOnceAndTheirFailureRecordsGo) {

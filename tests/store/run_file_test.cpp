@@ -411,6 +411,7 @@ TEST(RunFile, AFileThatCannotBeWrittenFromTheSkeletonFailsItsRunByName) {
   // A directory where the second run's temporary file must go: it cannot be created.
   const std::string blocked = run_temp_path(dir.str(), second.key);
   fs::create_directories(blocked);
+  std::ofstream(blocked + "/inside") << "x";  // not removable as a stale temporary
   try {
     RunFileWriter writer(dir.str(), second, "s", {});
     FAIL() << "the writer did not fail";
@@ -528,7 +529,7 @@ TEST(RunFile, WritebackStartsOnAnOpenFileAndChangesNothingInIt) {
   EXPECT_EQ(dataset_hashes(written_back), dataset_hashes(plain));
 }
 
-TEST(RunFile, TemporaryLeftBehindIsIncomplete) {
+TEST(RunFile, AnInterruptedRunIsIncompleteAndItsHalfFileNeverComplete) {
   TempDir dir("tmp");
   const Config config = small_config();
   const RunSpec spec = make_spec(config, 0);
@@ -539,17 +540,20 @@ TEST(RunFile, TemporaryLeftBehindIsIncomplete) {
     feed(writer, synthesize(config, 4));
     fs::copy_file(temp, snapshot);  // what a crash at this moment would leave on disk
   }
-  fs::copy_file(snapshot, temp);
+  EXPECT_FALSE(fs::exists(temp)) << "the writer removes its temporary";
+  // The claim of a process that is gone: the run was interrupted.
+  write_stale_claim(dir.str(), spec.key);
   const RunStatus status = run_status(dir.str(), spec.key);
   EXPECT_EQ(status.state, RunState::kIncomplete) << status.reason;
-  EXPECT_EQ(inspect_run_file(temp, spec.key).state, RunState::kIncomplete);
+  EXPECT_NE(status.reason.find("interrupted"), std::string::npos) << status.reason;
+  EXPECT_FALSE(inspect_run_file(snapshot, spec.key).complete());
   // Even published under the final name by mistake, the half-written file is not complete.
   fs::copy_file(snapshot, run_file_path(dir.str(), spec.key));
   const RunStatus published = run_status(dir.str(), spec.key);
   EXPECT_FALSE(published.complete()) << run_state_name(published.state);
   EXPECT_FALSE(published.reason.empty());
 
-  // A later run over the stale temporary succeeds and publishes.
+  // A later run succeeds and publishes.
   write_run(dir.str(), spec, synthesize(config, 4));
   EXPECT_TRUE(run_status(dir.str(), spec.key).complete());
   EXPECT_FALSE(fs::exists(temp));
@@ -578,7 +582,10 @@ TEST(RunFile, CompletionMarkerAndStructureAreChecked) {
     H5Awrite(a, H5T_NATIVE_INT8, &zero);
   });
   EXPECT_EQ(inspect_run_file(path, spec.key).state, RunState::kIncomplete);
-  EXPECT_EQ(run_status(dir.str(), spec.key).state, RunState::kIncomplete);
+  // Any change to a published file breaks its completion record.
+  const RunStatus changed = run_status(dir.str(), spec.key);
+  EXPECT_EQ(changed.state, RunState::kCorrupt);
+  EXPECT_NE(changed.reason.find("damaged"), std::string::npos) << changed.reason;
 
   damage(path, [](hid_t f) { H5Adelete(f, "complete"); });
   EXPECT_EQ(inspect_run_file(path, spec.key).state, RunState::kCorrupt);
@@ -680,8 +687,14 @@ TEST(RunFile, ForeignAndDamagedFilesAreCorrupt) {
   fs::create_directories(dir.path() / "runs");
 
   // not HDF5 at all
-  std::ofstream(run_file_path(dir.str(), spec.key)) << "key,value\n1,2\n";
+  // run_status() trusts no file without its completion record and never opens one with HDF5;
+  // inspect_run_file() says what HDF5 finds in it.
+  const std::string path = run_file_path(dir.str(), spec.key);
+  std::ofstream(path) << "key,value\n1,2\n";
   RunStatus s = run_status(dir.str(), spec.key);
+  EXPECT_EQ(s.state, RunState::kCorrupt);
+  EXPECT_NE(s.reason.find("no completion record"), std::string::npos) << s.reason;
+  s = inspect_run_file(path, spec.key);
   EXPECT_EQ(s.state, RunState::kCorrupt);
   EXPECT_NE(s.reason.find("not an HDF5 file"), std::string::npos) << s.reason;
 
@@ -692,7 +705,8 @@ TEST(RunFile, ForeignAndDamagedFilesAreCorrupt) {
                    H5P_DEFAULT),
          H5Fclose);
   }
-  s = run_status(dir.str(), spec.key);
+  EXPECT_EQ(run_status(dir.str(), spec.key).state, RunState::kCorrupt);
+  s = inspect_run_file(path, spec.key);
   EXPECT_EQ(s.state, RunState::kCorrupt);
   EXPECT_NE(s.reason.find("not an ilgm run file"), std::string::npos) << s.reason;
 
@@ -700,9 +714,17 @@ TEST(RunFile, ForeignAndDamagedFilesAreCorrupt) {
   const std::string other_path = write_run(dir.str(), other, synthesize(config, 6));
   fs::copy_file(other_path, run_file_path(dir.str(), spec.key),
                 fs::copy_options::overwrite_existing);
-  s = run_status(dir.str(), spec.key);
+  EXPECT_EQ(run_status(dir.str(), spec.key).state, RunState::kCorrupt);
+  s = inspect_run_file(path, spec.key);
   EXPECT_EQ(s.state, RunState::kCorrupt);
   EXPECT_NE(s.reason.find("holds run " + other.key), std::string::npos) << s.reason;
+  // ... and with the other run's record copied too, the record names the other run
+  fs::copy_file(run_record_path(dir.str(), other.key), run_record_path(dir.str(), spec.key),
+                fs::copy_options::overwrite_existing);
+  s = run_status(dir.str(), spec.key);
+  EXPECT_EQ(s.state, RunState::kCorrupt);
+  EXPECT_NE(s.reason.find("records run " + other.key), std::string::npos) << s.reason;
+  fs::remove(run_record_path(dir.str(), spec.key));
 
   // a complete file of an older format version (an older ilgm, whose results differ): rerun
   fs::remove(run_file_path(dir.str(), spec.key));
@@ -714,7 +736,8 @@ TEST(RunFile, ForeignAndDamagedFilesAreCorrupt) {
     const std::int64_t old_version = kRunFormatVersion - 1;
     ASSERT_GE(H5Awrite(a, H5T_NATIVE_INT64, &old_version), 0);
   }
-  s = run_status(dir.str(), spec.key);
+  EXPECT_EQ(run_status(dir.str(), spec.key).state, RunState::kCorrupt);
+  s = inspect_run_file(mine, spec.key);
   EXPECT_EQ(s.state, RunState::kCorrupt);
   EXPECT_NE(s.reason.find("written by an older ilgm, rerun it"), std::string::npos) << s.reason;
 

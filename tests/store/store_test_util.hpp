@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <string>
@@ -416,6 +417,15 @@ inline std::pair<int, std::string> run_command(const std::string& command) {
 
 inline bool have_command(const std::string& name) {
   return run_command("command -v " + name + " >/dev/null").first == 0;
+}
+
+/// Leaves the claim of a process that is gone for run `key` (what a SIGKILL leaves behind).
+inline void write_stale_claim(const std::string& dir, const std::string& key) {
+  ProcessId gone = this_process();
+  gone.pid = 0x3fffffff;  // above the kernel's pid_max: no such process
+  std::filesystem::create_directories(std::filesystem::path(dir) / "runs");
+  std::ofstream(run_claim_path(dir, key))
+      << "{\"owner\":" << process_json(gone) << ",\"since\":\"2026-01-01T00:00:00.000Z\"}\n";
 }
 
 /// NaN-aware equality of doubles (bitwise-equal values or both NaN).

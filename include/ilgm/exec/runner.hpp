@@ -57,7 +57,9 @@ struct RunnerOptions {
   bool idle_priority_writer = true;
 };
 
-enum class RunEnd { kDone, kSkipped, kFailed, kInterrupted, kNotStarted };
+/// kHeldElsewhere: another live process claimed the run (it computes it), or took this one's
+/// claim over; the run is that process's, and neither done nor failed here.
+enum class RunEnd { kDone, kSkipped, kFailed, kInterrupted, kNotStarted, kHeldElsewhere };
 const char* run_end_name(RunEnd status);
 
 struct RunOutcome {
@@ -70,7 +72,7 @@ struct RunOutcome {
 
 struct SweepReport {
   std::vector<RunOutcome> runs;  ///< in the order of the runs given
-  int done = 0, skipped = 0, failed = 0, interrupted = 0, not_started = 0;
+  int done = 0, skipped = 0, failed = 0, interrupted = 0, not_started = 0, held_elsewhere = 0;
   double wall_seconds = 0.0;
   std::int64_t attempts = 0;     ///< attempts made by runs that were executed
   /// CPU time of the learners (the sum of RunOutcome::cpu_seconds) and of the writer thread

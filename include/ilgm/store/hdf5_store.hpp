@@ -1,8 +1,10 @@
 // ilgm/store/hdf5_store.hpp — the runner's RunStore over HDF5 run files (docs/HDF5.md).
 //
-// is_complete() trusts only a published, valid file with the completion marker (run_status);
-// open() streams into runs/<key>.h5.tmp, closed at the run's end and published atomically in
-// groups by a RunPublisher (publisher.hpp); failures go to runs/<key>.failed.json.
+// is_complete() trusts only a published file whose bytes match its completion record
+// (run_status); claim() takes runs/<key>.claim (claims.hpp) and keeps it renewed; open() streams
+// into the process's private directory, closed at the run's end and published atomically in
+// groups by a RunPublisher (publisher.hpp) with its completion record; failures go to
+// runs/<key>.failed.json.
 #pragma once
 
 #include <memory>

@@ -4,8 +4,12 @@
 //
 // A run's files live in `<results dir>/runs/`:
 //   <key>.h5           the published, complete run file (never exists half-written)
-//   <key>.h5.tmp       the file while it is written; left behind only by an interrupted run
+//   <key>.done.json    its completion record: size and SHA-256 of the file's bytes at
+//                      publication, checked before the file is trusted or opened
+//   <key>.claim        the claim of the process computing the run (ilgm/store/claims.hpp)
 //   <key>.failed.json  why the run failed (reason, time); removed when a later attempt succeeds
+//   .ilgm-tmp-XXXXXX/  a process's private directory (mode 0700): the files it is writing,
+//                      renamed into place when complete (ilgm/core/safe_file.hpp)
 //
 // Threading: every function here calls HDF5, which Debian builds without thread safety. All
 // calls are serialised by one process-wide lock, so concurrent use is safe but not parallel; the
@@ -20,7 +24,9 @@
 #include <string>
 #include <vector>
 
+#include "ilgm/core/safe_file.hpp"
 #include "ilgm/store/attempt_chunks.hpp"
+#include "ilgm/store/claims.hpp"
 #include "ilgm/sweep/run_spec.hpp"
 #include "ilgm/store/run_store.hpp"
 #include "ilgm/learn/results.hpp"
@@ -33,10 +39,34 @@ inline constexpr std::int64_t kRunFormatVersion = 4;
 
 /// `<results_dir>/runs/<key>.h5`, the published run file.
 std::string run_file_path(const std::string& results_dir, const std::string& key);
-/// `<results_dir>/runs/<key>.h5.tmp`, the file while it is being written.
-std::string run_temp_path(const std::string& results_dir, const std::string& key);
+/// `<results_dir>/runs/<key>.done.json`, the completion record.
+std::string run_record_path(const std::string& results_dir, const std::string& key);
 /// `<results_dir>/runs/<key>.failed.json`, the failure record.
 std::string run_failure_path(const std::string& results_dir, const std::string& key);
+/// This process's private directory in `<results_dir>/runs/`, where it writes files before
+/// renaming them into place: made at the first call for a folder (after removing the private
+/// directories of processes that are gone, remove_stale_private_dirs), made again if it
+/// vanished, and removed at the process's exit. Creates `runs/` if needed; throws RunError if
+/// `runs/` is a symbolic link or cannot be created. Thread-safe.
+std::string run_workspace(const std::string& results_dir);
+/// Where RunFileWriter writes run `key` in this process: `run_workspace()/<key>.h5`.
+std::string run_temp_path(const std::string& results_dir, const std::string& key);
+
+/// Version of the completion record's layout (`record_version`).
+inline constexpr int kRecordVersion = 1;
+/// The completion record of a published run file: written by publish_run_files() beside it, as
+/// JSON {"format": "ilgm-record", "record_version", "key", "file", "format_version", "bytes",
+/// "sha256", "published"} (docs/HDF5.md, "Completion records").
+struct CompletionRecord {
+  std::string key;
+  std::string file;  ///< the run file's name, "<key>.h5"
+  std::int64_t format_version = 0;
+  FileDigest digest;
+  std::string published;  ///< ISO 8601 UTC
+};
+std::string completion_record_text(const CompletionRecord& record);
+/// Parses a record; throws RunError naming `where` for text that is not one.
+CompletionRecord parse_completion_record(const std::string& text, const std::string& where);
 
 /// One column (metric) of a small result table: its name, unit and what it holds. The lists
 /// below are the single description of the tables used by the writer, the checks, the index and
@@ -83,21 +113,29 @@ struct RunTimes {
 /// A run file written, complete and closed under its temporary name, not yet published.
 struct ClosedRunFile {
   std::string key;
-  std::string temp_path;     ///< runs/<key>.h5.tmp
+  std::string temp_path;     ///< in the writer's private directory (run_temp_path)
   std::string final_path;    ///< runs/<key>.h5
+  std::string record_path;   ///< runs/<key>.done.json
   std::string failure_path;  ///< runs/<key>.failed.json, removed once the file is published
+  /// The run's claim: checked before the file is published (a run whose claim another process
+  /// took over is discarded) and released after. None: the caller does not claim runs (tests).
+  std::shared_ptr<RunClaim> claim;
 };
 
 /// From this many files on, publish_run_files() makes them durable with one syncfs(2) of their
 /// file system rather than one fsync(2) each.
 inline constexpr std::size_t kSyncFileSystemFrom = 3;
 
-/// Publishes closed run files. First their content is made durable (one syncfs for several
-/// files in one directory, else an fsync each); then each is renamed to its published name
-/// (atomic on POSIX file systems) and its stale failure record removed; then each directory is
-/// fsynced once. A file that cannot be made durable or renamed is deleted and returned with the
-/// reason, and the others are published even so; a directory that cannot be fsynced fails the
-/// files in it, which stay published. Never throws for a file system error.
+/// Publishes closed run files. First each file's claim is checked (a file whose claim was lost
+/// is deleted and returned with `lost_claim`), its size and SHA-256 computed and its completion
+/// record written beside it in the private directory; then the files and records are made
+/// durable (one syncfs for several files in one directory, else an fsync each); then, for each
+/// run, the old record is removed, the file renamed to its published name, the record to its
+/// own (each atomic on POSIX file systems), and a stale failure record removed; then each
+/// directory is fsynced once and the claims released. A file that cannot be made durable or
+/// renamed is deleted and returned with the reason, and the others are published even so; a
+/// directory that cannot be fsynced fails the files in it, which stay published. Never throws
+/// for a file system error.
 std::vector<PublishFailure> publish_run_files(const std::vector<ClosedRunFile>& files);
 
 /// Streams one run's results into `runs/<key>.h5.tmp` as they arrive (memory stays constant:
@@ -152,7 +190,7 @@ class RunFileWriter final : public learn::ResultSink {
 };
 
 /// Records that a run failed: `runs/<key>.failed.json` = {key, replicate, seed, reason, time}
-/// (written to a temporary and renamed). Throws RunError if it cannot be written.
+/// (written in the private directory and renamed). Throws RunError if it cannot be written.
 void write_failure(const std::string& results_dir, const RunSpec& spec, const std::string& reason);
 
 struct FailureRecord {
@@ -166,10 +204,10 @@ std::optional<FailureRecord> read_failure(const std::string& results_dir, const 
 /// What is known about one run's output. The values are also the codes of the `status` enum
 /// in index.h5.
 enum class RunState : std::int8_t {
-  kComplete = 0,    ///< published, completion marker set, structure valid
-  kIncomplete = 1,  ///< interrupted: a temporary left behind, or the marker not set
+  kComplete = 0,    ///< published, and its bytes match its completion record
+  kIncomplete = 1,  ///< claimed: being computed, or interrupted (a stale claim)
   kFailed = 2,      ///< a failure record and no complete file
-  kCorrupt = 3,     ///< a file at the published name that is not a valid ilgm run file of key
+  kCorrupt = 3,     ///< a file at the published name that its record does not vouch for
   kMissing = 4,     ///< nothing on disk: not run yet
 };
 const char* run_state_name(RunState state);
@@ -187,8 +225,11 @@ struct RunStatus {
 /// in the status. A missing file is kMissing.
 RunStatus inspect_run_file(const std::string& path, const std::string& expected_key = "");
 
-/// The state of run `key` in a results directory: the published file if it exists (inspected),
-/// else its failure record, else a temporary left behind (incomplete), else missing.
+/// The state of run `key` in a results directory, without opening any file with HDF5: the
+/// published file if there is one (a link there is corrupt; otherwise complete only if its
+/// completion record is readable, names this key and this format version, and matches the
+/// file's size and SHA-256), else its failure record, else its claim (incomplete), else
+/// missing. Never throws for a bad file; thread-safe.
 RunStatus run_status(const std::string& results_dir, const std::string& key);
 
 /// SHA-256 (lower-case hex) of every dataset of an HDF5 file, keyed by its path ("/curve",

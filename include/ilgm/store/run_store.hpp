@@ -53,17 +53,42 @@ class NullOutput : public RunOutput {
 struct PublishFailure {
   std::string key;
   std::string reason;
+  /// Another process took the run's claim over (this one was stopped longer than the lease):
+  /// the file was discarded, and the run is the other process's, not a failure of this one.
+  bool lost_claim = false;
+};
+
+/// What RunStore::claim() found.
+enum class ClaimOutcome {
+  kClaimed,   ///< this process computes the run
+  kHeld,      ///< another live process computes it: skip it
+  kComplete,  ///< another process completed it since the sweep was planned: skip it
+};
+struct ClaimResult {
+  ClaimOutcome outcome = ClaimOutcome::kClaimed;
+  std::string detail;  ///< who holds it (kHeld)
 };
 
 /// The results directory as the runner sees it. Called from the main thread before the workers
-/// start (is_complete) and from the writer thread afterwards (open, record_failure).
+/// start (is_complete), from the learners' threads (claim) and from the writer thread
+/// afterwards (open, record_failure, release).
 class RunStore {
  public:
   virtual ~RunStore() = default;
   /// True if the run's result is complete and valid (it is then skipped).
   virtual bool is_complete(const RunSpec& run) = 0;
+  /// Claims the run for this process before it is computed; thread-safe. A claimed run is
+  /// released by its publication, record_failure() or release(). Throws RunError if the claim
+  /// cannot be made (the run then fails). Default: always claimed (a store of one process).
+  virtual ClaimResult claim(const RunSpec& run) {
+    (void)run;
+    return {};
+  }
+  /// Gives up the claim of a run that ends unpublished (interrupted); no-op without one.
+  virtual void release(const RunSpec& run) { (void)run; }
   virtual std::unique_ptr<RunOutput> open(const RunSpec& run) = 0;
-  /// Records why a run failed, for `ilgm status`.
+  /// Records why a run failed, for `ilgm status`, and releases its claim. A run whose claim
+  /// another process took over is not recorded (it is that process's now).
   virtual void record_failure(const RunSpec& run, const std::string& reason) = 0;
   /// A run that succeeded clears an earlier failure record.
   virtual void clear_failure(const RunSpec& run) = 0;

@@ -1,0 +1,182 @@
+#include "ilgm/store/claims.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "ilgm/core/error.hpp"
+#include "ilgm/store/run_file.hpp"
+
+namespace ilgm::engine {
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Observed {
+  ClaimInfo info;
+  dev_t dev = 0;
+  ino_t ino = 0;
+};
+
+/// Reads the claim at `path`: nullopt if there is none. A symbolic link there is no claim of
+/// anyone's; it is reported as a stale, unreadable claim, so that it is taken over (renamed
+/// aside, never followed).
+std::optional<Observed> observe(const std::string& path, std::chrono::seconds lease) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) return std::nullopt;
+  Observed o;
+  o.dev = st.st_dev;
+  o.ino = st.st_ino;
+  const auto age = std::chrono::system_clock::now() -
+                   std::chrono::system_clock::from_time_t(st.st_mtim.tv_sec);
+  const bool old = age > lease;
+  if (S_ISLNK(st.st_mode) || !S_ISREG(st.st_mode)) {
+    o.info.stale = true;
+    return o;
+  }
+  try {
+    const auto j = nlohmann::json::parse(read_small_file(path, 4096), nullptr, false);
+    if (j.is_object() && j.contains("owner")) {
+      o.info.owner = parse_process_json(j["owner"].dump());
+      o.info.since = j.value("since", std::string());
+    }
+  } catch (const std::exception&) {  // vanished or replaced meanwhile: judged by its age
+  }
+  if (!o.info.owner) {
+    o.info.stale = old;  // a claim being written is empty for a moment
+  } else {
+    switch (process_liveness(*o.info.owner)) {
+      case Liveness::kAlive: o.info.stale = false; break;
+      case Liveness::kGone: o.info.stale = true; break;
+      case Liveness::kUnknown: o.info.stale = old; break;
+    }
+  }
+  return o;
+}
+
+std::string claim_text() {
+  nlohmann::json j;
+  j["owner"] = nlohmann::json::parse(process_json(this_process()));
+  j["since"] = iso8601_utc(std::chrono::system_clock::now());
+  return j.dump() + "\n";
+}
+
+}  // namespace
+
+std::string run_claim_path(const std::string& results_dir, const std::string& key) {
+  return (fs::path(results_dir) / "runs" / (key + ".claim")).string();
+}
+
+std::string ClaimInfo::describe() const {
+  std::string who = owner ? "pid " + std::to_string(owner->pid) + " on host " + owner->host
+                          : std::string("an unreadable claim");
+  if (stale) return "stale claim (" + who + ", no longer running)";
+  return "held by " + who + (since.empty() ? "" : " since " + since);
+}
+
+std::optional<ClaimInfo> read_claim(const std::string& results_dir, const std::string& key,
+                                    std::chrono::seconds lease) {
+  auto o = observe(run_claim_path(results_dir, key), lease);
+  if (!o) return std::nullopt;
+  return o->info;
+}
+
+RunClaim::RunClaim(std::string path, int fd) : path_(std::move(path)), fd_(fd) {
+  struct stat st {};
+  if (::fstat(fd_, &st) == 0) {
+    dev_ = st.st_dev;
+    ino_ = st.st_ino;
+  }
+}
+
+RunClaim::~RunClaim() { release(); }
+
+std::variant<std::unique_ptr<RunClaim>, ClaimInfo> RunClaim::acquire(const std::string& results_dir,
+                                                                     const std::string& key,
+                                                                     std::chrono::seconds lease) {
+  static std::atomic<std::uint64_t> counter{0};
+  const std::string path = run_claim_path(results_dir, key);
+  const std::string text = claim_text();
+  // Each round either creates the claim, finds a live one, or removes a stale one; a few rounds
+  // cover the races of several processes taking over the same stale claim.
+  for (int round = 0; round < 8; ++round) {
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (fd >= 0) {
+      std::unique_ptr<RunClaim> claim(new RunClaim(path, fd));
+      std::size_t done = 0;
+      while (done < text.size()) {
+        const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+          const int err = n < 0 ? errno : EIO;
+          claim->release();
+          throw RunError(path + ": cannot write the claim: " + std::strerror(err));
+        }
+        done += static_cast<std::size_t>(n);
+      }
+      return claim;
+    }
+    if (errno == ENOENT && round == 0) {  // the first run into a new folder
+      ensure_real_directory(fs::path(path).parent_path().string());
+      continue;
+    }
+    if (errno != EEXIST) {
+      throw RunError(path + ": cannot create the claim: " + std::strerror(errno));
+    }
+    const auto seen = observe(path, lease);
+    if (!seen) continue;  // released meanwhile
+    if (!seen->info.stale) return seen->info;
+    // Take over: move the stale claim aside. Another process may have done so and claimed the
+    // run since, so what was moved is checked; someone else's claim is put back.
+    const std::string aside = path + ".stale." + std::to_string(this_process().pid) + "." +
+                              std::to_string(++counter);
+    if (std::rename(path.c_str(), aside.c_str()) != 0) {
+      if (errno == ENOENT) continue;
+      throw RunError(path + ": cannot take over a stale claim: " + std::strerror(errno));
+    }
+    struct stat st {};
+    const bool judged = ::lstat(aside.c_str(), &st) == 0 && st.st_dev == seen->dev &&
+                        st.st_ino == seen->ino;
+    if (!judged) {
+      // link() does not replace a claim made in the meantime: then that one stands, and the
+      // claimant of the one moved finds at publication that it lost it.
+      (void)::link(aside.c_str(), path.c_str());
+    }
+    ::unlink(aside.c_str());
+  }
+  const auto seen = observe(path, lease);
+  if (seen) return seen->info;
+  throw RunError(path + ": the claim keeps changing hands; try again");
+}
+
+bool RunClaim::held() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (fd_ < 0) return false;
+  struct stat st {};
+  return ::lstat(path_.c_str(), &st) == 0 && st.st_dev == dev_ && st.st_ino == ino_;
+}
+
+void RunClaim::renew() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (fd_ >= 0) (void)::futimens(fd_, nullptr);
+}
+
+void RunClaim::release() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (fd_ < 0) return;
+  struct stat st {};
+  if (::lstat(path_.c_str(), &st) == 0 && st.st_dev == dev_ && st.st_ino == ino_) {
+    ::unlink(path_.c_str());
+  }
+  ::close(fd_);
+  fd_ = -1;
+}
+
+}  // namespace ilgm::engine

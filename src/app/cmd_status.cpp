@@ -1,8 +1,11 @@
 // `ilgm status DIR`: done / failed / pending runs of the sweep in a results directory, with the
 // reason of every failure. Exit status 0 when every run is complete, 1 otherwise.
 // `ilgm index DIR`: (re)builds DIR/index.h5 and DIR/summary.csv from the run files present.
+// `ilgm verify DIR`: checks every run file against its completion record and reports damage.
+#include <filesystem>
 #include <iostream>
 #include <map>
+#include <set>
 
 #include "cli.hpp"
 #include "commands.hpp"
@@ -78,6 +81,63 @@ int cmd_index(const Args& args) {
             << report.missing + report.incomplete << " pending)\nsummary: " << report.summary_path
             << '\n';
   return 0;
+}
+
+int cmd_verify(const Args& args) {
+  const std::string dir = directory_argument(
+      args, "verify",
+      "usage: ilgm verify DIR\nChecks every run file in DIR/runs against its completion record\n"
+      "(size and SHA-256 of its bytes at publication) without opening it with HDF5, and lists\n"
+      "what is damaged, unrecorded, a symbolic link or not part of the sweep. A resume ('ilgm\n"
+      "run') reruns the damaged runs. Exit status 0 when nothing is damaged, else 1.\n");
+  if (dir.empty()) return 0;
+  namespace fs = std::filesystem;
+  const engine::Manifest manifest = engine::read_manifest(dir);
+  std::set<std::string> keys;
+  for (const auto* list : {&manifest.sweep.runs, &manifest.earlier_runs}) {
+    for (const auto& run : *list) keys.insert(run.key);
+  }
+  int intact = 0, damaged = 0, absent = 0;
+  std::vector<std::string> problems;
+  for (const std::string& key : keys) {
+    const engine::RunStatus status = engine::run_status(dir, key);
+    if (status.complete()) {
+      ++intact;
+    } else if (status.state == engine::RunState::kCorrupt) {
+      ++damaged;
+      problems.push_back("damaged " + key + ": " + status.reason);
+    } else {
+      ++absent;
+    }
+  }
+  // Names the sweep does not account for: files left by hand, or planted.
+  const fs::path runs = fs::path(dir) / "runs";
+  std::error_code ec;
+  for (fs::directory_iterator it(runs, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    const auto dot = name.find('.');
+    const std::string key = name.substr(0, dot);
+    if (name.rfind(kPrivateDirPrefix, 0) == 0) continue;  // a process's private directory
+    const bool checked = keys.count(key) > 0 && name == key + ".h5";  // by run_status above
+    if (it->is_symlink(ec) && !checked) {
+      ++damaged;
+      problems.push_back("link    " + it->path().string() + ": a symbolic link (never followed)");
+    } else if (keys.count(key) == 0 && !it->is_symlink(ec)) {
+      problems.push_back("unknown " + it->path().string() + ": not a run of this sweep");
+    }
+  }
+  for (const char* name : {"manifest.json", "index.h5", "summary.csv"}) {
+    if (is_symlink((fs::path(dir) / name).string())) {
+      ++damaged;
+      problems.push_back(std::string("link    ") + (fs::path(dir) / name).string() +
+                         ": a symbolic link (never followed)");
+    }
+  }
+  std::cout << "verify " << dir << ": " << keys.size() << " runs, " << intact << " intact, "
+            << damaged << " damaged, " << absent << " not complete (failed, pending or running)\n";
+  for (const auto& p : problems) std::cout << "  " << p << '\n';
+  if (damaged > 0) std::cout << "rerun the sweep ('ilgm run' on it) to recompute the damaged runs\n";
+  return damaged > 0 ? 1 : 0;
 }
 
 }  // namespace ilgm::app

@@ -12,6 +12,7 @@ int cmd_presets(const Args& args);
 int cmd_plan(const Args& args);
 int cmd_hash(const Args& args);
 int cmd_status(const Args& args);
+int cmd_verify(const Args& args);
 int cmd_index(const Args& args);
 int cmd_run(const Args& args);
 int cmd_attempt(const Args& args);

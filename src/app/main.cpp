@@ -28,6 +28,7 @@ const std::map<std::string, Command>& commands() {
       {"presets", {cmd_presets, "list every configuration key with default, range and meaning"}},
       {"plan", {cmd_plan, "expand a sweep file and list its runs (key, values, seed) without running"}},
       {"status", {cmd_status, "done / failed / pending runs of a results directory"}},
+      {"verify", {cmd_verify, "check every run file of a results directory against its record"}},
       {"index", {cmd_index, "build index.h5 and summary.csv of a results directory"}},
       {"hash",
        {cmd_hash, "content hashes of the datasets of HDF5 files (compare runs bit for bit)"}},

@@ -47,7 +47,7 @@ std::uint64_t start_ticks_of(std::int64_t pid) {
 int open_nofollow(const std::string& path, int flags) {
   int fd;
   do {
-    fd = ::open(path.c_str(), flags | O_NOFOLLOW | O_CLOEXEC);
+    fd = ::open(path.c_str(), flags | O_NOFOLLOW | O_CLOEXEC, 0666);  // mode: with O_CREAT, less the umask
   } while (fd < 0 && errno == EINTR);
   return fd;
 }

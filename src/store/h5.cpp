@@ -14,6 +14,12 @@ std::recursive_mutex& library_mutex() {
 
 std::unique_lock<std::recursive_mutex> enter() {
   std::unique_lock<std::recursive_mutex> lock(library_mutex());
+  // libhdf5's exit handler closes every file still open, and crashes (SIGSEGV in
+  // H5F__close_cb) on one whose close failed for a full disk. ilgm closes every file it keeps
+  // before exit, and a file left open is a failed run's temporary, deleted anyway: the handler
+  // is not installed. Effective only before the library's first use, which this is.
+  static const bool no_atexit = [] { return H5dont_atexit() >= 0; }();
+  (void)no_atexit;
   // Errors are reported through exceptions with the stack's message; nothing is printed.
   // A thread-safe libhdf5 (Debian's) keeps this setting per thread, so every thread that calls
   // HDF5 turns printing off once.

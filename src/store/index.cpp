@@ -366,11 +366,10 @@ void write_summary(const std::string& path, const std::string& temp, const std::
     }
   }
   out.flush();
-  if (!out) throw RunError(temp + ": cannot write");
+  if (!out) throw RunError(temp + ": cannot write: " + std::strerror(errno));
   out.close();
-  if (std::rename(temp.c_str(), path.c_str()) != 0) {
-    throw RunError(temp + ": cannot rename to " + path + ": " + std::strerror(errno));
-  }
+  if (!out) throw RunError(temp + ": cannot write: " + std::strerror(errno));
+  rename_path(temp, path);
 }
 
 }  // namespace

@@ -117,6 +117,15 @@ if(ILGM_BUILD_TESTS)
   add_test(NAME layering COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/layering/check_layering.py
                                  ${CMAKE_SOURCE_DIR} ${ILGM_PARTS} app)
   set_tests_properties(layering PROPERTIES LABELS layering)
+  # The results folder under concurrent runs, kills, planted links, damaged bytes, a full disk
+  # and a read-only folder (tests/faults): the Release build's binary only, as sanitizers would
+  # make its hundreds of processes slow without checking anything the unit tests do not.
+  if(NOT ILGM_SANITIZE)
+    add_test(NAME faults COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+                                 ${CMAKE_SOURCE_DIR}/tests/faults)
+    set_tests_properties(faults PROPERTIES LABELS faults TIMEOUT 1500
+                         ENVIRONMENT "ILGM=$<TARGET_FILE:ilgm>;OMP_NUM_THREADS=2")
+  endif()
 endif()
 
 if(ILGM_BUILD_BENCH)

@@ -89,7 +89,8 @@ int cmd_verify(const Args& args) {
       "usage: ilgm verify DIR\nChecks every run file in DIR/runs against its completion record\n"
       "(size and SHA-256 of its bytes at publication) without opening it with HDF5, and lists\n"
       "what is damaged, unrecorded, a symbolic link or not part of the sweep. A resume ('ilgm\n"
-      "run') reruns the damaged runs. Exit status 0 when nothing is damaged, else 1.\n");
+      "run') reruns the damaged runs. Exit status 0 when no run is damaged and no symbolic\n"
+      "link is in the folder, else 1.\n");
   if (dir.empty()) return 0;
   namespace fs = std::filesystem;
   const engine::Manifest manifest = engine::read_manifest(dir);
@@ -97,7 +98,7 @@ int cmd_verify(const Args& args) {
   for (const auto* list : {&manifest.sweep.runs, &manifest.earlier_runs}) {
     for (const auto& run : *list) keys.insert(run.key);
   }
-  int intact = 0, damaged = 0, absent = 0;
+  int intact = 0, damaged = 0, absent = 0, links = 0;
   std::vector<std::string> problems;
   for (const std::string& key : keys) {
     const engine::RunStatus status = engine::run_status(dir, key);
@@ -120,7 +121,7 @@ int cmd_verify(const Args& args) {
     if (name.rfind(kPrivateDirPrefix, 0) == 0) continue;  // a process's private directory
     const bool checked = keys.count(key) > 0 && name == key + ".h5";  // by run_status above
     if (it->is_symlink(ec) && !checked) {
-      ++damaged;
+      ++links;
       problems.push_back("link    " + it->path().string() + ": a symbolic link (never followed)");
     } else if (keys.count(key) == 0 && !it->is_symlink(ec)) {
       problems.push_back("unknown " + it->path().string() + ": not a run of this sweep");
@@ -128,16 +129,18 @@ int cmd_verify(const Args& args) {
   }
   for (const char* name : {"manifest.json", "index.h5", "summary.csv"}) {
     if (is_symlink((fs::path(dir) / name).string())) {
-      ++damaged;
+      ++links;
       problems.push_back(std::string("link    ") + (fs::path(dir) / name).string() +
                          ": a symbolic link (never followed)");
     }
   }
   std::cout << "verify " << dir << ": " << keys.size() << " runs, " << intact << " intact, "
-            << damaged << " damaged, " << absent << " not complete (failed, pending or running)\n";
+            << damaged << " damaged, " << absent << " not complete (failed, pending or running), "
+            << links << " other symbolic links\n";
   for (const auto& p : problems) std::cout << "  " << p << '\n';
   if (damaged > 0) std::cout << "rerun the sweep ('ilgm run' on it) to recompute the damaged runs\n";
-  return damaged > 0 ? 1 : 0;
+  if (links > 0) std::cout << "ilgm never follows these links; remove them\n";
+  return damaged + links > 0 ? 1 : 0;
 }
 
 }  // namespace ilgm::app

@@ -29,19 +29,26 @@ namespace {
   throw RunError(path + ": " + what + ": " + std::strerror(err));
 }
 
-/// /proc/<pid>/stat field 22 (starttime); 0 if it cannot be read. The command (field 2) is in
-/// parentheses and may hold spaces, so fields are counted after its closing parenthesis.
-std::uint64_t start_ticks_of(std::int64_t pid) {
+/// From /proc/<pid>/stat: the state (field 3) and the start time (field 22); {0, 0} if it
+/// cannot be read. The command (field 2) is in parentheses and may hold spaces, so fields are
+/// counted after its closing parenthesis.
+struct ProcStat {
+  char state = 0;
+  std::uint64_t start_ticks = 0;
+};
+ProcStat proc_stat(std::int64_t pid) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const auto close = text.rfind(')');
-  if (close == std::string::npos) return 0;
+  ProcStat st;
+  if (close == std::string::npos) return st;
   std::istringstream rest(text.substr(close + 1));
   std::string field;
   for (int i = 3; i <= 22 && rest >> field; ++i) {
-    if (i == 22) return std::strtoull(field.c_str(), nullptr, 10);
+    if (i == 3) st.state = field.empty() ? 0 : field[0];
+    if (i == 22) st.start_ticks = std::strtoull(field.c_str(), nullptr, 10);
   }
-  return 0;
+  return st;
 }
 
 int open_nofollow(const std::string& path, int flags) {
@@ -108,7 +115,7 @@ const ProcessId& this_process() {
     if (::gethostname(host.data(), host.size() - 1) != 0) std::strcpy(host.data(), "unknown");
     p.host = host.data();
     p.pid = ::getpid();
-    p.start_ticks = start_ticks_of(p.pid);
+    p.start_ticks = proc_stat(p.pid).start_ticks;
     return p;
   }();
   return self;
@@ -118,10 +125,12 @@ Liveness process_liveness(const ProcessId& p) {
   if (p.host != this_process().host) return Liveness::kUnknown;
   if (p.pid <= 0) return Liveness::kGone;
   if (::kill(static_cast<pid_t>(p.pid), 0) != 0 && errno == ESRCH) return Liveness::kGone;
-  // The pid runs; it is the claimant only if it started when the claimant did.
-  if (p.start_ticks != 0) {
-    const std::uint64_t now = start_ticks_of(p.pid);
-    if (now != 0 && now != p.start_ticks) return Liveness::kGone;
+  // The pid exists; it is the claimant only if it started when the claimant did, and it no
+  // longer runs once it is a zombie (killed, not yet reaped by its parent).
+  const ProcStat now = proc_stat(p.pid);
+  if (now.state == 'Z' || now.state == 'X') return Liveness::kGone;
+  if (p.start_ticks != 0 && now.start_ticks != 0 && now.start_ticks != p.start_ticks) {
+    return Liveness::kGone;
   }
   return Liveness::kAlive;
 }
@@ -216,6 +225,24 @@ FileDigest file_digest(const std::string& path) {
   return d;
 }
 
+namespace {
+
+/// Removes a private directory with the `owner` file last, so that a process killed while it
+/// removes one leaves a directory that still names its (gone) owner, and is removed later.
+/// remove_all removes links themselves, never what they point to.
+bool remove_private_dir(const fs::path& dir) {
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (it->path().filename() == "owner") continue;
+    std::error_code e2;
+    fs::remove_all(it->path(), e2);
+  }
+  fs::remove(dir / "owner", ec);
+  return fs::remove(dir, ec) && !ec;
+}
+
+}  // namespace
+
 PrivateDir::PrivateDir(const std::string& parent) {
   std::string templ = (fs::path(parent) / (std::string(kPrivateDirPrefix) + "XXXXXX")).string();
   if (::mkdtemp(templ.data()) == nullptr) fail(parent, "cannot create a private directory", errno);
@@ -223,16 +250,13 @@ PrivateDir::PrivateDir(const std::string& parent) {
   try {
     write_new_file(file("owner"), process_json(this_process()), false);
   } catch (...) {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
+    remove_private_dir(path_);
     throw;
   }
 }
 
-PrivateDir::~PrivateDir() {
-  std::error_code ec;
-  fs::remove_all(path_, ec);  // removes links themselves, never what they point to
-}
+
+PrivateDir::~PrivateDir() { remove_private_dir(path_); }
 
 std::string PrivateDir::file(const std::string& name) const {
   return (fs::path(path_) / name).string();
@@ -264,7 +288,7 @@ int remove_stale_private_dirs(const std::string& parent, std::chrono::seconds le
         owner->start_ticks == this_process().start_ticks) {
       stale = false;  // one of this process's own
     }
-    if (stale && fs::remove_all(it->path(), e2) > 0 && !e2) ++removed;
+    if (stale && remove_private_dir(it->path())) ++removed;
   }
   return removed;
 }

@@ -434,6 +434,7 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
   // Written in a directory of this process's own and renamed into place: a link planted at
   // index.h5 or summary.csv is replaced, never written through.
   ensure_real_directory(results_dir);
+  remove_stale_private_dirs(results_dir, kClaimLease);  // of a process killed while indexing
   const PrivateDir workspace(results_dir);
   const std::string temp = workspace.file("index.h5");
   {

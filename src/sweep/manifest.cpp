@@ -128,6 +128,7 @@ RunSpec run_from_json(const json& j, std::uint64_t master_seed, const SourceLoca
 /// manifest.json is replaced, never written through.
 void write_atomically(const fs::path& path, const std::string& text) {
   try {
+    remove_stale_private_dirs(path.parent_path().string(), std::chrono::seconds(600));
     const PrivateDir workspace(path.parent_path().string());
     publish_file(workspace.path(), path.string(), text);
   } catch (const RunError& e) {

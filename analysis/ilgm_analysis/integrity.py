@@ -1,0 +1,272 @@
+"""Completion records: is a run file the one the engine published, byte for byte?
+
+Beside every run file ``runs/<key>.h5`` it publishes, the engine writes ``runs/<key>.done.json``::
+
+    {"format": "ilgm-record", "record_version": 1, "key": K, "file": "K.h5",
+     "format_version": 4, "bytes": N, "sha256": "<64 lower-case hex digits>", "published": T}
+
+A run file is trusted only if that record exists, parses, names this key and file and the
+current run format, and gives the file's size and SHA-256; anything else at the run file's name
+(a symbolic link, never followed, or not a regular file) is not trusted either. These are the
+rules of the engine's ``run_status()`` (src/store/run_file_read.cpp) with the same reasons, so
+``ilgm index`` and this package agree on which runs are complete. The check reads the file as
+bytes before h5py opens it: a damaged file is refused, never parsed, and a value edited after
+publication (with h5py or otherwise) changes the hash like any other damage.
+
+Hashing costs one read of the file (about 1 s per GB); :class:`DigestCache` computes each
+file's digest once per version of the file.
+"""
+
+from __future__ import annotations
+
+import errno
+import hashlib
+import json
+import os
+import stat
+from pathlib import Path
+from typing import Dict, Optional, Tuple
+
+#: ``format`` of a completion record.
+RECORD_FORMAT = "ilgm-record"
+#: ``record_version`` the engine writes and reads (kRecordVersion).
+RECORD_VERSION = 1
+#: Root attribute ``format_version`` of the run files the engine writes and reads
+#: (kRunFormatVersion in include/ilgm/store/run_file.hpp); a record must name it.
+RUN_FORMAT_VERSION = 4
+#: Name of the record of run ``key``: ``<key>.done.json`` beside ``<key>.h5``.
+RECORD_SUFFIX = ".done.json"
+
+_RECORD_LIMIT = 64 * 1024  # the engine refuses larger records
+_BLOCK = 1 << 20
+
+
+class _Refused(Exception):
+    """A check that failed: ``where`` (the run file or its record) and what is wrong."""
+
+    def __init__(self, where, problem: str):
+        super().__init__(problem)
+        self.where = os.fspath(where)
+        self.problem = problem
+
+
+def record_path(run_path: "os.PathLike[str] | str", key: str) -> Path:
+    """The completion record of run ``key`` whose file is ``run_path``."""
+    return Path(run_path).with_name(key + RECORD_SUFFIX)
+
+
+def _open_regular(path: Path) -> int:
+    """A descriptor of ``path`` opened without following a link at its name, or _Refused."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
+    except OSError as e:
+        if e.errno == errno.ELOOP:
+            raise _Refused(path, "is a symbolic link (never followed)") from None
+        raise _Refused(path, f"cannot open: {os.strerror(e.errno)}") from None
+    try:
+        st = os.fstat(fd)
+    except OSError:
+        os.close(fd)
+        raise
+    if not stat.S_ISREG(st.st_mode):
+        os.close(fd)
+        raise _Refused(path, "not a regular file")
+    return fd
+
+
+class DigestCache:
+    """(size, SHA-256) of files, each computed once per version of a file.
+
+    A digest is reused only while the file's path, device, inode, size, modification and
+    change times (ns) are those it was computed for, so a file rewritten, replaced or edited in
+    place since is read again; ``computed`` counts the files actually read.
+    """
+
+    def __init__(self):
+        self._known: Dict[str, Tuple[tuple, Tuple[int, str]]] = {}
+        self.computed = 0
+
+    def digest(self, path: "os.PathLike[str] | str") -> Tuple[int, str]:
+        """(bytes, lower-case hex SHA-256) of a regular file; _Refused for anything else."""
+        path = Path(path)
+        fd = _open_regular(path)
+        try:
+            st = os.fstat(fd)
+            # From the open descriptor: a file swapped in after this cannot borrow the entry.
+            version = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+            hit = self._known.get(str(path))
+            if hit is not None and hit[0] == version:
+                return hit[1]
+            sha = hashlib.sha256()
+            n = 0
+            while True:
+                try:
+                    block = os.read(fd, _BLOCK)
+                except OSError as e:
+                    raise _Refused(path, f"cannot read: {os.strerror(e.errno)}") from None
+                if not block:
+                    break
+                sha.update(block)
+                n += len(block)
+        finally:
+            os.close(fd)
+        result = (n, sha.hexdigest())
+        self._known[str(path)] = (version, result)
+        self.computed += 1
+        return result
+
+
+def _read_record(path: Path) -> bytes:
+    fd = _open_regular(path)
+    try:
+        data = b""
+        while True:
+            block = os.read(fd, 8192)
+            if not block:
+                return data
+            data += block
+            if len(data) > _RECORD_LIMIT:
+                raise _Refused(path, f"larger than {_RECORD_LIMIT} bytes")
+    except OSError as e:
+        raise _Refused(path, f"cannot read: {os.strerror(e.errno)}") from None
+    finally:
+        os.close(fd)
+
+
+class _Incomplete(Exception):
+    pass
+
+
+def _number(j: dict, name: str) -> int:
+    """Field ``name`` as an integer, converted as the engine's JSON reader does (numbers and
+    booleans; a fraction is cut off)."""
+    if name not in j:
+        raise _Incomplete(f"key '{name}' not found")
+    v = j[name]
+    if isinstance(v, bool) or isinstance(v, int):
+        return int(v)
+    if isinstance(v, float):
+        return int(v)
+    raise _Incomplete(f"'{name}' must be a number, but is {_json_type(v)}")
+
+
+def _string(j: dict, name: str, default: Optional[str] = None) -> str:
+    if name not in j:
+        if default is not None:
+            return default
+        raise _Incomplete(f"key '{name}' not found")
+    v = j[name]
+    if not isinstance(v, str):
+        raise _Incomplete(f"'{name}' must be a string, but is {_json_type(v)}")
+    return v
+
+
+def _json_type(v) -> str:
+    if v is None:
+        return "null"
+    if isinstance(v, bool):
+        return "boolean"
+    if isinstance(v, (int, float)):
+        return "number"
+    if isinstance(v, list):
+        return "array"
+    if isinstance(v, dict):
+        return "object"
+    return "string"
+
+
+def _no_constant(name):
+    raise ValueError(f"{name} is not JSON")
+
+
+def parse_record(data: bytes, where: Path) -> dict:
+    """The fields of a completion record (key, file, format_version, bytes, sha256,
+    published); _Refused naming ``where`` for text that is not one."""
+    try:
+        j = json.loads(data.decode("utf-8"), parse_constant=_no_constant)
+    except (UnicodeDecodeError, ValueError):
+        j = None
+    try:
+        if not isinstance(j, dict) or _string(j, "format", "") != RECORD_FORMAT:
+            raise _Refused(where, "not an ilgm completion record")
+        version = _number(j, "record_version")
+        if version != RECORD_VERSION:
+            raise _Refused(where, f"completion record version {json.dumps(j['record_version'])} "
+                                  f"(this ilgm reads {RECORD_VERSION})")
+        r = {"key": _string(j, "key"), "file": _string(j, "file"),
+             "format_version": _number(j, "format_version"), "bytes": _number(j, "bytes"),
+             "sha256": _string(j, "sha256"), "published": _string(j, "published", "")}
+    except _Incomplete as e:
+        raise _Refused(where, f"incomplete completion record ({e})") from None
+    if len(r["sha256"]) != 64:
+        raise _Refused(where, "malformed sha256")
+    return r
+
+
+def check_run_path(path: "os.PathLike[str] | str", key: Optional[str] = None,
+                   digests: Optional[DigestCache] = None) -> None:
+    """Raises _Refused unless ``path`` is the run file of ``key`` (default: its stem) exactly
+    as published: a regular file named ``<key>.h5`` whose record ``<key>.done.json`` beside it
+    names this key and file and the current format and gives the file's size and SHA-256."""
+    path = Path(path)
+    name = path.name
+    if key is None:
+        if not name.endswith(".h5") or name == ".h5":
+            raise _Refused(path, "not named <key>.h5, so no completion record can vouch for "
+                                 "it")
+        key = name[:-3]
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        raise _Refused(path, "no such file") from None
+    except OSError as e:
+        raise _Refused(path, f"cannot open: {os.strerror(e.errno)}") from None
+    if stat.S_ISLNK(st.st_mode):
+        raise _Refused(path, "is a symbolic link (never followed)")
+    if not stat.S_ISREG(st.st_mode):
+        raise _Refused(path, "not a regular file")
+    if name != key + ".h5":
+        raise _Refused(path, f"not named {key}.h5: run {key} is trusted only under its own "
+                             f"name, beside its completion record")
+    rec_path = record_path(path, key)
+    try:
+        os.lstat(rec_path)
+    except OSError:
+        raise _Refused(path, f"no completion record ({rec_path.name}): not published by this "
+                             f"ilgm, or its publication was cut short; rerun it") from None
+    r = parse_record(_read_record(rec_path), rec_path)
+    if r["key"] != key or r["file"] != name:
+        raise _Refused(rec_path, f"records run {r['key']}, expected {key}")
+    if r["format_version"] != RUN_FORMAT_VERSION:
+        raise _Refused(path, f"format_version {r['format_version']} (this ilgm writes and reads "
+                             f"{RUN_FORMAT_VERSION}; rerun it)")
+    n, sha = (digests or DigestCache()).digest(path)
+    if n != r["bytes"] or sha != r["sha256"]:
+        raise _Refused(path, f"damaged: its bytes ({n}, SHA-256 {sha[:12]}...) differ from "
+                             f"those recorded at publication ({r['bytes']}, "
+                             f"{r['sha256'][:12]}...)")
+
+
+def verify_run_path(path: "os.PathLike[str] | str", key: Optional[str] = None,
+                    digests: Optional[DigestCache] = None) -> Tuple[bool, str]:
+    """(True, "") if ``path`` is the run file of ``key`` (default: its stem) as published,
+    else (False, reason): see :func:`verify_run_file`."""
+    try:
+        check_run_path(path, key, digests)
+    except _Refused as e:
+        return False, f"{e.where}: {e.problem}"
+    return True, ""
+
+
+def verify_run_file(results_dir: "os.PathLike[str] | str", key: str,
+                    digests: Optional[DigestCache] = None) -> Tuple[bool, str]:
+    """Whether ``<results_dir>/runs/<key>.h5`` may be trusted, by the engine's rules.
+
+    Returns (True, "") when the file is a regular file (a symbolic link at its name is never
+    followed) and ``runs/<key>.done.json`` exists, is an ``ilgm-record`` of version 1, names
+    ``key`` and ``<key>.h5``, gives ``format_version`` 4 and the file's size and SHA-256 (read in
+    1 MiB blocks). Otherwise (False, reason), the reason as the engine words it (a run it counts
+    as ``corrupt``): it names the run file or the record and what is wrong. ``digests`` reuses
+    digests already computed (see :class:`DigestCache`).
+    """
+    return verify_run_path(Path(results_dir) / "runs" / f"{key}.h5", key, digests)

@@ -11,10 +11,11 @@ From the shell: ``python3 -m ilgm_analysis report results/default`` (from ``anal
 with ``PYTHONPATH=analysis`` from the repository root).
 """
 
-from .errors import ResultsError
+from .errors import CorruptRunError, CorruptRunWarning, ResultsError
+from .integrity import verify_run_file
 from .runfile import (GRASP_TYPES, JOINT_NAMES, OUTCOMES, RunFile)
 from .results import CombinedResults, Results, open_many, open_results, STATUS_NAMES
 from . import stats, layers, kinematics, objects
 
-__all__ = ["ResultsError", "RunFile", "Results", "CombinedResults", "open_results", "open_many", "stats", "layers",
+__all__ = ["ResultsError", "CorruptRunError", "CorruptRunWarning", "verify_run_file", "RunFile", "Results", "CombinedResults", "open_results", "open_many", "stats", "layers",
            "kinematics", "objects", "GRASP_TYPES", "JOINT_NAMES", "OUTCOMES", "STATUS_NAMES"]

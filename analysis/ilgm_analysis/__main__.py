@@ -6,13 +6,16 @@
     runs RESULTS                                            the run table (status of each run)
 
 RESULTS is a results directory (``results/<sweep>``) or its ``index.h5``. Exit status 0 on
-success, 2 for results that cannot be read (the message names the path and the problem).
+success, 2 for results that cannot be read (the message names the path and the problem). Runs
+whose files fail their completion-record check are left out and named on stderr
+(``warning: ...``); the command still succeeds with the other runs.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 
 import matplotlib
 
@@ -20,7 +23,6 @@ matplotlib.use("Agg")
 
 
 def main(argv=None) -> int:
-    from .errors import ResultsError
     p = argparse.ArgumentParser(prog="python3 -m ilgm_analysis",
                                 description="Analyse ilgm sweep results (HDF5).")
     sub = p.add_subparsers(dest="command", required=True)
@@ -37,6 +39,26 @@ def main(argv=None) -> int:
     t = sub.add_parser("runs", help="print the run table")
     t.add_argument("results")
     args = p.parse_args(argv)
+    with warnings.catch_warnings():
+        warnings.showwarning = _plain_warnings(warnings.showwarning)
+        return _run(args)
+
+
+def _plain_warnings(show):
+    """Shows a CorruptRunWarning as ``warning: ...`` on stderr: a command-line user needs the
+    runs left out and why, not the package's source line. Other warnings as usual."""
+    from .errors import CorruptRunWarning
+
+    def showwarning(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, CorruptRunWarning):
+            print(f"warning: {message}", file=sys.stderr if file is None else file)
+        else:
+            show(message, category, filename, lineno, file, line)
+    return showwarning
+
+
+def _run(args) -> int:
+    from .errors import ResultsError
     try:
         if args.command == "report":
             from .report import make_report

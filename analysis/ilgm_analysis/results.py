@@ -16,12 +16,20 @@ Tidy tables (one row per observation, ready for ``groupby``):
 - ``test_conditions()`` — one row per run × test evaluation × condition (``final=True``: the
   last evaluation only);
 - ``configs`` — one row per configuration with its varied values and a readable label.
+
+Only run files that match their completion records are read (``integrity.py``; the engine's
+rules): a run listed as complete whose file fails the check is counted as ``corrupt`` with the
+engine's reason, left out of every table, and named in a :class:`CorruptRunWarning`. Each file
+is hashed once per Results object while it is unchanged; the records are checked again before
+every table is read, so a file damaged after opening is left out too.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import sys
+import warnings
 from pathlib import Path
 from typing import Dict, Iterable, List, Optional, Sequence, Union
 
@@ -29,7 +37,8 @@ import h5py
 import numpy as np
 import pandas as pd
 
-from .errors import ResultsError
+from .errors import CorruptRunError, CorruptRunWarning, ResultsError
+from .integrity import DigestCache, verify_run_file
 from .runfile import (CURVE_COLUMNS, INDEX_FORMAT, TEST_COLUMNS, RunFile, check_format,
                       enum_names, open_h5, read_column)
 
@@ -49,6 +58,16 @@ def _hashable(v):
     if isinstance(v, np.generic):
         return v.item()
     return v
+
+
+def _outside_package() -> int:
+    """The ``stacklevel`` of the caller's first frame outside this package, so that a warning
+    names the user's line (open_results, curves, ...) however deep inside it was raised."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    frame, level = sys._getframe(1), 1
+    while frame is not None and os.path.dirname(os.path.abspath(frame.f_code.co_filename)) == here:
+        frame, level = frame.f_back, level + 1
+    return level
 
 
 def format_value(v) -> str:
@@ -95,6 +114,7 @@ class Results:
                                                   f"{self.manifest.get('format')!r}, expected "
                                                   f"'ilgm-manifest'")
         self._run_files: Dict[str, RunFile] = {}
+        self._digests = DigestCache()
         if index_path.exists():
             self.from_index = True
             self._read_index()
@@ -106,6 +126,7 @@ class Results:
         else:
             raise ResultsError(directory, "not an ilgm results directory: it has neither "
                                           "index.h5 nor manifest.json")
+        self._exclude_corrupt()
         self._make_configs()
 
     # ---- building the run table ---------------------------------------------------------
@@ -166,9 +187,11 @@ class Results:
         """(status, reason, wall time, file) of one run, as ``ilgm index`` would record it."""
         runs_dir = self.dir / "runs"
         final = runs_dir / f"{key}.h5"
-        if final.exists():
+        if os.path.lexists(final):  # a link at the name is corrupt, even a dangling one
             try:
-                rf = RunFile(final, expected_key=key)
+                rf = RunFile(final, expected_key=key, digests=self._digests)
+            except CorruptRunError as e:
+                return "corrupt", str(e), np.nan, ""
             except ResultsError as e:
                 incomplete = "incomplete run file" in e.problem
                 return ("incomplete" if incomplete else "corrupt"), e.problem, np.nan, ""
@@ -182,6 +205,37 @@ class Results:
         if (runs_dir / f"{key}.h5.tmp").exists():
             return "incomplete", "only a temporary file (interrupted run)", np.nan, ""
         return "missing", "not run yet", np.nan, ""
+
+    def _exclude_corrupt(self) -> bool:
+        """Checks every run the table lists as complete against its completion record and
+        moves each that fails to ``corrupt`` (reason: the engine's; no file, no wall time: as
+        ``ilgm index`` would list it now), warning with a CorruptRunWarning that names them.
+        Returns whether any run moved."""
+        runs = self.runs
+        bad = []
+        for i in np.nonzero(runs["status"].to_numpy() == "complete")[0]:
+            key = str(runs["key"].iloc[i])
+            ok, reason = verify_run_file(self.dir, key, self._digests)
+            if not ok:
+                bad.append((i, key, reason))
+        if not bad:
+            return False
+        rows = runs.index[[i for i, _, _ in bad]]
+        runs.loc[rows, "status"] = "corrupt"
+        runs.loc[rows, "reason"] = [reason for _, _, reason in bad]
+        runs.loc[rows, "wall_time_s"] = np.nan
+        runs.loc[rows, "file"] = ""
+        for _, key, _ in bad:
+            self._run_files.pop(key, None)
+        if hasattr(self, "configs"):
+            self._make_configs()
+        listed = "index.h5 lists" if self.from_index else "were listed"
+        warnings.warn(CorruptRunWarning(
+            f"{self.dir}: {len(bad)} run(s) {listed} as complete but fail the completion-record "
+            f"check; counted as corrupt and left out of every table (`ilgm run` reruns them):\n"
+            + "\n".join(f"  run {key}: {reason}" for _, key, reason in bad)),
+            stacklevel=_outside_package())
+        return True
 
     def _make_configs(self) -> None:
         rows = []
@@ -219,7 +273,9 @@ class Results:
 
     def run(self, key: Union[str, int]) -> RunFile:
         """The checked run file of run ``key`` (a key, or a row position in ``runs``). Raises
-        ResultsError for a run that is not complete, with the reason the index recorded."""
+        ResultsError for a run that is not complete, with the reason the index recorded (or the
+        completion-record check found), and CorruptRunError for a file that fails that check
+        now."""
         if isinstance(key, (int, np.integer)):
             key = self.runs["key"].iloc[int(key)]
         if key in self._run_files:
@@ -231,7 +287,7 @@ class Results:
         if r["status"] != "complete":
             raise ResultsError(self.dir / "runs" / f"{key}.h5",
                                f"run is {r['status']}: {r['reason']}")
-        rf = RunFile(self.dir / r["file"], expected_key=key)
+        rf = RunFile(self.dir / r["file"], expected_key=key, digests=self._digests)
         self._run_files[key] = rf
         return rf
 
@@ -273,6 +329,8 @@ class Results:
 
     def _stack(self, dataset: str, metrics: Sequence[str], step_name: str,
                group: str, columns: Sequence[str]) -> pd.DataFrame:
+        # The index's virtual datasets read the run files directly: check them first.
+        self._exclude_corrupt()
         runs = self.runs
         complete = runs["status"].to_numpy() == "complete"
         frames = []
@@ -369,6 +427,7 @@ class Results:
     # ---- per-run tables concatenated --------------------------------------------------------
 
     def _concat(self, getter, keys: Optional[Iterable[str]]) -> pd.DataFrame:
+        self._exclude_corrupt()
         keys = list(self.complete_runs["key"] if keys is None else keys)
         frames = []
         for key in keys:
@@ -475,6 +534,22 @@ class CombinedResults(Results):
     def _id_columns(self) -> List[str]:
         return ["key", "config", "replicate"] + self.varied
 
+    def _exclude_corrupt(self) -> bool:
+        """Each member checks its runs (and warns); the stacked run table follows them."""
+        changed = [m._exclude_corrupt() for m in self.members]
+        if not any(changed):
+            return False
+        state = {}
+        for m in self.members:
+            for _, r in m.runs.iterrows():
+                state[r["key"]] = (r["status"], r["reason"], r["wall_time_s"],
+                                   str(Path(m.dir) / r["file"]) if r["file"] else "")
+        cols = ["status", "reason", "wall_time_s", "file"]
+        self.runs[cols] = pd.DataFrame([state[k] for k in self.runs["key"]], columns=cols,
+                                       index=self.runs.index)
+        self._make_configs()
+        return True
+
     def _member(self, key: str) -> Results:
         if key not in self._owner:
             raise ResultsError(self.dir, f"no run '{key}' in {self.sweep}")
@@ -504,18 +579,22 @@ class CombinedResults(Results):
         return pd.concat(out, ignore_index=True)
 
     def curves(self) -> pd.DataFrame:
+        self._exclude_corrupt()
         return self._relabel([m.curves() for m in self.members])
 
     def test_curves(self) -> pd.DataFrame:
+        self._exclude_corrupt()
         return self._relabel([m.test_curves() for m in self.members])
 
     def attempts(self, keys: Optional[Iterable[str]] = None) -> pd.DataFrame:
+        self._exclude_corrupt()
         keys = None if keys is None else set(keys)
         return self._relabel([m.attempts(None if keys is None else
                                          [k for k in m.runs["key"] if k in keys])
                               for m in self.members])
 
     def postures(self, keys: Optional[Iterable[str]] = None) -> pd.DataFrame:
+        self._exclude_corrupt()
         keys = None if keys is None else set(keys)
         return self._relabel([m.postures(None if keys is None else
                                          [k for k in m.runs["key"] if k in keys])
@@ -523,6 +602,7 @@ class CombinedResults(Results):
 
     def test_conditions(self, keys: Optional[Iterable[str]] = None,
                         final: bool = False) -> pd.DataFrame:
+        self._exclude_corrupt()
         keys = None if keys is None else set(keys)
         return self._relabel([m.test_conditions(None if keys is None else
                                                 [k for k in m.runs["key"] if k in keys],

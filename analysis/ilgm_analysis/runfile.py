@@ -1,10 +1,13 @@
 """One run file ``runs/<key>.h5``, checked before it is trusted (layout: docs/HDF5.md).
 
-A :class:`RunFile` is opened once to check it (format, version, completion marker, every table
-of the layout: the 2-D tables ``/curve``, ``/test`` and ``/postures`` with the expected
-``metrics``, the per-attempt columns with consistent lengths) and to read its identity and
-configuration; every later read opens the file again for the duration of that read, so a
-notebook never holds hundreds of HDF5 handles open.
+A :class:`RunFile` first checks the file's bytes against its completion record
+``<key>.done.json`` beside it (size and SHA-256, by the engine's rules: ``integrity.py``), so
+h5py never parses a damaged or edited file; then it is opened once to check it (format,
+version, completion marker, every table of the layout: the 2-D tables ``/curve``, ``/test`` and
+``/postures`` with the expected ``metrics``, the per-attempt columns with consistent lengths)
+and to read its identity and configuration. Every later read checks the record again (the
+digest is reused while the file is unchanged) and opens the file for the duration of that read,
+so a notebook never holds hundreds of HDF5 handles open.
 
 Example::
 
@@ -12,6 +15,7 @@ Example::
     rf.config["Randomness"]          # 0.85, from /config_json
     rf.test()                        # DataFrame, one row per test-mode evaluation
     W = rf.weights(-1)               # final snapshot: {"W_AH": [H, A] array, ...}
+    RunFile("copy/of/a/run.h5", verify=False)   # a file without its record: structure only
 """
 
 from __future__ import annotations
@@ -25,13 +29,14 @@ import h5py
 import numpy as np
 import pandas as pd
 
-from .errors import ResultsError
+from .errors import CorruptRunError, ResultsError
+from .integrity import RUN_FORMAT_VERSION, DigestCache, _Refused, check_run_path
 
 RUN_FORMAT = "ilgm-run"
 INDEX_FORMAT = "ilgm-index"
 #: format_version values this package reads, per format (docs/HDF5.md; ``ilgm run`` reruns
 #: files of older versions).
-KNOWN_FORMAT_VERSIONS = {"ilgm-run": (4,), "ilgm-index": (1,)}
+KNOWN_FORMAT_VERSIONS = {"ilgm-run": (RUN_FORMAT_VERSION,), "ilgm-index": (1,)}
 
 #: Columns of ``/curve`` (float64 ``[block, metric]``, docs/HDF5.md), in file order.
 CURVE_COLUMNS = [
@@ -313,6 +318,16 @@ def metric_table_frame(values: np.ndarray, path, name: str, columns: List[str]) 
 class RunFile:
     """A complete, checked run file.
 
+    ``verify`` (default True) checks the file against its completion record first and raises
+    CorruptRunError (a ResultsError naming the run file or the record, with the engine's reason)
+    when the record is missing, names another run, file or format, or gives another size or
+    SHA-256, or when the name is a symbolic link (never followed) or not a regular file; the
+    record is ``<key>.done.json`` beside the file, ``key`` being ``expected_key`` or the file's
+    stem. ``verify=False`` opens a file that has no record (a loose copy, a file built by hand)
+    with the structural checks below alone: nothing then vouches that its values are the ones
+    the engine wrote. ``digests`` (a DigestCache) shares computed digests between run files, as
+    ``Results`` does.
+
     Raises ResultsError (naming the path) for: a missing file; a ``.h5.tmp`` file (a run being
     written or interrupted, never a result); a file that is not HDF5 or is truncated; another
     format; an unknown format version (older files: ``ilgm run`` reruns them); ``complete = 0``;
@@ -327,8 +342,12 @@ class RunFile:
     ``n_postures``, ``weight_shapes`` (name -> (post, pre); 0 rows for an absent matrix).
     """
 
-    def __init__(self, path: "os.PathLike[str] | str", expected_key: Optional[str] = None):
+    def __init__(self, path: "os.PathLike[str] | str", expected_key: Optional[str] = None,
+                 verify: bool = True, digests: Optional[DigestCache] = None):
         self.path = Path(path)
+        self.verify = bool(verify)
+        self._digests = digests if digests is not None else DigestCache()
+        self._expected_key = expected_key
         name = self.path.name
         if name.endswith(".tmp"):
             raise ResultsError(path, "a temporary run file (a run still being written, or "
@@ -337,7 +356,7 @@ class RunFile:
         if name.endswith(".failed.json"):
             raise ResultsError(path, "a failure record, not a run file: "
                                      + _failure_reason(self.path))
-        with open_h5(path, "an ilgm run file runs/<key>.h5") as f:
+        with self._open("an ilgm run file runs/<key>.h5") as f:
             check_format(f, path, RUN_FORMAT)
             complete = f.attrs.get("complete")
             if complete is None or int(complete) != 1:
@@ -391,6 +410,25 @@ class RunFile:
                              "V": self.weight_shapes.get("W_AV", (0, 0))[0]}[pre]
                     self.weight_shapes[m] = (0, pre_n)
 
+    def check_record(self) -> None:
+        """Raises CorruptRunError unless the file still matches its completion record (a no-op
+        with ``verify=False``); the file is hashed again only if it changed."""
+        if not self.verify or not os.path.lexists(self.path):
+            return  # nothing at the name: open_h5 says "no such file", as for any path
+        try:
+            check_run_path(self.path, self._expected_key, self._digests)
+        except _Refused as e:
+            problem = e.problem
+            if problem.startswith("no completion record"):
+                problem += ("; RunFile(path, verify=False) reads a file without its record, "
+                            "unverified")
+            raise CorruptRunError(e.where, problem) from None
+
+    def _open(self, what: str = "an ilgm run file") -> h5py.File:
+        # The bytes are checked before h5py parses them: a damaged file is refused, not read.
+        self.check_record()
+        return open_h5(self.path, what)
+
     def __repr__(self) -> str:
         return (f"RunFile('{self.path}', key={self.key}, replicate={self.replicate}, "
                 f"blocks={self.n_blocks}, tests={self.n_tests}, snapshots={self.n_snapshots})")
@@ -398,7 +436,7 @@ class RunFile:
     # ---- tables ---------------------------------------------------------------------------
 
     def _table(self, group: str, columns: List[str]) -> pd.DataFrame:
-        with open_h5(self.path, "an ilgm run file") as f:
+        with self._open() as f:
             g = f[group]
             data = {}
             for c in columns:
@@ -414,7 +452,7 @@ class RunFile:
 
     def _metric_table(self, name: str) -> pd.DataFrame:
         columns = METRIC_TABLES[name][0]
-        with open_h5(self.path, "an ilgm run file") as f:
+        with self._open() as f:
             # Checked when the file was opened; checked again in case it changed since.
             check_metric_table(f, self.path, name, columns, True)
             values = f[name][...]
@@ -435,7 +473,7 @@ class RunFile:
         fractional grid position ``grid_0..2``."""
         if self.n_conditions == 0:
             return pd.DataFrame(columns=["condition"] + CONDITION_COLUMNS)
-        with open_h5(self.path, "an ilgm run file") as f:
+        with self._open() as f:
             check_metric_table(f, self.path, "conditions", CONDITION_COLUMNS, True)
             values = f["conditions"][...]
         df = metric_table_frame(values, self.path, "conditions", CONDITION_COLUMNS)
@@ -450,7 +488,7 @@ class RunFile:
         cols = ["snapshot", "attempt"] + list(cond.columns) + CONDITION_TEST_COLUMNS
         if self.n_conditions == 0:
             return pd.DataFrame(columns=cols)
-        with open_h5(self.path, "an ilgm run file") as f:
+        with self._open() as f:
             _check_condition_tables(f, self.path, self.n_tests)
             values = f["test_conditions"][...]  # [snapshot, condition, metric]
         attempts = self.test()["attempt"].to_numpy()
@@ -490,7 +528,7 @@ class RunFile:
         """Attempts of learning done at each weight snapshot, ``[snapshot]``."""
         if self.n_snapshots == 0:
             return np.zeros(0, dtype=np.int64)
-        with open_h5(self.path, "an ilgm run file") as f:
+        with self._open() as f:
             return f["weights/attempt"][...]
 
     def weights(self, snapshot: int = -1) -> Dict[str, np.ndarray]:
@@ -506,7 +544,7 @@ class RunFile:
             raise ResultsError(self.path, f"snapshot {snapshot} out of range: the file has "
                                           f"{self.n_snapshots} snapshots")
         out = {}
-        with open_h5(self.path, "an ilgm run file") as f:
+        with self._open() as f:
             w = f["weights"]
             for m in WEIGHT_NAMES:
                 if m in w:
@@ -519,7 +557,7 @@ class RunFile:
         """Every snapshot of one matrix, ``[snapshot, post, pre]``."""
         if name not in WEIGHT_NAMES:
             raise ValueError(f"unknown weight matrix {name!r} (one of {WEIGHT_NAMES})")
-        with open_h5(self.path, "an ilgm run file") as f:
+        with self._open() as f:
             if "weights" in f and name in f["weights"]:
                 return f["weights"][name][...]
         return np.zeros((self.n_snapshots,) + self.weight_shapes[name])

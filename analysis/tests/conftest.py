@@ -282,3 +282,17 @@ def final_conditions_by_hand(results_dir: Path):
             df["replicate"] = int(f.attrs["replicate"])
         frames.append(df)
     return pd.concat(frames, ignore_index=True)
+
+
+def reseal_record(run_path) -> None:
+    """Rewrites the completion record beside a run file so that it vouches for the file's
+    present bytes: a file as if the engine had published it so, for testing the checks that
+    come after the record's."""
+    import hashlib
+    import json
+    run_path = Path(run_path)
+    record = run_path.with_name(run_path.name[:-3] + ".done.json")
+    data = run_path.read_bytes()
+    r = json.loads(record.read_text())
+    r.update(bytes=len(data), sha256=hashlib.sha256(data).hexdigest())
+    record.write_text(json.dumps(r, indent=1) + "\n")

@@ -1,5 +1,9 @@
 """Clear errors for missing, incomplete, truncated and foreign files, made from a real run
-file of the engine: each error names the path and says what is wrong."""
+file of the engine: each error names the path and says what is wrong.
+
+The structural checks are tested on edited files opened with ``verify=False``: the completion
+record would refuse any edit first (test_integrity.py), and these checks are what stands
+behind it, and alone for files opened without a record."""
 
 import json
 import shutil
@@ -9,23 +13,26 @@ import numpy as np
 import pytest
 
 import ilgm_analysis as ia
-from ilgm_analysis import ResultsError, RunFile, open_results
+from conftest import reseal_record
+from ilgm_analysis import CorruptRunError, CorruptRunWarning, ResultsError, RunFile, open_results
 
 
 @pytest.fixture
 def run_file(se1a, tmp_path):
-    """A copy of a real run file, in a runs/ folder of its own."""
+    """A copy of a real run file and its completion record, in a runs/ folder of their own."""
     src = se1a.dir / se1a.runs["file"].iloc[0]
     d = tmp_path / "runs"
     d.mkdir()
     dst = d / src.name
     shutil.copy(src, dst)
+    shutil.copy(src.with_name(src.stem + ".done.json"), d)
     return dst
 
 
 def test_real_run_file_opens(run_file):
     rf = RunFile(run_file)
-    assert rf.key == run_file.stem and rf.n_blocks == 4
+    assert rf.verify and rf.key == run_file.stem and rf.n_blocks == 4
+    assert RunFile(run_file, verify=False).n_blocks == 4
 
 
 def test_missing_file(tmp_path):
@@ -39,8 +46,10 @@ def test_truncated_file(run_file):
     data = run_file.read_bytes()
     run_file.write_bytes(data[: len(data) // 2])
     with pytest.raises(ResultsError, match="cannot be opened as HDF5|corrupt") as e:
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
     assert str(run_file) in str(e.value)
+    with pytest.raises(CorruptRunError, match=r"damaged: its bytes \(%d," % (len(data) // 2)):
+        RunFile(run_file)  # by default the record refuses it before h5py reads a byte
 
 
 def test_temporary_file(run_file):
@@ -55,39 +64,43 @@ def test_completion_marker_unset(run_file):
     with h5py.File(run_file, "r+") as f:
         f.attrs["complete"] = np.int8(0)
     with pytest.raises(ResultsError, match=r"incomplete run file: complete = 0"):
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
 
 
 def test_foreign_files(tmp_path):
     other = tmp_path / "other.h5"
     with h5py.File(other, "w") as f:
         f["x"] = np.arange(3)
-    with pytest.raises(ResultsError, match="foreign file: no root attribute 'format'"):
+    # no record beside it: refused unless opened unverified
+    with pytest.raises(CorruptRunError, match=r"no completion record \(other.done.json\).*"
+                                              r"RunFile\(path, verify=False\)"):
         RunFile(other)
+    with pytest.raises(ResultsError, match="foreign file: no root attribute 'format'"):
+        RunFile(other, verify=False)
     with h5py.File(other, "a") as f:
         f.attrs["format"] = "netcdf-ish"
     with pytest.raises(ResultsError, match="foreign file: format = 'netcdf-ish', expected 'ilgm-run'"):
-        RunFile(other)
+        RunFile(other, verify=False)
     with pytest.raises(ResultsError, match="expected 'ilgm-index'"):
         open_results(other)  # taken as an index
     text = tmp_path / "notes.h5"
     text.write_text("not hdf5 at all\n")
     with pytest.raises(ResultsError, match="cannot be opened as HDF5"):
-        RunFile(text)
+        RunFile(text, verify=False)
 
 
 def test_unknown_format_version(run_file):
     with h5py.File(run_file, "r+") as f:
         f.attrs["format_version"] = np.int64(99)
     with pytest.raises(ResultsError, match="format_version 99"):
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
 
 
 def test_renamed_file_is_another_run(run_file):
     moved = run_file.with_name("ffffffffffffffff.h5")
     run_file.rename(moved)
     with pytest.raises(ResultsError, match="holds run '.*', expected run 'ffffffffffffffff'"):
-        RunFile(moved)
+        RunFile(moved, verify=False)
 
 
 def rewrite_table(f, name, data=None, metrics=None, dtype=None):
@@ -133,7 +146,7 @@ def test_version_2_file_is_refused(run_file):
         to_version_2_layout(f)
     with pytest.raises(ResultsError, match=r"format_version 2 is not one this package knows "
                                            r"\(4\).*rerun with this ilgm") as e:
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
     assert e.value.path == str(run_file) and str(run_file) in str(e.value)
 
 
@@ -144,7 +157,7 @@ def test_version_2_layout_under_version_4(run_file):
         f.attrs["format_version"] = np.int64(4)
     with pytest.raises(ResultsError, match=r"/curve is a group, expected one 2-D float64 "
                                            r"dataset \[row, metric\]") as e:
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
     assert str(run_file) in str(e.value)
 
 
@@ -152,12 +165,12 @@ def test_missing_dataset(run_file):
     with h5py.File(run_file, "r+") as f:
         del f["curve"]
     with pytest.raises(ResultsError, match="corrupt run file: dataset /curve is missing") as e:
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
     assert str(run_file) in str(e.value)
     with h5py.File(run_file, "r+") as f:
         f.create_group("curve")
     with pytest.raises(ResultsError, match="/curve is a group") as e:
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
     assert str(run_file) in str(e.value)
 
 
@@ -167,41 +180,41 @@ def test_version_3_file_is_refused(run_file):
         del f["conditions"], f["test_conditions"]
         f.attrs["format_version"] = np.int64(3)
     with pytest.raises(ResultsError, match=r"format_version 3 is not one this package knows"):
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
 
 
 def test_condition_tables_are_checked(run_file):
     """/conditions and /test_conditions must be there, with one row per /test row and one
     column per condition."""
-    rf = RunFile(run_file)
+    rf = RunFile(run_file, verify=False)
     assert rf.n_conditions >= 1
     with h5py.File(run_file, "r+") as f:
         del f["test_conditions"]
     with pytest.raises(ResultsError, match="dataset /test_conditions is missing") as e:
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
     assert str(run_file) in str(e.value)
     with h5py.File(run_file, "r+") as f:
         f.create_dataset("test_conditions", data=np.zeros((1, rf.n_conditions,
                                                            len(ia.runfile.CONDITION_TEST_COLUMNS))))
         f["test_conditions"].attrs["metrics"] = ia.runfile.CONDITION_TEST_COLUMNS
     with pytest.raises(ResultsError, match=r"/test_conditions has shape \(1, "):
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
     with h5py.File(run_file, "r+") as f:
         del f["conditions"]
     with pytest.raises(ResultsError, match="dataset /conditions is missing"):
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
 
 
 def test_missing_test_table_and_optional_postures(run_file):
     with h5py.File(run_file, "r+") as f:
         del f["postures"]
-    rf = RunFile(run_file)  # /postures is optional: no postures
+    rf = RunFile(run_file, verify=False)  # /postures is optional: no postures
     assert rf.n_postures == 0 and rf.postures().empty
     assert list(rf.postures().columns) == ia.runfile.POSTURE_COLUMNS
     with h5py.File(run_file, "r+") as f:
         del f["test"]
     with pytest.raises(ResultsError, match="dataset /test is missing") as e:
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
     assert str(run_file) in str(e.value)
 
 
@@ -215,7 +228,7 @@ def test_wrong_metrics_attribute(run_file):
     with pytest.raises(ResultsError, match=r"/curve attribute 'metrics' is not the expected 14 "
                                            r"columns: missing success_rate; unexpected "
                                            r"succes_rate") as e:
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
     assert e.value.path == str(run_file) and str(run_file) in str(e.value)
     # the same names in another order
     with h5py.File(run_file, "r+") as f:
@@ -224,19 +237,19 @@ def test_wrong_metrics_attribute(run_file):
         rewrite_table(f, "curve", metrics=swapped)
     with pytest.raises(ResultsError, match=r"/curve attribute 'metrics' .*column 2 is "
                                            r"successes, expected attempts"):
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
     # one column fewer (named and stored)
     with h5py.File(run_file, "r+") as f:
         values = f["curve"][...]
         rewrite_table(f, "curve", data=values[:, :-1], metrics=names[:-1])
     with pytest.raises(ResultsError, match=r"/curve attribute 'metrics' .*missing grasp_other"):
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
     # no metrics attribute at all (postures)
     with h5py.File(run_file, "r+") as f:
         rewrite_table(f, "curve", data=values, metrics=names)
         del f["postures"].attrs["metrics"]
     with pytest.raises(ResultsError, match=r"/postures has no attribute 'metrics'"):
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
 
 
 def test_wrong_width_and_type(run_file):
@@ -245,17 +258,17 @@ def test_wrong_width_and_type(run_file):
         rewrite_table(f, "test", data=np.hstack([values, values[:, :1]]))
     with pytest.raises(ResultsError, match=r"corrupt run file: /test has 13 columns, its "
                                            r"'metrics' name 12") as e:
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
     assert str(run_file) in str(e.value)
     with h5py.File(run_file, "r+") as f:
         rewrite_table(f, "test", data=values, dtype=np.int64)
     with pytest.raises(ResultsError, match=r"/test is 2-D int64, expected a 2-D float64 "
                                            r"dataset \[row, metric\]"):
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
     with h5py.File(run_file, "r+") as f:
         rewrite_table(f, "test", data=values[:, 0])
     with pytest.raises(ResultsError, match=r"/test is 1-D float64, expected a 2-D"):
-        RunFile(run_file)
+        RunFile(run_file, verify=False)
 
 
 def test_non_integral_value_in_an_integer_column(run_file):
@@ -264,7 +277,7 @@ def test_non_integral_value_in_an_integer_column(run_file):
     with h5py.File(run_file, "r+") as f:
         col = list(f["curve"].attrs["metrics"]).index("successes")
         f["curve"][1, col] = 2.5
-    rf = RunFile(run_file)  # the structure is fine
+    rf = RunFile(run_file, verify=False)  # the structure is fine
     with pytest.raises(ResultsError, match=r"corrupt run file: /curve column successes holds "
                                            r"2.5 in row 1, not a finite int64") as e:
         rf.curve()
@@ -287,7 +300,7 @@ def test_non_integral_value_in_an_integer_column(run_file):
 
 
 def test_bad_posture_codes(run_file):
-    rf = RunFile(run_file)
+    rf = RunFile(run_file, verify=False)
     assert rf.n_postures > 0, "the test sweep stored no posture"
     with h5py.File(run_file, "r+") as f:
         g = list(f["postures"].attrs["metrics"]).index("grasp_type")
@@ -315,6 +328,7 @@ def test_damaged_table_in_a_directory_without_index(se1a, tmp_path):
     with h5py.File(copy / "runs" / f"{key}.h5", "r+") as f:
         names = list(f["test"].attrs["metrics"])
         rewrite_table(f, "test", metrics=names[::-1])
+    reseal_record(copy / "runs" / f"{key}.h5")  # as if published so: the structure is at fault
     res = open_results(copy)
     row = res.runs[res.runs["key"] == key].iloc[0]
     assert row["status"] == "corrupt"
@@ -346,6 +360,7 @@ def test_damaged_runs_in_a_directory_without_index(se1a, tmp_path):
     keys = list(se1a.runs["key"])
     with h5py.File(copy / "runs" / f"{keys[0]}.h5", "r+") as f:
         f.attrs["complete"] = np.int8(0)
+    reseal_record(copy / "runs" / f"{keys[0]}.h5")
     (copy / "runs" / f"{keys[1]}.h5").rename(copy / "runs" / f"{keys[1]}.h5.tmp")
     (copy / "runs" / f"{keys[2]}.h5").unlink()
     (copy / "runs" / f"{keys[3]}.h5").write_bytes(b"garbage")
@@ -364,12 +379,15 @@ def test_damaged_runs_in_a_directory_without_index(se1a, tmp_path):
 
 
 def test_file_damaged_after_indexing(se1a, tmp_path):
-    """The index lists a run as complete but its file went bad: reading names that file."""
+    """The index lists a run as complete but its file was truncated since: a warning names it,
+    it is left out, and asking for it names the file."""
     copy = tmp_path / "res"
     shutil.copytree(se1a.dir, copy)
     key = se1a.runs["key"].iloc[0]
     data = (copy / "runs" / f"{key}.h5").read_bytes()
     (copy / "runs" / f"{key}.h5").write_bytes(data[:1000])
-    res = open_results(copy)
+    with pytest.warns(CorruptRunWarning, match=f"run {key}: .*damaged: its bytes \\(1000,"):
+        res = open_results(copy)
+    assert set(res.curves()["key"]) == set(se1a.runs["key"]) - {key}
     with pytest.raises(ResultsError, match=key):
-        res.curves()
+        res.run(key)

@@ -74,6 +74,12 @@ def _open_regular(path: Path) -> int:
     return fd
 
 
+def file_version(st: os.stat_result) -> tuple:
+    """What identifies one version of a file: device, inode, size, modification and change
+    times (ns). Writing to a file, replacing it or touching it changes it."""
+    return (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+
+
 class DigestCache:
     """(size, SHA-256) of files, each computed once per version of a file.
 
@@ -88,15 +94,18 @@ class DigestCache:
 
     def digest(self, path: "os.PathLike[str] | str") -> Tuple[int, str]:
         """(bytes, lower-case hex SHA-256) of a regular file; _Refused for anything else."""
+        return self.versioned_digest(path)[1]
+
+    def versioned_digest(self, path: "os.PathLike[str] | str") -> Tuple[tuple, Tuple[int, str]]:
+        """(file_version, (bytes, SHA-256)) of a regular file: the version the digest is of."""
         path = Path(path)
         fd = _open_regular(path)
         try:
-            st = os.fstat(fd)
             # From the open descriptor: a file swapped in after this cannot borrow the entry.
-            version = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+            version = file_version(os.fstat(fd))
             hit = self._known.get(str(path))
             if hit is not None and hit[0] == version:
-                return hit[1]
+                return hit
             sha = hashlib.sha256()
             n = 0
             while True:
@@ -110,10 +119,9 @@ class DigestCache:
                 n += len(block)
         finally:
             os.close(fd)
-        result = (n, sha.hexdigest())
-        self._known[str(path)] = (version, result)
+        self._known[str(path)] = (version, (n, sha.hexdigest()))
         self.computed += 1
-        return result
+        return self._known[str(path)]
 
 
 def _read_record(path: Path) -> bytes:
@@ -204,10 +212,11 @@ def parse_record(data: bytes, where: Path) -> dict:
 
 
 def check_run_path(path: "os.PathLike[str] | str", key: Optional[str] = None,
-                   digests: Optional[DigestCache] = None) -> None:
+                   digests: Optional[DigestCache] = None) -> tuple:
     """Raises _Refused unless ``path`` is the run file of ``key`` (default: its stem) exactly
     as published: a regular file named ``<key>.h5`` whose record ``<key>.done.json`` beside it
-    names this key and file and the current format and gives the file's size and SHA-256."""
+    names this key and file and the current format and gives the file's size and SHA-256.
+    Returns the file_version of the bytes checked."""
     path = Path(path)
     name = path.name
     if key is None:
@@ -240,11 +249,12 @@ def check_run_path(path: "os.PathLike[str] | str", key: Optional[str] = None,
     if r["format_version"] != RUN_FORMAT_VERSION:
         raise _Refused(path, f"format_version {r['format_version']} (this ilgm writes and reads "
                              f"{RUN_FORMAT_VERSION}; rerun it)")
-    n, sha = (digests or DigestCache()).digest(path)
+    version, (n, sha) = (digests or DigestCache()).versioned_digest(path)
     if n != r["bytes"] or sha != r["sha256"]:
         raise _Refused(path, f"damaged: its bytes ({n}, SHA-256 {sha[:12]}...) differ from "
                              f"those recorded at publication ({r['bytes']}, "
                              f"{r['sha256'][:12]}...)")
+    return version
 
 
 def verify_run_path(path: "os.PathLike[str] | str", key: Optional[str] = None,

@@ -30,7 +30,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import CorruptRunError, ResultsError
-from .integrity import RUN_FORMAT_VERSION, DigestCache, _Refused, check_run_path
+from .integrity import RUN_FORMAT_VERSION, DigestCache, _Refused, check_run_path, file_version
 
 RUN_FORMAT = "ilgm-run"
 INDEX_FORMAT = "ilgm-index"
@@ -410,13 +410,14 @@ class RunFile:
                              "V": self.weight_shapes.get("W_AV", (0, 0))[0]}[pre]
                     self.weight_shapes[m] = (0, pre_n)
 
-    def check_record(self) -> None:
-        """Raises CorruptRunError unless the file still matches its completion record (a no-op
-        with ``verify=False``); the file is hashed again only if it changed."""
+    def check_record(self) -> Optional[tuple]:
+        """Raises CorruptRunError unless the file still matches its completion record; the file
+        is hashed again only if it changed. Returns the integrity.file_version checked (None
+        with ``verify=False``, or when nothing is at the path)."""
         if not self.verify or not os.path.lexists(self.path):
-            return  # nothing at the name: open_h5 says "no such file", as for any path
+            return None  # nothing at the name: open_h5 says "no such file", as for any path
         try:
-            check_run_path(self.path, self._expected_key, self._digests)
+            return check_run_path(self.path, self._expected_key, self._digests)
         except _Refused as e:
             problem = e.problem
             if problem.startswith("no completion record"):
@@ -426,8 +427,15 @@ class RunFile:
 
     def _open(self, what: str = "an ilgm run file") -> h5py.File:
         # The bytes are checked before h5py parses them: a damaged file is refused, not read.
-        self.check_record()
-        return open_h5(self.path, what)
+        checked = self.check_record()
+        f = open_h5(self.path, what)
+        # h5py opens by name and follows links: what it opened must be the version checked,
+        # not a file (or link) put at the name, or bytes written, since.
+        if checked is not None and file_version(os.fstat(f.id.get_vfd_handle())) != checked:
+            f.close()
+            raise CorruptRunError(self.path, "changed between its completion-record check and "
+                                             "its opening (replaced or written to); open it again")
+        return f
 
     def __repr__(self) -> str:
         return (f"RunFile('{self.path}', key={self.key}, replicate={self.replicate}, "

@@ -367,3 +367,22 @@ def test_digests_are_computed_once_per_version(folder):
     assert os.stat(path).st_size == st.st_size and os.stat(path).st_mtime_ns == st.st_mtime_ns
     ok, reason = ia.verify_run_file(folder, key, cache)
     assert not ok and "damaged" in reason and cache.computed == 2
+
+
+def test_file_swapped_after_its_check_is_not_read(folder, monkeypatch):
+    """h5py opens by name: a link (or another file) put at the name after the record check
+    passed is caught by what h5py actually opened, never read as the run."""
+    keys = keys_of(folder)
+    a, b = folder / "runs" / f"{keys[0]}.h5", f"{keys[1]}.h5"
+    real_open = ia.runfile.open_h5
+
+    def swap_then_open(path, what):
+        if not os.path.islink(a):
+            a.unlink()
+            os.symlink(b, a)
+        return real_open(path, what)
+
+    monkeypatch.setattr(ia.runfile, "open_h5", swap_then_open)
+    with pytest.raises(CorruptRunError, match="changed between its completion-record check "
+                                              "and its opening"):
+        RunFile(a)

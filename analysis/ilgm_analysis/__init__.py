@@ -17,5 +17,6 @@ from .runfile import (GRASP_TYPES, JOINT_NAMES, OUTCOMES, RunFile)
 from .results import CombinedResults, Results, open_many, open_results, STATUS_NAMES
 from . import stats, layers, kinematics, objects
 
-__all__ = ["ResultsError", "CorruptRunError", "CorruptRunWarning", "verify_run_file", "RunFile", "Results", "CombinedResults", "open_results", "open_many", "stats", "layers",
+__all__ = ["ResultsError", "CorruptRunError", "CorruptRunWarning", "verify_run_file", "RunFile",
+           "Results", "CombinedResults", "open_results", "open_many", "stats", "layers",
            "kinematics", "objects", "GRASP_TYPES", "JOINT_NAMES", "OUTCOMES", "STATUS_NAMES"]

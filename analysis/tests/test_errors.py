@@ -14,7 +14,8 @@ import pytest
 
 import ilgm_analysis as ia
 from conftest import reseal_record
-from ilgm_analysis import CorruptRunError, CorruptRunWarning, ResultsError, RunFile, open_results
+from ilgm_analysis import (CorruptRunError, CorruptRunWarning, ResultsError, RunFile,
+                           open_results)
 
 
 @pytest.fixture

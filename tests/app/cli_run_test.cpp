@@ -17,71 +17,15 @@
 #include <thread>
 #include <vector>
 
-#include "ilgm/sweep/manifest.hpp"
+#include "cli_support.hpp"
 #include "ilgm/store/run_file.hpp"
+#include "ilgm/sweep/manifest.hpp"
 #include "temp_dir.hpp"
 
 namespace ilgm::engine {
 namespace {
 
-namespace fs = std::filesystem;
-const std::string kIlgm = std::string(ILGM_BINARY_DIR) + "/src/app/ilgm";
-
-struct Result {
-  int status = -1;  ///< exit code, or 128 + signal
-  std::string output;
-};
-
-/// Runs the program with `args`, stdout and stderr captured together.
-Result run_ilgm(const std::vector<std::string>& args) {
-  std::string command = kIlgm;
-  for (const auto& a : args) command += " '" + a + "'";
-  command += " 2>&1";
-  Result r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) r.output += buffer;
-  const int raw = pclose(pipe);
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
-  return r;
-}
-
-/// Starts the program in the background (output to `log`), returns its pid.
-pid_t spawn_ilgm(const std::vector<std::string>& args, const std::string& log) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    FILE* out = std::freopen(log.c_str(), "w", stdout);
-    (void)out;
-    dup2(fileno(stdout), STDERR_FILENO);
-    std::vector<char*> argv{const_cast<char*>(kIlgm.c_str())};
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(kIlgm.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-
-int count_files(const std::string& dir, const std::string& suffix) {
-  int n = 0;
-  if (!fs::exists(dir)) return 0;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    const std::string name = e.path().filename().string();
-    if (name.size() >= suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) ++n;
-  }
-  return n;
-}
-
-/// dataset hashes of every run file of the sweep in `dir`, by run key.
-std::map<std::string, std::map<std::string, std::string>> sweep_hashes(const std::string& dir) {
-  std::map<std::string, std::map<std::string, std::string>> all;
-  for (const auto& run : read_manifest(dir).sweep.runs) {
-    const std::string path = run_file_path(dir, run.key);
-    all[run.key] = fs::exists(path) ? dataset_hashes(path) : std::map<std::string, std::string>{};
-  }
-  return all;
-}
+using namespace cli_test;
 
 // 6 runs of a small SE1a: 2 Randomness values x 3 replicates.
 const char* kSweep = R"(name = "cli-small"

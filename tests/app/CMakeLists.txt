@@ -60,7 +60,11 @@ ilgm_expect_exit(NAME app_plan_learner_memory
 
 # `ilgm run` end to end with real learners (runs the built program). With ILGM_TEST_HOOKS it
 # also checks the fault injection; without, that the program ignores ILGM_INJECT_FAULT.
-ilgm_add_test(app_cli_run_tests SOURCES cli_run_test.cpp LIBS ilgm_exec ilgm_store)
+# cli_resume_test.cpp: resume after SIGKILL and SIGTERM and over damaged or older final files
+# (it rewrites a file's attribute with libhdf5), and the run identity across replicates and
+# sweeps.
+ilgm_add_test(app_cli_run_tests SOURCES cli_run_test.cpp cli_resume_test.cpp
+              LIBS ilgm_exec ilgm_store HDF5::HDF5)
 target_include_directories(app_cli_run_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
 add_dependencies(app_cli_run_tests ilgm)
 if(ILGM_TEST_HOOKS)

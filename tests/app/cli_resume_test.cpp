@@ -1,0 +1,290 @@
+// Resume as a cluster job meets it, through the real program and the real HDF5 store: a SIGKILL
+// after some runs were published (their files must survive untouched and be skipped), a
+// SIGTERM (Slurm's preemption signal: a clean stop with status 128 + 15), and final files that
+// must not be trusted (garbage, truncated, an older format_version) — each resumed to results
+// bit-identical to a clean run. And the run identity end to end: replicates of a configuration
+// learn differently, while the same run in another sweep is the same run.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "cli_support.hpp"
+#include "ilgm/store/run_file.hpp"
+#include "ilgm/sweep/manifest.hpp"
+#include "temp_dir.hpp"
+
+namespace ilgm::engine {
+namespace {
+
+using namespace cli_test;
+
+// 6 runs of a small SE1a: 2 Randomness values x 3 replicates.
+const char* kSweep = R"(name = "cli-resume"
+base = "SE1a"
+master_seed = 11
+[set]
+MAXBABBLE = 120
+snapshot_every = 40
+curve_block = 40
+test_attempts = 20
+record_attempts = true
+posture_samples = 4
+[product]
+Randomness = [0.85, 1.0]
+[seeds]
+replicates = 3
+)";
+constexpr int kRuns = 6;
+
+// Runs of about 0.3 s each on one thread: the first group of files is published a second after
+// its first file closed (ilgm/store/publisher.hpp), with half of the sweep still to come, which
+// leaves the test most of a second to stop the sweep with some runs published and some not.
+const std::vector<std::string> kLonger{"--set", "MAXBABBLE=2400", "--set", "snapshot_every=600",
+                                       "--set", "curve_block=200"};
+
+class CliResume : public ::testing::Test {
+ protected:
+  void SetUp() override { sweep_ = tmp_.write("small.toml", kSweep); }
+  std::string dir(const std::string& name) const { return tmp_.path(name); }
+  /// `ilgm run` of the sweep into `out` with `threads` threads and `extra` flags.
+  std::vector<std::string> run_args(const std::string& out, const std::vector<std::string>& extra = {},
+                                    int threads = 2) const {
+    std::vector<std::string> args{"run", sweep_, "--output", dir(out), "--threads",
+                                  std::to_string(threads)};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return args;
+  }
+  /// The runs whose final file exists, by key, with what identifies each file on disk.
+  std::map<std::string, FileStamp> published(const std::string& out) const {
+    std::map<std::string, FileStamp> files;
+    for (const auto& run : read_manifest(dir(out)).sweep.runs) {
+      const std::string path = run_file_path(dir(out), run.key);
+      if (fs::exists(path)) files[run.key] = stamp_of(path);
+    }
+    return files;
+  }
+  ilgm::test::TempDir tmp_;
+  std::string sweep_;
+};
+
+TEST_F(CliResume, ASigkillAfterARunIsPublishedKeepsItsFileAndTheResumeSkipsIt) {
+  const Result reference = run_ilgm(run_args("ref", kLonger));
+  ASSERT_EQ(reference.status, 0) << reference.output;
+
+  const pid_t pid = spawn_ilgm(run_args("killed", kLonger, 1), dir("killed.log"));
+  // Only final names count: a published run is one whose runs/<key>.h5 exists.
+  const bool one_published =
+      wait_for([&] { return count_files(dir("killed") + "/runs", ".h5") >= 1; },
+               std::chrono::seconds(120));
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  int raw = 0;
+  waitpid(pid, &raw, 0);
+  ASSERT_TRUE(one_published) << "no run was published within 2 minutes";
+  ASSERT_TRUE(WIFSIGNALED(raw)) << "the sweep finished before it could be killed";
+
+  const std::map<std::string, FileStamp> before = published("killed");
+  const int kept = static_cast<int>(before.size());
+  ASSERT_GE(kept, 1);
+  ASSERT_LT(kept, kRuns) << "the kill should land before every run is published";
+  for (const auto& [key, stamp] : before) {
+    EXPECT_TRUE(run_status(dir("killed"), key).complete()) << key << " was published half-done";
+  }
+  const Result status = run_ilgm({"status", dir("killed")});
+  EXPECT_EQ(status.status, 1) << status.output;
+  EXPECT_NE(status.output.find("done     " + std::to_string(kept) + "\n"), std::string::npos)
+      << status.output;
+
+  const Result resumed = run_ilgm(run_args("killed", kLonger));
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find(std::to_string(kRuns - kept) + " done, " + std::to_string(kept) +
+                                " already complete"),
+            std::string::npos)
+      << resumed.output;
+  // Skipped, not rerun: a rerun would publish a new file under the name (another inode, other
+  // provenance times), even with the same results.
+  for (const auto& [key, stamp] : before) {
+    EXPECT_TRUE(stamp_of(run_file_path(dir("killed"), key)) == stamp)
+        << key << ": a run complete before the kill was written again";
+  }
+  EXPECT_EQ(count_files(dir("killed") + "/runs", ".h5"), kRuns);
+  EXPECT_EQ(sweep_hashes(dir("killed")), sweep_hashes(dir("ref")));
+}
+
+TEST_F(CliResume, SigtermStopsCleanlyWithItsExitStatusAndAResumeIsBitIdentical) {
+  const Result reference = run_ilgm(run_args("ref", kLonger));
+  ASSERT_EQ(reference.status, 0) << reference.output;
+
+  const pid_t pid = spawn_ilgm(run_args("term", kLonger, 1), dir("term.log"));
+  // Once a run is published the stop has both kinds of run to handle: finished and running.
+  const bool one_published =
+      wait_for([&] { return count_files(dir("term") + "/runs", ".h5") >= 1; },
+               std::chrono::seconds(120));
+  ASSERT_EQ(kill(pid, SIGTERM), 0);
+  int raw = 0;
+  waitpid(pid, &raw, 0);
+  ASSERT_TRUE(one_published) << "no run was published within 2 minutes";
+  const std::string log = read_text(dir("term.log"));
+  // docs/EXECUTION.md, "Exit status": 128 + signal, by exit() after a clean stop, not by dying
+  // of the signal.
+  ASSERT_TRUE(WIFEXITED(raw)) << "killed by signal " << (WIFSIGNALED(raw) ? WTERMSIG(raw) : 0)
+                              << "\n" << log;
+  EXPECT_EQ(WEXITSTATUS(raw), 128 + SIGTERM) << log;
+  EXPECT_NE(log.find("stopped by signal " + std::to_string(SIGTERM)), std::string::npos) << log;
+
+  // Every run that finished is published: the files are there and complete, and no other run
+  // counts as complete.
+  const std::map<std::string, FileStamp> before = published("term");
+  const int kept = static_cast<int>(before.size());
+  ASSERT_GE(kept, 1);
+  ASSERT_LT(kept, kRuns) << "the stop should land before every run is done";
+  int complete = 0;
+  for (const auto& run : read_manifest(dir("term")).sweep.runs) {
+    complete += run_status(dir("term"), run.key).complete();
+  }
+  EXPECT_EQ(complete, kept);
+  const Result status = run_ilgm({"status", dir("term")});
+  EXPECT_EQ(status.status, 1) << status.output;
+  EXPECT_NE(status.output.find("done     " + std::to_string(kept) + "\n"), std::string::npos)
+      << status.output;
+
+  const Result resumed = run_ilgm(run_args("term", kLonger));
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find(std::to_string(kept) + " already complete"), std::string::npos)
+      << resumed.output;
+  for (const auto& [key, stamp] : before) {
+    EXPECT_TRUE(stamp_of(run_file_path(dir("term"), key)) == stamp) << key << " was rerun";
+  }
+  EXPECT_EQ(sweep_hashes(dir("term")), sweep_hashes(dir("ref")));
+}
+
+/// Rewrites the root attribute `format_version` of a run file in place, as an older ilgm would
+/// have written it.
+void set_format_version(const std::string& path, std::int64_t version) {
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(file, 0) << path;
+  const hid_t attr = H5Aopen(file, "format_version", H5P_DEFAULT);
+  ASSERT_GE(attr, 0) << path;
+  EXPECT_GE(H5Awrite(attr, H5T_NATIVE_INT64, &version), 0);
+  H5Aclose(attr);
+  H5Fclose(file);
+}
+
+TEST_F(CliResume, CorruptTruncatedAndOlderFormatFinalFilesAreRerunToTheCleanResults) {
+  const Result clean = run_ilgm(run_args("r"));
+  ASSERT_EQ(clean.status, 0) << clean.output;
+  const auto clean_hashes = sweep_hashes(dir("r"));
+  const auto runs = read_manifest(dir("r")).sweep.runs;
+  ASSERT_EQ(runs.size(), std::size_t(kRuns));
+
+  // Damage three final files, each in a way a crashed disk, a bad copy or an old ilgm leaves.
+  const std::string garbage = run_file_path(dir("r"), runs[0].key);
+  std::ofstream(garbage, std::ios::binary | std::ios::trunc) << std::string(4096, '\x5a');
+  const std::string truncated = run_file_path(dir("r"), runs[1].key);
+  fs::resize_file(truncated, fs::file_size(truncated) / 2);
+  const std::string older = run_file_path(dir("r"), runs[2].key);
+  set_format_version(older, kRunFormatVersion - 1);
+  ASSERT_FALSE(run_status(dir("r"), runs[2].key).complete()) << "the rewrite did not take";
+  std::map<std::string, FileStamp> intact;
+  for (std::size_t i = 3; i < runs.size(); ++i) {
+    intact[runs[i].key] = stamp_of(run_file_path(dir("r"), runs[i].key));
+  }
+
+  const Result status = run_ilgm({"status", dir("r")});
+  EXPECT_NE(status.status, 0) << status.output;
+  EXPECT_NE(status.output.find("done     3\n"), std::string::npos) << status.output;
+  EXPECT_NE(status.output.find("corrupt  3\n"), std::string::npos) << status.output;
+
+  const Result resumed = run_ilgm(run_args("r"));
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("3 done, 3 already complete"), std::string::npos)
+      << resumed.output;
+  EXPECT_EQ(sweep_hashes(dir("r")), clean_hashes);
+  for (const auto& [key, stamp] : intact) {
+    EXPECT_TRUE(stamp_of(run_file_path(dir("r"), key)) == stamp) << key << " was rerun";
+  }
+  const Result after = run_ilgm({"status", dir("r")});
+  EXPECT_EQ(after.status, 0) << after.output;
+  EXPECT_NE(after.output.find("done     6\n"), std::string::npos) << after.output;
+}
+
+/// Hashes of the datasets that hold what a run learned: its babbling curve, its tests and its
+/// final weights.
+std::map<std::string, std::string> learned(const std::map<std::string, std::string>& hashes) {
+  std::map<std::string, std::string> out;
+  for (const auto& [name, hash] : hashes) {
+    const bool attrs = name.find('@') != std::string::npos;  // descriptions, units
+    if (!attrs && (name == "/curve" || name == "/test" || name.rfind("/weights/W_", 0) == 0)) {
+      out[name] = hash;
+    }
+  }
+  return out;
+}
+
+TEST(CliReplicates, ReplicatesLearnDifferentlyAndARunIsTheSameRunInAnySweep) {
+  ilgm::test::TempDir tmp;
+  // One configuration, two replicates.
+  const std::string one = tmp.write("one.toml", R"(name = "replicates"
+base = "SE1a"
+master_seed = 11
+[set]
+MAXBABBLE = 200
+snapshot_every = 100
+curve_block = 50
+test_attempts = 20
+Randomness = 1.0
+[seeds]
+replicates = 2
+)");
+  // Another sweep (another name, another axis) holding replicate 1 of that configuration.
+  const std::string other = tmp.write("other.toml", R"(name = "elsewhere"
+base = "SE1a"
+master_seed = 11
+[set]
+MAXBABBLE = 200
+snapshot_every = 100
+curve_block = 50
+test_attempts = 20
+[product]
+Randomness = [0.85, 1.0]
+[seeds]
+list = [1]
+)");
+  const Result a = run_ilgm({"run", one, "--output", tmp.path("a"), "--threads", "2"});
+  ASSERT_EQ(a.status, 0) << a.output;
+  const Result b = run_ilgm({"run", other, "--output", tmp.path("b"), "--threads", "1"});
+  ASSERT_EQ(b.status, 0) << b.output;
+
+  const auto runs_a = read_manifest(tmp.path("a")).sweep.runs;
+  ASSERT_EQ(runs_a.size(), 2u);
+  EXPECT_NE(runs_a[0].seed, runs_a[1].seed);
+  const auto hashes_a = sweep_hashes(tmp.path("a"));
+  const auto r0 = learned(hashes_a.at(runs_a[0].key)), r1 = learned(hashes_a.at(runs_a[1].key));
+  ASSERT_GE(r0.size(), 3u);
+  ASSERT_EQ(r0.size(), r1.size());
+  for (const auto& [name, hash] : r0) {
+    EXPECT_NE(hash, r1.at(name)) << name << " is the same in replicates 0 and 1";
+  }
+
+  const auto hashes_b = sweep_hashes(tmp.path("b"));
+  ASSERT_EQ(hashes_b.size(), 2u);
+  const std::string& shared = runs_a[1].key;
+  ASSERT_EQ(hashes_b.count(shared), 1u) << "replicate 1 of Randomness = 1.0 has another key";
+  EXPECT_EQ(hashes_b.at(shared), hashes_a.at(shared)) << "one run, two sweeps, two results";
+  for (const auto& [key, hashes] : hashes_b) {
+    if (key != shared) {
+      EXPECT_NE(learned(hashes), learned(hashes_a.at(shared)));
+    }
+  }
+}
+
+}  // namespace
+}  // namespace ilgm::engine

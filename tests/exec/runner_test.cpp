@@ -884,6 +884,11 @@ TEST(Progress, LineShowsRunsRateEtaAndFailures) {
 }  // namespace ilgm::engine
 
 // ---- the runner with the real HDF5 store ---------------------------------------------------------
+#include <hdf5.h>
+
+#include <filesystem>
+#include <fstream>
+
 #include "ilgm/store/hdf5_store.hpp"
 #include "ilgm/store/run_file.hpp"
 #include "temp_dir.hpp"
@@ -916,6 +921,45 @@ TEST(EngineRunnerHdf5, RunFilesAreBitIdenticalWithOneAndTwoThreadsAndResumeSkips
   const auto again = run_all(runs, *store2, stand_in_learner, options, stop);
   EXPECT_EQ(again.skipped, 5);
   EXPECT_EQ(again.done, 0);
+}
+
+/// Rewrites the root attribute `format_version` of a run file in place.
+void set_format_version(const std::string& path, std::int64_t version) {
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(file, 0) << path;
+  const hid_t attr = H5Aopen(file, "format_version", H5P_DEFAULT);
+  ASSERT_GE(attr, 0) << path;
+  EXPECT_GE(H5Awrite(attr, H5T_NATIVE_INT64, &version), 0);
+  H5Aclose(attr);
+  H5Fclose(file);
+}
+
+// The store trusts a final file only when it is a complete run file of this format
+// (docs/HDF5.md, "Publication, validity, failures"): a name alone does not make a run complete.
+TEST(EngineRunnerHdf5, FinalFilesThatAreGarbageTruncatedOrOfAnOlderFormatAreRerun) {
+  ilgm::test::TempDir tmp;
+  const auto runs = make_runs(4, 200);
+  std::atomic<bool> stop{false};
+  const std::string dir = tmp.path("r");
+  auto store = make_hdf5_store(dir, "t", OutputSettings{});
+  ASSERT_EQ(run_all(runs, *store, stand_in_learner, RunnerOptions{}, stop).done, 4);
+  const auto clean = hashes_of(dir, runs);
+
+  std::ofstream(run_file_path(dir, runs[0].key), std::ios::binary | std::ios::trunc)
+      << std::string(2048, '\0');
+  const std::string truncated = run_file_path(dir, runs[1].key);
+  std::filesystem::resize_file(truncated, std::filesystem::file_size(truncated) - 100);
+  set_format_version(run_file_path(dir, runs[2].key), kRunFormatVersion - 1);
+
+  auto again = make_hdf5_store(dir, "t", OutputSettings{});
+  EXPECT_FALSE(again->is_complete(runs[0])) << "garbage";
+  EXPECT_FALSE(again->is_complete(runs[1])) << "truncated";
+  EXPECT_FALSE(again->is_complete(runs[2])) << "format_version " << kRunFormatVersion - 1;
+  EXPECT_TRUE(again->is_complete(runs[3]));
+  const SweepReport report = run_all(runs, *again, stand_in_learner, RunnerOptions{}, stop);
+  EXPECT_EQ(report.done, 3);
+  EXPECT_EQ(report.skipped, 1);
+  EXPECT_EQ(hashes_of(dir, runs), clean);
 }
 
 TEST(EngineRunnerHdf5, AFailedRunLeavesNoRunFileButAFailureRecord) {

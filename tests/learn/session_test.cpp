@@ -8,6 +8,7 @@
 #include <cmath>
 #include <set>
 #include <sstream>
+#include <vector>
 
 #include "ilgm/core/error.hpp"
 #include "ilgm/learn/memory_sink.hpp"
@@ -410,6 +411,99 @@ TEST(TestMode, CoversTheConditionsEvenly) {
     for (const auto& [tilt, n] : world.reaches_by_tilt) {
       EXPECT_GE(n, trials / 10);
       EXPECT_LE(n, (trials + 9) / 10);
+    }
+  }
+}
+
+/// What a test-mode evaluation drew on the training conditions (on_grid) or on the off-grid
+/// ones: the totals and every condition's outcome counts.
+std::vector<std::int64_t> drawn(const TestPoint& tp, bool on_grid) {
+  std::vector<std::int64_t> out;
+  if (on_grid) {
+    out = {tp.trials, tp.successes};
+  } else {
+    out = {tp.offgrid_trials, tp.offgrid_successes};
+  }
+  for (const ConditionResult& r : tp.conditions) {
+    if (r.on_grid != on_grid) continue;
+    out.push_back(r.trials);
+    out.insert(out.end(), r.outcomes.begin(), r.outcomes.end());
+  }
+  return out;
+}
+
+/// SE3b's tilts tested on the training and the off-grid conditions, in a world whose grasps
+/// succeed by chance (drawn from the generator the learner passes) more often for some picks.
+Config se3b_both() {
+  Config c = preset("SE3b");
+  c.MAXBABBLE = 300;
+  c.snapshot_every = 100;
+  c.curve_block = 100;
+  c.test_attempts = 30;
+  c.test_conditions = "both";
+  c.posture_samples = 0;
+  return c;
+}
+SyntheticWorld chance_world() {
+  return SyntheticWorld(
+      [](const sim::Condition&, const sim::HandPositionPlan& plan,
+         const std::optional<sim::WristPlan>& wrist, double v) {
+        return 0.3 + 0.3 * (plan.elevation_rad > 0) + 0.2 * v * (wrist && wrist->bank_rad < 0);
+      },
+      {}, /*bernoulli=*/true);
+}
+
+// session.hpp: snapshot k's test runs on Rng(derive_seed({seed, kTestStreamTag, k})) and its
+// off-grid part on Rng(derive_seed({seed, kOffgridTestStreamTag, k})). Replaying each test from
+// its snapshot's weights on exactly those generators must give the same draws.
+TEST(TestMode, EachSnapshotIsTestedOnTheGeneratorsOfItsSeedAndIndex) {
+  const Config c = se3b_both();
+  const std::uint64_t seed = 5;
+  SyntheticWorld world = chance_world();
+  MemorySink sink;
+  Learner learner(c, seed);
+  learner.run(world, sink);
+  ASSERT_EQ(sink.snapshots.size(), 4u);  // 0, 100, 200, 300
+  ASSERT_EQ(sink.tests.size(), 4u);
+  CircuitBuffers buffers(learner.model());
+  for (std::size_t k = 0; k < sink.snapshots.size(); ++k) {
+    const WeightSnapshot& s = sink.snapshots[k];
+    const CircuitWeights w{s.W_AH, s.W_AV, s.W_AR, s.W_HR, s.W_VR};
+    SyntheticWorld replay = chance_world();
+    Rng test_rng(derive_seed({seed, kTestStreamTag, k}));
+    Rng offgrid_rng(derive_seed({seed, kOffgridTestStreamTag, k}));
+    const TestPoint tp =
+        evaluate_weights(learner.model(), w, replay, c.test_attempts, test_rng, offgrid_rng, buffers);
+    EXPECT_GT(tp.offgrid_trials, 0);
+    EXPECT_EQ(drawn(tp, true), drawn(sink.tests[k], true)) << "snapshot " << k;
+    EXPECT_EQ(drawn(tp, false), drawn(sink.tests[k], false)) << "snapshot " << k << ", off-grid";
+  }
+}
+
+// The same weights tested at different snapshots are different samples of the test: with no
+// learning (eta = 0) the tests differ only by their generators, and no two may coincide, on
+// the training conditions or on the off-grid ones.
+TEST(TestMode, EqualWeightsAtDifferentSnapshotsAreTestedOnDifferentDraws) {
+  Config c = se3b_both();
+  c.eta = 0.0;
+  SyntheticWorld world = chance_world();
+  MemorySink sink;
+  Learner learner(c, 5);
+  learner.run(world, sink);
+  ASSERT_EQ(sink.tests.size(), 4u);
+  for (std::size_t k = 1; k < sink.snapshots.size(); ++k) {
+    ASSERT_TRUE(same_weights(sink.snapshots[0], CircuitWeights{sink.snapshots[k].W_AH,
+                                                                sink.snapshots[k].W_AV,
+                                                                sink.snapshots[k].W_AR,
+                                                                sink.snapshots[k].W_HR,
+                                                                sink.snapshots[k].W_VR}));
+  }
+  for (std::size_t i = 0; i < sink.tests.size(); ++i) {
+    for (std::size_t j = i + 1; j < sink.tests.size(); ++j) {
+      EXPECT_NE(drawn(sink.tests[i], true), drawn(sink.tests[j], true))
+          << "snapshots " << i << " and " << j;
+      EXPECT_NE(drawn(sink.tests[i], false), drawn(sink.tests[j], false))
+          << "snapshots " << i << " and " << j << ", off-grid";
     }
   }
 }

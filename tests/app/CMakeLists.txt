@@ -62,8 +62,8 @@ ilgm_expect_exit(NAME app_plan_learner_memory
 # also checks the fault injection; without, that the program ignores ILGM_INJECT_FAULT.
 # cli_resume_test.cpp: resume after SIGKILL and SIGTERM and over damaged or older final files
 # (it rewrites a file's attribute with libhdf5), and the run identity across replicates and
-# sweeps.
-ilgm_add_test(app_cli_run_tests SOURCES cli_run_test.cpp cli_resume_test.cpp
+# sweeps; pinned_hashes_test.cpp: small runs against the hashes pinned in tests/app/pinned/.
+ilgm_add_test(app_cli_run_tests SOURCES cli_run_test.cpp cli_resume_test.cpp pinned_hashes_test.cpp
               LIBS ilgm_exec ilgm_store HDF5::HDF5)
 target_include_directories(app_cli_run_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
 add_dependencies(app_cli_run_tests ilgm)

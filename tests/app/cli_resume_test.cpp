@@ -244,7 +244,8 @@ Randomness = 1.0
 [seeds]
 replicates = 2
 )");
-  // Another sweep (another name, another axis) holding replicate 1 of that configuration.
+  // Another sweep (another name, another axis) holding replicate 1 of that configuration, at
+  // another place in its list of runs (third, not second).
   const std::string other = tmp.write("other.toml", R"(name = "elsewhere"
 base = "SE1a"
 master_seed = 11
@@ -254,7 +255,7 @@ snapshot_every = 100
 curve_block = 50
 test_attempts = 20
 [product]
-Randomness = [0.85, 1.0]
+Randomness = [0.85, 0.9, 1.0]
 [seeds]
 list = [1]
 )");
@@ -275,7 +276,7 @@ list = [1]
   }
 
   const auto hashes_b = sweep_hashes(tmp.path("b"));
-  ASSERT_EQ(hashes_b.size(), 2u);
+  ASSERT_EQ(hashes_b.size(), 3u);
   const std::string& shared = runs_a[1].key;
   ASSERT_EQ(hashes_b.count(shared), 1u) << "replicate 1 of Randomness = 1.0 has another key";
   EXPECT_EQ(hashes_b.at(shared), hashes_a.at(shared)) << "one run, two sweeps, two results";

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Runs every test of ilgm: the GoogleTest suite in a Release build, the same suite under
+# Runs every test of ilgm: the GoogleTest suite in a Release build, the mutants the tests must
+# catch (tests/mutants/run_mutants.py, in build-mutants/), the same suite under
 # AddressSanitizer + UndefinedBehaviorSanitizer, the engine and app tests under
 # ThreadSanitizer, the Slurm job-array tests on a single-node cluster, and the Python analysis
 # tests (pytest, notebooks). Every build has the test hooks on (-DILGM_TEST_HOOKS=ON). Installs missing Debian packages first (as root).
@@ -50,6 +51,11 @@ case $mode in
   thread) run_suite build-tsan thread 'sweep|store|exec|app' ;;
   all)
     run_suite build ""
+    # The tests must catch the mutants of tests/mutants/mutants.toml (docs/EXECUTION.md,
+    # "Mutants"); a few minutes, mostly the first build of build-mutants/. The bound turns a
+    # hang into a failure.
+    echo "== mutants"
+    timeout 30m /usr/bin/python3 tests/mutants/run_mutants.py --jobs "$jobs"
     run_suite build-asan address
     run_suite build-tsan thread 'sweep|store|exec|app'
     echo "== Slurm job-array tests"

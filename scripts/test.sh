@@ -52,8 +52,8 @@ case $mode in
   all)
     run_suite build ""
     # The tests must catch the mutants of tests/mutants/mutants.toml (docs/EXECUTION.md,
-    # "Mutants"); a few minutes, mostly the first build of build-mutants/. The bound turns a
-    # hang into a failure.
+    # "Mutants"): about 7 minutes on 2 cores the first time, mostly building build-mutants/,
+    # and 3 after that. The bound turns a hang into a failure.
     echo "== mutants"
     timeout 30m /usr/bin/python3 tests/mutants/run_mutants.py --jobs "$jobs"
     run_suite build-asan address

@@ -212,7 +212,7 @@ def main():
         elif rc != 0:
             results.append((m, "killed", ", ".join(failed) or "(see ctest output)", seconds))
         else:
-            results.append((m, "SURVIVED", f"{ran} tests pass", seconds))
+            results.append((m, "SURVIVED", "these pass: " + ", ".join(tests[m["name"]]), seconds))
         log(f"{m['name']}: {results[-1][1]} ({seconds:.0f} s) {results[-1][2]}")
 
     print()

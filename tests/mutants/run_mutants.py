@@ -14,6 +14,7 @@ modification time, so that Ninja rebuilds the file) before the next is applied: 
 mutants only the mutated files recompile.
 
     tests/mutants/run_mutants.py [--work DIR] [--only NAME ...] [--list] [--jobs N]
+                                 [--mutants FILE]
 """
 
 import argparse
@@ -39,16 +40,16 @@ def run(cmd, **kw):
     return subprocess.run(cmd, text=True, **kw)
 
 
-def load_mutants():
-    with open(MUTANTS, "rb") as f:
+def load_mutants(listing):
+    with open(listing, "rb") as f:
         mutants = tomllib.load(f)["mutant"]
     names = set()
     for m in mutants:
         missing = {"name", "file", "original", "replacement", "targets", "tests"} - m.keys()
         if missing:
-            sys.exit(f"{MUTANTS}: mutant {m.get('name', '?')} lacks {sorted(missing)}")
+            sys.exit(f"{listing}: mutant {m.get('name', '?')} lacks {sorted(missing)}")
         if m["name"] in names:
-            sys.exit(f"{MUTANTS}: two mutants are called {m['name']}")
+            sys.exit(f"{listing}: two mutants are called {m['name']}")
         names.add(m["name"])
         re.compile(m["tests"])
     return mutants
@@ -133,11 +134,13 @@ def main():
     parser.add_argument("--work", type=Path, default=ROOT / "build-mutants",
                         help="the copy and its build (default: build-mutants/)")
     parser.add_argument("--only", nargs="+", metavar="NAME", help="these mutants only")
+    parser.add_argument("--mutants", type=Path, default=MUTANTS,
+                        help="the list of mutants (default: tests/mutants/mutants.toml)")
     parser.add_argument("--list", action="store_true", help="list the mutants and exit")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
     args = parser.parse_args()
 
-    mutants = load_mutants()
+    mutants = load_mutants(args.mutants)
     if args.list:
         for m in mutants:
             print(f"{m['name']:45} {m['file']:28} tests {m['tests']}")

@@ -1286,18 +1286,16 @@ std::vector<PublishFailure> publish_run_files(const std::vector<ClosedRunFile>& 
       }
     }
   }
-  // 2. The names, each atomically: the old record goes first, so that no record ever stands
-  // beside a file it was not made for; 3. the directories, once each.
+  // 2. The names, each atomically: the record first, then the file, so that a file is never
+  // visible under its name without its record (a kill between the two renames leaves a record
+  // without its file, which vouches for nothing); 3. the directories, once each.
   std::vector<std::string> dirs;
   for (std::size_t i = 0; i < files.size(); ++i) {
     if (!ok[i]) continue;
     const ClosedRunFile& f = files[i];
     try {
-      if (::unlink(f.record_path.c_str()) != 0 && errno != ENOENT) {
-        throw RunError(f.record_path + ": cannot remove the old record: " + std::strerror(errno));
-      }
-      rename_path(f.temp_path, f.final_path);
       rename_path(record_temp[i], f.record_path);
+      rename_path(f.temp_path, f.final_path);
     } catch (const std::exception& e) {
       fail(i, e.what());
       continue;

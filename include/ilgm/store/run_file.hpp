@@ -130,8 +130,9 @@ inline constexpr std::size_t kSyncFileSystemFrom = 3;
 /// is deleted and returned with `lost_claim`), its size and SHA-256 computed and its completion
 /// record written beside it in the private directory; then the files and records are made
 /// durable (one syncfs for several files in one directory, else an fsync each); then, for each
-/// run, the old record is removed, the file renamed to its published name, the record to its
-/// own (each atomic on POSIX file systems), and a stale failure record removed; then each
+/// run, the record is renamed to its name and then the file to its own (each atomic on POSIX
+/// file systems: the file appears with its record in place), and a stale failure record
+/// removed; then each
 /// directory is fsynced once and the claims released. A file that cannot be made durable or
 /// renamed is deleted and returned with the reason, and the others are published even so; a
 /// directory that cannot be fsynced fails the files in it, which stay published. Never throws

@@ -21,7 +21,7 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fcl REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
-find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(HDF5 REQUIRED COMPONENTS C HL)
 find_package(ZLIB REQUIRED)  # the tests inflate the chunks the writer deflated
 find_package(PkgConfig REQUIRED)
 # libdeflate (Debian's libdeflate-dev) deflates the chunks the run-file writer filters itself.

@@ -146,16 +146,17 @@ def test_version_2_file_is_refused(run_file):
     with h5py.File(run_file, "r+") as f:
         to_version_2_layout(f)
     with pytest.raises(ResultsError, match=r"format_version 2 is not one this package knows "
-                                           r"\(4\).*rerun with this ilgm") as e:
+                                           r"\(5\).*rerun with this ilgm") as e:
         RunFile(run_file, verify=False)
     assert e.value.path == str(run_file) and str(run_file) in str(e.value)
 
 
-def test_version_2_layout_under_version_4(run_file):
-    """Per-column groups in a file that claims format_version 4: named as the wrong layout."""
+def test_version_2_layout_under_the_current_version(run_file):
+    """Per-column groups in a file that claims the current format_version: named as the wrong
+    layout."""
     with h5py.File(run_file, "r+") as f:
         to_version_2_layout(f)
-        f.attrs["format_version"] = np.int64(4)
+        f.attrs["format_version"] = np.int64(5)
     with pytest.raises(ResultsError, match=r"/curve is a group, expected one 2-D float64 "
                                            r"dataset \[row, metric\]") as e:
         RunFile(run_file, verify=False)

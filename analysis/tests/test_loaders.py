@@ -91,14 +91,14 @@ def test_tidy_curves_equal_the_run_files(se1a, se1a_dir):
 
 
 def test_run_file_tables_are_2d_float64_with_named_columns(se1a, se1a_dir):
-    """format_version 4: /curve, /test and /postures are each one float64 [row, metric]
+    """format_version 5: /curve, /test and /postures are each one float64 [row, metric]
     dataset whose attributes name and describe the columns; the tables read by the package
     are exactly these values, integer columns as int64 (condition int32, grasp_type codes)."""
     from ilgm_analysis import runfile
     for _, r in se1a.runs.iterrows():
         rf = se1a.run(r["key"])
         with h5py.File(se1a_dir / r["file"], "r") as f:
-            assert int(f.attrs["format_version"]) == 4
+            assert int(f.attrs["format_version"]) == 5
             for name, columns, frame, rows in (
                     ("curve", runfile.CURVE_COLUMNS, rf.curve(), rf.n_blocks),
                     ("test", runfile.TEST_COLUMNS, rf.test(), rf.n_tests),

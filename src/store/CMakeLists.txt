@@ -17,4 +17,4 @@ add_library(ilgm_store
 )
 add_library(ilgm::store ALIAS ilgm_store)
 target_link_libraries(ilgm_store PUBLIC ilgm_core ilgm_sim ilgm_learn ilgm_sweep Threads::Threads
-                      PRIVATE HDF5::HDF5 PkgConfig::LIBDEFLATE Boost::headers ilgm_build_flags)
+                      PRIVATE HDF5::HDF5 ${HDF5_HL_LIBRARIES} PkgConfig::LIBDEFLATE Boost::headers ilgm_build_flags)

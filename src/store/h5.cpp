@@ -1,5 +1,7 @@
 #include "h5.hpp"
 
+#include <hdf5_hl.h>
+
 #include <cstring>
 #include <memory>
 
@@ -368,6 +370,45 @@ std::int64_t read_attr_int64(hid_t loc, const std::string& name, const std::stri
 }
 double read_attr_double(hid_t loc, const std::string& name, const std::string& where) {
   return read_scalar<double>(loc, name, H5T_NATIVE_DOUBLE, H5T_FLOAT, where);
+}
+
+Handle create_dimension(hid_t loc, const std::string& name, const std::string& where) {
+  const std::string w = where + ": dimension '" + name + "'";
+  Handle space = simple_space({0}, w, true);
+  Handle dcpl = plist_handle(H5Pcreate(H5P_DATASET_CREATE), w, "H5Pcreate");
+  check(H5Pset_obj_track_times(dcpl, false), w, "H5Pset_obj_track_times");
+  const hsize_t chunk[1] = {1};
+  check(H5Pset_chunk(dcpl, 1, chunk), w, "H5Pset_chunk");
+  Handle dset = dataset_handle(H5Dcreate2(loc, name.c_str(), H5T_IEEE_F32LE, space, H5P_DEFAULT,
+                                          dcpl, H5P_DEFAULT),
+                               w, "create");
+  // netCDF-4's text for a dimension without a coordinate variable (h5netcdf looks for it).
+  check(H5DSset_scale(dset, "This is a netCDF dimension but not a netCDF variable.         0"), w,
+        "H5DSset_scale");
+  write_attr(dset, "description",
+             "dimension scale without values: its length is that of the datasets attached", w);
+  write_attr(dset, "units", "", w);
+  return dset;
+}
+
+Handle create_string_coordinate(hid_t loc, const std::string& name,
+                                const std::vector<std::string>& values,
+                                const std::string& description, const std::string& where) {
+  const std::string w = where + ": coordinate '" + name + "'";
+  std::vector<const char*> texts;
+  for (const auto& v : values) texts.push_back(v.c_str());
+  Handle type = string_type();
+  Handle dset = write_dataset(loc, name, type, type, {values.size()}, texts.data(), "",
+                              description, w);
+  check(H5DSset_scale(dset, name.c_str()), w, "H5DSset_scale");
+  return dset;
+}
+
+void attach_dimensions(hid_t dataset, const std::vector<hid_t>& scales, const std::string& where) {
+  for (std::size_t i = 0; i < scales.size(); ++i) {
+    check(H5DSattach_scale(dataset, scales[i], static_cast<unsigned>(i)), where,
+          "H5DSattach_scale");
+  }
 }
 
 Handle write_dataset(hid_t loc, const std::string& name, hid_t file_type, hid_t mem_type,

@@ -150,6 +150,20 @@ void write_string_dataset(hid_t loc, const std::string& name, const std::string&
                           const std::string& where);
 std::string read_string_dataset(hid_t loc, const std::string& name, const std::string& where);
 
+// ---- dimension scales (H5DS), as netCDF-4 readers (h5netcdf, xarray) read them -------------
+/// A dimension without coordinate values: the empty, extendible dataset `name` of `loc`, a
+/// dimension scale whose NAME says it is "a netCDF dimension but not a netCDF variable"; its
+/// length is that of the datasets attached to it. Returned open.
+Handle create_dimension(hid_t loc, const std::string& name, const std::string& where);
+/// A dimension with string coordinates (the names of a table's columns, the keys of runs): the
+/// 1-D variable-length string dataset `name` of `loc`, a dimension scale of that name, with its
+/// `description`. Returned open.
+Handle create_string_coordinate(hid_t loc, const std::string& name,
+                                const std::vector<std::string>& values,
+                                const std::string& description, const std::string& where);
+/// Attaches `scales[i]` to axis i of `dataset` (one per axis).
+void attach_dimensions(hid_t dataset, const std::vector<hid_t>& scales, const std::string& where);
+
 /// File access properties shared by every file ilgm writes: strong close degree (closing the
 /// file closes every object in it), the given lowest library format version.
 Handle file_access(H5F_libver_t low, const std::string& where);

@@ -545,6 +545,49 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
                         "complete, shorter or has fewer conditions)");
     }
 
+    // ---- dimension scales: named dimensions and coordinates for netCDF-4 readers (xarray)
+    {
+      std::vector<std::string> keys;
+      for (const auto& r : runs) keys.push_back(r.key);
+      std::map<std::string, h5::Handle> scales;
+      scales.emplace("run", h5::create_string_coordinate(
+                                file, "run", keys, "run keys, in manifest order (/run_table)", w));
+      for (const char* d : {"block", "snapshot", "condition"}) {
+        scales.emplace(d, h5::create_dimension(file, d, w));
+      }
+      auto names = [](const std::vector<ColumnInfo>& columns) {
+        std::vector<std::string> out;
+        for (const auto& c : columns) out.emplace_back(c.name);
+        return out;
+      };
+      const std::vector<std::pair<const char*, std::vector<std::string>>> metrics{
+          {"curve_metric", curve_metric_names()},
+          {"test_metric", test_metric_names()},
+          {"condition_field", names(condition_columns())},
+          {"condition_metric", names(condition_test_columns())}};
+      for (const auto& [name, values] : metrics) {
+        scales.emplace(name, h5::create_string_coordinate(file, name, values,
+                                                          "names of the columns", w));
+      }
+      const std::vector<std::pair<std::string, std::vector<std::string>>> labelled{
+          {"curves", {"run", "block", "curve_metric"}},
+          {"test_curves", {"run", "snapshot", "test_metric"}},
+          {"conditions", {"run", "condition", "condition_field"}},
+          {"test_conditions", {"run", "snapshot", "condition", "condition_metric"}}};
+      for (const auto& [dataset, dims] : labelled) {
+        if (!h5::link_exists(file, dataset)) continue;
+        h5::Handle d = h5::open_dataset(file, dataset, w);
+        std::vector<hid_t> ids;
+        for (const auto& dim : dims) ids.push_back(scales.at(dim));
+        h5::attach_dimensions(d, ids, w + ": /" + dataset);
+      }
+      h5::Handle table = h5::open_group(file, "run_table", w);
+      for (const auto& column : h5::read_attr_strings(table, "columns", w)) {
+        h5::Handle d = h5::open_dataset(table, column, w);
+        h5::attach_dimensions(d, {scales.at("run")}, w + ": /run_table/" + column);
+      }
+    }
+
     // ---- external links to the complete run files
     {
       h5::Handle group = h5::create_group(file, "runs", w);

@@ -721,6 +721,23 @@ struct RunFileWriter::Impl {
   void patch_skeleton(const std::string& skeleton_sweep, const std::string& skeleton_json,
                       const std::vector<std::size_t>& differ, const std::vector<Value>& values);
   void close_all();
+
+  /// Dimension scales (docs/HDF5.md, "Dimensions"), opened at their first use in this file:
+  /// `path` is "block" for the root's, "weights/snapshot" for a group's.
+  std::map<std::string, h5::Handle> scales;
+  hid_t scale(const std::string& path) {
+    auto it = scales.find(path);
+    if (it == scales.end()) it = scales.emplace(path, h5::open_dataset(file, path, temp_path)).first;
+    return it->second;
+  }
+  /// Attaches the scales `dims` (paths as for scale()) to the axes of `dataset`.
+  void label(hid_t dataset, const std::vector<std::string>& dims, const std::string& where) {
+    std::vector<hid_t> ids;
+    for (const auto& d : dims) ids.push_back(scale(d));
+    h5::attach_dimensions(dataset, ids, where);
+  }
+  /// Creates the skeleton's dimensions and labels the tables it holds.
+  void define_dimensions();
 };
 
 namespace {
@@ -971,6 +988,48 @@ void RunFileWriter::Impl::define_objects(bool existing) {
     h5::write_attr(postures->dataset(), "joint_names", joint_names(), w + ": /postures");
     h5::write_attr(postures->dataset(), "grasp_type_codes", layout::grasp_type_codes(),
                    w + ": /postures");
+    define_dimensions();
+  }
+}
+
+namespace {
+
+std::vector<std::string> column_names(const std::vector<ColumnInfo>& columns) {
+  std::vector<std::string> names;
+  for (const auto& c : columns) names.emplace_back(c.name);
+  return names;
+}
+
+}  // namespace
+
+void RunFileWriter::Impl::define_dimensions() {
+  const std::string& w = temp_path;
+  // The lengths of block, snapshot, condition and sample are those of the tables attached; the
+  // metric dimensions carry the column names as coordinates.
+  for (const char* d : {"block", "snapshot", "condition", "sample"}) {
+    scales.emplace(d, h5::create_dimension(file, d, w));
+  }
+  const std::array<std::pair<const char*, const std::vector<ColumnInfo>*>, 5> metrics{{
+      {"curve_metric", &curve_columns()},
+      {"test_metric", &test_columns()},
+      {"condition_field", &condition_columns()},
+      {"condition_metric", &condition_test_columns()},
+      {"posture_metric", &posture_columns()},
+  }};
+  for (const auto& [name, columns] : metrics) {
+    scales.emplace(name, h5::create_string_coordinate(file, name, column_names(*columns),
+                                                      "names of the columns", w));
+  }
+  label(curve->dataset(), {"block", "curve_metric"}, w + ": /curve");
+  label(test->dataset(), {"snapshot", "test_metric"}, w + ": /test");
+  label(postures->dataset(), {"sample", "posture_metric"}, w + ": /postures");
+  if (output.write_weights) {
+    // The weight snapshots have a snapshot dimension of their own: a run may test at other
+    // attempts than it saves weights.
+    for (const char* d : {"snapshot", "A_unit", "H_unit", "V_unit", "R_unit"}) {
+      scales.emplace(std::string("weights/") + d, h5::create_dimension(weights_group, d, w));
+    }
+    label(weight_attempt->dataset(), {"weights/snapshot"}, w + ": /weights/attempt");
   }
 }
 
@@ -986,6 +1045,8 @@ void RunFileWriter::Impl::close_all() {
     if (wt.column) wt.column->close();
   }
   if (weight_attempt) weight_attempt->close();
+  for (auto& [path, handle] : scales) handle.close(temp_path);
+  scales.clear();
   for (h5::Handle* g : {&weights_group, &attempts_group}) {
     g->close(temp_path);
   }
@@ -1080,6 +1141,7 @@ void RunFileWriter::on_test(const learn::TestPoint& t) {
         wc);
     h5::write_attr(d, "dims", std::vector<std::string>{"condition", "field"}, wc);
     name_metrics(d, condition_columns(), wc);
+    m.label(d, {"condition", "condition_field"}, wc);
     m.conditions_evaluated = n;
     layout::ColumnDef def;
     def.name = "test_conditions";
@@ -1097,6 +1159,7 @@ void RunFileWriter::on_test(const learn::TestPoint& t) {
     name_metrics(m.test_conditions->dataset(), condition_test_columns(), w);
     h5::write_attr(m.test_conditions->dataset(), "dims",
                    std::vector<std::string>{"snapshot", "condition", "metric"}, w);
+    m.label(m.test_conditions->dataset(), {"snapshot", "condition", "condition_metric"}, w);
   }
   ILGM_DEMAND(m.conditions_evaluated == n, w + ": the number of conditions changed during the run");
   m.condition_rows.clear();
@@ -1130,6 +1193,10 @@ void RunFileWriter::on_snapshot(const learn::WeightSnapshot& s) {
                         AppendColumn::Filter::kDeflate);
       h5::write_attr(wt.column->dataset(), "post_layer", wt.post_layer, w);
       h5::write_attr(wt.column->dataset(), "pre_layer", wt.pre_layer, w);
+      m.label(wt.column->dataset(),
+              {"weights/snapshot", std::string("weights/") + wt.post_layer + "_unit",
+               std::string("weights/") + wt.pre_layer + "_unit"},
+              w + "/" + wt.name);
     }
     m.weights_shaped = true;
   }
@@ -1337,6 +1404,7 @@ void RunFileWriter::abort() noexcept {
     m.weight_attempt.reset();
   } catch (...) {
   }
+  m.scales.clear();
   for (h5::Handle* h : {&m.weights_group, &m.attempts_group, &m.file}) {
     h->reset();
   }

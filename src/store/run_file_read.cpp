@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include <hdf5_hl.h>
+
 #include "h5.hpp"
 #include "ilgm/core/error.hpp"
 #include "ilgm/core/hash.hpp"
@@ -204,8 +206,7 @@ RunStatus inspect_run_file(const std::string& path, const std::string& expected_
     const std::int64_t version = h5::read_attr_int64(file, "format_version", path);
     if (version != kRunFormatVersion) {
       // Files of another version are rerun rather than read (docs/HDF5.md, "Root attributes"):
-      // format 1 holds results of a model without the hand_in_object outcome, format 2 stores
-      // the small tables as one dataset per column, format 3 has no per-condition test tables.
+      // their layout or their model differs from this ilgm's.
       return {RunState::kCorrupt,
               path + ": format_version " + std::to_string(version) + " (this ilgm writes and reads " +
                   std::to_string(kRunFormatVersion) +
@@ -469,6 +470,26 @@ herr_t collect_attribute(hid_t, const char* name, const H5A_info_t*, void* data)
   return 0;
 }
 
+herr_t scale_name(hid_t, unsigned, hid_t scale, void* data) {
+  char name[1024] = "";
+  H5Iget_name(scale, name, sizeof name);
+  *static_cast<std::string*>(data) += std::string(name) + ";";
+  return 0;
+}
+
+/// The paths of the dimension scales attached to each axis of a dataset, as text.
+std::string dimension_names(hid_t dataset, const std::string& where) {
+  std::string out;
+  const auto dims = h5::dataset_dims(dataset, where);
+  for (unsigned axis = 0; axis < dims.size(); ++axis) {
+    out += "axis" + std::to_string(axis) + ":";
+    h5::check(H5DSiterate_scales(dataset, axis, nullptr, scale_name, &out), where,
+              "H5DSiterate_scales");
+    out += "\n";
+  }
+  return out;
+}
+
 /// Hash over all attributes of one object (sorted by name), or nullopt if it has none to hash.
 std::optional<std::string> attributes_hash(hid_t object, bool root, const std::string& where) {
   AttrWalk walk{object, root, where, {}};
@@ -480,11 +501,18 @@ std::optional<std::string> attributes_hash(hid_t object, bool root, const std::s
   bool any = false;
   for (const auto& name : walk.names) {
     if (root && name == "sweep") continue;  // context, not data: see dataset_hashes()
+    // A scale's list of the datasets attached to it holds object references (file addresses):
+    // the same attachments are hashed from the datasets' side, by the scales' names.
+    if (name == "REFERENCE_LIST") continue;
     const std::string w = where + ": attribute '" + name + "'";
-    h5::Handle attr = h5::attribute_handle(H5Aopen(object, name.c_str(), H5P_DEFAULT), w, "open");
     sha.update(name + "\n");
-    hash_values(sha, {attr, true, w});
     any = true;
+    if (name == "DIMENSION_LIST") {
+      sha.update(dimension_names(object, w));
+      continue;
+    }
+    h5::Handle attr = h5::attribute_handle(H5Aopen(object, name.c_str(), H5P_DEFAULT), w, "open");
+    hash_values(sha, {attr, true, w});
   }
   if (!any) return std::nullopt;
   return digest_hex(sha);

@@ -142,9 +142,10 @@ STORM_SWEEP = SWEEP.replace("MAXBABBLE = 300", "MAXBABBLE = 1000").replace(
 
 def test_a_kill_storm_ends_bit_identical(work):
     """SIGKILL at random moments, resuming each time, until KILLS kills have landed on a running
-    sweep (48 runs of about 0.5 s each). A finished run is published about a second after it
-    ends, so one start in four lasts 2.5-4 s and publishes some runs before its kill; the others
-    are killed within a second, among runs in progress and runs waiting to be published."""
+    sweep (48 runs of about 0.5 s each). Every fourth start is killed 0-0.3 s after it has
+    published a run (a finished run is published about a second after it ends, later on a loaded
+    machine), so kills land after publications too; the others are killed within a second,
+    among runs in progress and runs waiting to be published."""
     sweep = work / "storm.toml"
     sweep.write_text(STORM_SWEEP)
     ilgm("run", sweep, "--output", work / "storm-ref", "--threads", "2", check=0)
@@ -156,7 +157,15 @@ def test_a_kill_storm_ends_bit_identical(work):
         starts += 1
         p = subprocess.Popen([ILGM, "run", sweep, "--output", out, "--threads", "2"],
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(rng.uniform(2.5, 4.0) if rng.random() < 0.25 else rng.uniform(0.05, 1.0))
+        if starts % 4 == 0:
+            before = len(list(out.glob("runs/*.h5")))
+            deadline = time.time() + 120
+            while (p.poll() is None and time.time() < deadline
+                   and len(list(out.glob("runs/*.h5"))) <= before):
+                time.sleep(0.01)
+            time.sleep(rng.uniform(0.0, 0.3))
+        else:
+            time.sleep(rng.uniform(0.05, 1.0))
         if p.poll() is None:
             p.send_signal(signal.SIGKILL)
             kills += 1

@@ -445,8 +445,9 @@ TEST(RunFile, EveryDatasetDocumentsItself) {
       },
       &datasets);
   // config_json, curve, test, conditions, test_conditions, postures, the weights and their
-  // attempts, the attempt table
-  EXPECT_EQ(datasets.size(), 1u + 5u + 6u + 10u) << ::testing::PrintToString(datasets);
+  // attempts, the attempt table; the dimension scales: block, snapshot, condition, sample and
+  // five metric coordinates at the root, snapshot and four unit dimensions in /weights
+  EXPECT_EQ(datasets.size(), 1u + 5u + 6u + 10u + 9u + 5u) << ::testing::PrintToString(datasets);
   for (const auto& d : datasets) {
     SCOPED_TRACE(d);
     EXPECT_FALSE(attr_string(f, d, "description").empty());
@@ -1289,7 +1290,7 @@ TEST(RunFile, HashesAreEqualForIdenticalRunsWhateverTheProvenance) {
   }
   std::size_t datasets = 0;
   for (const auto& [path, hash] : ha) datasets += path.find('@') == std::string::npos ? 1 : 0;
-  EXPECT_EQ(datasets, 1u + 5u + 6u + 10u);  // config_json, curve, test, conditions, ...
+  EXPECT_EQ(datasets, 1u + 5u + 6u + 10u + 9u + 5u);  // config_json, curve, ..., the scales
 }
 
 TEST(RunFile, HashesSeeASingleChangedValue) {

@@ -21,7 +21,7 @@
 namespace ilgm::engine {
 
 inline constexpr const char* kIndexFormat = "ilgm-index";  ///< root attribute `format`
-inline constexpr std::int64_t kIndexFormatVersion = 1;
+inline constexpr std::int64_t kIndexFormatVersion = 2;
 
 struct IndexOptions {
   std::string sweep_name;         ///< root attribute `sweep` of index.h5

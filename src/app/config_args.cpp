@@ -1,6 +1,7 @@
 #include "config_args.hpp"
 
 #include "ilgm/core/error.hpp"
+#include "ilgm/learn/circuit.hpp"
 
 namespace ilgm::app {
 
@@ -20,6 +21,8 @@ Config config_from_flags(const std::string& preset_name,
     set_value(config, key, parse_value_text(*find_key(key), text.substr(eq + 1), where), where);
   }
   validate(config, SourceLocation{"--set", 0, ""});
+  // As `plan` and `run` do: absurd layer sizes are refused by name, before any allocation.
+  learn::check_learner_memory(config);
   return config;
 }
 

@@ -57,6 +57,14 @@ ilgm_expect_exit(NAME app_plan_learner_memory
   COMMAND $<TARGET_FILE:ilgm> plan ${CMAKE_SOURCE_DIR}/sweeps/default.toml
           --set hand_locMER_code_len=1000 --set hand_locPAR_code_len=1000
           --set hand_locRAD_code_len=1000)
+# ... and the single-learner commands, which ended in an internal error.
+foreach(command learn babble)
+  ilgm_expect_exit(NAME app_${command}_learner_memory
+    REGEX "key 'hand_locMER_code_len': a learner would need about [0-9.]+ GiB, more than the limit of 2\\.0 GiB per learner"
+    COMMAND $<TARGET_FILE:ilgm> ${command} --preset SE1a
+            --set hand_locMER_code_len=1000 --set hand_locPAR_code_len=1000
+            --set hand_locRAD_code_len=1000)
+endforeach()
 
 # `ilgm run` end to end with real learners (runs the built program). With ILGM_TEST_HOOKS it
 # also checks the fault injection; without, that the program ignores ILGM_INJECT_FAULT.

@@ -45,11 +45,13 @@ replicates = 3
 )";
 constexpr int kRuns = 6;
 
-// Runs of about 0.3 s each on one thread: the first group of files is published a second after
-// its first file closed (ilgm/store/publisher.hpp), with half of the sweep still to come, which
-// leaves the test most of a second to stop the sweep with some runs published and some not.
-const std::vector<std::string> kLonger{"--set", "MAXBABBLE=2400", "--set", "snapshot_every=600",
-                                       "--set", "curve_block=200"};
+// Runs of about 0.2 s each in a Release build. On one thread, closed files are published a
+// second after the first of their group closed, or at once when the last run starts
+// (ilgm/store/publisher.hpp): the first file appears with at least one run still to go, which
+// leaves the test a run's time to stop the sweep between the two. Slower builds (sanitizers)
+// only widen that window.
+const std::vector<std::string> kLonger{"--set", "MAXBABBLE=1500", "--set", "snapshot_every=500",
+                                       "--set", "curve_block=100"};
 
 class CliResume : public ::testing::Test {
  protected:

@@ -27,7 +27,8 @@ namespace {
 
 using namespace cli_test;
 
-// 6 runs of a small SE1a: 2 Randomness values x 3 replicates.
+// 6 runs of a small SE1a: 2 Randomness values x 3 replicates. (The signal tests have their
+// own sweep of as many runs, signal_sweep() below.)
 const char* kSweep = R"(name = "cli-resume"
 base = "SE1a"
 master_seed = 11
@@ -45,25 +46,33 @@ replicates = 3
 )";
 constexpr int kRuns = 6;
 
-// Runs of about 0.2 s each in a Release build. On one thread, closed files are published a
-// second after the first of their group closed, or at once when the last run starts
-// (ilgm/store/publisher.hpp): the first file appears with at least one run still to go, which
-// leaves the test a run's time to stop the sweep between the two. Slower builds (sanitizers)
-// only widen that window.
-const std::vector<std::string> kLonger{"--set", "MAXBABBLE=1500", "--set", "snapshot_every=500",
-                                       "--set", "curve_block=100"};
+/// Five short runs and a long one, of `long_attempts`. The runner starts the longest run first:
+/// with two threads, one learns the long run while the other does the short ones, which are
+/// then published at once (the last run has started, ilgm/store/publisher.hpp) while the long
+/// run goes on. A signal sent when the first final file appears lands between the two.
+std::string signal_sweep(int long_attempts) {
+  return R"(name = "cli-signals"
+base = "SE1a"
+master_seed = 11
+[set]
+snapshot_every = 300
+curve_block = 100
+test_attempts = 20
+record_attempts = true
+posture_samples = 4
+[[zip]]
+Randomness = [0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
+MAXBABBLE = [300, 300, 300, 300, 300, )" +
+         std::to_string(long_attempts) + "]\n";
+}
 
 class CliResume : public ::testing::Test {
  protected:
   void SetUp() override { sweep_ = tmp_.write("small.toml", kSweep); }
   std::string dir(const std::string& name) const { return tmp_.path(name); }
-  /// `ilgm run` of the sweep into `out` with `threads` threads and `extra` flags.
-  std::vector<std::string> run_args(const std::string& out, const std::vector<std::string>& extra = {},
-                                    int threads = 2) const {
-    std::vector<std::string> args{"run", sweep_, "--output", dir(out), "--threads",
-                                  std::to_string(threads)};
-    args.insert(args.end(), extra.begin(), extra.end());
-    return args;
+  /// `ilgm run` of `sweep` (default: the small one) into `out` with 2 threads.
+  std::vector<std::string> run_args(const std::string& out, const std::string& sweep = "") const {
+    return {"run", sweep.empty() ? sweep_ : sweep, "--output", dir(out), "--threads", "2"};
   }
   /// The runs whose final file exists, by key, with what identifies each file on disk.
   std::map<std::string, FileStamp> published(const std::string& out) const {
@@ -74,29 +83,48 @@ class CliResume : public ::testing::Test {
     }
     return files;
   }
+
+  struct Interrupted {
+    std::string sweep;  ///< the sweep file that was run
+    int raw = 0;        ///< its wait status
+    std::map<std::string, FileStamp> published;  ///< the final files it left
+  };
+  /// Runs signal_sweep() into `out` and sends `signal` once a run is published (only final
+  /// names count: runs/<key>.h5). Publishing waits for the disk (one syncfs per group), which
+  /// on a busy machine can take longer than the long run: then the long run is made twice as
+  /// long and the sweep run again, until the signal lands before the last run is published.
+  Interrupted interrupt(const std::string& out, int signal) {
+    Interrupted r;
+    for (int attempts = 4000; attempts <= 32000; attempts *= 2) {
+      fs::remove_all(dir(out));
+      r.sweep = tmp_.write("signals-" + std::to_string(attempts) + ".toml", signal_sweep(attempts));
+      const pid_t pid = spawn_ilgm(run_args(out, r.sweep), dir(out + ".log"));
+      const bool one = wait_for([&] { return count_files(dir(out) + "/runs", ".h5") >= 1; },
+                                std::chrono::seconds(120));
+      EXPECT_EQ(kill(pid, signal), 0);
+      waitpid(pid, &r.raw, 0);
+      if (!one) {
+        ADD_FAILURE() << "no run was published within 2 minutes\n" << read_text(dir(out + ".log"));
+        return r;
+      }
+      r.published = published(out);
+      const bool finished = WIFEXITED(r.raw) && WEXITSTATUS(r.raw) == 0;
+      if (!finished && r.published.size() < std::size_t(kRuns)) return r;
+    }
+    ADD_FAILURE() << "the sweep published every run before the signal, even with long runs";
+    return r;
+  }
   ilgm::test::TempDir tmp_;
   std::string sweep_;
 };
 
 TEST_F(CliResume, ASigkillAfterARunIsPublishedKeepsItsFileAndTheResumeSkipsIt) {
-  const Result reference = run_ilgm(run_args("ref", kLonger));
-  ASSERT_EQ(reference.status, 0) << reference.output;
-
-  const pid_t pid = spawn_ilgm(run_args("killed", kLonger, 1), dir("killed.log"));
-  // Only final names count: a published run is one whose runs/<key>.h5 exists.
-  const bool one_published =
-      wait_for([&] { return count_files(dir("killed") + "/runs", ".h5") >= 1; },
-               std::chrono::seconds(120));
-  ASSERT_EQ(kill(pid, SIGKILL), 0);
-  int raw = 0;
-  waitpid(pid, &raw, 0);
-  ASSERT_TRUE(one_published) << "no run was published within 2 minutes";
-  ASSERT_TRUE(WIFSIGNALED(raw)) << "the sweep finished before it could be killed";
-
-  const std::map<std::string, FileStamp> before = published("killed");
+  const Interrupted killed = interrupt("killed", SIGKILL);
+  ASSERT_TRUE(WIFSIGNALED(killed.raw) && WTERMSIG(killed.raw) == SIGKILL);
+  const std::map<std::string, FileStamp>& before = killed.published;
   const int kept = static_cast<int>(before.size());
   ASSERT_GE(kept, 1);
-  ASSERT_LT(kept, kRuns) << "the kill should land before every run is published";
+  ASSERT_LT(kept, kRuns);
   for (const auto& [key, stamp] : before) {
     EXPECT_TRUE(run_status(dir("killed"), key).complete()) << key << " was published half-done";
   }
@@ -105,7 +133,7 @@ TEST_F(CliResume, ASigkillAfterARunIsPublishedKeepsItsFileAndTheResumeSkipsIt) {
   EXPECT_NE(status.output.find("done     " + std::to_string(kept) + "\n"), std::string::npos)
       << status.output;
 
-  const Result resumed = run_ilgm(run_args("killed", kLonger));
+  const Result resumed = run_ilgm(run_args("killed", killed.sweep));
   ASSERT_EQ(resumed.status, 0) << resumed.output;
   EXPECT_NE(resumed.output.find(std::to_string(kRuns - kept) + " done, " + std::to_string(kept) +
                                 " already complete"),
@@ -118,36 +146,29 @@ TEST_F(CliResume, ASigkillAfterARunIsPublishedKeepsItsFileAndTheResumeSkipsIt) {
         << key << ": a run complete before the kill was written again";
   }
   EXPECT_EQ(count_files(dir("killed") + "/runs", ".h5"), kRuns);
+  const Result reference = run_ilgm(run_args("ref", killed.sweep));
+  ASSERT_EQ(reference.status, 0) << reference.output;
   EXPECT_EQ(sweep_hashes(dir("killed")), sweep_hashes(dir("ref")));
 }
 
 TEST_F(CliResume, SigtermStopsCleanlyWithItsExitStatusAndAResumeIsBitIdentical) {
-  const Result reference = run_ilgm(run_args("ref", kLonger));
-  ASSERT_EQ(reference.status, 0) << reference.output;
-
-  const pid_t pid = spawn_ilgm(run_args("term", kLonger, 1), dir("term.log"));
   // Once a run is published the stop has both kinds of run to handle: finished and running.
-  const bool one_published =
-      wait_for([&] { return count_files(dir("term") + "/runs", ".h5") >= 1; },
-               std::chrono::seconds(120));
-  ASSERT_EQ(kill(pid, SIGTERM), 0);
-  int raw = 0;
-  waitpid(pid, &raw, 0);
-  ASSERT_TRUE(one_published) << "no run was published within 2 minutes";
+  const Interrupted term = interrupt("term", SIGTERM);
   const std::string log = read_text(dir("term.log"));
   // docs/EXECUTION.md, "Exit status": 128 + signal, by exit() after a clean stop, not by dying
   // of the signal.
-  ASSERT_TRUE(WIFEXITED(raw)) << "killed by signal " << (WIFSIGNALED(raw) ? WTERMSIG(raw) : 0)
-                              << "\n" << log;
-  EXPECT_EQ(WEXITSTATUS(raw), 128 + SIGTERM) << log;
+  ASSERT_TRUE(WIFEXITED(term.raw)) << "killed by signal "
+                                   << (WIFSIGNALED(term.raw) ? WTERMSIG(term.raw) : 0) << "\n"
+                                   << log;
+  EXPECT_EQ(WEXITSTATUS(term.raw), 128 + SIGTERM) << log;
   EXPECT_NE(log.find("stopped by signal " + std::to_string(SIGTERM)), std::string::npos) << log;
 
   // Every run that finished is published: the files are there and complete, and no other run
   // counts as complete.
-  const std::map<std::string, FileStamp> before = published("term");
+  const std::map<std::string, FileStamp>& before = term.published;
   const int kept = static_cast<int>(before.size());
   ASSERT_GE(kept, 1);
-  ASSERT_LT(kept, kRuns) << "the stop should land before every run is done";
+  ASSERT_LT(kept, kRuns);
   int complete = 0;
   for (const auto& run : read_manifest(dir("term")).sweep.runs) {
     complete += run_status(dir("term"), run.key).complete();
@@ -158,13 +179,15 @@ TEST_F(CliResume, SigtermStopsCleanlyWithItsExitStatusAndAResumeIsBitIdentical) 
   EXPECT_NE(status.output.find("done     " + std::to_string(kept) + "\n"), std::string::npos)
       << status.output;
 
-  const Result resumed = run_ilgm(run_args("term", kLonger));
+  const Result resumed = run_ilgm(run_args("term", term.sweep));
   ASSERT_EQ(resumed.status, 0) << resumed.output;
   EXPECT_NE(resumed.output.find(std::to_string(kept) + " already complete"), std::string::npos)
       << resumed.output;
   for (const auto& [key, stamp] : before) {
     EXPECT_TRUE(stamp_of(run_file_path(dir("term"), key)) == stamp) << key << " was rerun";
   }
+  const Result reference = run_ilgm(run_args("ref", term.sweep));
+  ASSERT_EQ(reference.status, 0) << reference.output;
   EXPECT_EQ(sweep_hashes(dir("term")), sweep_hashes(dir("ref")));
 }
 

@@ -27,9 +27,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr std::size_t kMaxAxisValues = 1'000'000;  // a range longer than this is a typo
-constexpr std::size_t kMaxRuns = 1'000'000;  // a sweep larger than this is a typo (~5 KB per run)
-
 // ---- values with their source -------------------------------------------------------------------
 
 /// A fixed setting ([set] or --set).
@@ -209,7 +206,7 @@ double number(const toml::node& node, const SourceLocation& where, const char* f
 
 /// The values of {start, stop, step} or {linspace = [first, last, count]} for a number key.
 std::vector<Value> read_range(const KeySpec& spec, const toml::table& t,
-                              const SourceLocation& where) {
+                              const SourceLocation& where, const SweepLimits& limits) {
   if (spec.type != ValueType::Int && spec.type != ValueType::Real) {
     throw InputError(where, "a range needs an integer or number key; this key is a " +
                                 type_name(spec.type) + " (write the values as a list)");
@@ -237,8 +234,10 @@ std::vector<Value> read_range(const KeySpec& spec, const toml::table& t,
     if (count < 1)
       throw InputError(
           where, "empty axis: linspace count must be at least 1, got " + std::to_string(count));
-    if (static_cast<std::uint64_t>(count) > kMaxAxisValues)
-      throw InputError(where, "linspace count " + std::to_string(count) + " is too large");
+    if (static_cast<std::uint64_t>(count) > limits.max_runs)
+      throw InputError(where, "linspace count " + std::to_string(count) +
+                                  " is more than a sweep may have runs (" +
+                                  std::to_string(limits.max_runs) + ")");
     scale = std::max(std::fabs(first), std::fabs(last));
     for (std::int64_t i = 0; i < count; ++i) {
       if (count == 1) {
@@ -273,8 +272,9 @@ std::vector<Value> read_range(const KeySpec& spec, const toml::table& t,
                        "empty axis: the range from start to stop never reaches stop with this step "
                        "(sign of step?)");
     }
-    if (span + 1.0 > static_cast<double>(kMaxAxisValues))
-      throw InputError(where, "range has more than 1000000 values; check the step");
+    if (span + 1.0 > static_cast<double>(limits.max_runs))
+      throw InputError(where, "range has more values than a sweep may have runs (" +
+                                  std::to_string(limits.max_runs) + "); check the step");
     const auto count = static_cast<std::int64_t>(std::floor(span + 1e-9)) + 1;
     scale = std::max({std::fabs(start), std::fabs(stop), std::fabs(step)});
     for (std::int64_t i = 0; i < count; ++i) raw.push_back(start + static_cast<double>(i) * step);
@@ -301,7 +301,8 @@ std::vector<Value> read_range(const KeySpec& spec, const toml::table& t,
 // ---- axes ---------------------------------------------------------------------------------------
 
 /// A swept key: a list, a range or a linspace, every value checked for type and range.
-Column read_column(const std::string& file, const toml::key& key, const toml::node& node) {
+Column read_column(const std::string& file, const toml::key& key, const toml::node& node,
+                   const SweepLimits& limits) {
   const SourceLocation where = at(file, key.source(), std::string(key.str()));
   const KeySpec& spec = key_spec(where.key, where);
   if (spec.role == KeyRole::RunOption) {
@@ -326,7 +327,7 @@ Column read_column(const std::string& file, const toml::key& key, const toml::no
       col.values.push_back(read_value(spec, e, ew));
     }
   } else if (const auto* table = node.as_table()) {
-    col.values = read_range(spec, *table, where);
+    col.values = read_range(spec, *table, where, limits);
   } else {
     throw InputError(where,
                      "an axis needs a list of values, {start, stop, step} or {linspace = "
@@ -368,11 +369,13 @@ void check_rows_distinct(const Dimension& dim, const std::string& context) {
   }
 }
 
-Dimension read_zip(const std::string& file, const toml::table& t) {
+Dimension read_zip(const std::string& file, const toml::table& t, const SweepLimits& limits) {
   Dimension dim;
   dim.zip = true;
   dim.where = at(file, t.source());
-  for (const auto& [k, v] : in_file_order(t)) dim.columns.push_back(read_column(file, *k, *v));
+  for (const auto& [k, v] : in_file_order(t)) {
+    dim.columns.push_back(read_column(file, *k, *v, limits));
+  }
   if (dim.columns.empty()) throw InputError(dim.where, "empty [[zip]] group: it has no keys");
   const Column& first = dim.columns.front();
   for (const Column& c : dim.columns) {
@@ -387,7 +390,8 @@ Dimension read_zip(const std::string& file, const toml::table& t) {
   return dim;
 }
 
-std::vector<std::int64_t> read_seeds(const std::string& file, const toml::table& t) {
+std::vector<std::int64_t> read_seeds(const std::string& file, const toml::table& t,
+                                     const SweepLimits& limits) {
   const SourceLocation where = at(file, t.source(), "seeds");
   std::vector<std::int64_t> replicates;
   for (const auto& [k, v] : in_file_order(t)) {
@@ -399,9 +403,9 @@ std::vector<std::int64_t> read_seeds(const std::string& file, const toml::table&
       const std::int64_t n = *v->value<std::int64_t>();
       if (n < 1)
         throw InputError(kw, "empty sweep: " + std::to_string(n) + " replicates (need at least 1)");
-      if (static_cast<std::uint64_t>(n) > kMaxRuns)
+      if (static_cast<std::uint64_t>(n) > limits.max_runs)
         throw InputError(kw, "value " + std::to_string(n) + " out of range [1, " +
-                                 std::to_string(kMaxRuns) + "]");
+                                 std::to_string(limits.max_runs) + "] (the runs a sweep may have)");
       for (std::int64_t r = 0; r < n; ++r) replicates.push_back(r);
     } else if (field == "list") {
       const auto* a = v->as_array();
@@ -509,7 +513,7 @@ std::string read_text(const fs::path& path, const SourceLocation& where, const s
 /// Parses and checks one sweep file (its base is not resolved here). `where` is the location
 /// that refers to it (the base key of the including file), or empty for the top file.
 SweepFile parse_sweep_file(const fs::path& path, const std::string& shown,
-                           const SourceLocation& where) {
+                           const SourceLocation& where, const SweepLimits& limits) {
   const std::string text =
       read_text(path, where.file.empty() ? SourceLocation{shown, 0, ""} : where,
                 where.file.empty() ? "sweep file" : "base sweep file");
@@ -579,7 +583,7 @@ SweepFile parse_sweep_file(const fs::path& path, const std::string& shown,
     } else if (field == "product") {
       for (const auto& [pk, pv] : in_file_order(expect_table())) {
         Dimension dim;
-        dim.columns.push_back(read_column(file, *pk, *pv));
+        dim.columns.push_back(read_column(file, *pk, *pv, limits));
         check_values_distinct(dim.columns.front());
         dim.where = dim.columns.front().where;
         occurrences.emplace_back(dim.where, "[product]");
@@ -591,11 +595,11 @@ SweepFile parse_sweep_file(const fs::path& path, const std::string& shown,
         throw InputError(kw, "'zip' must be an array of tables: write each group as [[zip]]");
       }
       for (const auto& g : *groups) {
-        zips.push_back(read_zip(file, *g.as_table()));
+        zips.push_back(read_zip(file, *g.as_table(), limits));
         for (const auto& c : zips.back().columns) occurrences.emplace_back(c.where, "[[zip]]");
       }
     } else if (field == "seeds") {
-      f.replicates = read_seeds(file, expect_table());
+      f.replicates = read_seeds(file, expect_table(), limits);
     } else if (field == "output") {
       f.output = read_output(file, expect_table());
     } else if (find_key(field) != nullptr) {
@@ -651,7 +655,8 @@ bool names_a_file(const std::string& base) {
 /// `chain` holds the files being resolved (for cycle detection); `root` receives the preset at
 /// the end of the chain.
 Config resolve_base(const SweepFile& file, std::vector<std::pair<fs::path, std::string>>& chain,
-                    std::map<std::string, SourceLocation>& origin, std::string& root) {
+                    std::map<std::string, SourceLocation>& origin, std::string& root,
+                    const SweepLimits& limits) {
   if (!names_a_file(file.base)) {
     try {
       root = file.base;
@@ -671,9 +676,9 @@ Config resolve_base(const SweepFile& file, std::vector<std::pair<fs::path, std::
       throw InputError(file.base_where, "base cycle: " + cycle + path.string());
     }
   }
-  const SweepFile base = parse_sweep_file(path, path.string(), file.base_where);
+  const SweepFile base = parse_sweep_file(path, path.string(), file.base_where, limits);
   chain.emplace_back(canonical, base.shown);
-  Config config = resolve_base(base, chain, origin, root);
+  Config config = resolve_base(base, chain, origin, root, limits);
   chain.pop_back();
   for (const auto& s : base.set) {
     set_value(config, s.key, s.value, s.where);
@@ -799,9 +804,11 @@ RunSpec make_run(const Config& config, std::int64_t replicate, std::uint64_t mas
   return run_of(config, identity_of(config), replicate, master_seed);
 }
 
-Sweep load_sweep(const std::filesystem::path& path, const std::vector<std::string>& set_overrides) {
+Sweep load_sweep(const std::filesystem::path& path, const std::vector<std::string>& set_overrides,
+                 const SweepLimits& limits) {
+  ILGM_DEMAND(limits.max_runs >= 1, "SweepLimits::max_runs must be at least 1");
   const std::string shown = path.string();
-  SweepFile file = parse_sweep_file(path, shown, {});
+  SweepFile file = parse_sweep_file(path, shown, {}, limits);
   std::vector<Setting> overrides;
   for (const auto& text : set_overrides) overrides.push_back(parse_override(text));
 
@@ -810,7 +817,7 @@ Sweep load_sweep(const std::filesystem::path& path, const std::vector<std::strin
   std::error_code ec;
   chain.emplace_back(fs::weakly_canonical(path, ec), shown);
   std::string root_preset;
-  Config fixed = resolve_base(file, chain, origin, root_preset);
+  Config fixed = resolve_base(file, chain, origin, root_preset, limits);
   for (const auto& s : file.set) {
     set_value(fixed, s.key, s.value, s.where);
     origin[s.key] = s.where;
@@ -835,15 +842,16 @@ Sweep load_sweep(const std::filesystem::path& path, const std::vector<std::strin
 
   std::size_t points = 1;
   for (const auto& d : file.dims) {
-    if (points > kMaxRuns / d.size())
-      points = kMaxRuns + 1;
+    if (points > limits.max_runs / d.size())
+      points = limits.max_runs + 1;
     else
       points *= d.size();
   }
-  if (points > kMaxRuns / file.replicates.size()) {
+  if (points > limits.max_runs / file.replicates.size()) {
     throw InputError(SourceLocation{shown, 0, ""},
-                     "the sweep expands to more than " + std::to_string(kMaxRuns) +
-                         " runs (each holds its configuration in memory); check the axes");
+                     "the sweep expands to more than " + std::to_string(limits.max_runs) +
+                         " runs (each holds its configuration in memory, about 5 KB; "
+                         "docs/SWEEPS.md, \"Limits\"); check the axes");
   }
   const SourceLocation fallback{file.base_where.file, file.base_where.line, ""};
   std::unordered_set<std::string> keys;

@@ -558,6 +558,79 @@ TEST_F(SweepTest, OnlyRegularFilesBelowTheSizeLimitAreRead) {
   EXPECT_NE(error_of(via_base).find("cannot read base sweep file"), std::string::npos);
 }
 
+TEST_F(SweepTest, ASweepBeyondTheRunLimitIsRefusedBeforeItExpands) {
+  // Each run holds its configuration (about 5 KB): `replicates = 1000000` would take 5 GB.
+  std::string msg =
+      error_of(write("many.toml", "base = \"SE1a\"\n[seeds]\nreplicates = 1000000\n"));
+  EXPECT_NE(msg.find("many.toml:3: key 'replicates': value 1000000 out of range [1, 100000]"),
+            std::string::npos)
+      << msg;
+  msg = error_of(write("range.toml",
+                       "base = \"SE1a\"\n[product]\n"
+                       "MAXBABBLE = { start = 1000, stop = 101000, step = 1 }\n"));
+  EXPECT_NE(msg.find("range.toml:3: key 'MAXBABBLE': range has more values than a sweep may have "
+                     "runs (100000); check the step"),
+            std::string::npos)
+      << msg;
+  msg = error_of(write("lin.toml",
+                       "base = \"SE1a\"\n[product]\n"
+                       "Randomness = { linspace = [0, 1, 100001] }\n"));
+  EXPECT_NE(msg.find("linspace count 100001 is more than a sweep may have runs (100000)"),
+            std::string::npos)
+      << msg;
+  // 1000 values x 101 replicates: refused from the sizes alone, before any run is made
+  const auto grid = write("grid.toml",
+                          "base = \"SE1a\"\n[product]\n"
+                          "MAXBABBLE = { start = 1000, stop = 1999, step = 1 }\n"
+                          "[seeds]\nreplicates = 101\n");
+  msg = error_of(grid);
+  EXPECT_NE(msg.find(grid + ": the sweep expands to more than 100000 runs (each holds its "
+                            "configuration in memory, about 5 KB; docs/SWEEPS.md, \"Limits\"); "
+                            "check the axes"),
+            std::string::npos)
+      << msg;
+
+  // The same checks at a limit of 10 runs: 10 pass, 11 do not, wherever the runs come from.
+  const SweepLimits ten{10};
+  auto error_at_ten = [&](const std::string& path, const std::vector<std::string>& overrides = {}) {
+    try {
+      load_sweep(path, overrides, ten);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const auto five_by_two = write("ten.toml",
+                                 "base = \"SE1a\"\n[product]\neta = [0.1, 0.2, 0.3, 0.4, 0.5]\n"
+                                 "[seeds]\nreplicates = 2\n");
+  EXPECT_EQ(load_sweep(five_by_two, {}, ten).runs.size(), 10u);
+  EXPECT_NE(error_at_ten(write("r11.toml", "base = \"SE1a\"\n[seeds]\nreplicates = 11\n"))
+                .find("value 11 out of range [1, 10]"),
+            std::string::npos);
+  EXPECT_EQ(load_sweep(write("r10.toml", "base = \"SE1a\"\n[seeds]\nreplicates = 10\n"), {}, ten)
+                .runs.size(),
+            10u);
+  EXPECT_NE(error_at_ten(write("range11.toml",
+                               "base = \"SE1a\"\n[product]\n"
+                               "MAXBABBLE = { start = 100, stop = 110, step = 1 }\n"))
+                .find("range has more values than a sweep may have runs (10)"),
+            std::string::npos);
+  const auto four_by_three = write("twelve.toml",
+                                   "base = \"SE1a\"\n[product]\n"
+                                   "eta = [0.1, 0.2, 0.3, 0.4]\n[seeds]\nreplicates = 3\n");
+  EXPECT_NE(error_at_ten(four_by_three).find("the sweep expands to more than 10 runs"),
+            std::string::npos);
+  // counted after the overrides: fixing the axis leaves 3 runs
+  EXPECT_EQ(load_sweep(four_by_three, {"eta=0.5"}, ten).runs.size(), 3u);
+  // a base sweep file is read with the same limits (its axes are not inherited, but read)
+  write("wide_base.toml",
+        "base = \"SE1a\"\n[product]\n"
+        "MAXBABBLE = { start = 100, stop = 110, step = 1 }\n");
+  EXPECT_NE(error_at_ten(write("child.toml", "base = \"wide_base.toml\"\n"))
+                .find("range has more values than a sweep may have runs (10)"),
+            std::string::npos);
+}
+
 TEST_F(SweepTest, TheLearnerMemoryBoundIsCheckedOnEveryRunOfTheGrid) {
   // Only the grid point with 1000 x 1000 H units is too large; the error says which one.
   const auto path = write("big.toml",

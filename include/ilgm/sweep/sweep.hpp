@@ -19,6 +19,7 @@
 // key (or the --set flag), raised before anything runs.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -28,6 +29,16 @@
 #include "ilgm/sweep/run_spec.hpp"
 
 namespace ilgm::engine {
+
+/// What a sweep may expand to (docs/SWEEPS.md, "Limits", with measurements). A larger sweep is
+/// taken for a typo and refused with an InputError before its runs are made, since every run
+/// holds its configuration (about 5 KB). Tests and the fuzzer (tests/fuzz) pass smaller limits
+/// to reach the same checks cheaply.
+struct SweepLimits {
+  /// Runs of the whole sweep, and so also values of one range or linspace and the replicate
+  /// count (an axis longer than that could never be expanded): about 0.5 GB of runs.
+  std::size_t max_runs = 100'000;
+};
 
 /// Reads the sweep file at `path` and expands it into its runs.
 ///
@@ -44,11 +55,12 @@ namespace ilgm::engine {
 /// Throws InputError (file, line, key in the message) for: a missing or unreadable file, TOML
 /// syntax errors (file:line:column), unknown tables or keys (with the nearest valid name), wrong
 /// types, out-of-range values, invalid configurations, zip lists of unequal length, an empty
-/// axis or zero replicates, a run option as an axis, a key swept twice or both fixed and swept in one file, duplicate
-/// values or zip rows (two runs with the same configuration and replicate), an unknown preset
-/// (with suggestion) and a base cycle.
+/// axis or zero replicates, a run option as an axis, a key swept twice or both fixed and swept in
+/// one file, duplicate values or zip rows (two runs with the same configuration and replicate), an
+/// unknown preset (with suggestion), a base cycle, and a sweep beyond `limits`.
 Sweep load_sweep(const std::filesystem::path& path,
-                 const std::vector<std::string>& set_overrides = {});
+                 const std::vector<std::string>& set_overrides = {},
+                 const SweepLimits& limits = {});
 
 /// The run of `config` with replicate `replicate` under `master_seed`: fills config_json
 /// (canonical_json, every key), config_hash, key and seed by the formulas above (varied is left

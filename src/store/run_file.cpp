@@ -10,11 +10,13 @@
 #include <algorithm>
 #include <array>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -76,21 +78,53 @@ std::string completion_record_text(const CompletionRecord& r) {
   return j.dump(1) + "\n";
 }
 
+namespace {
+
+/// Field `name` of a record as a T, converted as nlohmann's get<T>() does (a boolean is 0 or 1, a
+/// fraction is cut off; analysis/ilgm_analysis/integrity.py reads records alike), except that a
+/// number outside T is refused: get<T>() would wrap an integer (record_version 4294967297 read
+/// as 1) and a fraction outside T is undefined behaviour (UBSan: float-cast-overflow).
+template <class T>
+T record_number(const nlohmann::json& j, const char* name, const std::string& where) {
+  const nlohmann::json& v = j.at(name);
+  bool in_range = true;
+  if (v.is_number_float()) {
+    const double x = std::trunc(v.get<double>());  // NaN and infinities fail both tests
+    const double limit = std::ldexp(1.0, std::numeric_limits<T>::digits);  // exact
+    in_range = x >= (std::is_signed_v<T> ? -limit : 0.0) && x < limit;
+  } else if (v.is_number_unsigned()) {
+    in_range = v.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<T>::max());
+  } else if (v.is_number_integer()) {
+    const std::int64_t x = v.get<std::int64_t>();
+    in_range = std::is_signed_v<T>
+                   ? x >= static_cast<std::int64_t>(std::numeric_limits<T>::min()) &&
+                         x <= static_cast<std::int64_t>(std::numeric_limits<T>::max())
+                   : x >= 0;
+  }
+  if (!in_range) {
+    throw RunError(where + ": incomplete completion record ('" + name +
+                   "' out of range: " + v.dump() + ")");
+  }
+  return v.get<T>();
+}
+
+}  // namespace
+
 CompletionRecord parse_completion_record(const std::string& text, const std::string& where) {
   const auto j = nlohmann::json::parse(text, nullptr, false);
   try {
     if (!j.is_object() || j.value("format", std::string()) != "ilgm-record") {
       throw RunError(where + ": not an ilgm completion record");
     }
-    if (j.at("record_version").get<int>() != kRecordVersion) {
+    if (record_number<int>(j, "record_version", where) != kRecordVersion) {
       throw RunError(where + ": completion record version " + j.at("record_version").dump() +
                      " (this ilgm reads " + std::to_string(kRecordVersion) + ")");
     }
     CompletionRecord r;
     r.key = j.at("key").get<std::string>();
     r.file = j.at("file").get<std::string>();
-    r.format_version = j.at("format_version").get<std::int64_t>();
-    r.digest.bytes = j.at("bytes").get<std::uint64_t>();
+    r.format_version = record_number<std::int64_t>(j, "format_version", where);
+    r.digest.bytes = record_number<std::uint64_t>(j, "bytes", where);
     r.digest.sha256 = j.at("sha256").get<std::string>();
     r.published = j.value("published", std::string());
     if (r.digest.sha256.size() != 64) throw RunError(where + ": malformed sha256");

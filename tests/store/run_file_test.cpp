@@ -13,6 +13,10 @@
 #include <functional>
 #include <iterator>
 #include <thread>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "ilgm/build_info.hpp"
 #include "ilgm/core/error.hpp"
@@ -746,6 +750,58 @@ TEST(RunFile, ForeignAndDamagedFilesAreCorrupt) {
   fs::resize_file(other_path, size / 2);
   s = run_status(dir.str(), other.key);
   EXPECT_EQ(s.state, RunState::kCorrupt) << s.reason;
+}
+
+// Numbers of a completion record are read as nlohmann's get<T>() reads them (a fraction is cut
+// off), but one outside the field's type is refused, never wrapped nor converted with undefined
+// behaviour (found by tests/fuzz/fuzz_run_status: "bytes": -1.5e308 under UBSan).
+TEST(RunFile, CompletionRecordNumbersOutsideTheirTypeAreRefused) {
+  TempDir dir("record_numbers");
+  const std::string key = "0123456789abcdef";
+  fs::create_directories(dir.path() / "runs");
+  const std::string bytes = "\x89HDF\r\n\x1a\n not really a run file";
+  std::ofstream(run_file_path(dir.str(), key), std::ios::binary) << bytes;
+  const CompletionRecord valid{key,
+                               key + ".h5",
+                               kRunFormatVersion,
+                               {bytes.size(), sha256_hex(bytes)},
+                               "2026-12-23T00:00:00.000Z"};
+  const auto with = [&](const char* field, const nlohmann::json& value) {
+    nlohmann::json j = nlohmann::json::parse(completion_record_text(valid));
+    j[field] = value;
+    return j.dump();
+  };
+  const auto status_with = [&](const char* field, const nlohmann::json& value) {
+    std::ofstream(run_record_path(dir.str(), key)) << with(field, value);
+    return run_status(dir.str(), key);
+  };
+  ASSERT_TRUE(status_with("bytes", bytes.size()).complete());
+  EXPECT_TRUE(status_with("bytes", static_cast<double>(bytes.size()) + 0.5).complete());
+
+  const std::vector<std::pair<const char*, nlohmann::json>> outside{
+      {"bytes", -1.5e308},
+      {"bytes", 1e300},
+      {"bytes", -1},
+      {"bytes", 18446744073709551616.0},          // 2^64
+      {"format_version", 9223372036854775808.0},  // 2^63
+      {"format_version", -1e19},
+      {"record_version", 4294967297LL},  // 2^32 + 1, which int would read as 1
+      {"record_version", 3e9},
+  };
+  for (const auto& [field, value] : outside) {
+    const std::string text = with(field, value);
+    try {
+      parse_completion_record(text, "r.json");
+      ADD_FAILURE() << "accepted " << text;
+    } catch (const RunError& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("'") + field + "' out of range"),
+                std::string::npos)
+          << e.what();
+    }
+    const RunStatus s = status_with(field, value);
+    EXPECT_EQ(s.state, RunState::kCorrupt) << text;
+    EXPECT_NE(s.reason.find("out of range"), std::string::npos) << s.reason;
+  }
 }
 
 // ---- failure records ---------------------------------------------------------------------------

@@ -8,6 +8,9 @@ option(ILGM_BUILD_BENCH "Build the google/benchmark benchmarks" ON)
 # purpose). Off in a plain build, which then ignores the variable; scripts/test.sh turns it on.
 option(ILGM_TEST_HOOKS "Compile in test-only hooks (ILGM_INJECT_FAULT fault injection)" OFF)
 set(ILGM_SANITIZE "" CACHE STRING "Sanitizer build: '', 'address' (address+undefined) or 'thread'")
+# libFuzzer targets (tests/fuzz, run by tests/fuzz/run_fuzz.sh): clang only. The libraries they
+# link are instrumented there; nothing else in the build changes.
+option(ILGM_FUZZ "Build the libFuzzer targets of tests/fuzz (clang)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -126,6 +129,10 @@ if(ILGM_BUILD_TESTS)
     set_tests_properties(faults PROPERTIES LABELS faults TIMEOUT 1500
                          ENVIRONMENT "ILGM=$<TARGET_FILE:ilgm>;OMP_NUM_THREADS=2")
   endif()
+endif()
+
+if(ILGM_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(ILGM_BUILD_BENCH)

@@ -2,8 +2,9 @@
 # Runs every test of ilgm: the GoogleTest suite in a Release build, the mutants the tests must
 # catch (tests/mutants/run_mutants.py, in build-mutants/), the same suite under
 # AddressSanitizer + UndefinedBehaviorSanitizer, the engine and app tests under
-# ThreadSanitizer, the Slurm job-array tests on a single-node cluster, and the Python analysis
-# tests (pytest, notebooks). Every build has the test hooks on (-DILGM_TEST_HOOKS=ON). Installs missing Debian packages first (as root).
+# ThreadSanitizer, the Slurm job-array tests on a single-node cluster, the libFuzzer targets
+# (tests/fuzz, a minute each) and the Python analysis tests (pytest, notebooks). Every build
+# has the test hooks on (-DILGM_TEST_HOOKS=ON). Installs missing Debian packages first (as root).
 #
 #   scripts/test.sh            everything (what CI runs)
 #   scripts/test.sh --quick    the Release suite only (for quick iterations)
@@ -60,6 +61,10 @@ case $mode in
     run_suite build-tsan thread 'sweep|store|exec|app'
     echo "== Slurm job-array tests"
     ILGM="$root/build/src/app/ilgm" tests/slurm/test_slurm.sh
+    # libFuzzer on the sweep loader and the completeness check, 60 s each (docs/RELIABILITY.md,
+    # "Fuzzing"); builds build-fuzz/ with clang.
+    echo "== fuzz"
+    tests/fuzz/run_fuzz.sh 60
     if [[ -d analysis/tests ]]; then
       echo "== pytest analysis"
       ILGM_BIN="$root/build/src/app/ilgm" /usr/bin/python3 -m pytest -q analysis/tests

@@ -10,7 +10,7 @@ packages=(
   libtomlplusplus-dev nlohmann-json3-dev
   libcli11-dev libssl-dev libboost-math-dev   # command lines, SHA-256 (libcrypto), Student t
   libgtest-dev libgmock-dev googletest libbenchmark-dev
-  clang libomp-dev libclang-rt-14-dev   # ThreadSanitizer (libomp, Archer) and libFuzzer builds
+  clang libomp-dev libclang-rt-14-dev   # ThreadSanitizer build: clang with libomp and Archer
   python3 python3-numpy python3-h5py python3-pandas python3-matplotlib python3-scipy
   python3-pytest python3-nbconvert python3-nbformat python3-ipykernel jupyter-notebook
   jupyter-nbconvert   # the `jupyter nbconvert` command (python3-nbconvert has only the module)

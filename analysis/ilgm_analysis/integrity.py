@@ -154,6 +154,8 @@ def _number(j: dict, name: str) -> int:
     if isinstance(v, bool) or isinstance(v, int):
         return int(v)
     if isinstance(v, float):
+        if v != v or v in (float("inf"), float("-inf")):  # 1e400 parses as inf
+            raise _Incomplete(f"'{name}' is not a finite number")
         return int(v)
     raise _Incomplete(f"'{name}' must be a number, but is {_json_type(v)}")
 

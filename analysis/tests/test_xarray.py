@@ -6,8 +6,7 @@ import h5py
 import numpy as np
 import pytest
 
-xr = pytest.importorskip("xarray")
-pytest.importorskip("h5netcdf")
+import xarray as xr  # scripts/install-deps.sh installs python3-xarray and python3-h5netcdf
 
 
 def a_run_file(results: Path) -> Path:

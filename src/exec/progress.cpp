@@ -46,6 +46,12 @@ void ProgressReporter::run_finished(bool failed, std::int64_t attempts_not_done)
   if (attempts_not_done > 0) attempts_total_.fetch_sub(attempts_not_done, std::memory_order_relaxed);
 }
 
+void ProgressReporter::run_not_run(bool failed, std::int64_t attempts) {
+  runs_done_.fetch_add(1, std::memory_order_relaxed);
+  if (failed) failed_.fetch_add(1, std::memory_order_relaxed);
+  if (attempts > 0) attempts_total_.fetch_sub(attempts, std::memory_order_relaxed);
+}
+
 std::string ProgressReporter::format_duration(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0) return "?";
   const auto s = static_cast<std::int64_t>(std::llround(seconds));

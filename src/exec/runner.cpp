@@ -327,10 +327,7 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
         report.runs[slot].status = RunEnd::kFailed;
         report.runs[slot].reason = std::string("cannot claim the run: ") + e.what();
       }
-      if (progress) {
-        progress->run_started();
-        progress->run_finished(true, run.config.MAXBABBLE);
-      }
+      if (progress) progress->run_not_run(true, run.config.MAXBABBLE);
       if (options.fail_fast) stop.store(true);
       continue;
     }
@@ -339,10 +336,7 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
       report.runs[slot].status =
           claim.outcome == ClaimOutcome::kHeld ? RunEnd::kHeldElsewhere : RunEnd::kSkipped;
       report.runs[slot].reason = claim.detail;
-      if (progress) {
-        progress->run_started();
-        progress->run_finished(false, run.config.MAXBABBLE);
-      }
+      if (progress) progress->run_not_run(false, run.config.MAXBABBLE);
       continue;
     }
     if (progress) progress->run_started();

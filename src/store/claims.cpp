@@ -50,7 +50,7 @@ std::optional<Observed> observe(const std::string& path, std::chrono::seconds le
   } catch (const std::exception&) {  // vanished or replaced meanwhile: judged by its age
   }
   if (!o.info.owner) {
-    o.info.stale = old;  // a claim being written is empty for a moment
+    o.info.stale = true;  // claims appear whole (RunClaim::acquire): this one is damaged
   } else {
     switch (process_liveness(*o.info.owner)) {
       case Liveness::kAlive: o.info.stale = false; break;
@@ -106,33 +106,37 @@ std::variant<std::unique_ptr<RunClaim>, ClaimInfo> RunClaim::acquire(const std::
   const std::string text = claim_text();
   // Each round either creates the claim, finds a live one, or removes a stale one; a few rounds
   // cover the races of several processes taking over the same stale claim.
+  // The claim is written whole in this process's private directory and then linked to its
+  // name: link(2) fails if the name exists (a link there too) and is atomic on NFS, and no
+  // process ever sees a claim half-written, so a claim that does not parse is stale.
+  const std::string temp =
+      (fs::path(run_workspace(results_dir)) / (key + ".claim")).string();
+  ::unlink(temp.c_str());
+  write_new_file(temp, text, false);
+  const int fd = ::open(temp.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) {
+    const int err = errno;
+    ::unlink(temp.c_str());
+    throw RunError(temp + ": cannot open the claim: " + std::strerror(err));
+  }
+  std::unique_ptr<RunClaim> mine(new RunClaim(path, fd));
+  struct Unlink {
+    const std::string& p;
+    ~Unlink() { ::unlink(p.c_str()); }
+  } remove_temp{temp};
   for (int round = 0; round < 8; ++round) {
-    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
-    if (fd >= 0) {
-      std::unique_ptr<RunClaim> claim(new RunClaim(path, fd));
-      std::size_t done = 0;
-      while (done < text.size()) {
-        const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) {
-          const int err = n < 0 ? errno : EIO;
-          claim->release();
-          throw RunError(path + ": cannot write the claim: " + std::strerror(err));
-        }
-        done += static_cast<std::size_t>(n);
-      }
-      return claim;
-    }
-    if (errno == ENOENT && round == 0) {  // the first run into a new folder
-      ensure_real_directory(fs::path(path).parent_path().string());
-      continue;
-    }
+    if (::link(temp.c_str(), path.c_str()) == 0) return mine;
     if (errno != EEXIST) {
-      throw RunError(path + ": cannot create the claim: " + std::strerror(errno));
+      const int err = errno;
+      mine->abandon();
+      throw RunError(path + ": cannot create the claim: " + std::strerror(err));
     }
     const auto seen = observe(path, lease);
     if (!seen) continue;  // released meanwhile
-    if (!seen->info.stale) return seen->info;
+    if (!seen->info.stale) {
+      mine->abandon();
+      return seen->info;
+    }
     // Take over: move the stale claim aside. Another process may have done so and claimed the
     // run since, so what was moved is checked; someone else's claim is put back.
     const std::string aside = path + ".stale." + std::to_string(this_process().pid) + "." +
@@ -151,6 +155,7 @@ std::variant<std::unique_ptr<RunClaim>, ClaimInfo> RunClaim::acquire(const std::
     }
     ::unlink(aside.c_str());
   }
+  mine->abandon();
   const auto seen = observe(path, lease);
   if (seen) return seen->info;
   throw RunError(path + ": the claim keeps changing hands; try again");
@@ -166,6 +171,12 @@ bool RunClaim::held() const {
 void RunClaim::renew() {
   std::lock_guard<std::mutex> lock(mutex_);
   if (fd_ >= 0) (void)::futimens(fd_, nullptr);
+}
+
+void RunClaim::abandon() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
 }
 
 void RunClaim::release() {

@@ -29,11 +29,7 @@ std::vector<std::string> curve_metric_names() {
   return names;
 }
 
-std::vector<std::string> test_metric_names() {
-  std::vector<std::string> names;
-  for (const auto& c : test_columns()) names.emplace_back(c.name);
-  return names;
-}
+std::vector<std::string> test_metric_names() { return column_names(test_columns()); }
 
 namespace {
 
@@ -555,16 +551,11 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
       for (const char* d : {"block", "snapshot", "condition"}) {
         scales.emplace(d, h5::create_dimension(file, d, w));
       }
-      auto names = [](const std::vector<ColumnInfo>& columns) {
-        std::vector<std::string> out;
-        for (const auto& c : columns) out.emplace_back(c.name);
-        return out;
-      };
       const std::vector<std::pair<const char*, std::vector<std::string>>> metrics{
           {"curve_metric", curve_metric_names()},
           {"test_metric", test_metric_names()},
-          {"condition_field", names(condition_columns())},
-          {"condition_metric", names(condition_test_columns())}};
+          {"condition_field", column_names(condition_columns())},
+          {"condition_metric", column_names(condition_test_columns())}};
       for (const auto& [name, values] : metrics) {
         scales.emplace(name, h5::create_string_coordinate(file, name, values,
                                                           "names of the columns", w));

@@ -1026,15 +1026,11 @@ void RunFileWriter::Impl::define_objects(bool existing) {
   }
 }
 
-namespace {
-
 std::vector<std::string> column_names(const std::vector<ColumnInfo>& columns) {
   std::vector<std::string> names;
   for (const auto& c : columns) names.emplace_back(c.name);
   return names;
 }
-
-}  // namespace
 
 void RunFileWriter::Impl::define_dimensions() {
   const std::string& w = temp_path;

@@ -135,14 +135,14 @@ def test_concurrent_runs_compute_each_run_once_and_match_a_clean_run(work, refer
           "all bit-identical to a clean run")
 
 
-STORM_RUNS = 48
+STORM_RUNS = 96
 STORM_SWEEP = SWEEP.replace("MAXBABBLE = 300", "MAXBABBLE = 1000").replace(
-    "replicates = 3", "replicates = 24").replace('name = "faults"', 'name = "storm"')
+    "replicates = 3", "replicates = 48").replace('name = "faults"', 'name = "storm"')
 
 
 def test_a_kill_storm_ends_bit_identical(work):
     """SIGKILL at random moments, resuming each time, until KILLS kills have landed on a running
-    sweep (48 runs of about 0.5 s each). Every fourth start is killed 0-0.3 s after it has
+    sweep (96 runs of about 0.5 s each). Every fourth start is killed 0-0.3 s after it has
     published a run (a finished run is published about a second after it ends, later on a loaded
     machine), so kills land after publications too; the others are killed within a second,
     among runs in progress and runs waiting to be published."""
@@ -176,9 +176,13 @@ def test_a_kill_storm_ends_bit_identical(work):
         assert r.returncode == 0, f"a kill left a damaged file:\n{r.stdout}"
     assert kills == KILLS, f"the sweep completed after {kills} kills in {starts} starts"
     published = len(list((out / "runs").glob("*.h5")))
-    assert 0 < published < STORM_RUNS, f"{published} runs published before the final resume"
+    assert published > 0, "no run was published before the final resume"
     r = ilgm("run", sweep, "--output", out, "--threads", "2", check=0)
-    assert f"{published} already complete" in r.stderr, r.stderr
+    # On a quiet machine the storm may have published every run; the resume then has nothing
+    # to do, and says so.
+    expected = (f"{published} already complete" if published < STORM_RUNS
+                else f"all {STORM_RUNS} runs are already complete")
+    assert expected in r.stderr, r.stderr
     assert hashes(out) == reference
     assert litter(out) == []
     print(f"\nkill storm: {kills} SIGKILLs in {starts} starts, {published} of {STORM_RUNS} runs published "

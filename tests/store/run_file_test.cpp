@@ -1430,3 +1430,24 @@ TEST(RunFile, WritersOnSeveralThreadsProduceTheSameFiles) {
 
 }  // namespace
 }  // namespace ilgm::engine
+
+namespace ilgm::engine::testing {
+namespace {
+
+// Claims appear whole (linked into place), so a claim that does not parse is no one's: a
+// process killed while it wrote one must not hold its run for the lease.
+TEST(Claims, AClaimThatDoesNotParseIsTakenOverAndALiveOneIsNot) {
+  TempDir dir("claims");
+  fs::create_directories(dir.path() / "runs");
+  std::ofstream(run_claim_path(dir.str(), "k1")) << "{\"own";
+  auto taken = RunClaim::acquire(dir.str(), "k1");
+  ASSERT_TRUE(std::holds_alternative<std::unique_ptr<RunClaim>>(taken));
+  EXPECT_TRUE(std::get<std::unique_ptr<RunClaim>>(taken)->held());
+  auto again = RunClaim::acquire(dir.str(), "k1");  // this process's own claim is live
+  ASSERT_TRUE(std::holds_alternative<ClaimInfo>(again));
+  EXPECT_FALSE(std::get<ClaimInfo>(again).stale);
+  EXPECT_NE(std::get<ClaimInfo>(again).describe().find("held by pid"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace ilgm::engine::testing

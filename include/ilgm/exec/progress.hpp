@@ -29,6 +29,9 @@ class ProgressReporter {
   /// A run ended; `attempts_not_done` are attempts it was counted for but did not make (failed or
   /// interrupted runs), so the ETA stays right.
   void run_finished(bool failed, std::int64_t attempts_not_done);
+  /// A run that ends without being started (its claim failed, or another process holds it):
+  /// counted as done (failed if `failed`), its `attempts` taken off the total.
+  void run_not_run(bool failed, std::int64_t attempts);
   /// Prints the final line and stops the thread.
   void finish();
 

@@ -2,9 +2,10 @@
 // run the same sweep into one results folder (a resubmitted Slurm job overlapping the first, two
 // shells) never both compute it and never both publish it.
 //
-// The claim of run <key> is the file `runs/<key>.claim`, created with
-// O_CREAT | O_EXCL | O_NOFOLLOW (atomic on local and NFS file systems alike) and holding the
-// claimant's host, pid and the pid's start time. It is
+// The claim of run <key> is the file `runs/<key>.claim`, written whole in the claimant's
+// private directory and linked to that name (link(2) never replaces a name and is atomic on
+// local and NFS file systems alike), holding the claimant's host, pid and the pid's start
+// time. It is
 //   * live while its process runs (checked on the same host through /proc), or, for a claimant
 //     on another host, while its modification time is less than the lease old: a claimant
 //     renews (touches) its claims every lease / 4;
@@ -67,6 +68,8 @@ class RunClaim {
   void renew();
   /// Removes the claim file if it is still this claim's; idempotent.
   void release();
+  /// Gives the claim up without touching the claim file (it was never linked into place).
+  void abandon();
   const std::string& path() const { return path_; }
 
  private:

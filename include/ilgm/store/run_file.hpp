@@ -78,6 +78,9 @@ struct ColumnInfo {
   bool integer;  ///< an integer (count, index, code), stored exactly as float64
 };
 
+/// The names of `columns`, in order.
+std::vector<std::string> column_names(const std::vector<ColumnInfo>& columns);
+
 /// Columns of `/curve`, a float64 `[block, metric]` dataset (one row per block of
 /// `curve_block` attempts), in column order.
 const std::vector<ColumnInfo>& curve_columns();

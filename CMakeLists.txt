@@ -27,8 +27,6 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(HDF5 REQUIRED COMPONENTS C HL)
 find_package(ZLIB REQUIRED)  # the tests inflate the chunks the writer deflated
 find_package(PkgConfig REQUIRED)
-# libdeflate (Debian's libdeflate-dev) deflates the chunks the run-file writer filters itself.
-pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)

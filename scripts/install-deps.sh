@@ -6,7 +6,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config git time bc
-  libeigen3-dev libfcl-dev libccd-dev libhdf5-dev hdf5-tools libdeflate-dev
+  libeigen3-dev libfcl-dev libccd-dev libhdf5-dev hdf5-tools
   libtomlplusplus-dev nlohmann-json3-dev
   libcli11-dev libssl-dev libboost-math-dev   # command lines, SHA-256 (libcrypto), Student t
   libgtest-dev libgmock-dev googletest libbenchmark-dev

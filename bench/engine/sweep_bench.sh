@@ -14,7 +14,7 @@
 # 1. parallel efficiency: RUNS SE1b learners, --threads 1 vs --threads 2: T1 / (2 T2)
 # 2. HDF5 overhead: the same RUNS learners with output disabled vs the default output (curves,
 #    tests, weight snapshots, postures) vs everything (plus the optional per-attempt table), all
-#    with 2 threads: T_out / T_off - 1; and, from `ilgm run`'s own report, the writer's and publisher's
+#    with 2 threads: T_out / T_off - 1; and, from `ilgm run`'s own report, the writer's
 #    CPU time as a share of the learners' (thread CPU clocks: not moved by the machine's drift,
 #    but without what the writer costs the learners through the shared cores and caches), and
 #    how long the sweep's end waited for the output after the last learner

@@ -15,7 +15,6 @@
 #include "ilgm/core/error.hpp"
 #include "ilgm/exec/bounded_queue.hpp"
 #include "ilgm/exec/progress.hpp"
-#include "ilgm/exec/thread_priority.hpp"
 
 namespace ilgm::engine {
 namespace {
@@ -36,7 +35,7 @@ struct Fail {
 using AttemptBatch = std::vector<learn::AttemptRecord>;
 constexpr std::size_t kAttemptBatchRows = 256;  // 256 x 48 bytes: 12 KiB per message
 using Payload = std::variant<Begin, learn::BlockStats, learn::TestPoint, learn::WeightSnapshot,
-                             AttemptBatch, AttemptChunk, learn::PostureSample, End, Abort, Fail>;
+                             AttemptBatch, learn::PostureSample, End, Abort, Fail>;
 struct Message {
   std::size_t slot = 0;  ///< index into the runs vector
   Payload payload;
@@ -51,41 +50,28 @@ std::size_t message_bytes(const Message& m) {
     }
   } else if (const auto* rows = std::get_if<AttemptBatch>(&m.payload)) {
     owned = rows->capacity() * sizeof(learn::AttemptRecord);
-  } else if (const auto* chunk = std::get_if<AttemptChunk>(&m.payload)) {
-    owned = chunk->bytes();
   } else if (const auto* f = std::get_if<Fail>(&m.payload)) {
     owned = f->reason.capacity();
   }
   return sizeof(Message) + owned;
 }
 
-/// The sink a learner writes to: it only enqueues. Attempt rows are batched, or, for a store
-/// that asks for it, encoded into the run file's chunks here, on the learner's thread
-/// (ilgm/store/attempt_chunks.hpp); flush() sends the last partial batch or chunk and must be
-/// called before the run's End message. Each table's rows keep their order, which is all the
-/// file depends on (tables are independent datasets).
+/// The sink a learner writes to: it only enqueues. Attempt rows are batched; flush() sends the
+/// last partial batch and must be called before the run's End message. Each table's rows keep
+/// their order, which is all the file depends on (tables are independent datasets).
 class QueueSink final : public learn::ResultSink {
  public:
-  QueueSink(BoundedQueue<Message>& queue, std::size_t slot, const Config& config,
-            std::optional<int> chunk_compression)
-      : queue_(queue), slot_(slot) {
-    if (chunk_compression && config.record_attempts) encoder_.emplace(config, *chunk_compression);
-  }
+  QueueSink(BoundedQueue<Message>& queue, std::size_t slot) : queue_(queue), slot_(slot) {}
   void on_block(const learn::BlockStats& b) override { queue_.push({slot_, b}); }
   void on_test(const learn::TestPoint& t) override { queue_.push({slot_, t}); }
   void on_snapshot(const learn::WeightSnapshot& s) override { queue_.push({slot_, s}); }
   void on_attempt(const learn::AttemptRecord& a) override {
-    if (encoder_) {
-      if (encoder_->add(a)) queue_.push({slot_, encoder_->take()});
-      return;
-    }
     if (pending_.capacity() == 0) pending_.reserve(kAttemptBatchRows);
     pending_.push_back(a);
     if (pending_.size() == kAttemptBatchRows) flush();
   }
   void on_posture(const learn::PostureSample& p) override { queue_.push({slot_, p}); }
   void flush() {
-    if (encoder_ && encoder_->rows() > 0) queue_.push({slot_, encoder_->take()});
     if (pending_.empty()) return;
     queue_.push({slot_, std::move(pending_)});
     pending_ = AttemptBatch();
@@ -95,7 +81,6 @@ class QueueSink final : public learn::ResultSink {
   BoundedQueue<Message>& queue_;
   std::size_t slot_;
   AttemptBatch pending_;
-  std::optional<AttemptChunkEncoder> encoder_;
 };
 
 
@@ -107,8 +92,7 @@ constexpr std::chrono::milliseconds kWriterLinger{10};
 /// The writer thread's loop: owns every RunOutput. Returns when the queue is closed and drained.
 /// A failure of the output itself (e.g. disk full) fails that run, recorded in `outcomes`.
 void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs, RunStore& store,
-                 std::vector<RunOutcome>& outcomes, std::mutex& outcomes_mutex,
-                 ThreadPriority* priority, const std::atomic<bool>& last_runs_started) {
+                 std::vector<RunOutcome>& outcomes, std::mutex& outcomes_mutex) {
   std::map<std::size_t, std::unique_ptr<RunOutput>> open;
   auto fail_run = [&](std::size_t slot, const std::string& reason) {
     if (auto it = open.find(slot); it != open.end()) {
@@ -160,7 +144,6 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
               if constexpr (std::is_same_v<T, learn::BlockStats>) it->second->on_block(p);
               if constexpr (std::is_same_v<T, learn::TestPoint>) it->second->on_test(p);
               if constexpr (std::is_same_v<T, learn::WeightSnapshot>) it->second->on_snapshot(p);
-              if constexpr (std::is_same_v<T, AttemptChunk>) it->second->on_attempt_chunk(p);
               if constexpr (std::is_same_v<T, AttemptBatch>) {
                 for (const auto& row : p) it->second->on_attempt(row);
               }
@@ -191,29 +174,10 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
   };
   std::vector<Message> batch;
   batch.reserve(queue.capacity());
-  std::size_t batch_bytes = 0;
-  bool last_runs = false;  // the store has been told that the last runs have started
-  while (queue.pop_batch(batch, kWriterLinger, &batch_bytes)) {
-    // Raised because the queue reached its high-water mark: back to SCHED_IDLE once caught up.
-    const bool caught_up = batch.size() <= queue.capacity() / 4 &&
-                           (queue.byte_capacity() == 0 || batch_bytes <= queue.byte_capacity() / 4);
-    batch_bytes = 0;
+  while (queue.pop_batch(batch, kWriterLinger)) {
     for (auto& message : batch) handle(message);
     batch.clear();  // the records' memory (weight snapshots) is freed here, batch by batch
-    if (!last_runs && last_runs_started.load(std::memory_order_relaxed)) {
-      last_runs = true;
-      store.last_runs_started();
-    }
-    if (last_runs) {
-      for (auto& [slot, output] : open) {
-        try {
-          output->start_writeback();
-        } catch (...) {  // best effort: publishing makes the file durable in any case
-        }
-      }
-    }
     publish(false);
-    if (priority != nullptr && caught_up && !priority->lowered()) priority->lower();
   }
   publish(true);
   for (auto& [slot, output] : open) {  // only after a broken protocol; never publish these
@@ -273,21 +237,9 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
 
   BoundedQueue<Message> queue(options.queue_capacity, options.queue_bytes, message_bytes);
   std::mutex outcomes_mutex;
-  // The writer takes the CPU time the learners leave (SCHED_IDLE), and is raised to the
-  // learners' priority whenever the queue to it reaches its high-water mark, before a learner
-  // would wait for it (ilgm/exec/thread_priority.hpp).
-  ThreadPriority writer_priority;
-  ThreadPriority* priority = options.idle_priority_writer ? &writer_priority : nullptr;
-  std::atomic<bool> last_runs_started{false};  // set when the last run to do has started
-  if (priority != nullptr) queue.on_high_water([priority] { priority->raise(); });
   std::thread writer([&] {
-    if (priority != nullptr) {
-      priority->attach();
-      priority->lower();
-    }
-    writer_loop(queue, runs, store, report.runs, outcomes_mutex, priority, last_runs_started);
-    // Read after join(); the store's publisher has published everything by now.
-    report.writer_cpu_seconds = thread_cpu_seconds() + store.thread_cpu_seconds();
+    writer_loop(queue, runs, store, report.runs, outcomes_mutex);
+    report.writer_cpu_seconds = thread_cpu_seconds();
   });
 
   std::unique_ptr<ProgressReporter> progress;
@@ -298,7 +250,6 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
                                                   options.log_interval_s);
   }
   std::atomic<std::int64_t> attempts_made{0};
-  const std::optional<int> chunk_compression = store.attempt_chunk_compression();
   const int threads = options.threads > 0 ? options.threads : omp_get_num_procs();
   const auto n_todo = static_cast<std::int64_t>(todo.size());
 
@@ -306,8 +257,6 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
   for (std::int64_t t = 0; t < n_todo; ++t) {
     const std::size_t slot = todo[static_cast<std::size_t>(t)];
     if (stop.load()) continue;  // no new run starts after a stop request
-    // dynamic scheduling hands the iterations out in order: this is the last one to start
-    if (t == n_todo - 1) last_runs_started.store(true, std::memory_order_relaxed);
     const RunSpec& run = runs[slot];
     std::int64_t made = 0;
     auto count = [&](std::int64_t n) {
@@ -347,7 +296,7 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
     RunEnd status = RunEnd::kDone;
     std::string reason;
     try {
-      QueueSink sink(queue, slot, run.config, chunk_compression);
+      QueueSink sink(queue, slot);
       learner(run, sink, stop, count);
       sink.flush();
       if (stop.load()) status = RunEnd::kInterrupted;
@@ -383,9 +332,7 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
     }
   }
 
-  // Only the writer is left: from now on it must not wait for other work on the machine.
   const auto learners_done = std::chrono::steady_clock::now();
-  if (priority != nullptr) priority->keep_raised();
   queue.close();
   writer.join();
   report.output_tail_seconds =

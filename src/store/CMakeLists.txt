@@ -4,10 +4,7 @@
 add_library(ilgm_store
   run_store.cpp
   hdf5_store.cpp
-  publisher.cpp
   h5.cpp
-  chunk_filter.cpp
-  attempt_chunks.cpp
   run_file.cpp
   run_file_layout.cpp
   run_file_read.cpp
@@ -17,4 +14,4 @@ add_library(ilgm_store
 )
 add_library(ilgm::store ALIAS ilgm_store)
 target_link_libraries(ilgm_store PUBLIC ilgm_core ilgm_sim ilgm_learn ilgm_sweep Threads::Threads
-                      PRIVATE HDF5::HDF5 ${HDF5_HL_LIBRARIES} PkgConfig::LIBDEFLATE Boost::headers ilgm_build_flags)
+                      PRIVATE HDF5::HDF5 ${HDF5_HL_LIBRARIES} Boost::headers ilgm_build_flags)

@@ -482,15 +482,6 @@ void write_string_dataset(hid_t loc, const std::string& name, const std::string&
   check(H5Dwrite(dset, type, H5S_ALL, H5S_ALL, one_element_transfer(w), &text), w, "write");
 }
 
-void rewrite_string_dataset(hid_t loc, const std::string& name, const std::string& value,
-                            const std::string& where) {
-  const std::string w = where + ": dataset '" + name + "'";
-  Handle dset = open_dataset(loc, name, where);
-  const char* text = value.c_str();
-  check(H5Dwrite(dset, shared_string_type(), H5S_ALL, H5S_ALL, one_element_transfer(w), &text), w,
-        "write");
-}
-
 std::string read_string_dataset(hid_t loc, const std::string& name, const std::string& where) {
   const std::string w = where + ": dataset '" + name + "'";
   Handle dset = open_dataset(loc, name, where);

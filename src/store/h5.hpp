@@ -142,9 +142,6 @@ std::vector<double> read_doubles(hid_t dataset, const std::string& where);
 Handle write_dataset(hid_t loc, const std::string& name, hid_t file_type, hid_t mem_type,
                      const std::vector<hsize_t>& dims, const void* data, const std::string& units,
                      const std::string& description, const std::string& where);
-/// Writes a new value into an existing scalar variable-length string dataset.
-void rewrite_string_dataset(hid_t loc, const std::string& name, const std::string& value,
-                            const std::string& where);
 /// Writes a scalar variable-length UTF-8 string dataset.
 void write_string_dataset(hid_t loc, const std::string& name, const std::string& value,
                           const std::string& where);

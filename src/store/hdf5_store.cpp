@@ -4,6 +4,7 @@
 #include <condition_variable>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <mutex>
 #include <thread>
 #include <utility>
@@ -11,36 +12,36 @@
 
 #include "ilgm/store/claims.hpp"
 
-#include "ilgm/store/publisher.hpp"
 #include "ilgm/store/run_file.hpp"
 
 namespace ilgm::engine {
 namespace {
 
+constexpr std::chrono::milliseconds kPublishDelay{1000};
+constexpr std::size_t kPublishBatch = 64;
+
 class Hdf5Output final : public RunOutput {
  public:
   Hdf5Output(const std::string& dir, const RunSpec& run, const std::string& sweep,
-             const OutputSettings& output, RunPublisher& publisher,
+             const OutputSettings& output, std::vector<ClosedRunFile>& closed,
              std::shared_ptr<RunClaim> claim)
-      : writer_(dir, run, sweep, output), publisher_(publisher), claim_(std::move(claim)) {}
+      : writer_(dir, run, sweep, output), closed_(closed), claim_(std::move(claim)) {}
   void on_block(const learn::BlockStats& b) override { writer_.on_block(b); }
   void on_test(const learn::TestPoint& t) override { writer_.on_test(t); }
   void on_snapshot(const learn::WeightSnapshot& s) override { writer_.on_snapshot(s); }
   void on_attempt(const learn::AttemptRecord& a) override { writer_.on_attempt(a); }
-  void on_attempt_chunk(const AttemptChunk& c) override { writer_.on_attempt_chunk(c); }
   void on_posture(const learn::PostureSample& p) override { writer_.on_posture(p); }
   void finish(std::chrono::system_clock::time_point start, std::chrono::system_clock::time_point end,
               double wall_seconds) override {
     ClosedRunFile file = writer_.close(RunTimes{start, end, wall_seconds});
     file.claim = claim_;
-    publisher_.add(std::move(file));
+    closed_.push_back(std::move(file));
   }
   void abort() override { writer_.abort(); }
-  void start_writeback() override { (void)writer_.start_writeback(); }
 
  private:
   RunFileWriter writer_;
-  RunPublisher& publisher_;
+  std::vector<ClosedRunFile>& closed_;  ///< the store's, waiting to be published
   std::shared_ptr<RunClaim> claim_;
 };
 
@@ -56,7 +57,7 @@ class Hdf5Store final : public RunStore {
     }
     wake_.notify_all();
     renewer_.join();
-    publisher_.drain();
+    (void)publish(true);
     std::lock_guard<std::mutex> lock(mutex_);
     for (auto& [key, claim] : claims_) claim->release();
   }
@@ -84,7 +85,7 @@ class Hdf5Store final : public RunStore {
       std::lock_guard<std::mutex> lock(mutex_);
       if (auto it = claims_.find(run.key); it != claims_.end()) claim = it->second;
     }
-    return std::make_unique<Hdf5Output>(dir_, run, sweep_, output_, publisher_, std::move(claim));
+    return std::make_unique<Hdf5Output>(dir_, run, sweep_, output_, closed_, std::move(claim));
   }
   void record_failure(const RunSpec& run, const std::string& reason) override {
     const std::shared_ptr<RunClaim> claim = take_claim(run.key);
@@ -95,9 +96,27 @@ class Hdf5Store final : public RunStore {
   /// Nothing to do here: publish_run_files() removes the stale failure record once the run's
   /// file is published, so that a record never goes before the result that replaces it.
   void clear_failure(const RunSpec&) override {}
+  /// Closed files wait until the oldest has waited kPublishDelay (or kPublishBatch are
+  /// waiting), then are published together: one syncfs and one directory fsync for the group.
+  /// For runs of ~0.1 s, an fsync per file and directory would be most of what their output
+  /// costs. A file that waits is still under its temporary name, so a SIGKILL or a crash of the
+  /// machine loses it like a run in progress (a rerun runs it again); SIGINT/SIGTERM and the
+  /// sweep's end publish everything (`all`).
   std::vector<PublishFailure> publish(bool all) override {
-    if (all) publisher_.drain();
-    std::vector<PublishFailure> failures = publisher_.take_failures();
+    const auto now = std::chrono::steady_clock::now();
+    if (closed_.empty()) {
+      waiting_since_.reset();
+    } else if (!waiting_since_) {
+      waiting_since_ = now;
+    }
+    std::vector<PublishFailure> failures;
+    if (!closed_.empty() && (all || closed_.size() >= kPublishBatch ||
+                             now - *waiting_since_ >= kPublishDelay)) {
+      std::vector<ClosedRunFile> group;
+      group.swap(closed_);
+      waiting_since_.reset();
+      failures = publish_run_files(group);
+    }
     std::lock_guard<std::mutex> lock(mutex_);
     // Published runs released their claims; a failed one keeps its claim for record_failure().
     for (auto it = claims_.begin(); it != claims_.end();) {
@@ -105,12 +124,6 @@ class Hdf5Store final : public RunStore {
     }
     return failures;
   }
-  double thread_cpu_seconds() const override { return publisher_.cpu_seconds(); }
-  std::optional<int> attempt_chunk_compression() const override { return output_.compression; }
-  /// Closed files are published at once from now on, and the open ones written back as they
-  /// grow: the end of the sweep then waits for the last few records, not for the last runs'
-  /// files and the group that finished before them.
-  void last_runs_started() override { publisher_.publish_at_once(); }
 
  private:
   static bool fs_exists(const std::string& path) {
@@ -136,7 +149,8 @@ class Hdf5Store final : public RunStore {
 
   std::string dir_, sweep_;
   OutputSettings output_;
-  RunPublisher publisher_;  // publishes the closed files in groups, on its own thread
+  std::vector<ClosedRunFile> closed_;  ///< closed by the writer thread, not yet published
+  std::optional<std::chrono::steady_clock::time_point> waiting_since_;  ///< closed_'s oldest
   std::mutex mutex_;
   std::condition_variable wake_;
   bool stop_ = false;

@@ -23,7 +23,6 @@
 #include <tuple>
 #include <type_traits>
 
-#include "chunk_filter.hpp"
 #include "h5.hpp"
 #include "ilgm/build_info.hpp"
 #include "ilgm/core/error.hpp"
@@ -319,128 +318,96 @@ std::string iso8601_utc(std::chrono::system_clock::time_point time) {
 
 namespace {
 
-/// The property lists every run file uses, made once per process: made and closed per file
-/// and per dataset they would cost the writer about 5 % more instructions per short run's file
-/// (counted with bench/engine/writer_instructions.sh). Used under h5::enter() only.
-struct WriterPlists {
-  h5::Handle file_access;     ///< HDF5 1.8 format and later; strong close
-  h5::Handle file_create;     ///< no object times; small chunk B-tree nodes
-  h5::Handle no_chunk_cache;  ///< dataset access without a chunk cache (AppendColumn)
-};
+// Chunk sizes in rows (each dataset buffers at most one chunk). Curves have tens to hundreds of
+// rows; postures a few per run; the attempt table one row per attempt; weight snapshots several
+// matrices per chunk (below).
+constexpr hsize_t kCurveChunkRows = 64;
+constexpr hsize_t kPostureChunkRows = 16;
+constexpr hsize_t kMaxAttemptChunkRows = 4096;
 
-const WriterPlists& writer_plists(const std::string& where) {
-  static const WriterPlists plists = [&] {
-    WriterPlists p;
-    p.file_access = h5::file_access(H5F_LIBVER_V18, where);
-    p.file_create = h5::plist_handle(H5Pcreate(H5P_FILE_CREATE), where, "H5Pcreate(file create)");
-    h5::check(H5Pset_obj_track_times(p.file_create, false), where, "H5Pset_obj_track_times");
-    // Small chunk B-tree nodes: most datasets have a handful of chunks (86 KB instead of 175
-    // KB for a small run with every table).
-    h5::check(H5Pset_istore_k(p.file_create, 4), where, "H5Pset_istore_k");
-    p.no_chunk_cache =
-        h5::plist_handle(H5Pcreate(H5P_DATASET_ACCESS), where, "H5Pcreate(dataset access)");
-    h5::check(H5Pset_chunk_cache(p.no_chunk_cache, 0, 0, H5D_CHUNK_CACHE_W0_DEFAULT), where,
-              "H5Pset_chunk_cache");
-    return p;
-  }();
-  return plists;
+/// Rows per chunk of the per-attempt table (MAXBABBLE rows): as few chunks of at most 4096 rows
+/// as hold them, split evenly. A chunk is deflated whole, fill included, so a fixed 4096 rows
+/// would make an SE1a table (1000 rows) compress four times the bytes it holds.
+hsize_t attempt_chunk_rows(const Config& config) {
+  const auto rows = static_cast<hsize_t>(std::max<std::int64_t>(1, config.MAXBABBLE));
+  const hsize_t chunks = (rows + kMaxAttemptChunkRows - 1) / kMaxAttemptChunkRows;
+  return (rows + chunks - 1) / chunks;
 }
 
-/// An extendible dataset with rows of a fixed shape, appended one row at a time through a
-/// buffer of one chunk (the memory a table uses is bounded by its chunk size).
-class AppendColumn {
- public:
-  /// Opens the column instead of creating it (a run file written from its skeleton).
-  struct OpenExisting {};
-  /// The filters of a compressed column (`compression` > 0). Shuffle groups the bytes of a
-  /// table's numbers by significance, which deflate then finds; a column of weight snapshots
-  /// instead repeats most of the previous snapshot's bytes (few weights change between two
-  /// snapshots of a short run), which deflate finds only unshuffled.
-  enum class Filter { kShuffleDeflate, kDeflate };
+/// Weight snapshots per chunk: the run's snapshots in as few chunks of at most
+/// kWeightChunkBytes as possible, split evenly (so the last chunk is nearly full too); at least
+/// one. The writer buffers one chunk per matrix, so that is also its memory per matrix.
+constexpr std::size_t kWeightChunkBytes = 64 * 1024;
+hsize_t snapshots_per_chunk(const Config& config, const std::vector<hsize_t>& matrix_shape) {
+  std::size_t bytes = sizeof(double);
+  for (const hsize_t d : matrix_shape) bytes *= static_cast<std::size_t>(d);
+  const auto fit = static_cast<std::int64_t>(std::max<std::size_t>(1, kWeightChunkBytes / bytes));
+  const std::int64_t snapshots = std::max<std::int64_t>(1, snapshot_count(config));
+  const std::int64_t chunks = (snapshots + fit - 1) / fit;
+  return static_cast<hsize_t>((snapshots + chunks - 1) / chunks);
+}
 
-  AppendColumn(hid_t group, const std::string& where, const layout::ColumnDef& def, int compression,
-               hsize_t chunk_rows, Filter filter = Filter::kShuffleDeflate)
-      : where_(where + "/" + def.name), floating_(def.floating) {
+/// How a column's chunks are filtered. Shuffle groups the bytes of a table's numbers by
+/// significance, which deflate then finds; a column of weight snapshots instead repeats most of
+/// the previous snapshot's bytes (few weights change between two snapshots of a short run),
+/// which deflate finds only unshuffled.
+enum class Filter { kShuffleDeflate, kDeflate };
+
+/// An extendible dataset of rows of a fixed shape, appended through a buffer of one chunk and
+/// written a whole chunk at a time through libhdf5's filter pipeline, so that its memory is one
+/// chunk whatever the run's length.
+class Column {
+ public:
+  Column(hid_t loc, const layout::ColumnDef& def, hsize_t chunk_rows, int level, Filter filter,
+         const std::string& where)
+      : where_(where + "/" + def.name), shape_(def.row_shape), chunk_rows_(chunk_rows) {
     using h5::check;
-    std::vector<hsize_t> dims{0};
-    dims.insert(dims.end(), def.row_shape.begin(), def.row_shape.end());
-    std::vector<hsize_t> chunk = dims;
-    chunk[0] = chunk_rows;
+    mem_type_ = h5::type_handle(H5Tcopy(def.mem_type), where_, "H5Tcopy");
+    row_bytes_ = H5Tget_size(def.mem_type);
+    for (const hsize_t d : shape_) row_bytes_ *= static_cast<std::size_t>(d);
+    std::vector<hsize_t> dims{0}, chunk{chunk_rows};
+    dims.insert(dims.end(), shape_.begin(), shape_.end());
+    chunk.insert(chunk.end(), shape_.begin(), shape_.end());
     h5::Handle space = h5::simple_space(dims, where_, /*extendible=*/true);
     h5::Handle dcpl = h5::plist_handle(H5Pcreate(H5P_DATASET_CREATE), where_, "H5Pcreate");
     check(H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data()), where_, "H5Pset_chunk");
-    if (compression > 0) {
+    if (level > 0) {
       if (filter == Filter::kShuffleDeflate) check(H5Pset_shuffle(dcpl), where_, "H5Pset_shuffle");
-      check(H5Pset_deflate(dcpl, static_cast<unsigned>(compression)), where_, "H5Pset_deflate");
+      check(H5Pset_deflate(dcpl, static_cast<unsigned>(level)), where_, "H5Pset_deflate");
     }
     check(H5Pset_obj_track_times(dcpl, false), where_, "H5Pset_obj_track_times");
-    // No chunk cache: rows are buffered here and written a whole chunk at a time, never read
-    // back. libhdf5's default cache (1 MB per dataset) keeps written chunks in memory until the
-    // file closes, so a long run's per-attempt table would grow the writer by up to 1 MB per
-    // column; without it the sweep's memory stays flat in the runs' length (bench/README.md,
-    // "engine: sweeps", peak RSS).
-    dataset_ =
-        h5::dataset_handle(H5Dcreate2(group, def.name.c_str(), def.file_type, space, H5P_DEFAULT,
-                                      dcpl, writer_plists(where_).no_chunk_cache),
-                           where_, "create dataset");
+    // No chunk cache: chunks are written whole and never read back, and libhdf5's default
+    // cache (1 MB per dataset) would keep them in memory until the file closes.
+    h5::Handle dapl = h5::plist_handle(H5Pcreate(H5P_DATASET_ACCESS), where_, "H5Pcreate");
+    check(H5Pset_chunk_cache(dapl, 0, 0, H5D_CHUNK_CACHE_W0_DEFAULT), where_, "H5Pset_chunk_cache");
+    dataset_ = h5::dataset_handle(
+        H5Dcreate2(loc, def.name.c_str(), def.file_type, space, H5P_DEFAULT, dcpl, dapl), where_,
+        "create dataset");
     h5::write_attr(dataset_, "description", def.description, where_);
     h5::write_attr(dataset_, "units", def.units, where_);
     if (!def.codes.empty()) h5::write_attr(dataset_, "codes", def.codes, where_);
-    init(def, compression, chunk_rows, filter);
   }
 
-  /// The column `def` as the constructor above created it, with the same `compression` and
-  /// `chunk_rows` and the default filter, and still empty. Only a skeleton's columns are opened
-  /// (tables); weight columns, the only kDeflate ones, are created at the first snapshot.
-  AppendColumn(hid_t group, const std::string& where, const layout::ColumnDef& def, int compression,
-               hsize_t chunk_rows, OpenExisting)
-      : where_(where + "/" + def.name), floating_(def.floating) {
-    dataset_ = h5::dataset_handle(
-        H5Dopen2(group, def.name.c_str(), writer_plists(where_).no_chunk_cache), where_, "open");
-    init(def, compression, chunk_rows, Filter::kShuffleDeflate);
+  /// The column `def` as the constructor above made it, still empty, in a file written from a
+  /// skeleton.
+  Column(hid_t loc, const layout::ColumnDef& def, hsize_t chunk_rows, const std::string& where)
+      : where_(where + "/" + def.name), shape_(def.row_shape), chunk_rows_(chunk_rows) {
+    mem_type_ = h5::type_handle(H5Tcopy(def.mem_type), where_, "H5Tcopy");
+    row_bytes_ = H5Tget_size(def.mem_type);
+    for (const hsize_t d : shape_) row_bytes_ *= static_cast<std::size_t>(d);
+    h5::Handle dapl = h5::plist_handle(H5Pcreate(H5P_DATASET_ACCESS), where_, "H5Pcreate");
+    h5::check(H5Pset_chunk_cache(dapl, 0, 0, H5D_CHUNK_CACHE_W0_DEFAULT), where_,
+              "H5Pset_chunk_cache");
+    dataset_ = h5::dataset_handle(H5Dopen2(loc, def.name.c_str(), dapl), where_, "open");
   }
 
-  hid_t dataset() const { return dataset_; }
-  hsize_t rows() const { return written_ + buffered_; }
+  hid_t id() const { return dataset_; }
 
-  /// Appends one row of `bytes` bytes (must equal the row size) of elements of kind `floating`.
-  void append(const void* row, std::size_t bytes, bool floating) {
-    ILGM_DEMAND(bytes == row_bytes_ && floating == floating_,
-                where_ + ": row of the wrong type or size");
-    if (capacity_ == 1) {  // whole-matrix rows: write straight from the caller's memory
-      write_rows(row, 1);
-      return;
-    }
-    // The chunk buffer is made at the first row: the attempt table's columns take whole
-    // chunks encoded elsewhere (write_chunk) and never need one.
-    if (buffer_.empty()) buffer_.resize(static_cast<std::size_t>(capacity_) * row_bytes_);
-    std::memcpy(buffer_.data() + static_cast<std::size_t>(buffered_) * row_bytes_, row, bytes);
-    if (++buffered_ == capacity_) flush();
-  }
-
-  /// Stores `rows` rows encoded elsewhere as this column's next chunk (AttemptChunkEncoder):
-  /// only after whole chunks, of this column's element size and deflate level.
-  void write_chunk(const AttemptChunk::Column& chunk, hsize_t rows, int compression) {
-    using h5::check;
-    ILGM_DEMAND(direct_ && buffered_ == 0 && written_ % capacity_ == 0 && rows > 0 &&
-                    rows <= capacity_ && chunk.element_bytes == element_bytes_ &&
-                    compression == deflate_level_ && !chunk.bytes.empty(),
-                where_ + ": an encoded chunk that does not fit the dataset");
-    std::vector<hsize_t> dims{written_ + rows};
-    dims.insert(dims.end(), row_shape_.begin(), row_shape_.end());
-    check(H5Dset_extent(dataset_, dims.data()), where_, "extend");
-    std::vector<hsize_t> offset(dims.size(), 0);
-    offset[0] = written_;
-    check(H5Dwrite_chunk(dataset_, H5P_DEFAULT, chunk.filter_mask, offset.data(),
-                         chunk.bytes.size(), chunk.bytes.data()),
-          where_, "write chunk");
-    written_ += rows;
-  }
-
-  void flush() {
-    if (buffered_ == 0) return;
-    write_rows(buffer_.data(), buffered_);
-    buffered_ = 0;
+  /// Appends one row of the column's memory type and shape.
+  void append(const void* row) {
+    if (buffer_.empty()) buffer_.resize(static_cast<std::size_t>(chunk_rows_) * row_bytes_);
+    std::memcpy(buffer_.data() + static_cast<std::size_t>(buffered_) * row_bytes_, row, row_bytes_);
+    if (++buffered_ == chunk_rows_) flush();
   }
 
   void close() {
@@ -449,115 +416,35 @@ class AppendColumn {
   }
 
  private:
-  void write_rows(const void* data, hsize_t count) {
+  void flush() {
     using h5::check;
-    std::vector<hsize_t> dims{written_ + count};
-    dims.insert(dims.end(), row_shape_.begin(), row_shape_.end());
-    check(H5Dset_extent(dataset_, dims.data()), where_, "extend");
-    if (direct_) {
-      // A whole chunk (rows are written a chunk at a time, so `written_` is a chunk's first
-      // row); the rows past `count` of a run's last chunk are zeros, as libhdf5 fills them.
-      const std::size_t chunk_bytes = static_cast<std::size_t>(capacity_) * row_bytes_;
-      const auto* bytes = static_cast<const unsigned char*>(data);
-      if (count < capacity_) {
-        std::memset(buffer_.data() + static_cast<std::size_t>(count) * row_bytes_, 0,
-                    chunk_bytes - static_cast<std::size_t>(count) * row_bytes_);
-      }
-      // Filtered here, with the thread's deflate compressor for every chunk (libhdf5's deflate
-      // filter makes and clears a zlib stream, ~256 KB, per chunk), in libhdf5's pipeline's
-      // format (chunk_filter.hpp).
-      const StoredChunk stored = encode_chunk(bytes, chunk_bytes, element_bytes_, shuffle_,
-                                              deflate_level_, shuffled_, where_);
-      std::vector<hsize_t> offset(dims.size(), 0);
-      offset[0] = written_;
-      check(H5Dwrite_chunk(dataset_, H5P_DEFAULT, stored.filter_mask, offset.data(), stored.size,
-                           stored.data),
-            where_, "write chunk");
-      written_ += count;
-      return;
-    }
-    h5::Handle file_space = h5::space_handle(H5Dget_space(dataset_), where_, "H5Dget_space");
-    std::vector<hsize_t> start(dims.size(), 0), counts = dims;
+    if (buffered_ == 0) return;
+    std::vector<hsize_t> dims{written_ + buffered_}, start(shape_.size() + 1, 0),
+        count{buffered_};
+    dims.insert(dims.end(), shape_.begin(), shape_.end());
+    count.insert(count.end(), shape_.begin(), shape_.end());
     start[0] = written_;
-    counts[0] = count;
-    check(H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start.data(), nullptr, counts.data(),
+    check(H5Dset_extent(dataset_, dims.data()), where_, "extend");
+    h5::Handle file_space = h5::space_handle(H5Dget_space(dataset_), where_, "H5Dget_space");
+    check(H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start.data(), nullptr, count.data(),
                               nullptr),
           where_, "select rows");
-    h5::Handle mem_space = h5::simple_space(counts, where_);
-    check(H5Dwrite(dataset_, mem_type_, mem_space, file_space, H5P_DEFAULT, data), where_,
-          "write rows");
-    written_ += count;
-  }
-
-  void init(const layout::ColumnDef& def, int compression, hsize_t chunk_rows, Filter filter) {
-    mem_type_ = h5::type_handle(H5Tcopy(def.mem_type), where_, "H5Tcopy");
-    row_shape_ = def.row_shape;
-    std::size_t elements = 1;
-    for (hsize_t d : row_shape_) elements *= static_cast<std::size_t>(d);
-    row_bytes_ = elements * H5Tget_size(mem_type_);
-    ILGM_DEMAND(row_bytes_ > 0, where_ + ": empty row shape");
-    capacity_ = chunk_rows;
-    // Chunks whose memory layout is the file's (native = little-endian IEEE here) go to disk
-    // whole with H5Dwrite_chunk, filtered here: no chunk buffer, fill, conversion or deflate
-    // state per chunk in libhdf5 (each H5Dwrite of a weight matrix clears three chunk-sized
-    // buffers).
-    element_bytes_ = H5Tget_size(mem_type_);
-    direct_ = H5Tequal(mem_type_, def.file_type) > 0;
-    deflate_level_ = direct_ ? compression : 0;
-    // the dataset's pipeline has shuffle (encode_chunk does not shuffle one-byte elements, as
-    // libhdf5 does not, but marks the filter skipped with deflate in a chunk stored as it is)
-    shuffle_ = deflate_level_ > 0 && filter == Filter::kShuffleDeflate;
+    h5::Handle mem_space = h5::simple_space(count, where_);
+    check(H5Dwrite(dataset_, mem_type_, mem_space, file_space, H5P_DEFAULT, buffer_.data()),
+          where_, "write rows");
+    written_ += buffered_;
+    buffered_ = 0;
   }
 
   std::string where_;
-  bool floating_;
-  h5::Handle dataset_;
+  std::vector<hsize_t> shape_;
+  hsize_t chunk_rows_;
   h5::Handle mem_type_;
-  std::vector<hsize_t> row_shape_;
+  h5::Handle dataset_;
   std::size_t row_bytes_ = 0;
-  hsize_t capacity_ = 1;
   std::vector<unsigned char> buffer_;
-  hsize_t buffered_ = 0;
-  hsize_t written_ = 0;
-  bool direct_ = false;
-  std::size_t element_bytes_ = 0;
-  int deflate_level_ = 0;                  ///< > 0: chunks deflated here (direct_ only)
-  bool shuffle_ = false;                   ///< the pipeline is [shuffle, deflate]
-  std::vector<unsigned char> shuffled_;    ///< the shuffled chunk
+  hsize_t buffered_ = 0, written_ = 0;
 };
-
-/// Columns of one group that grow together, one value per column per row.
-class Table {
- public:
-  Table() = default;
-  template <class... Open>
-  Table(hid_t group, const std::string& where, const std::vector<layout::ColumnDef>& defs,
-        int compression, hsize_t chunk_rows, Open... open) {
-    columns_.reserve(defs.size());
-    for (const auto& def : defs) {
-      columns_.emplace_back(group, where, def, compression, chunk_rows, open...);
-    }
-  }
-
-  /// Stores one chunk of every column, encoded elsewhere (AttemptChunkEncoder).
-  void write_chunk(const AttemptChunk& chunk) {
-    ILGM_DEMAND(chunk.columns.size() == columns_.size(), "table chunk with the wrong column count");
-    for (std::size_t i = 0; i < columns_.size(); ++i) {
-      columns_[i].write_chunk(chunk.columns[i], static_cast<hsize_t>(chunk.rows),
-                              chunk.compression);
-    }
-  }
-  AppendColumn& column(std::size_t i) { return columns_.at(i); }
-
-  void close() {
-    for (auto& c : columns_) c.close();
-  }
-
- private:
-  std::vector<AppendColumn> columns_;
-};
-
-std::int8_t code(sim::GraspType type) { return static_cast<std::int8_t>(type); }
 
 /// The dataset of a small table: float64 rows of one value per column.
 layout::ColumnDef metric_table(const char* name, const std::vector<ColumnInfo>& columns,
@@ -587,77 +474,15 @@ void name_metrics(hid_t dataset, const std::vector<ColumnInfo>& columns, const s
   h5::write_attr(dataset, "metric_descriptions", descriptions, where);
 }
 
-template <std::size_t N>
-void append_row(AppendColumn& table, const std::array<double, N>& row,
-                const std::vector<ColumnInfo>& columns) {
-  ILGM_DEMAND(N == columns.size(), "table row with the wrong column count");
-  table.append(row.data(), sizeof row, true);
-}
-
-// Chunk sizes in rows (each dataset buffers at most one chunk). Curves have tens to
-// hundreds of rows; the attempt table one row per attempt (at most 4096 rows of ~46 bytes:
-// 184 KiB of buffer, in its AttemptChunkEncoder); postures a few per run; weight snapshots
-// several matrices per chunk (below).
-constexpr hsize_t kCurveChunkRows = 64;
-constexpr hsize_t kPostureChunkRows = 16;
-
-/// attempt_chunk_rows (ilgm/store/attempt_chunks.hpp) as HDF5 counts rows.
-hsize_t table_chunk_rows(const Config& config) {
-  return static_cast<hsize_t>(attempt_chunk_rows(config));
-}
-
-/// Weight snapshots per chunk: the run's snapshots in as few chunks of at most
-/// kWeightChunkBytes as possible, split evenly (so the last chunk is nearly full too); at least
-/// one. The writer buffers one chunk per matrix, so that is also its memory per matrix. A chunk
-/// per snapshot would cost a write system call per matrix and snapshot, about a fifth of what a
-/// short run's file costs the writer.
-constexpr std::size_t kWeightChunkBytes = 64 * 1024;
-hsize_t snapshots_per_chunk(const Config& config, const std::vector<hsize_t>& matrix_shape) {
-  std::size_t bytes = sizeof(double);
-  for (const hsize_t d : matrix_shape) bytes *= static_cast<std::size_t>(d);
-  const auto fit = static_cast<std::int64_t>(std::max<std::size_t>(1, kWeightChunkBytes / bytes));
-  const std::int64_t snapshots = std::max<std::int64_t>(1, snapshot_count(config));
-  const std::int64_t chunks = (snapshots + fit - 1) / fit;
-  return static_cast<hsize_t>((snapshots + chunks - 1) / chunks);
-}
-
-}  // namespace
-
-// ---- the configuration's attributes -------------------------------------------------------
-
-namespace {
-
-/// Writes `value` as the typed attribute `key.name` of `group` (replacing one of that name).
-void write_config_attr(hid_t group, const KeySpec& key, const Value& value, const std::string& w) {
-  std::visit(
-      [&](const auto& v) {
-        using T = std::decay_t<decltype(v)>;
-        if constexpr (std::is_same_v<T, bool>) {
-          h5::write_attr_bool(group, key.name, v, w);
-        } else {
-          h5::write_attr(group, key.name, v, w);
-        }
-      },
-      value);
-}
-
-/// A group whose attributes are all kept in its object header (compact storage), not in the
-/// dense storage (a fractal heap and a B-tree) libhdf5 chooses beyond 8 attributes: the
-/// configuration's attributes that a run rewrites in its copy of the skeleton are rewritten in
-/// place there (and libhdf5 copies such a group about twice as fast).
-h5::Handle compact_group(hid_t file, const char* name, unsigned attributes, const std::string& w) {
-  h5::Handle gcpl = h5::plist_handle(H5Pcreate(H5P_GROUP_CREATE), w, "H5Pcreate");
-  h5::check(H5Pset_obj_track_times(gcpl, false), w, "H5Pset_obj_track_times");
-  h5::check(H5Pset_attr_phase_change(gcpl, attributes, 0), w, "H5Pset_attr_phase_change");
-  return h5::group_handle(H5Gcreate2(file, name, H5P_DEFAULT, gcpl, H5P_DEFAULT), w, "create");
+h5::Handle described_group(hid_t loc, const char* name, const char* description,
+                           const std::string& where) {
+  h5::Handle g = h5::create_group(loc, name, where);
+  h5::write_attr(g, "description", description, where + ": /" + name);
+  return g;
 }
 
 /// The provenance that is the same for every run of this process (build, libraries, host).
 void write_static_provenance(hid_t group, const std::string& w) {
-  h5::write_attr(group, "description",
-                 "how and where this file was made; the only content allowed to differ between "
-                 "identical runs",
-                 w);
   h5::write_attr(group, "engine_version", build_info::kVersion, w);
   h5::write_attr(group, "git_commit", build_info::kGitCommit, w);
   h5::write_attr_int8(group, "git_dirty", static_cast<std::int8_t>(build_info::kGitDirty), w);
@@ -680,305 +505,158 @@ void write_static_provenance(hid_t group, const std::string& w) {
   h5::write_attr(group, "host", std::string(host), w);
 }
 
-/// `/provenance` with the attributes that are the same for every run of this process; the
-/// run's times are added when it finishes. Used under h5::enter() only.
-void write_provenance_group(hid_t file, const std::string& where) {
-  const std::string w = where + ": /provenance";
-  h5::Handle group = compact_group(file, "provenance", 32, w);
-  write_static_provenance(group, w);
-}
-
-/// `/config`: one typed attribute per configuration key, in compact storage.
+/// `/config`: one typed attribute per configuration key.
 void write_config_group(hid_t file, const Config& config, const std::string& where) {
+  h5::Handle group = described_group(
+      file, "config",
+      "the resolved configuration, one typed attribute per key (units: `ilgm presets`)", where);
   const std::string w = where + ": /config";
-  const auto& keys = config_keys();
-  h5::Handle group = compact_group(file, "config", static_cast<unsigned>(keys.size()) + 8, w);
-  h5::write_attr(group, "description",
-                 "the resolved configuration, one typed attribute per key (units: `ilgm "
-                 "presets`)",
-                 w);
-  for (const auto& key : keys) write_config_attr(group, key, key.get(config), w);
+  for (const auto& key : config_keys()) {
+    std::visit(
+        [&](const auto& v) {
+          if constexpr (std::is_same_v<std::decay_t<decltype(v)>, bool>) {
+            h5::write_attr_bool(group, key.name, v, w);
+          } else {
+            h5::write_attr(group, key.name, v, w);
+          }
+        },
+        key.get(config));
+  }
 }
 
 }  // namespace
+
+std::vector<std::string> column_names(const std::vector<ColumnInfo>& columns) {
+  std::vector<std::string> names;
+  for (const auto& c : columns) names.emplace_back(c.name);
+  return names;
+}
 
 // ---- the writer ------------------------------------------------------------------------------
 
 struct RunFileWriter::Impl {
   enum class State { kOpen, kFinished, kClosed };
 
-  std::string final_path, temp_path, record_path, failure_path, runs_dir, sweep_name;
+  std::string final_path, temp_path, record_path, failure_path, sweep_name;
   RunSpec spec;
   OutputSettings output;
   State state = State::kOpen;
 
   h5::Handle file;
-  h5::Handle weights_group, attempts_group;
-  std::optional<AppendColumn> curve, test, postures;  // float64 [row, metric] each
+  h5::Handle weights_group;
+  std::optional<Column> curve, test, postures;  // float64 [row, metric] each
   /// `/test_conditions` [snapshot, condition, metric]; made with `/conditions` at the first test
   /// point, which gives the number of conditions.
-  std::optional<AppendColumn> test_conditions;
+  std::optional<Column> test_conditions;
   std::vector<double> condition_rows;  ///< one snapshot's /test_conditions, row-major
   hsize_t conditions_evaluated = 0;    ///< rows of /conditions (0: not written yet)
-  Table attempts;
-  std::optional<AttemptChunkEncoder> attempt_rows;  ///< rows given one by one (on_attempt)
-  bool record_attempts = false;
+  std::vector<Column> attempts;        ///< `/attempts/*` in layout::attempt_columns() order
 
   struct Weight {
     const char* name = nullptr;
     Eigen::MatrixXd learn::WeightSnapshot::*matrix = nullptr;
     const char* post_layer = nullptr;
     const char* pre_layer = nullptr;
-    std::optional<AppendColumn> column;
-    bool present = false;
+    std::optional<Column> column;
     Eigen::Index rows = 0, cols = 0;
   };
   std::vector<Weight> weights;
-  std::optional<AppendColumn> weight_attempt;
+  std::optional<Column> weight_attempt;
   bool weights_shaped = false;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> row_major;
 
   std::int64_t next_block = 0;
 
-  void create();
-  /// The run's identity; with `placeholders`, an empty key and zero seed and replicate (a
-  /// skeleton's, rewritten by patch_skeleton(), so that no file holds another run's key or seed,
-  /// even in its free space).
-  void write_identity(hid_t root, bool placeholders);
-  void write_config();
-  /// Creates (`existing` false: into a skeleton) or opens (true: in a file written from one)
-  /// every object whose shape the run's settings fix, keeping their handles.
-  void define_objects(bool existing);
-  /// Gives the file opened from a skeleton this run's identity and configuration: the skeleton
-  /// was made for `skeleton_sweep` and `skeleton_json`, and the config keys `differ` (indices
-  /// into config_keys() and `values`, this run's value of each key) have other values here.
-  void patch_skeleton(const std::string& skeleton_sweep, const std::string& skeleton_json,
-                      const std::vector<std::size_t>& differ, const std::vector<Value>& values);
-  void close_all();
-
-  /// Dimension scales (docs/HDF5.md, "Dimensions"), opened at their first use in this file:
-  /// `path` is "block" for the root's, "weights/snapshot" for a group's.
+  /// Dimension scales (docs/HDF5.md, "Dimensions") by path: "block" for the root's,
+  /// "weights/snapshot" for a group's.
   std::map<std::string, h5::Handle> scales;
-  hid_t scale(const std::string& path) {
-    auto it = scales.find(path);
-    if (it == scales.end()) it = scales.emplace(path, h5::open_dataset(file, path, temp_path)).first;
-    return it->second;
+
+  void check_open() const {
+    ILGM_DEMAND(state == State::kOpen, "RunFileWriter: record after finish/abort");
   }
-  /// Attaches the scales `dims` (paths as for scale()) to the axes of `dataset`.
+  /// Attaches the scales `dims` (paths as in `scales`) to the axes of `dataset`.
   void label(hid_t dataset, const std::vector<std::string>& dims, const std::string& where) {
     std::vector<hid_t> ids;
-    for (const auto& d : dims) ids.push_back(scale(d));
+    for (const auto& d : dims) {
+      auto it = scales.find(d);
+      if (it == scales.end()) it = scales.emplace(d, h5::open_dataset(file, d, temp_path)).first;
+      ids.push_back(it->second);
+    }
     h5::attach_dimensions(dataset, ids, where);
   }
-  /// Creates the skeleton's dimensions and labels the tables it holds.
+  void create();
+  /// Writes the identity (with `placeholders`: an empty key, seed and replicate 0, so that no
+  /// file holds another run's key or seed, even in its free space) and every object whose
+  /// shape the settings fix.
+  void define_objects(bool placeholders);
+  /// Opens the objects define_objects() made, in a file written from a skeleton.
+  void open_objects();
   void define_dimensions();
+  void close_all();
 };
 
 namespace {
 
-/// What the skeleton of a run file depends on besides values that are rewritten per run.
-struct SkeletonKey {
-  bool write_weights = false;
-  bool record_attempts = false;
-  int compression = 0;
-  hsize_t attempt_chunk_rows = 0;
-  bool operator==(const SkeletonKey& o) const {
-    return write_weights == o.write_weights && record_attempts == o.record_attempts &&
-           compression == o.compression && attempt_chunk_rows == o.attempt_chunk_rows;
-  }
+/// The bytes of a complete, empty run file (every group, table, attribute and dimension scale
+/// but the weight matrices, whose shapes the first snapshot gives) of one configuration, sweep
+/// and output, made object by object as a run's file and read back. Each following run of the
+/// same `identity`, its replicates, starts as one write of them, with its key, seed and
+/// replicate rewritten in place. Making the objects one by one costs libhdf5 more CPU than the
+/// rest of a short run's file (bench/README.md, "engine: sweeps"). Used under h5::enter() only.
+struct Skeleton {
+  std::string identity;  ///< config_json, sweep and output settings of the image
+  std::string image;     ///< empty: none built (or the last build failed)
 };
-
-/// The bytes of a complete, empty run file (every group, table and attribute but the weight
-/// matrices, whose shapes the first snapshot gives), made object by object as one run's file
-/// and read back; each following run's file starts as one write of them, and its identity,
-/// configuration and per-configuration attributes are then rewritten in place. Creating a
-/// file's groups, tables and attributes one by one would take the writer about 70 % more
-/// instructions per short run's file (counted with bench/engine/writer_instructions.sh); a
-/// reader sees the same datasets and attributes either way. Used under h5::enter() only.
-struct RunSkeleton {
-  SkeletonKey key;
-  std::vector<Value> values;  ///< the image's configuration, one value per config_keys() entry
-  std::string config_json;    ///< the image's config_json and sweep name (a vlen string
-  std::string sweep;          ///< rewritten takes new space in the file: only when they differ)
-  std::string image;          ///< empty: none built (or the last build failed)
-};
-
-RunSkeleton& run_skeleton() {
-  static RunSkeleton instance;
+Skeleton& run_skeleton() {
+  static Skeleton instance;
   return instance;
 }
 
-/// A sweep varies a few keys; a configuration further than this from the skeleton's gets a
-/// skeleton of its own.
-constexpr std::size_t kMaxRewrittenKeys = 8;
-
 }  // namespace
-
-void RunFileWriter::Impl::write_identity(hid_t root, bool placeholders) {
-  const std::string& w = temp_path;
-  const std::string none;
-  h5::write_attr(root, "format", kRunFormat, w);
-  h5::write_attr(root, "format_version", kRunFormatVersion, w);
-  h5::write_attr(root, "key", placeholders ? none : spec.key, w);
-  h5::write_attr(root, "sweep", sweep_name, w);
-  h5::write_attr(root, "seed", placeholders ? std::uint64_t{0} : spec.seed, w);
-  h5::write_attr(root, "replicate", placeholders ? std::int64_t{0} : spec.replicate, w);
-  h5::write_attr(root, "config_hash", spec.config_hash, w);
-  h5::write_attr(root, "description",
-                 "ILGM run: one learner (one resolved configuration, one replicate); layout in "
-                 "docs/HDF5.md",
-                 w);
-  h5::write_attr_int8(root, "complete", 0, w);  // set to 1 by finish(), the last write
-}
-
-void RunFileWriter::Impl::write_config() {
-  const std::string w = temp_path + ": /config";
-  h5::write_string_dataset(file, "config_json", spec.config_json, temp_path);
-  {
-    h5::Handle dset = h5::open_dataset(file, "config_json", temp_path);
-    h5::write_attr(dset, "description",
-                   "canonical JSON of the resolved configuration (every key, sorted); "
-                   "config_hash is the hash of its science keys, run options left out",
-                   w);
-    h5::write_attr(dset, "units", "", w);
-  }
-  write_config_group(file, spec.config, temp_path);
-}
 
 void RunFileWriter::Impl::create() {
   const std::string& w = temp_path;
-  const WriterPlists& plists = writer_plists(w);
-  const bool table = spec.config.record_attempts;
-  const SkeletonKey key{output.write_weights, table, table ? output.compression : 0,
-                        table ? table_chunk_rows(spec.config) : 0};
-  RunSkeleton& skeleton = run_skeleton();
-  const bool same_kind = !skeleton.image.empty() && skeleton.key == key;
-  // The replicates of a configuration share its canonical JSON: the same JSON, the same values.
-  const bool same_config = same_kind && spec.config_json == skeleton.config_json;
-  const auto& keys = config_keys();
-  std::vector<Value> values;  // each key's value, read once (not needed for a replicate)
-  std::vector<std::size_t> differ;
-  if (!same_config) {
-    values.reserve(keys.size());
-    for (const auto& k : keys) values.push_back(k.get(spec.config));
-    if (same_kind) {
-      for (std::size_t i = 0; i < keys.size(); ++i) {
-        if (values[i] != skeleton.values[i]) differ.push_back(i);
-      }
-    }
-  }
-  const bool build = !same_kind || differ.size() > kMaxRewrittenKeys;
+  using h5::check;
+  const h5::Handle fapl = h5::file_access(H5F_LIBVER_V18, w);
+  const std::string identity =
+      spec.config_json + '\n' + sweep_name + '\n' + std::to_string(output.write_weights) + ' ' +
+      std::to_string(output.compression) + ' ' + std::to_string(output.weights_compression);
+  Skeleton& skeleton = run_skeleton();
+  const bool build = skeleton.image.empty() || skeleton.identity != identity;
   if (build) {
-    // The skeleton, made object by object as this run's file (with placeholders for its
-    // identity), closed, read back (from the page cache) and opened again.
     skeleton.image.clear();  // a throw below leaves no skeleton (the next run builds one)
-    file = h5::file_handle(
-        H5Fcreate(temp_path.c_str(), H5F_ACC_TRUNC, plists.file_create, plists.file_access), w,
-        "create file");
-    {
-      h5::Handle root = h5::open_group(file, "/", w);
-      write_identity(root, true);
-    }
-    write_config();
-    write_provenance_group(file, w);
-    define_objects(false);
+    h5::Handle fcpl = h5::plist_handle(H5Pcreate(H5P_FILE_CREATE), w, "H5Pcreate(file create)");
+    check(H5Pset_obj_track_times(fcpl, false), w, "H5Pset_obj_track_times");
+    // Small chunk B-tree nodes: most datasets have a handful of chunks (86 KB instead of 175
+    // KB for a small run with every table).
+    check(H5Pset_istore_k(fcpl, 4), w, "H5Pset_istore_k");
+    file = h5::file_handle(H5Fcreate(temp_path.c_str(), H5F_ACC_TRUNC, fcpl, fapl), w,
+                           "create file");
+    define_objects(true);
     close_all();
     file.close(w);
-    std::ifstream in(temp_path, std::ios::binary);
-    std::string image((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    std::error_code ec;
-    const auto size = fs::file_size(temp_path, ec);
-    if (!in.is_open() || ec || image.empty() || image.size() != size) {
-      throw RunError(temp_path + ": cannot read the new file back" +
-                     (ec ? ": " + ec.message() : std::string()));
-    }
-    skeleton.key = key;
-    skeleton.values = values;
-    skeleton.config_json = spec.config_json;
-    skeleton.sweep = sweep_name;
+    std::string image = read_small_file(temp_path, std::size_t{64} << 20);
+    skeleton.identity = identity;
     skeleton.image = std::move(image);
-    differ.clear();  // the skeleton holds this run's configuration
   } else {
     ilgm::write_new_file(temp_path, skeleton.image, false);
   }
-  file = h5::file_handle(H5Fopen(temp_path.c_str(), H5F_ACC_RDWR, plists.file_access), w,
+  file = h5::file_handle(H5Fopen(temp_path.c_str(), H5F_ACC_RDWR, fapl), w,
                          build ? "reopen file" : "open the file written from the skeleton");
-  patch_skeleton(skeleton.sweep, skeleton.config_json, differ, values);
-  define_objects(true);
+  h5::rewrite_attr(file, "key", spec.key, w);
+  h5::rewrite_attr(file, "seed", spec.seed, w);
+  h5::rewrite_attr(file, "replicate", spec.replicate, w);
+  open_objects();
 }
 
-void RunFileWriter::Impl::patch_skeleton(const std::string& skeleton_sweep,
-                                         const std::string& skeleton_json,
-                                         const std::vector<std::size_t>& differ,
-                                         const std::vector<Value>& values) {
+void RunFileWriter::Impl::open_objects() {
   const std::string& w = temp_path;
-  {
-    h5::Handle root = h5::open_group(file, "/", w);
-    h5::rewrite_attr(root, "key", spec.key, w);
-    if (sweep_name != skeleton_sweep) h5::rewrite_attr(root, "sweep", sweep_name, w);
-    h5::rewrite_attr(root, "seed", spec.seed, w);
-    h5::rewrite_attr(root, "replicate", spec.replicate, w);
-    h5::rewrite_attr(root, "config_hash", spec.config_hash, w);
-  }
-  if (spec.config_json != skeleton_json) {
-    h5::rewrite_string_dataset(file, "config_json", spec.config_json, w);
-  }
-  if (!differ.empty()) {
-    const auto& keys = config_keys();
-    const std::string wc = w + ": /config";
-    h5::Handle group = h5::open_group(file, "config", w);
-    for (const std::size_t i : differ) write_config_attr(group, keys[i], values[i], wc);
-  }
-}
-
-void RunFileWriter::Impl::define_objects(bool existing) {
-  const std::string& w = temp_path;
-  // The small tables (curve, test, postures) are one float64 [row, metric] dataset each: every
-  // dataset costs libhdf5 30-60 us to create and close, which would make one dataset per column
-  // the main per-file cost of short runs (bench/README.md, "engine: libhdf5's objects"). They and
-  // the snapshot attempts are a few hundred bytes: deflate would save nothing there and cost a
-  // compressor's time per chunk written, so only the per-attempt table uses
-  // `compression`.
-  constexpr int kSmallTableLevel = 0;
-  auto column = [&](std::optional<AppendColumn>& c, hid_t loc, const std::string& where,
-                    const layout::ColumnDef& def, int level, hsize_t rows) {
-    if (existing) {
-      c.emplace(loc, where, def, level, rows, AppendColumn::OpenExisting{});
-    } else {
-      c.emplace(loc, where, def, level, rows);
-    }
-  };
-  auto group = [&](const char* name, const char* description) {
-    if (existing) return h5::open_group(file, name, w);
-    h5::Handle g = h5::create_group(file, name, w);
-    h5::write_attr(g, "description", description, w);
-    return g;
-  };
-  // (An AppendColumn names itself `where/name`: "<temp path>: /curve" in messages.)
-  column(curve, file, w + ": ",
-         metric_table("curve", curve_columns(),
-                      "learning (babbling) curve [block, metric]: one row per "
-                      "block of curve_block attempts"),
-         kSmallTableLevel, kCurveChunkRows);
-  column(test, file, w + ": ",
-         metric_table("test", test_columns(),
-                      "test curve [snapshot, metric]: one row per test-mode "
-                      "evaluation of saved weights (alpha = 0, learning off)"),
-         kSmallTableLevel, kCurveChunkRows);
-  if (existing) {
-    h5::rewrite_attr(curve->dataset(), "curve_block", spec.config.curve_block, w + ": /curve");
-    h5::rewrite_attr(test->dataset(), "test_attempts", spec.config.test_attempts, w + ": /test");
-  } else {
-    name_metrics(curve->dataset(), curve_columns(), w + ": /curve");
-    h5::write_attr(curve->dataset(), "curve_block", spec.config.curve_block, w + ": /curve");
-    name_metrics(test->dataset(), test_columns(), w + ": /test");
-    h5::write_attr(test->dataset(), "test_attempts", spec.config.test_attempts, w + ": /test");
-  }
-
+  curve.emplace(file, metric_table("curve", curve_columns(), ""), kCurveChunkRows, w + ": ");
+  test.emplace(file, metric_table("test", test_columns(), ""), kCurveChunkRows, w + ": ");
+  postures.emplace(file, metric_table("postures", posture_columns(), ""), kPostureChunkRows,
+                   w + ": ");
   if (output.write_weights) {
-    weights_group = group("weights",
-                          "connection matrices W_XY [snapshot, Y unit, X unit] at the attempts in "
-                          "`attempt`; absent matrices do not exist in this configuration");
+    weights_group = h5::open_group(file, "weights", w);
     using S = learn::WeightSnapshot;
     const std::array<std::tuple<const char*, Eigen::MatrixXd S::*, const char*, const char*>, 5>
         matrices{{{"W_AH", &S::W_AH, "H", "A"},
@@ -988,48 +666,105 @@ void RunFileWriter::Impl::define_objects(bool existing) {
                   {"W_VR", &S::W_VR, "R", "V"}}};
     weights.resize(matrices.size());
     for (std::size_t i = 0; i < matrices.size(); ++i) {
-      std::tie(weights[i].name, weights[i].matrix, weights[i].post_layer, weights[i].pre_layer) =
-          matrices[i];
-      ILGM_DEMAND(layout::weight_names().at(i) == weights[i].name, "weight matrix order");
+      Weight& wt = weights[i];
+      std::tie(wt.name, wt.matrix, wt.post_layer, wt.pre_layer) = matrices[i];
+      ILGM_DEMAND(layout::weight_names().at(i) == wt.name, "weight matrix order");
     }
-    // Created now (the matrices wait for the first snapshot to know their shapes), so that a
-    // run without snapshots still has a valid, empty /weights/attempt.
-    column(weight_attempt, weights_group, w + ": /weights", layout::weight_attempt_column(),
-           kSmallTableLevel, kCurveChunkRows);
+    weight_attempt.emplace(weights_group, layout::weight_attempt_column(), kCurveChunkRows,
+                           w + ": /weights");
   }
-
-  record_attempts = spec.config.record_attempts;
-  if (record_attempts) {
-    attempts_group =
-        group("attempts", "per-attempt table (record_attempts = true): one row per attempt");
-    if (existing) {
-      attempts =
-          Table(attempts_group, w + ": /attempts", layout::attempt_columns(), output.compression,
-                table_chunk_rows(spec.config), AppendColumn::OpenExisting{});
-    } else {
-      attempts = Table(attempts_group, w + ": /attempts", layout::attempt_columns(),
-                       output.compression, table_chunk_rows(spec.config));
+  if (spec.config.record_attempts) {
+    h5::Handle group = h5::open_group(file, "attempts", w);
+    const hsize_t rows = attempt_chunk_rows(spec.config);
+    for (const auto& def : layout::attempt_columns()) {
+      attempts.emplace_back(group, def, rows, w + ": /attempts");
     }
-  }
-
-  column(postures, file, w + ": ",
-         metric_table("postures", posture_columns(),
-                      "final hand postures of successful grasps (at most "
-                      "posture_samples) [sample, metric], for pictures"),
-         kSmallTableLevel, kPostureChunkRows);
-  if (!existing) {
-    name_metrics(postures->dataset(), posture_columns(), w + ": /postures");
-    h5::write_attr(postures->dataset(), "joint_names", joint_names(), w + ": /postures");
-    h5::write_attr(postures->dataset(), "grasp_type_codes", layout::grasp_type_codes(),
-                   w + ": /postures");
-    define_dimensions();
   }
 }
 
-std::vector<std::string> column_names(const std::vector<ColumnInfo>& columns) {
-  std::vector<std::string> names;
-  for (const auto& c : columns) names.emplace_back(c.name);
-  return names;
+void RunFileWriter::Impl::define_objects(bool placeholders) {
+  const std::string& w = temp_path;
+  h5::write_attr(file, "format", kRunFormat, w);
+  h5::write_attr(file, "format_version", kRunFormatVersion, w);
+  h5::write_attr(file, "key", placeholders ? std::string() : spec.key, w);
+  h5::write_attr(file, "sweep", sweep_name, w);
+  h5::write_attr(file, "seed", placeholders ? std::uint64_t{0} : spec.seed, w);
+  h5::write_attr(file, "replicate", placeholders ? std::int64_t{0} : spec.replicate, w);
+  h5::write_attr(file, "config_hash", spec.config_hash, w);
+  h5::write_attr(file, "description",
+                 "ILGM run: one learner (one resolved configuration, one replicate); layout in "
+                 "docs/HDF5.md",
+                 w);
+  h5::write_attr_int8(file, "complete", 0, w);  // set to 1 by close(), the last write
+
+  h5::write_string_dataset(file, "config_json", spec.config_json, w);
+  {
+    h5::Handle dset = h5::open_dataset(file, "config_json", w);
+    h5::write_attr(dset, "description",
+                   "canonical JSON of the resolved configuration (every key, sorted); "
+                   "config_hash is the hash of its science keys, run options left out",
+                   w + ": /config_json");
+    h5::write_attr(dset, "units", "", w + ": /config_json");
+  }
+  write_config_group(file, spec.config, w);
+  {
+    h5::Handle prov = described_group(file, "provenance",
+                                      "how and where this file was made; the only content allowed "
+                                      "to differ between identical runs",
+                                      w);
+    write_static_provenance(prov, w + ": /provenance");
+  }
+
+  // The small tables (curve, test, postures) are one float64 [row, metric] dataset each, not
+  // one dataset per column: every dataset costs libhdf5 30-60 us to create and close. They are
+  // a few hundred bytes, where deflate saves nothing, so only the per-attempt table and the
+  // weights (at their own level) are compressed.
+  curve.emplace(file,
+                metric_table("curve", curve_columns(),
+                             "learning (babbling) curve [block, metric]: one row per block of "
+                             "curve_block attempts"),
+                kCurveChunkRows, 0, Filter::kShuffleDeflate, w + ": ");
+  name_metrics(curve->id(), curve_columns(), w + ": /curve");
+  h5::write_attr(curve->id(), "curve_block", spec.config.curve_block, w + ": /curve");
+  test.emplace(file,
+               metric_table("test", test_columns(),
+                            "test curve [snapshot, metric]: one row per test-mode evaluation of "
+                            "saved weights (alpha = 0, learning off)"),
+               kCurveChunkRows, 0, Filter::kShuffleDeflate, w + ": ");
+  name_metrics(test->id(), test_columns(), w + ": /test");
+  h5::write_attr(test->id(), "test_attempts", spec.config.test_attempts, w + ": /test");
+
+  if (output.write_weights) {
+    weights_group = described_group(
+        file, "weights",
+        "connection matrices W_XY [snapshot, Y unit, X unit] at the attempts in `attempt`; "
+        "absent matrices do not exist in this configuration",
+        w);
+    // Made now (the matrices wait for the first snapshot to know their shapes), so that a run
+    // without snapshots still has a valid, empty /weights/attempt.
+    weight_attempt.emplace(weights_group, layout::weight_attempt_column(), kCurveChunkRows, 0,
+                           Filter::kShuffleDeflate, w + ": /weights");
+  }
+
+  if (spec.config.record_attempts) {
+    h5::Handle group = described_group(
+        file, "attempts", "per-attempt table (record_attempts = true): one row per attempt", w);
+    const hsize_t rows = attempt_chunk_rows(spec.config);
+    for (const auto& def : layout::attempt_columns()) {
+      attempts.emplace_back(group, def, rows, output.compression, Filter::kShuffleDeflate,
+                            w + ": /attempts");
+    }
+  }
+
+  postures.emplace(file,
+                   metric_table("postures", posture_columns(),
+                                "final hand postures of successful grasps (at most "
+                                "posture_samples) [sample, metric], for pictures"),
+                   kPostureChunkRows, 0, Filter::kShuffleDeflate, w + ": ");
+  name_metrics(postures->id(), posture_columns(), w + ": /postures");
+  h5::write_attr(postures->id(), "joint_names", joint_names(), w + ": /postures");
+  h5::write_attr(postures->id(), "grasp_type_codes", layout::grasp_type_codes(), w + ": /postures");
+  define_dimensions();
 }
 
 void RunFileWriter::Impl::define_dimensions() {
@@ -1050,36 +785,31 @@ void RunFileWriter::Impl::define_dimensions() {
     scales.emplace(name, h5::create_string_coordinate(file, name, column_names(*columns),
                                                       "names of the columns", w));
   }
-  label(curve->dataset(), {"block", "curve_metric"}, w + ": /curve");
-  label(test->dataset(), {"snapshot", "test_metric"}, w + ": /test");
-  label(postures->dataset(), {"sample", "posture_metric"}, w + ": /postures");
+  label(curve->id(), {"block", "curve_metric"}, w + ": /curve");
+  label(test->id(), {"snapshot", "test_metric"}, w + ": /test");
+  label(postures->id(), {"sample", "posture_metric"}, w + ": /postures");
   if (output.write_weights) {
     // The weight snapshots have a snapshot dimension of their own: a run may test at other
     // attempts than it saves weights.
     for (const char* d : {"snapshot", "A_unit", "H_unit", "V_unit", "R_unit"}) {
       scales.emplace(std::string("weights/") + d, h5::create_dimension(weights_group, d, w));
     }
-    label(weight_attempt->dataset(), {"weights/snapshot"}, w + ": /weights/attempt");
+    label(weight_attempt->id(), {"weights/snapshot"}, w + ": /weights/attempt");
   }
 }
 
 void RunFileWriter::Impl::close_all() {
-  for (auto* table : {&curve, &test, &postures, &test_conditions}) {
+  for (auto* table : {&curve, &test, &postures, &test_conditions, &weight_attempt}) {
     if (*table) (*table)->close();
   }
-  if (record_attempts) {
-    if (attempt_rows && attempt_rows->rows() > 0) attempts.write_chunk(attempt_rows->take());
-    attempts.close();
-  }
+  for (auto& c : attempts) c.close();
+  attempts.clear();
   for (auto& wt : weights) {
     if (wt.column) wt.column->close();
   }
-  if (weight_attempt) weight_attempt->close();
   for (auto& [path, handle] : scales) handle.close(temp_path);
   scales.clear();
-  for (h5::Handle* g : {&weights_group, &attempts_group}) {
-    g->close(temp_path);
-  }
+  weights_group.close(temp_path);
 }
 
 RunFileWriter::RunFileWriter(const std::string& results_dir, const RunSpec& spec,
@@ -1098,11 +828,11 @@ RunFileWriter::RunFileWriter(const std::string& results_dir, const RunSpec& spec
   m.final_path = run_file_path(results_dir, spec.key);
   m.record_path = run_record_path(results_dir, spec.key);
   m.failure_path = run_failure_path(results_dir, spec.key);
-  m.runs_dir = (fs::path(results_dir) / "runs").string();
   m.temp_path = run_temp_path(results_dir, spec.key);  // creates runs/ and the private directory
   std::error_code ec;
   fs::remove(m.temp_path, ec);  // of an earlier writer of this run in this process
-  if (output.compression > 0 && H5Zfilter_avail(H5Z_FILTER_DEFLATE) <= 0) {
+  if ((output.compression > 0 || output.weights_compression > 0) &&
+      H5Zfilter_avail(H5Z_FILTER_DEFLATE) <= 0) {
     throw RunError(m.temp_path + ": the HDF5 library has no deflate filter");
   }
   try {
@@ -1120,11 +850,11 @@ const std::string& RunFileWriter::temp_path() const { return impl_->temp_path; }
 
 void RunFileWriter::on_block(const learn::BlockStats& b) {
   auto lock = h5::enter();
-  ILGM_DEMAND(impl_->state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
-  ILGM_DEMAND(b.block == impl_->next_block, impl_->temp_path + ": block " +
-                                                std::to_string(b.block) + " arrived, expected " +
-                                                std::to_string(impl_->next_block));
-  ++impl_->next_block;
+  Impl& m = *impl_;
+  m.check_open();
+  ILGM_DEMAND(b.block == m.next_block, m.temp_path + ": block " + std::to_string(b.block) +
+                                           " arrived, expected " + std::to_string(m.next_block));
+  ++m.next_block;
   const auto& g = b.grasp_counts;
   using F = double;  // integers are exact in float64 (counts below 2^53)
   const std::array<double, 14> row{F(b.block),      F(b.first_attempt),
@@ -1134,13 +864,14 @@ void RunFileWriter::on_block(const learn::BlockStats& b) {
                                    F(b.no_contact), F(b.hand_in_object),
                                    F(g[0]),         F(g[1]),
                                    F(g[2]),         F(g[3])};
-  append_row(*impl_->curve, row, curve_columns());
+  ILGM_DEMAND(row.size() == curve_columns().size(), "curve row with the wrong column count");
+  m.curve->append(row.data());
 }
 
 void RunFileWriter::on_test(const learn::TestPoint& t) {
   auto lock = h5::enter();
-  ILGM_DEMAND(impl_->state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
   Impl& m = *impl_;
+  m.check_open();
   const auto& g = t.grasp_counts;
   using F = double;
   const std::array<double, 12> row{F(t.attempt),          F(t.trials), F(t.successes),
@@ -1148,11 +879,11 @@ void RunFileWriter::on_test(const learn::TestPoint& t) {
                                    F(g[1]),               F(g[2]),     F(g[3]),
                                    F(t.offgrid_trials),   F(t.offgrid_successes),
                                    t.offgrid_success_rate};
-  append_row(*m.test, row, test_columns());
+  ILGM_DEMAND(row.size() == test_columns().size(), "test row with the wrong column count");
+  m.test->append(row.data());
 
   const std::string w = m.temp_path + ": /test_conditions";
   const auto n = static_cast<hsize_t>(t.conditions.size());
-  const auto metrics = static_cast<hsize_t>(condition_test_columns().size());
   ILGM_DEMAND(n > 0, w + ": a test point without conditions");
   if (!m.test_conditions) {
     // `/conditions` [condition, field], fixed by the configuration: written once.
@@ -1173,23 +904,19 @@ void RunFileWriter::on_test(const learn::TestPoint& t) {
     name_metrics(d, condition_columns(), wc);
     m.label(d, {"condition", "condition_field"}, wc);
     m.conditions_evaluated = n;
-    layout::ColumnDef def;
-    def.name = "test_conditions";
-    def.file_type = H5T_IEEE_F64LE;
-    def.mem_type = H5T_NATIVE_DOUBLE;
-    def.floating = true;
+    layout::ColumnDef def = metric_table("test_conditions", condition_test_columns(), "");
     def.units = "per metric: metric_units";
     def.description =
         "test mode per condition [snapshot, condition, metric]: one row per test-mode "
         "evaluation (as /test), one column per row of /conditions; metrics in the attribute "
         "metrics";
-    def.row_shape = {n, metrics};
-    m.test_conditions.emplace(m.file, m.temp_path + ": ", def, 0,
-                              snapshots_per_chunk(m.spec.config, def.row_shape));
-    name_metrics(m.test_conditions->dataset(), condition_test_columns(), w);
-    h5::write_attr(m.test_conditions->dataset(), "dims",
+    def.row_shape.insert(def.row_shape.begin(), n);
+    m.test_conditions.emplace(m.file, def, snapshots_per_chunk(m.spec.config, def.row_shape), 0,
+                              Filter::kShuffleDeflate, m.temp_path + ": ");
+    name_metrics(m.test_conditions->id(), condition_test_columns(), w);
+    h5::write_attr(m.test_conditions->id(), "dims",
                    std::vector<std::string>{"snapshot", "condition", "metric"}, w);
-    m.label(m.test_conditions->dataset(), {"snapshot", "condition", "condition_metric"}, w);
+    m.label(m.test_conditions->id(), {"snapshot", "condition", "condition_metric"}, w);
   }
   ILGM_DEMAND(m.conditions_evaluated == n, w + ": the number of conditions changed during the run");
   m.condition_rows.clear();
@@ -1197,33 +924,30 @@ void RunFileWriter::on_test(const learn::TestPoint& t) {
     const std::vector<double> r = condition_test_row(c);
     m.condition_rows.insert(m.condition_rows.end(), r.begin(), r.end());
   }
-  m.test_conditions->append(m.condition_rows.data(), m.condition_rows.size() * sizeof(double),
-                            true);
+  m.test_conditions->append(m.condition_rows.data());
 }
 
 void RunFileWriter::on_snapshot(const learn::WeightSnapshot& s) {
   auto lock = h5::enter();
   Impl& m = *impl_;
-  ILGM_DEMAND(m.state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
+  m.check_open();
   if (!m.output.write_weights) return;
   const std::string w = m.temp_path + ": /weights";
   if (!m.weights_shaped) {
     // The first snapshot fixes which matrices exist and their shapes.
     for (auto& wt : m.weights) {
       const Eigen::MatrixXd& matrix = s.*(wt.matrix);
-      wt.present = matrix.size() > 0;
       wt.rows = matrix.rows();
       wt.cols = matrix.cols();
-      if (!wt.present) continue;
+      if (matrix.size() == 0) continue;
       const layout::ColumnDef def =
           layout::weight_column(wt.name, wt.post_layer, wt.pre_layer, static_cast<hsize_t>(wt.rows),
                                 static_cast<hsize_t>(wt.cols));
-      wt.column.emplace(m.weights_group, w, def, m.output.weights_compression,
-                        snapshots_per_chunk(m.spec.config, def.row_shape),
-                        AppendColumn::Filter::kDeflate);
-      h5::write_attr(wt.column->dataset(), "post_layer", wt.post_layer, w);
-      h5::write_attr(wt.column->dataset(), "pre_layer", wt.pre_layer, w);
-      m.label(wt.column->dataset(),
+      wt.column.emplace(m.weights_group, def, snapshots_per_chunk(m.spec.config, def.row_shape),
+                        m.output.weights_compression, Filter::kDeflate, w);
+      h5::write_attr(wt.column->id(), "post_layer", wt.post_layer, w);
+      h5::write_attr(wt.column->id(), "pre_layer", wt.pre_layer, w);
+      m.label(wt.column->id(),
               {"weights/snapshot", std::string("weights/") + wt.post_layer + "_unit",
                std::string("weights/") + wt.pre_layer + "_unit"},
               w + "/" + wt.name);
@@ -1234,38 +958,32 @@ void RunFileWriter::on_snapshot(const learn::WeightSnapshot& s) {
     const Eigen::MatrixXd& matrix = s.*(wt.matrix);
     ILGM_DEMAND(matrix.rows() == wt.rows && matrix.cols() == wt.cols,
                 w + "/" + wt.name + ": snapshot shape changed during the run");
-    if (!wt.present) continue;
+    if (!wt.column) continue;
     m.row_major = matrix;  // Eigen is column-major; the dataset is [post, pre] row-major
-    wt.column->append(m.row_major.data(), static_cast<std::size_t>(m.row_major.size()) * 8, true);
+    wt.column->append(m.row_major.data());
   }
-  m.weight_attempt->append(&s.attempt, sizeof s.attempt, false);
+  m.weight_attempt->append(&s.attempt);
 }
 
 void RunFileWriter::on_attempt(const learn::AttemptRecord& r) {
   auto lock = h5::enter();
   Impl& m = *impl_;
-  ILGM_DEMAND(m.state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
-  ILGM_DEMAND(m.record_attempts,
+  m.check_open();
+  ILGM_DEMAND(!m.attempts.empty(),
               m.temp_path + ": attempt record received but record_attempts is false");
-  if (!m.attempt_rows) m.attempt_rows.emplace(m.spec.config, m.output.compression);
-  if (m.attempt_rows->add(r)) m.attempts.write_chunk(m.attempt_rows->take());
-}
-
-void RunFileWriter::on_attempt_chunk(const AttemptChunk& chunk) {
-  auto lock = h5::enter();
-  Impl& m = *impl_;
-  ILGM_DEMAND(m.state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
-  ILGM_DEMAND(m.record_attempts,
-              m.temp_path + ": attempt chunk received but record_attempts is false");
-  ILGM_DEMAND(!m.attempt_rows || m.attempt_rows->rows() == 0,
-              m.temp_path + ": attempt chunk received between rows of a chunk");
-  m.attempts.write_chunk(chunk);
+  // In layout::attempt_columns() order, each in its column's memory type.
+  const auto outcome = static_cast<std::int8_t>(r.outcome);
+  const auto grasp = static_cast<std::int8_t>(r.grasp_type);
+  const std::array<const void*, 10> values{&r.attempt, &r.condition, &r.h_unit,   &r.v_unit,
+                                           &r.r_unit,  &outcome,     &r.E,        &r.reward,
+                                           &r.n_contacts, &grasp};
+  for (std::size_t i = 0; i < values.size(); ++i) m.attempts[i].append(values[i]);
 }
 
 void RunFileWriter::on_posture(const learn::PostureSample& p) {
   auto lock = h5::enter();
   Impl& m = *impl_;
-  ILGM_DEMAND(m.state == Impl::State::kOpen, "RunFileWriter: record after finish/abort");
+  m.check_open();
   std::array<double, kPostureFirstJoint + sim::kNumJoints> row{
       static_cast<double>(p.attempt),
       static_cast<double>(p.condition),
@@ -1274,23 +992,15 @@ void RunFileWriter::on_posture(const learn::PostureSample& p) {
       p.placement.elevation_rad,
       p.placement.distance_mu,
       p.E,
-      static_cast<double>(code(p.grasp_type))};
+      static_cast<double>(static_cast<std::int8_t>(p.grasp_type))};
   for (int j = 0; j < sim::kNumJoints; ++j) row[kPostureFirstJoint + j] = p.joints[j];
-  append_row(*m.postures, row, posture_columns());
+  ILGM_DEMAND(row.size() == posture_columns().size(), "posture row with the wrong column count");
+  m.postures->append(row.data());
 }
 
 void RunFileWriter::finish(const RunTimes& times) {
   const std::vector<PublishFailure> failures = publish_run_files({close(times)});
   if (!failures.empty()) throw RunError(failures.front().reason);
-}
-
-bool RunFileWriter::start_writeback() noexcept {
-  auto lock = h5::enter();
-  Impl& m = *impl_;
-  if (m.state != Impl::State::kOpen || !m.file.valid()) return false;
-  void* handle = nullptr;  // the sec2 driver's: the file descriptor
-  if (H5Fget_vfd_handle(m.file, H5P_DEFAULT, &handle) < 0 || handle == nullptr) return false;
-  return ::sync_file_range(*static_cast<int*>(handle), 0, 0, SYNC_FILE_RANGE_WRITE) == 0;
 }
 
 ClosedRunFile RunFileWriter::close(const RunTimes& times) {
@@ -1313,7 +1023,6 @@ ClosedRunFile RunFileWriter::close(const RunTimes& times) {
     const std::int8_t one = 1;
     h5::check(H5Awrite(attr, H5T_NATIVE_INT8, &one), w + ": attribute 'complete'", "write");
   }
-  h5::check(H5Fflush(m.file, H5F_SCOPE_LOCAL), w, "flush");
   m.file.close(w);
   m.state = Impl::State::kFinished;  // the temporary is the caller's now
   return ClosedRunFile{m.spec.key, m.temp_path, m.final_path, m.record_path, m.failure_path, {}};
@@ -1425,23 +1134,19 @@ void RunFileWriter::abort() noexcept {
   auto lock = h5::enter();
   Impl& m = *impl_;
   if (m.state == Impl::State::kFinished) return;
-  try {
-    m.curve.reset();
-    m.test.reset();
-    m.attempts = Table();
-    m.postures.reset();
-    m.weights.clear();
-    m.weight_attempt.reset();
-  } catch (...) {
-  }
+  // Handles close without checks here: the file is deleted whatever they report.
+  m.curve.reset();
+  m.test.reset();
+  m.postures.reset();
+  m.test_conditions.reset();
+  m.weight_attempt.reset();
+  m.attempts.clear();
+  m.weights.clear();
   m.scales.clear();
-  for (h5::Handle* h : {&m.weights_group, &m.attempts_group, &m.file}) {
-    h->reset();
-  }
-  if (m.state != Impl::State::kFinished) {
-    std::error_code ec;
-    fs::remove(m.temp_path, ec);
-  }
+  m.weights_group.reset();
+  m.file.reset();
+  std::error_code ec;
+  fs::remove(m.temp_path, ec);
   m.state = Impl::State::kClosed;
 }
 

@@ -1,7 +1,5 @@
 #include "ilgm/store/run_store.hpp"
 
-#include "ilgm/core/error.hpp"
-
 namespace ilgm::engine {
 namespace {
 
@@ -14,10 +12,6 @@ class NullStore final : public RunStore {
 };
 
 }  // namespace
-
-void RunOutput::on_attempt_chunk(const AttemptChunk&) {
-  throw InternalError("this run output takes the per-attempt table as rows, not as chunks");
-}
 
 std::unique_ptr<RunStore> make_null_store() { return std::make_unique<NullStore>(); }
 

@@ -48,8 +48,8 @@ constexpr int kRuns = 6;
 
 /// Five short runs and a long one, of `long_attempts`. The runner starts the longest run first:
 /// with two threads, one learns the long run while the other does the short ones, which are
-/// then published at once (the last run has started, ilgm/store/publisher.hpp) while the long
-/// run goes on. A signal sent when the first final file appears lands between the two.
+/// published within about a second (the HDF5 store's groups, hdf5_store.cpp) while the long run
+/// goes on. A signal sent when the first final file appears lands between the two.
 std::string signal_sweep(int long_attempts) {
   return R"(name = "cli-signals"
 base = "SE1a"

@@ -21,7 +21,6 @@
 #include "ilgm/core/rng.hpp"
 #include "ilgm/exec/bounded_queue.hpp"
 #include "ilgm/exec/progress.hpp"
-#include "ilgm/exec/thread_priority.hpp"
 #include "skip_or_fail.hpp"
 
 namespace ilgm::engine {
@@ -274,7 +273,6 @@ class CostlyStore final : public RunStore {
   std::unique_ptr<RunOutput> open(const RunSpec&) override { return std::make_unique<Output>(); }
   void record_failure(const RunSpec&, const std::string&) override {}
   void clear_failure(const RunSpec&) override {}
-  double thread_cpu_seconds() const override { return 0.5; }  // as if it had a publisher
 };
 
 TEST(EngineRunner, ReportsTheCpuTimeOfTheLearnersAndOfTheWriter) {
@@ -299,7 +297,7 @@ TEST(EngineRunner, ReportsTheCpuTimeOfTheLearnersAndOfTheWriter) {
       sum += outcome.cpu_seconds;
     }
     EXPECT_DOUBLE_EQ(report.learner_cpu_seconds, sum);
-    EXPECT_GE(report.writer_cpu_seconds, 4 * 0.020 + 0.5);  // the writer's and the store's
+    EXPECT_GE(report.writer_cpu_seconds, 4 * 0.020);
   }
   // With a store that does nothing, the writer only receives the records: its time is its own
   // thread's (not the process's, which holds the learners' 4 x 50 ms), and the learners' time
@@ -425,24 +423,20 @@ TEST(BoundedQueue, AHalfFullQueueOrACloseWakesTheBatchConsumer) {
   EXPECT_EQ(got, expected);
 }
 
-TEST(BoundedQueue, EveryPushAtTheHighWaterMarkCallsTheHookAndOneFindingItFullBeforeItWaits) {
-  BoundedQueue<int> queue(4);  // high-water mark: 2
-  std::atomic<int> calls{0};
-  queue.on_high_water([&] { ++calls; });
-  ASSERT_TRUE(queue.push(1));
-  EXPECT_EQ(calls.load(), 0);  // below the mark
-  ASSERT_TRUE(queue.push(2));
-  EXPECT_EQ(calls.load(), 1);  // at it
-  ASSERT_TRUE(queue.push(3));
-  ASSERT_TRUE(queue.push(4));
-  EXPECT_EQ(calls.load(), 3);                                 // above it, up to full
-  std::thread producer([&] { EXPECT_TRUE(queue.push(5)); });  // full: calls, then waits
-  while (calls.load() < 4) std::this_thread::yield();
+TEST(BoundedQueue, AFullQueueHoldsAPushBackUntilABatchIsTaken) {
+  BoundedQueue<int> queue(4);
+  for (int i = 1; i <= 4; ++i) ASSERT_TRUE(queue.push(i));
+  std::atomic<bool> pushed{false};
+  std::thread producer([&] {
+    EXPECT_TRUE(queue.push(5));  // full: waits
+    pushed = true;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_FALSE(pushed.load());
   EXPECT_EQ(queue.size(), 4u);
   std::vector<int> batch;
-  ASSERT_TRUE(queue.pop_batch(batch, std::chrono::hours(1)));  // makes room
+  ASSERT_TRUE(queue.pop_batch(batch, std::chrono::hours(1)));  // at the mark: no wait
   producer.join();
-  EXPECT_EQ(calls.load(), 4) << "5 alone is below the mark";
   ASSERT_TRUE(queue.pop_batch(batch, std::chrono::milliseconds(1)));
   EXPECT_EQ(batch, (std::vector<int>{1, 2, 3, 4, 5}));
 }
@@ -453,14 +447,15 @@ TEST(BoundedQueue, EveryPushAtTheHighWaterMarkCallsTheHookAndOneFindingItFullBef
 TEST(BoundedQueue, TheByteBoundHoldsPushesBackAndHalfOfItWakesTheConsumer) {
   BoundedQueue<std::string> queue(100, 10, [](const std::string& s) { return s.size(); });
   EXPECT_EQ(queue.byte_capacity(), 10u);
-  std::atomic<int> calls{0};
-  queue.on_high_water([&] { ++calls; });
   ASSERT_TRUE(queue.push("aaaa"));
-  EXPECT_EQ(calls.load(), 0);
   ASSERT_TRUE(queue.push("bbbbbb"));  // 10 bytes: full, though 2 items of 100
-  EXPECT_EQ(calls.load(), 1);
-  std::thread producer([&] { EXPECT_TRUE(queue.push("c")); });  // 11 > 10: calls, then waits
-  while (calls.load() < 2) std::this_thread::yield();
+  std::atomic<bool> pushed{false};
+  std::thread producer([&] {
+    EXPECT_TRUE(queue.push("c"));  // 11 > 10: waits
+    pushed = true;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_FALSE(pushed.load());
   EXPECT_EQ(queue.size(), 2u);
   EXPECT_EQ(queue.bytes(), 10u);
   std::vector<std::string> batch;
@@ -491,213 +486,6 @@ TEST(BoundedQueue, WithoutAWeighFunctionOnlyTheItemBoundHolds) {
   EXPECT_EQ(queue.bytes(), 0u);
 }
 
-/// Whether this system lets a thread take SCHED_IDLE and give it back (it needs no privilege
-/// on Linux; a sandbox may refuse it, and the writer then keeps its priority).
-bool idle_policy_allowed() {
-  bool allowed = false;
-  std::thread t([&] {
-    ThreadPriority p;
-    p.attach();
-    allowed = p.lower() && p.raise();
-  });
-  t.join();
-  return allowed;
-}
-
-TEST(ThreadPriority, SwitchesItsThreadBetweenIdleAndNormalFromAnyThread) {
-  if (!idle_policy_allowed()) ILGM_SKIP_OR_FAIL("SCHED_IDLE is refused on this system");
-  ThreadPriority priority;
-  EXPECT_FALSE(priority.lower());  // no thread yet
-  std::atomic<pid_t> tid{0};
-  std::atomic<bool> done{false};
-  std::thread t([&] {
-    priority.attach();
-    tid = current_thread_id();
-    while (!done.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  });
-  while (tid.load() == 0) std::this_thread::yield();
-  EXPECT_EQ(scheduling_policy(tid), SCHED_OTHER);
-  EXPECT_TRUE(priority.lower());
-  EXPECT_TRUE(priority.lowered());
-  EXPECT_EQ(scheduling_policy(tid), SCHED_IDLE);
-  EXPECT_TRUE(priority.raise());
-  EXPECT_FALSE(priority.lowered());
-  EXPECT_EQ(scheduling_policy(tid), SCHED_OTHER);
-  EXPECT_TRUE(priority.lower());
-  EXPECT_TRUE(priority.keep_raised());  // the end of a sweep: normal for good
-  EXPECT_EQ(scheduling_policy(tid), SCHED_OTHER);
-  EXPECT_FALSE(priority.lower());
-  EXPECT_EQ(scheduling_policy(tid), SCHED_OTHER);
-  EXPECT_EQ(scheduling_policy(current_thread_id()), SCHED_OTHER);  // this thread untouched
-  done = true;
-  t.join();
-}
-
-/// A store that takes the per-attempt table as chunks (which only the learners' QueueSink
-/// makes: the writer has no encoder): it counts what each run's output gets.
-class ChunkStore final : public RunStore {
- public:
-  struct Seen {
-    std::int64_t rows_in_chunks = 0;
-    int chunks = 0;
-    int rows = 0;  // on_attempt calls
-    std::vector<std::int64_t> first_attempts;
-  };
-  class Output final : public NullOutput {  // keeps nothing but what it overrides
-   public:
-    Output(ChunkStore& store, std::string key) : store_(store), key_(std::move(key)) {}
-    void on_attempt(const learn::AttemptRecord&) override { ++seen().rows; }
-    void on_attempt_chunk(const AttemptChunk& chunk) override {
-      Seen& s = seen();
-      s.rows_in_chunks += chunk.rows;
-      ++s.chunks;
-      std::int64_t first = 0;  // the attempt column's first value
-      std::memcpy(&first, chunk.columns.at(0).bytes.data(), sizeof first);
-      if (chunk.compression == 0) s.first_attempts.push_back(first);
-    }
-
-   private:
-    Seen& seen() {
-      std::lock_guard<std::mutex> lock(store_.mutex_);
-      return store_.seen[key_];
-    }
-    ChunkStore& store_;
-    std::string key_;
-  };
-  explicit ChunkStore(int level) : level_(level) {}
-  bool is_complete(const RunSpec&) override { return false; }
-  std::unique_ptr<RunOutput> open(const RunSpec& run) override {
-    return std::make_unique<Output>(*this, run.key);
-  }
-  void record_failure(const RunSpec&, const std::string&) override {}
-  void clear_failure(const RunSpec&) override {}
-  std::optional<int> attempt_chunk_compression() const override { return level_; }
-
-  std::map<std::string, Seen> seen;
-
- private:
-  int level_;
-  std::mutex mutex_;
-};
-
-TEST(EngineRunner, AStoreThatTakesChunksGetsEveryRunsTableAsWholeChunksInOrder) {
-  auto runs = make_runs(4, 5000);  // runs 0 and 2 record attempts: 5000 and 5074 rows
-  for (const int level : {0, 1}) {
-    SCOPED_TRACE(level);
-    ChunkStore store(level);
-    std::atomic<bool> stop{false};
-    RunnerOptions options;
-    options.threads = 2;
-    ASSERT_EQ(run_all(runs, store, stand_in_learner, options, stop).done, 4);
-    for (const auto& run : runs) {
-      SCOPED_TRACE(run.key);
-      const ChunkStore::Seen& s = store.seen[run.key];
-      EXPECT_EQ(s.rows, 0) << "no rows when the store takes chunks";
-      if (!run.config.record_attempts) {
-        EXPECT_EQ(s.chunks, 0);
-        continue;
-      }
-      const std::int64_t per_chunk = attempt_chunk_rows(run.config);
-      EXPECT_EQ(s.rows_in_chunks, run.config.MAXBABBLE);
-      EXPECT_EQ(s.chunks, (run.config.MAXBABBLE + per_chunk - 1) / per_chunk);
-      if (level == 0) {  // unfiltered: the first rows of each chunk can be read
-        std::vector<std::int64_t> expected;
-        for (std::int64_t a = 0; a < run.config.MAXBABBLE; a += per_chunk) expected.push_back(a);
-        EXPECT_EQ(s.first_attempts, expected);
-      }
-    }
-  }
-}
-
-/// Records when the runner says that the last runs have started, and which outputs it then
-/// asks to start their writeback.
-class WritebackStore final : public RunStore {
- public:
-  class Output final : public NullOutput {  // keeps nothing but what it overrides
-   public:
-    Output(WritebackStore& store, std::string key) : store_(store), key_(std::move(key)) {}
-    void on_block(const learn::BlockStats&) override {
-      std::lock_guard<std::mutex> lock(store_.mutex);
-      ++store_.blocks[key_];
-      store_.changed.notify_all();
-    }
-    void start_writeback() override {
-      std::lock_guard<std::mutex> lock(store_.mutex);
-      ++store_.writebacks[key_];
-      if (store_.last_runs_calls == 0) store_.writeback_too_early = true;
-      store_.changed.notify_all();
-    }
-
-   private:
-    WritebackStore& store_;
-    std::string key_;
-  };
-  bool is_complete(const RunSpec&) override { return false; }
-  std::unique_ptr<RunOutput> open(const RunSpec& run) override {
-    return std::make_unique<Output>(*this, run.key);
-  }
-  void record_failure(const RunSpec&, const std::string&) override {}
-  void clear_failure(const RunSpec&) override {}
-  void last_runs_started() override {
-    std::lock_guard<std::mutex> lock(mutex);
-    ++last_runs_calls;
-    runs_begun_then = runs_begun.load();
-    changed.notify_all();
-  }
-
-  std::mutex mutex;
-  std::condition_variable changed;
-  int last_runs_calls = 0;
-  bool writeback_too_early = false;  // a writeback before last_runs_started()
-  std::map<std::string, int> writebacks;
-  std::map<std::string, int> blocks;  // blocks the writer has handed to each output
-  std::atomic<int> runs_begun{0};  // learners called so far
-  int runs_begun_then = -1;        // ... when last_runs_started() came
-};
-
-TEST(EngineRunner, OnceTheLastRunHasStartedTheStoreIsToldAndOpenOutputsAreWrittenBack) {
-  // One thread, so the runs begin one after another and the test knows which one is last.
-  const auto runs = make_runs(5, 300);
-  const int n = static_cast<int>(runs.size());
-  WritebackStore store;
-  std::atomic<bool> handshake_done{false};
-  std::atomic<bool> told_before_last_run{false};
-  std::atomic<bool> last_run_saw_writeback{false};
-  const LearnerFn learner = [&](const RunSpec& run, learn::ResultSink& sink,
-                                const std::atomic<bool>& s,
-                                const std::function<void(std::int64_t)>& progress) {
-    const int begun = ++store.runs_begun;
-    if (begun == n - 1) {
-      // The last run but one: wait until the writer has handled two batches of this run (a
-      // block each). It looks at the last-run flag after every batch, so if the flag had
-      // been raised for this run, the store would have been told by now.
-      bool handled = true;
-      for (int i = 1; i <= 2 && handled; ++i) {
-        sink.on_block(learn::BlockStats{});
-        std::unique_lock<std::mutex> lock(store.mutex);
-        handled = store.changed.wait_for(lock, std::chrono::seconds(20),
-                                         [&] { return store.blocks[run.key] >= i; });
-        if (handled && i == 2) told_before_last_run = store.last_runs_calls > 0;
-      }
-      handshake_done = handled;
-    }
-    if (begun == n) {
-      // The last run: its output is open, so the writer must ask for its writeback.
-      std::unique_lock<std::mutex> lock(store.mutex);
-      last_run_saw_writeback = store.changed.wait_for(
-          lock, std::chrono::seconds(20), [&] { return store.writebacks[run.key] > 0; });
-    }
-    stand_in_learner(run, sink, s, progress);
-  };
-  ASSERT_EQ(run_with(runs, store, 1, /*fail_fast=*/false, learner).done, n);
-  ASSERT_TRUE(handshake_done);
-  EXPECT_FALSE(told_before_last_run);
-  EXPECT_TRUE(last_run_saw_writeback);
-  EXPECT_EQ(store.last_runs_calls, 1);
-  EXPECT_FALSE(store.writeback_too_early);
-  EXPECT_GE(store.runs_begun_then, n - 1);  // every run before the last had begun
-}
-
 /// A store whose final publish takes `publish_ms`: the wait at a sweep's end.
 class SlowPublishStore final : public RunStore {
  public:
@@ -726,139 +514,6 @@ TEST(EngineRunner, TheReportSaysHowLongTheOutputTookAfterTheLastLearner) {
     ASSERT_EQ(report.done, 3);
     EXPECT_GE(report.output_tail_seconds, publish_ms / 1000.0);
     EXPECT_LE(report.output_tail_seconds, report.wall_seconds);
-  }
-}
-
-/// Records the writer thread's scheduling policy whenever the runner calls it.
-class PolicyStore final : public RunStore {
- public:
-  class Output final : public NullOutput {  // keeps nothing but what it overrides
-   public:
-    Output(PolicyStore& store, int delay_ms) : store_(store), delay_ms_(delay_ms) {}
-    void on_block(const learn::BlockStats&) override {
-      if (store_.learners_running.load() > 0) store_.note(store_.during);
-      ++store_.blocks;
-      std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms_));
-    }
-
-   private:
-    PolicyStore& store_;
-    int delay_ms_;
-  };
-  explicit PolicyStore(int delay_ms) : delay_ms_(delay_ms) {}
-  bool is_complete(const RunSpec&) override { return false; }
-  std::unique_ptr<RunOutput> open(const RunSpec& run) override {
-    note(at_open);
-    std::lock_guard<std::mutex> lock(mutex_);
-    opened_.insert(run.key);
-    return std::make_unique<Output>(*this, delay_ms_);
-  }
-  bool opened(const std::string& key) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return opened_.count(key) > 0;
-  }
-  void record_failure(const RunSpec&, const std::string&) override {}
-  void clear_failure(const RunSpec&) override {}
-  std::vector<PublishFailure> publish(bool all) override {
-    if (all) note(at_end);
-    return {};
-  }
-  void note(std::set<int>& where) { where.insert(scheduling_policy(current_thread_id())); }
-
-  std::set<int> at_open, at_end;  // the writer thread's alone
-  std::set<int> during;           // at a block while a learner was still running
-  std::atomic<int> learners_running{0};
-  std::atomic<int> blocks{0};  // on_block calls
-
- private:
-  int delay_ms_;
-  std::mutex mutex_;
-  std::set<std::string> opened_;
-};
-
-TEST(EngineRunner, TheWriterIsIdlePriorityUntilTheQueueToItIsHalfFullAndAtTheEnd) {
-  if (!idle_policy_allowed()) ILGM_SKIP_OR_FAIL("SCHED_IDLE is refused on this system");
-  const auto runs = make_runs(4, 200);
-  std::atomic<bool> stop{false};
-  {
-    // a queue that never fills: the writer works under SCHED_IDLE while learners run, and its
-    // last work (the final publication, after the learners are done) under the normal policy.
-    // Each learner waits (sleeping: the cores are free) until the writer has opened its run.
-    PolicyStore store(0);
-    const LearnerFn learner = [&store](const RunSpec& run, learn::ResultSink& sink,
-                                       const std::atomic<bool>& stop_flag,
-                                       const std::function<void(std::int64_t)>& progress) {
-      const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-      while (!store.opened(run.key) && std::chrono::steady_clock::now() < give_up) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(1));
-      }
-      stand_in_learner(run, sink, stop_flag, progress);
-    };
-    RunnerOptions options;
-    options.threads = 2;
-    options.queue_capacity = 100000;
-    ASSERT_EQ(run_all(runs, store, learner, options, stop).done, 4);
-    EXPECT_EQ(store.at_open, (std::set<int>{SCHED_IDLE}));
-    EXPECT_EQ(store.at_end, (std::set<int>{SCHED_OTHER}));
-  }
-  {
-    // a writer slower than the learners, behind a queue of one message: every push leaves it
-    // at its high-water mark and gives the writer the normal policy while the runs go on
-    PolicyStore store(5);
-    const LearnerFn learner = [&store](const RunSpec& run, learn::ResultSink& sink,
-                                       const std::atomic<bool>& stop_flag,
-                                       const std::function<void(std::int64_t)>& progress) {
-      ++store.learners_running;
-      stand_in_learner(run, sink, stop_flag, progress);
-      --store.learners_running;
-    };
-    RunnerOptions options;
-    options.threads = 2;
-    options.queue_capacity = 1;
-    ASSERT_EQ(run_all(runs, store, learner, options, stop).done, 4);
-    EXPECT_EQ(store.during.count(SCHED_OTHER), 1u);
-    EXPECT_EQ(store.at_end, (std::set<int>{SCHED_OTHER}));
-  }
-  // The queue's bytes count a snapshot's matrices: one snapshot of 800 KB passes half of a
-  // 1 MiB byte bound, far from the item bound, and the block after it is written under the
-  // normal policy; with no byte bound the same block is written under SCHED_IDLE.
-  for (const std::size_t queue_bytes : {std::size_t{1} << 20, std::size_t{0}}) {
-    SCOPED_TRACE(queue_bytes);
-    PolicyStore store(0);
-    const LearnerFn learner = [&store](const RunSpec& run, learn::ResultSink& sink,
-                                       const std::atomic<bool>&,
-                                       const std::function<void(std::int64_t)>&) {
-      const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-      while (!store.opened(run.key) && std::chrono::steady_clock::now() < give_up) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(1));  // the writer has lowered itself
-      }
-      ++store.learners_running;
-      learn::WeightSnapshot snapshot;
-      snapshot.attempt = 1;
-      snapshot.W_AH = Eigen::MatrixXd::Zero(1000, 100);
-      sink.on_snapshot(snapshot);
-      sink.on_block(learn::BlockStats{});
-      while (store.blocks.load() == 0 && std::chrono::steady_clock::now() < give_up) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(1));
-      }
-      --store.learners_running;
-    };
-    RunnerOptions options;
-    options.threads = 1;
-    options.queue_capacity = 100000;
-    options.queue_bytes = queue_bytes;
-    ASSERT_EQ(run_all(make_runs(1, 200), store, learner, options, stop).done, 1);
-    EXPECT_EQ(store.during, (std::set<int>{queue_bytes != 0 ? SCHED_OTHER : SCHED_IDLE}));
-  }
-  {
-    // switched off: the learners' policy throughout
-    PolicyStore store(0);
-    RunnerOptions options;
-    options.threads = 2;
-    options.idle_priority_writer = false;
-    ASSERT_EQ(run_all(runs, store, stand_in_learner, options, stop).done, 4);
-    EXPECT_EQ(store.at_open, (std::set<int>{SCHED_OTHER}));
-    EXPECT_EQ(store.at_end, (std::set<int>{SCHED_OTHER}));
   }
 }
 

@@ -1,6 +1,6 @@
-// Publishing closed run files: in groups, durable before visible, one failure alone; the
-// publisher thread's delay, full groups, drain and shutdown; the HDF5 store through the runner.
-#include "ilgm/store/publisher.hpp"
+// Publishing closed run files: in groups, durable before visible, one failure alone; the HDF5
+// store's groups and the store through the runner.
+#include "ilgm/store/run_file.hpp"
 
 #include <gtest/gtest.h>
 
@@ -98,86 +98,41 @@ TEST(PublishRunFiles, FinishIsCloseAndPublish) {
   EXPECT_EQ(dataset_hashes(path), dataset_hashes(run_file_path(other.str(), spec.key)));
 }
 
-/// Waits (at most a minute: a liveness bound, not a speed one) until `done` holds.
-template <class F>
-bool eventually(F done) {
-  const auto give_up = std::chrono::steady_clock::now() + std::chrono::minutes(1);
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > give_up) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return true;
+/// Opens, feeds and finishes run `replicate` of tiny_config() through `store`'s interface.
+RunSpec finish_through(RunStore& store, std::int64_t replicate) {
+  const RunSpec spec = make_spec(tiny_config(), replicate);
+  std::unique_ptr<RunOutput> out = store.open(spec);
+  feed(*out, synthesize(spec.config, 200 + static_cast<std::uint64_t>(replicate)));
+  out->finish(std::chrono::system_clock::now(), std::chrono::system_clock::now(), 0.5);
+  return spec;
 }
 
-TEST(RunPublisher, AFullGroupIsPublishedWithoutWaitingForTheDelay) {
-  TempDir dir("full");
-  RunPublisher publisher(std::chrono::hours(1), 3);
-  std::vector<ClosedRunFile> files;
-  for (int r = 0; r < 3; ++r) files.push_back(closed_run(dir.str(), r));
-  for (const auto& f : files) publisher.add(f);
-  ASSERT_TRUE(eventually([&] { return publisher.published() == 3; }));
-  for (const auto& f : files) EXPECT_TRUE(run_status(dir.str(), f.key).complete()) << f.key;
-  EXPECT_TRUE(publisher.take_failures().empty());
-  EXPECT_GT(publisher.cpu_seconds(), 0.0);  // its thread's clock, read after the group
+TEST(Hdf5Store, AFinishedRunWaitsForItsGroupUntilTheDelayOrTheEnd) {
+  TempDir dir("group");
+  auto store = make_hdf5_store(dir.str(), "publish", OutputSettings{});
+  const RunSpec a = finish_through(*store, 0);
+  EXPECT_TRUE(store->publish(false).empty());
+  EXPECT_EQ(run_status(dir.str(), a.key).state, RunState::kMissing) << "published at once";
+  // Once the oldest has waited the delay (one second), the next call publishes the group.
+  const RunSpec b = finish_through(*store, 1);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  EXPECT_TRUE(store->publish(false).empty());
+  EXPECT_TRUE(run_status(dir.str(), a.key).complete());
+  EXPECT_TRUE(run_status(dir.str(), b.key).complete());
+  // The sweep's end publishes what waits, however young.
+  const RunSpec c = finish_through(*store, 2);
+  EXPECT_TRUE(store->publish(true).empty());
+  EXPECT_TRUE(run_status(dir.str(), c.key).complete());
 }
 
-TEST(RunPublisher, AGroupIsPublishedOnceItsFirstFileHasWaitedTheDelay) {
-  TempDir dir("delay");
-  RunPublisher publisher(std::chrono::milliseconds(20), 1000);
-  const ClosedRunFile f = closed_run(dir.str(), 0);
-  publisher.add(f);
-  ASSERT_TRUE(eventually([&] { return publisher.published() == 1; }));
-  EXPECT_TRUE(run_status(dir.str(), f.key).complete());
-}
-
-TEST(RunPublisher, AfterPublishAtOnceNoFileWaitsForTheDelay) {
-  TempDir dir("at-once");
-  RunPublisher publisher(std::chrono::hours(1), 1000);
-  const ClosedRunFile first = closed_run(dir.str(), 0), second = closed_run(dir.str(), 1);
-  publisher.add(first);  // would wait an hour
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  EXPECT_EQ(publisher.published(), 0u);
-  publisher.publish_at_once();  // the waiting group goes now
-  ASSERT_TRUE(eventually([&] { return publisher.published() == 1; }));
-  publisher.add(second);  // and every later file as it comes
-  ASSERT_TRUE(eventually([&] { return publisher.published() == 2; }));
-  for (const auto& f : {first, second}) {
-    EXPECT_TRUE(run_status(dir.str(), f.key).complete()) << f.key;
-  }
-  EXPECT_TRUE(publisher.take_failures().empty());
-}
-
-TEST(RunPublisher, DrainPublishesEverythingNowAndTheDestructorTheRest) {
-  TempDir dir("drain");
-  ClosedRunFile last;
+TEST(Hdf5Store, TheStorePublishesWhatWaitsWhenItIsDestroyed) {
+  TempDir dir("destroyed");
+  RunSpec a;
   {
-    RunPublisher publisher(std::chrono::hours(1), 1000);
-    const ClosedRunFile a = closed_run(dir.str(), 0), b = closed_run(dir.str(), 1);
-    publisher.add(a);
-    publisher.add(b);
-    publisher.drain();  // returns although the group is neither due nor full
-    EXPECT_EQ(publisher.published(), 2u);
-    EXPECT_TRUE(run_status(dir.str(), a.key).complete());
-    EXPECT_TRUE(run_status(dir.str(), b.key).complete());
-    publisher.drain();  // nothing left: returns at once
-    last = closed_run(dir.str(), 2);
-    publisher.add(last);
-    EXPECT_FALSE(run_status(dir.str(), last.key).complete());  // an hour before it is due
+    auto store = make_hdf5_store(dir.str(), "publish", OutputSettings{});
+    a = finish_through(*store, 0);
   }
-  EXPECT_TRUE(run_status(dir.str(), last.key).complete());
-}
-
-TEST(RunPublisher, FailuresAreKeptUntilTaken) {
-  TempDir dir("failures");
-  RunPublisher publisher(std::chrono::hours(1), 1000);
-  ClosedRunFile f = closed_run(dir.str(), 0);
-  fs::create_directories(fs::path(f.final_path) / "occupied");
-  publisher.add(f);
-  publisher.drain();
-  const auto failures = publisher.take_failures();
-  ASSERT_EQ(failures.size(), 1u);
-  EXPECT_EQ(failures[0].key, f.key);
-  EXPECT_TRUE(publisher.take_failures().empty());
+  EXPECT_TRUE(run_status(dir.str(), a.key).complete());
 }
 
 /// A learner that reports a tiny run (the HDF5 store needs nothing more).
@@ -210,7 +165,7 @@ TEST(Hdf5Store, EveryRunIsPublishedWhenTheSweepEndsAndAPublishFailureFailsItsRun
       << report.runs[4].reason;
   for (int r = 0; r < 6; ++r) {
     if (r == 4) continue;
-    // Published before run_all returned, well within the publisher's one-second delay.
+    // Published before run_all returned, well within the store's one-second delay.
     EXPECT_TRUE(run_status(dir.str(), runs[r].key).complete()) << r;
   }
   EXPECT_FALSE(read_failure(dir.str(), runs[0].key).has_value());

@@ -342,10 +342,10 @@ TEST(RunFile, ConfigAttributesAreRightWhateverConfigurationWasWrittenBefore) {
   }
 }
 
-TEST(RunFile, FilesWrittenFromOneSkeletonHoldTheirOwnIdentityAndSettingsOnly) {
-  // Every file after the first of a kind is written from the bytes of an empty one and then
-  // given its run's identity and configuration: each must hold its own values, no other run's
-  // (not even in its free space), and the datasets and filters its settings ask for.
+TEST(RunFile, FilesOfOneProcessHoldTheirOwnIdentityAndSettingsOnly) {
+  // One process writes many files of different settings one after another: each must hold its
+  // own values, no other run's (not even in its free space), and the datasets and filters its
+  // settings ask for.
   TempDir dir("skeleton");
   const Config config = small_config();
   Config no_table = config;
@@ -406,12 +406,12 @@ TEST(RunFile, FilesWrittenFromOneSkeletonHoldTheirOwnIdentityAndSettingsOnly) {
   }
 }
 
-TEST(RunFile, AFileThatCannotBeWrittenFromTheSkeletonFailsItsRunByName) {
-  TempDir dir("skelfail");
+TEST(RunFile, AFileThatCannotBeCreatedFailsItsRunByNameAndTheNextIsWritten) {
+  TempDir dir("createfail");
   const Config config = small_config();
   const RunSpec first = make_spec(config, 0), second = make_spec(config, 1),
                 third = make_spec(config, 2);
-  write_run(dir.str(), first, synthesize(config, 1));  // the skeleton exists from here on
+  write_run(dir.str(), first, synthesize(config, 1));
   // A directory where the second run's temporary file must go: it cannot be created.
   const std::string blocked = run_temp_path(dir.str(), second.key);
   fs::create_directories(blocked);
@@ -422,7 +422,7 @@ TEST(RunFile, AFileThatCannotBeWrittenFromTheSkeletonFailsItsRunByName) {
   } catch (const RunError& e) {
     const std::string message = e.what();
     EXPECT_NE(message.find(blocked), std::string::npos) << message;
-    EXPECT_NE(message.find("cannot create"), std::string::npos) << message;
+    EXPECT_NE(message.find("create file"), std::string::npos) << message;
   }
   // and the next run is written whole
   const std::string path = write_run(dir.str(), third, synthesize(config, 3));
@@ -506,32 +506,6 @@ TEST(RunFile, AbortedOrAbandonedWritesLeaveNothing) {
   EXPECT_FALSE(fs::exists(run_file_path(dir.str(), spec.key)));
   EXPECT_EQ(run_status(dir.str(), spec.key).state, RunState::kMissing);
   EXPECT_EQ(inspect_run_file(run_file_path(dir.str(), spec.key)).state, RunState::kMissing);
-}
-
-TEST(RunFile, WritebackStartsOnAnOpenFileAndChangesNothingInIt) {
-  TempDir dir("writeback");
-  const Config config = small_config();
-  const RunSpec spec = make_spec(config, 0);
-  const SyntheticRun run = synthesize(config, 6);
-  std::string plain, written_back;
-  {
-    RunFileWriter writer(dir.str() + "/plain", spec, "s", {});
-    feed(writer, run);
-    writer.finish(times_at(1700000000, 1.0));
-    plain = writer.path();
-  }
-  {
-    RunFileWriter writer(dir.str() + "/written-back", spec, "s", {});
-    EXPECT_TRUE(writer.start_writeback());  // the file as created
-    feed(writer, run);
-    EXPECT_TRUE(writer.start_writeback());
-    EXPECT_TRUE(writer.start_writeback());  // nothing new to write: still fine
-    writer.finish(times_at(1700000000, 1.0));
-    EXPECT_FALSE(writer.start_writeback());  // closed and published: nothing to do
-    written_back = writer.path();
-  }
-  EXPECT_TRUE(inspect_run_file(written_back, spec.key).complete());
-  EXPECT_EQ(dataset_hashes(written_back), dataset_hashes(plain));
 }
 
 TEST(RunFile, AnInterruptedRunIsIncompleteAndItsHalfFileNeverComplete) {
@@ -887,258 +861,6 @@ std::string write_with_levels(const TempDir& dir, const RunSpec& spec, const Syn
   output.compression = tables;
   output.weights_compression = weights;
   return write_run(dir.str(), spec, run, output);
-}
-
-/// Every chunk of dataset `name`, as stored: the filter mask and the bytes.
-std::vector<std::pair<std::uint32_t, std::vector<unsigned char>>> stored_chunks(
-    hid_t file, const std::string& name) {
-  Id dset(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose);
-  Id space(H5Dget_space(dset), H5Sclose);
-  hsize_t n = 0;
-  EXPECT_GE(H5Dget_num_chunks(dset, space, &n), 0);
-  std::vector<std::pair<std::uint32_t, std::vector<unsigned char>>> chunks;
-  for (hsize_t i = 0; i < n; ++i) {
-    std::vector<hsize_t> offset(static_cast<std::size_t>(H5Sget_simple_extent_ndims(space)));
-    unsigned mask = 0;
-    haddr_t address = 0;
-    hsize_t size = 0;
-    EXPECT_GE(H5Dget_chunk_info(dset, space, i, offset.data(), &mask, &address, &size), 0);
-    std::vector<unsigned char> bytes(size);
-    std::uint32_t read_mask = 0;
-    EXPECT_GE(H5Dread_chunk(dset, H5P_DEFAULT, offset.data(), &read_mask, bytes.data()), 0);
-    chunks.emplace_back(read_mask, std::move(bytes));
-  }
-  return chunks;
-}
-
-/// Dataset `name` of `file` written again, whole, by libhdf5 itself (H5Dwrite through its own
-/// filter pipeline, with the dataset's own creation properties, or without its filters) into
-/// an in-memory file.
-std::vector<std::pair<std::uint32_t, std::vector<unsigned char>>> chunks_libhdf5_writes(
-    hid_t file, const std::string& name, bool filtered) {
-  Id dset(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose);
-  Id type(H5Dget_type(dset), H5Tclose);
-  Id space(H5Dget_space(dset), H5Sclose);
-  Id dcpl(H5Dget_create_plist(dset), H5Pclose);
-  if (!filtered) {
-    EXPECT_GE(H5Premove_filter(dcpl, H5Z_FILTER_ALL), 0);
-  }
-  const auto points = static_cast<std::size_t>(H5Sget_simple_extent_npoints(space));
-  std::vector<unsigned char> values(points * H5Tget_size(type));
-  EXPECT_GE(H5Dread(dset, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0);
-  Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
-  EXPECT_GE(H5Pset_fapl_core(fapl, 1 << 20, 0), 0);
-  Id copy(H5Fcreate("reference.h5", H5F_ACC_TRUNC, H5P_DEFAULT, fapl), H5Fclose);
-  Id dset2(H5Dcreate2(copy, "d", type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), H5Dclose);
-  EXPECT_GE(H5Dwrite(dset2, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0);
-  EXPECT_GE(H5Fflush(copy, H5F_SCOPE_LOCAL), 0);
-  return stored_chunks(copy, "d");
-}
-
-/// libhdf5's shuffle undone: `n` bytes of elements of `element_size` bytes.
-std::vector<unsigned char> unshuffled(const std::vector<unsigned char>& in,
-                                      std::size_t element_size) {
-  if (element_size <= 1) return in;
-  std::vector<unsigned char> out(in.size());
-  const std::size_t elements = in.size() / element_size;
-  for (std::size_t b = 0; b < element_size; ++b) {
-    for (std::size_t e = 0; e < elements; ++e) out[e * element_size + b] = in[b * elements + e];
-  }
-  std::copy(in.begin() + static_cast<std::ptrdiff_t>(elements * element_size), in.end(),
-            out.begin() + static_cast<std::ptrdiff_t>(elements * element_size));
-  return out;
-}
-
-TEST(RunFile, EveryChunkIsWhatLibhdf5sOwnFiltersReadBack) {
-  // The writer shuffles, deflates and writes whole chunks itself (H5Dwrite_chunk). Every
-  // filtered chunk of every dataset must be a zlib stream that inflates to the shuffled bytes
-  // libhdf5 itself stores for the same values without filters, so that any HDF5 reader reads
-  // them through its usual filters (the values, read through libhdf5's filters, make the
-  // unfiltered reference). A chunk that deflate would not make smaller is stored as it is,
-  // every filter marked as skipped (libhdf5 would store the larger stream). (That the values
-  // read back are those written: EveryRecordAndAttributeRoundTrips.)
-  Config config = small_config();
-  config.snapshot_every = 50;  // W_AV, W_AH: several snapshots per chunk, the last one partial
-  const RunSpec spec = make_spec(config, 0);
-  SyntheticRun run = synthesize(config, 8);
-  // Like a learner's, most weights of a snapshot are those of the one before; W_HR stays
-  // random in [-1, 1) (deflates a little), W_VR gets 63 random bits per number (does not).
-  Rng rng(3);
-  for (auto& snapshot : run.snapshots) {
-    for (Eigen::Index k = 0; k < snapshot.W_VR.size(); ++k) {
-      const std::uint64_t bits = rng.next_u64() & ~(std::uint64_t{1} << 62);  // finite
-      std::memcpy(&snapshot.W_VR(k), &bits, sizeof bits);
-    }
-  }
-  for (std::size_t i = 1; i < run.snapshots.size(); ++i) {
-    for (auto m : {&learn::WeightSnapshot::W_AH, &learn::WeightSnapshot::W_AV,
-                   &learn::WeightSnapshot::W_AR}) {
-      Eigen::MatrixXd& w = run.snapshots[i].*m;
-      w = run.snapshots[i - 1].*m;
-      w(static_cast<Eigen::Index>(rng.uniform_int(static_cast<std::uint32_t>(w.size())))) += 0.25;
-    }
-  }
-  int deflated = 0, stored = 0;
-  for (const auto& [tables, weights] : {std::pair{1, 0}, std::pair{4, 6}, std::pair{0, 1}}) {
-    SCOPED_TRACE("compression " + std::to_string(tables) + ", weights_compression " +
-                 std::to_string(weights));
-    TempDir dir("pipeline");
-    Id f(open_ro(write_with_levels(dir, spec, run, tables, weights)), H5Fclose);
-    std::vector<std::string> datasets = {"/curve", "/test", "/postures", "/weights/attempt"};
-    for (const auto& w : {"W_AH", "W_AV", "W_AR", "W_HR", "W_VR"}) {
-      datasets.push_back(std::string("/weights/") + w);
-    }
-    for (const auto& c : {"attempt", "condition", "h_unit", "v_unit", "r_unit", "outcome", "E",
-                          "reward", "n_contacts", "grasp_type"}) {
-      datasets.push_back(std::string("/attempts/") + c);
-    }
-    for (const std::string& d : datasets) {
-      SCOPED_TRACE(d);
-      const auto written = stored_chunks(f, d);
-      const auto filtered = chunks_libhdf5_writes(f, d, true);
-      const auto unfiltered = chunks_libhdf5_writes(f, d, false);
-      ASSERT_FALSE(written.empty());
-      ASSERT_EQ(written.size(), filtered.size());
-      ASSERT_EQ(written.size(), unfiltered.size());
-      const std::vector<int> pipeline = filters_of(f, d.c_str());
-      const auto all_skipped = static_cast<std::uint32_t>((1U << pipeline.size()) - 1);
-      const bool shuffled = !pipeline.empty() && pipeline.front() == H5Z_FILTER_SHUFFLE;
-      Id dset(H5Dopen2(f, d.c_str(), H5P_DEFAULT), H5Dclose);
-      Id type(H5Dget_type(dset), H5Tclose);
-      const std::size_t element_bytes = H5Tget_size(type);
-      for (std::size_t i = 0; i < written.size(); ++i) {
-        SCOPED_TRACE("chunk " + std::to_string(i));
-        const std::vector<unsigned char>& raw = unfiltered[i].second;
-        if (pipeline.empty()) {
-          EXPECT_EQ(written[i], unfiltered[i]);
-        } else if (written[i].first == 0) {
-          const std::vector<unsigned char>& stream = written[i].second;
-          EXPECT_LT(stream.size(), raw.size());
-          std::vector<unsigned char> back(raw.size() + 1);
-          uLongf back_size = static_cast<uLongf>(back.size());
-          ASSERT_EQ(
-              uncompress(back.data(), &back_size, stream.data(), static_cast<uLong>(stream.size())),
-              Z_OK);
-          back.resize(back_size);
-          EXPECT_EQ(shuffled ? unshuffled(back, element_bytes) : back, raw);
-          ++deflated;
-        } else {
-          EXPECT_EQ(written[i].first, all_skipped);
-          EXPECT_EQ(written[i].second, unfiltered[i].second);
-          EXPECT_GE(filtered[i].second.size(), written[i].second.size());
-          ++stored;
-        }
-      }
-    }
-  }
-  EXPECT_GT(deflated, 20);
-  EXPECT_EQ(stored, 2);  // W_VR's one chunk in each of the two files with weights deflated
-}
-
-TEST(RunFile, AOneByteColumnTooShortToDeflateIsStoredWithBothFiltersSkippedAndReadsBack) {
-  // A 3-row table: deflate makes no chunk of it smaller. The one-byte columns (outcome,
-  // grasp_type) are not shuffled, but their pipeline is [shuffle, deflate] like the others',
-  // so both filters must be marked skipped; with only deflate's bit set, every reader failed
-  // ("inflate() failed") on the stored bytes.
-  Config config = small_config();
-  config.MAXBABBLE = 3;
-  config.curve_block = 3;
-  config.snapshot_every = 3;
-  const SyntheticRun run = synthesize(config, 9);
-  TempDir dir("tiny");
-  Id f(open_ro(write_with_levels(dir, make_spec(config, 0), run, 1, 0)), H5Fclose);
-  for (const char* d : {"/attempts/outcome", "/attempts/grasp_type"}) {
-    SCOPED_TRACE(d);
-    const auto chunks = stored_chunks(f, d);
-    ASSERT_EQ(chunks.size(), 1u);
-    EXPECT_EQ(chunks[0].first, 0b11U);
-  }
-  const auto outcome = read_codes(f, "/attempts/outcome");
-  const auto grasp = read_codes(f, "/attempts/grasp_type");
-  const auto condition = read_i32(f, "/attempts/condition");
-  ASSERT_EQ(outcome.size(), 3u);
-  ASSERT_EQ(grasp.size(), 3u);
-  ASSERT_EQ(condition.size(), 3u);
-  for (std::size_t i = 0; i < 3; ++i) {
-    EXPECT_EQ(outcome[i], static_cast<std::int8_t>(run.attempts[i].outcome));
-    EXPECT_EQ(grasp[i], static_cast<std::int8_t>(run.attempts[i].grasp_type));
-    EXPECT_EQ(condition[i], run.attempts[i].condition);
-  }
-}
-
-TEST(RunFile, ATableEncodedOnAnotherThreadIsTheFileItsRowsMake) {
-  // In a sweep the learners' threads encode the per-attempt table (AttemptChunkEncoder) and the
-  // writer stores the chunks; the file must be the one the rows make, chunk for chunk.
-  Config config = small_config();
-  config.MAXBABBLE = 9000;  // 3 chunks of 3000 rows
-  const RunSpec spec = make_spec(config, 0);
-  const SyntheticRun run = synthesize(config, 21);
-  SyntheticRun rest = run;
-  rest.attempts.clear();
-  for (const int level : {0, 1, 6}) {
-    SCOPED_TRACE(level);
-    TempDir rows_dir("rows"), chunks_dir("chunks");
-    const std::string from_rows = write_with_levels(rows_dir, spec, run, level, 0);
-    std::vector<AttemptChunk> chunks;
-    std::thread learner([&] {
-      AttemptChunkEncoder encoder(config, level);
-      for (const auto& r : run.attempts) {
-        if (encoder.add(r)) chunks.push_back(encoder.take());
-      }
-      EXPECT_EQ(encoder.rows(), 0);
-      EXPECT_EQ(encoder.take().rows, 0);  // nothing left: no chunk
-    });
-    learner.join();
-    ASSERT_EQ(chunks.size(), 3u);
-    OutputSettings output;
-    output.compression = level;
-    RunFileWriter writer(chunks_dir.str(), spec, "test", output);
-    feed(writer, rest);
-    for (const auto& c : chunks) writer.on_attempt_chunk(c);
-    writer.finish(times_at(1700000000, 1.25));
-    Id a(open_ro(from_rows), H5Fclose), b(open_ro(writer.path()), H5Fclose);
-    for (const auto& c : {"attempt", "condition", "h_unit", "v_unit", "r_unit", "outcome", "E",
-                          "reward", "n_contacts", "grasp_type"}) {
-      SCOPED_TRACE(c);
-      const std::string d = std::string("/attempts/") + c;
-      const auto expected = stored_chunks(a, d);
-      ASSERT_EQ(expected.size(), 3u);
-      EXPECT_EQ(stored_chunks(b, d), expected);
-    }
-  }
-}
-
-TEST(RunFile, AnEncodedChunkThatDoesNotFitTheTableIsRefused) {
-  Config config = small_config();
-  config.MAXBABBLE = 9000;
-  const RunSpec spec = make_spec(config, 0);
-  const SyntheticRun run = synthesize(config, 22);
-  AttemptChunkEncoder at_level_1(config, 1), at_level_4(config, 4);
-  for (std::int64_t i = 0; i < at_level_1.chunk_rows(); ++i) {
-    at_level_1.add(run.attempts[static_cast<std::size_t>(i)]);
-    at_level_4.add(run.attempts[static_cast<std::size_t>(i)]);
-  }
-  const AttemptChunk level_1 = at_level_1.take(), level_4 = at_level_4.take();
-  {
-    TempDir dir("misfit");
-    RunFileWriter writer(dir.str(), spec, "test", OutputSettings{});  // compression 1
-    EXPECT_THROW(writer.on_attempt_chunk(level_4), InternalError) << "another deflate level";
-    writer.on_attempt(run.attempts[0]);
-    EXPECT_THROW(writer.on_attempt_chunk(level_1), InternalError) << "between rows of a chunk";
-  }
-  {
-    TempDir dir("misfit2");
-    RunFileWriter writer(dir.str(), spec, "test", OutputSettings{});
-    AttemptChunkEncoder short_chunk(config, 1);
-    short_chunk.add(run.attempts[0]);
-    writer.on_attempt_chunk(short_chunk.take());  // a run's last chunk may be short...
-    EXPECT_THROW(writer.on_attempt_chunk(level_1), InternalError) << "...but nothing follows it";
-  }
-  Config no_table = config;
-  no_table.record_attempts = false;
-  TempDir dir("no_table");
-  RunFileWriter writer(dir.str(), make_spec(no_table, 0), "test", OutputSettings{});
-  EXPECT_THROW(writer.on_attempt_chunk(level_1), InternalError);
 }
 
 TEST(RunFile, AttemptTableAndWeightsHaveTheirOwnCompressionLevels) {

@@ -190,7 +190,7 @@ inline SyntheticRun synthesize(const Config& config, std::uint64_t seed, const S
 
 /// Feeds `run` to `writer` in the order a learner would: snapshots and tests when their attempt
 /// is reached, each attempt's record, each block when its last attempt is done, postures last.
-inline void feed(RunFileWriter& writer, const SyntheticRun& run) {
+inline void feed(learn::ResultSink& writer, const SyntheticRun& run) {
   const std::int64_t total =
       run.blocks.empty() ? 0 : run.blocks.back().first_attempt + run.blocks.back().attempts;
   std::size_t test = 0, block = 0, attempt = 0;

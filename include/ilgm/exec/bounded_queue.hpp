@@ -9,9 +9,7 @@
 // The writer takes the items in batches (pop_batch): it sleeps until the queue reaches its
 // high-water mark (half of either bound) or a short time has passed, so a learner's push does
 // not wake it (a futex call, and a context switch on a core a learner is using) for every
-// record. Every push that leaves the queue at
-// or above that mark calls the on_high_water hook, with which the runner gives the writer its
-// normal priority back (ilgm/exec/thread_priority.hpp).
+// record.
 #pragma once
 
 #include <chrono>
@@ -39,32 +37,18 @@ class BoundedQueue {
         byte_high_water_((byte_capacity_ + 1) / 2),
         weigh_(std::move(weigh)) {}
 
-  /// Called, without the queue's lock, by every push() that leaves the queue at or above its
-  /// high-water mark, and by one that finds it full before it waits. Set before any push.
-  void on_high_water(std::function<void()> f) { on_high_water_ = std::move(f); }
-
   /// Blocks while the queue is full. Returns false (and drops `item`) if the queue is closed.
   bool push(T item) {
     const std::size_t bytes = weigh_ ? weigh_(item) : 0;
     std::unique_lock<std::mutex> lock(mutex_);
-    if (!closed_ && !fits(bytes) && on_high_water_) {
-      lock.unlock();
-      on_high_water_();
-      lock.lock();
-    }
     not_full_.wait(lock, [&] { return closed_ || fits(bytes); });
     if (closed_) return false;
     items_.push_back(std::move(item));
     bytes_ += bytes;
-    if (!at_high_water()) return true;
     // The consumer waits for the high-water mark (or its time), not for every item.
-    if (batch_waiting_) {
+    if (at_high_water() && batch_waiting_) {
       batch_waiting_ = false;
       not_empty_.notify_one();
-    }
-    if (on_high_water_) {
-      lock.unlock();
-      on_high_water_();
     }
     return true;
   }
@@ -130,7 +114,6 @@ class BoundedQueue {
   std::size_t bytes_ = 0;
   bool closed_ = false;
   bool batch_waiting_ = false;
-  std::function<void()> on_high_water_;
 };
 
 }  // namespace ilgm::engine

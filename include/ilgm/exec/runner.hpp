@@ -52,9 +52,6 @@ struct RunnerOptions {
   bool live_progress = false;    ///< rewrite one progress line (a terminal)
   double log_interval_s = 10.0;  ///< plain progress lines this often when not live
   std::ostream* progress_out = nullptr;  ///< where progress goes (nullptr: none)
-  /// The writer thread under SCHED_IDLE while the learners do not wait for it
-  /// (ilgm/exec/thread_priority.hpp); false: at the learners' priority throughout.
-  bool idle_priority_writer = true;
 };
 
 /// kHeldElsewhere: another live process claimed the run (it computes it), or took this one's

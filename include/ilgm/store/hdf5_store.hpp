@@ -2,9 +2,8 @@
 //
 // is_complete() trusts only a published file whose bytes match its completion record
 // (run_status); claim() takes runs/<key>.claim (claims.hpp) and keeps it renewed; open() streams
-// into the process's private directory, closed at the run's end and published atomically in
-// groups by a RunPublisher (publisher.hpp) with its completion record; failures go to
-// runs/<key>.failed.json.
+// into the process's private directory, closed at the run's end and published atomically with
+// its completion record, in groups (publish()); failures go to runs/<key>.failed.json.
 #pragma once
 
 #include <memory>

@@ -25,7 +25,6 @@
 #include <vector>
 
 #include "ilgm/core/safe_file.hpp"
-#include "ilgm/store/attempt_chunks.hpp"
 #include "ilgm/store/claims.hpp"
 #include "ilgm/sweep/run_spec.hpp"
 #include "ilgm/store/run_store.hpp"
@@ -163,10 +162,6 @@ class RunFileWriter final : public learn::ResultSink {
   void on_test(const learn::TestPoint& test) override;
   void on_snapshot(const learn::WeightSnapshot& snapshot) override;
   void on_attempt(const learn::AttemptRecord& record) override;
-  /// The next chunk of the per-attempt table, encoded elsewhere by an AttemptChunkEncoder for
-  /// this run's config and `output.compression` (a learner thread's, in a sweep); stored as it
-  /// is. Not between rows given to on_attempt() that do not fill a chunk.
-  void on_attempt_chunk(const AttemptChunk& chunk);
   void on_posture(const learn::PostureSample& posture) override;
 
   /// Writes buffered rows and the run-time provenance, sets the root attribute `complete` = 1
@@ -176,14 +171,10 @@ class RunFileWriter final : public learn::ResultSink {
   /// After a throw the writer is unusable; destroy it (or call abort()) to remove the temporary.
   void finish(const RunTimes& times);
   /// finish() up to closing the file, which stays complete under its temporary name; the
-  /// temporary is then the caller's, to publish (publish_run_files, RunPublisher) or delete.
+  /// temporary is then the caller's, to publish (publish_run_files) or delete.
   ClosedRunFile close(const RunTimes& times);
   /// Closes the file and deletes the temporary. Never throws; idempotent; no-op after finish().
   void abort() noexcept;
-  /// Starts writing the bytes written to the file so far to disk (sync_file_range, without
-  /// waiting), so that making it durable later has less left to do. Best effort: never
-  /// throws; returns whether writeback was started (false once the file is closed).
-  bool start_writeback() noexcept;
 
   const std::string& path() const;       ///< the published path, runs/<key>.h5
   const std::string& temp_path() const;  ///< the temporary path, runs/<key>.h5.tmp

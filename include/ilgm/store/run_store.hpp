@@ -11,7 +11,6 @@
 #include <vector>
 
 #include "ilgm/learn/results.hpp"
-#include "ilgm/store/attempt_chunks.hpp"
 #include "ilgm/sweep/run_spec.hpp"
 
 namespace ilgm::engine {
@@ -25,14 +24,6 @@ class RunOutput : public learn::ResultSink {
                       std::chrono::system_clock::time_point end, double wall_seconds) = 0;
   /// Discards everything written (interrupted or failed run).
   virtual void abort() = 0;
-  /// The next chunk of the per-attempt table, encoded by the learner's thread; sent instead of
-  /// on_attempt() rows only to the outputs of a store whose attempt_chunk_compression() says
-  /// so. This default throws InternalError.
-  virtual void on_attempt_chunk(const AttemptChunk& chunk);
-  /// Starts putting what has been written so far on its way to disk, without waiting for it;
-  /// best effort. The writer calls it after every batch of records once the sweep's last
-  /// runs have started (RunStore::last_runs_started). Default: nothing.
-  virtual void start_writeback() {}
 };
 
 /// An output that keeps nothing (output disabled), and a base for outputs that observe only
@@ -101,22 +92,6 @@ class RunStore {
     (void)all;
     return {};
   }
-  /// CPU time used by the store's own threads so far (the HDF5 store's publisher), counted
-  /// with the writer's in SweepReport::writer_cpu_seconds.
-  virtual double thread_cpu_seconds() const { return 0.0; }
-  /// The deflate level at which the learners' threads encode the per-attempt table themselves
-  /// and send its chunks (RunOutput::on_attempt_chunk), so that each pays for its own table
-  /// and the writer does not take that time from one of them; none (the default): they send
-  /// the rows (on_attempt).
-  virtual std::optional<int> attempt_chunk_compression() const { return std::nullopt; }
-  /// No run starts after the ones in progress, so the learners leave CPU time free from now
-  /// on, and the sweep ends when the last of them, and its output, is done. Called once, on
-  /// the writer thread, after the batch in which the writer first sees this; from then on the
-  /// writer also calls start_writeback() on the open outputs after every batch. A store that
-  /// holds results back (the HDF5 store's groups of files) sends them to disk now, while the
-  /// last learners run, rather than all at the sweep's end, which then waits only a few
-  /// milliseconds for its output (bench/README.md, "engine: sweeps"). Default: nothing.
-  virtual void last_runs_started() {}
 };
 
 /// A store that writes nothing (output disabled; benchmarks of the learners alone).

@@ -189,13 +189,16 @@ void BM_WriteSE1aRunAttempts(benchmark::State& state) {
 }
 BENCHMARK(BM_WriteSE1aRunAttempts)->Unit(benchmark::kMillisecond);
 
-/// The resume check of one complete run file.
-void BM_InspectRunFile(benchmark::State& state) {
-  Dir dir("inspect");
-  const std::string path = write(dir.path, make_records(0, true), {});
-  for (auto _ : state) benchmark::DoNotOptimize(engine::inspect_run_file(path).state);
+/// The resume check of one complete run (its completion record against the file's bytes).
+void BM_RunStatus(benchmark::State& state) {
+  Dir dir("status");
+  const Records records = make_records(0, true);
+  write(dir.path, records, {});
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(engine::run_status(dir.path, records.spec.key).state);
+  }
 }
-BENCHMARK(BM_InspectRunFile)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RunStatus)->Unit(benchmark::kMicrosecond);
 
 /// `ilgm hash` of one SE1b run file.
 void BM_HashRunFile(benchmark::State& state) {

@@ -377,7 +377,7 @@ TEST(RunFile, FilesOfOneProcessHoldTheirOwnIdentityAndSettingsOnly) {
     SCOPED_TRACE(i);
     const RunSpec& spec = specs[i];
     const Config& c = *cases[i].config;
-    EXPECT_TRUE(inspect_run_file(paths[i], spec.key).complete());
+    EXPECT_TRUE(run_status(dir.str(), spec.key).complete());
     {
       Id f(open_ro(paths[i]), H5Fclose);
       EXPECT_EQ(attr_string(f, "/", "key"), spec.key);
@@ -426,7 +426,7 @@ TEST(RunFile, AFileThatCannotBeCreatedFailsItsRunByNameAndTheNextIsWritten) {
   }
   // and the next run is written whole
   const std::string path = write_run(dir.str(), third, synthesize(config, 3));
-  EXPECT_TRUE(inspect_run_file(path, third.key).complete());
+  EXPECT_TRUE(run_status(dir.str(), third.key).complete());
   Id f(open_ro(path), H5Fclose);
   EXPECT_EQ(attr_string(f, "/", "key"), third.key);
 }
@@ -505,7 +505,6 @@ TEST(RunFile, AbortedOrAbandonedWritesLeaveNothing) {
   EXPECT_FALSE(fs::exists(run_temp_path(dir.str(), spec.key)));
   EXPECT_FALSE(fs::exists(run_file_path(dir.str(), spec.key)));
   EXPECT_EQ(run_status(dir.str(), spec.key).state, RunState::kMissing);
-  EXPECT_EQ(inspect_run_file(run_file_path(dir.str(), spec.key)).state, RunState::kMissing);
 }
 
 TEST(RunFile, AnInterruptedRunIsIncompleteAndItsHalfFileNeverComplete) {
@@ -525,7 +524,6 @@ TEST(RunFile, AnInterruptedRunIsIncompleteAndItsHalfFileNeverComplete) {
   const RunStatus status = run_status(dir.str(), spec.key);
   EXPECT_EQ(status.state, RunState::kIncomplete) << status.reason;
   EXPECT_NE(status.reason.find("interrupted"), std::string::npos) << status.reason;
-  EXPECT_FALSE(inspect_run_file(snapshot, spec.key).complete());
   // Even published under the final name by mistake, the half-written file is not complete.
   fs::copy_file(snapshot, run_file_path(dir.str(), spec.key));
   const RunStatus published = run_status(dir.str(), spec.key);
@@ -546,116 +544,20 @@ void damage(const std::string& path, F change) {
   change(f.id);
 }
 
-TEST(RunFile, CompletionMarkerAndStructureAreChecked) {
+TEST(RunFile, AnyChangeToAPublishedFileBreaksItsCompletionRecord) {
   TempDir dir("marker");
   const Config config = small_config();
-  const SyntheticRun run = synthesize(config, 5);
   const RunSpec spec = make_spec(config, 0);
-  const std::string path = write_run(dir.str(), spec, run);
-  ASSERT_TRUE(inspect_run_file(path, spec.key).complete()) << inspect_run_file(path).reason;
-  ASSERT_TRUE(inspect_run_file(path).complete());
-
+  const std::string path = write_run(dir.str(), spec, synthesize(config, 5));
+  ASSERT_TRUE(run_status(dir.str(), spec.key).complete());
   damage(path, [](hid_t f) {
     const std::int8_t zero = 0;
     Id a(H5Aopen(f, "complete", H5P_DEFAULT), H5Aclose);
     H5Awrite(a, H5T_NATIVE_INT8, &zero);
   });
-  EXPECT_EQ(inspect_run_file(path, spec.key).state, RunState::kIncomplete);
-  // Any change to a published file breaks its completion record.
   const RunStatus changed = run_status(dir.str(), spec.key);
   EXPECT_EQ(changed.state, RunState::kCorrupt);
   EXPECT_NE(changed.reason.find("damaged"), std::string::npos) << changed.reason;
-
-  damage(path, [](hid_t f) { H5Adelete(f, "complete"); });
-  EXPECT_EQ(inspect_run_file(path, spec.key).state, RunState::kCorrupt);
-
-  const RunSpec spec2 = make_spec(config, 1);
-  const std::string path2 = write_run(dir.str(), spec2, run);
-  damage(path2, [](hid_t f) { H5Ldelete(f, "/curve", H5P_DEFAULT); });
-  RunStatus s = inspect_run_file(path2, spec2.key);
-  EXPECT_EQ(s.state, RunState::kCorrupt);
-  EXPECT_NE(s.reason.find("dataset /curve is missing"), std::string::npos) << s.reason;
-
-  // a table whose columns are not the layout's: renamed, one missing, the wrong width or type
-  const auto damaged_table = [&](std::int64_t replicate, const std::function<void(hid_t)>& how) {
-    const RunSpec sp = make_spec(config, replicate);
-    const std::string p = write_run(dir.str(), sp, run);
-    damage(p, how);
-    return inspect_run_file(p, sp.key);
-  };
-  const auto write_metrics = [](hid_t f, const char* table, std::vector<std::string> names) {
-    Id d(H5Dopen2(f, table, H5P_DEFAULT), H5Dclose);
-    H5Adelete(d, "metrics");
-    Id t(H5Tcopy(H5T_C_S1), H5Tclose);
-    H5Tset_size(t, H5T_VARIABLE);
-    const hsize_t n = names.size();
-    Id space(H5Screate_simple(1, &n, nullptr), H5Sclose);
-    Id a(H5Acreate2(d, "metrics", t, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-    std::vector<const char*> text;
-    for (const auto& name : names) text.push_back(name.c_str());
-    H5Awrite(a, t, text.data());
-  };
-  std::vector<std::string> renamed;
-  for (const auto& c : test_columns()) renamed.emplace_back(c.name);
-  renamed[1] = "tries";
-  s = damaged_table(2, [&](hid_t f) { write_metrics(f, "/test", renamed); });
-  EXPECT_EQ(s.state, RunState::kCorrupt);
-  EXPECT_NE(s.reason.find("/test: column 1 is 'tries', expected 'trials'"), std::string::npos)
-      << s.reason;
-  renamed.pop_back();
-  renamed[1] = "trials";
-  s = damaged_table(3, [&](hid_t f) { write_metrics(f, "/test", renamed); });
-  EXPECT_NE(s.reason.find("/test: attribute 'metrics' names 11 columns, expected 12"),
-            std::string::npos)
-      << s.reason;
-  s = damaged_table(4, [&](hid_t f) {
-    Id d(H5Dopen2(f, "/postures", H5P_DEFAULT), H5Dclose);
-    H5Adelete(d, "metrics");
-  });
-  EXPECT_NE(s.reason.find("/postures has no attribute 'metrics'"), std::string::npos) << s.reason;
-  s = damaged_table(5, [&](hid_t f) {
-    H5Ldelete(f, "/test", H5P_DEFAULT);
-    const hsize_t dims[2] = {4, 8};
-    Id space(H5Screate_simple(2, dims, nullptr), H5Sclose);
-    Id d(H5Dcreate2(f, "/test", H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-         H5Dclose);
-  });
-  EXPECT_EQ(s.state, RunState::kCorrupt);
-  EXPECT_NE(s.reason.find("/test is not [row, 12 metrics]"), std::string::npos) << s.reason;
-  s = damaged_table(20, [](hid_t f) { H5Ldelete(f, "/test_conditions", H5P_DEFAULT); });
-  EXPECT_EQ(s.state, RunState::kCorrupt);
-  EXPECT_NE(s.reason.find("/test_conditions is missing"), std::string::npos) << s.reason;
-  s = damaged_table(21, [](hid_t f) {
-    Id d(H5Dopen2(f, "/test_conditions", H5P_DEFAULT), H5Dclose);
-    const hsize_t fewer[3] = {1, 3, condition_test_columns().size()};
-    H5Dset_extent(d, fewer);
-  });
-  EXPECT_EQ(s.state, RunState::kCorrupt);
-  EXPECT_NE(s.reason.find("/test_conditions is not [snapshot, condition, metric]"),
-            std::string::npos)
-      << s.reason;
-  s = damaged_table(22, [](hid_t f) { H5Ldelete(f, "/conditions", H5P_DEFAULT); });
-  EXPECT_NE(s.reason.find("/conditions is missing"), std::string::npos) << s.reason;
-  s = damaged_table(6, [&](hid_t f) {
-    H5Ldelete(f, "/curve", H5P_DEFAULT);
-    const hsize_t dims[2] = {10, curve_columns().size()};
-    Id space(H5Screate_simple(2, dims, nullptr), H5Sclose);
-    Id d(H5Dcreate2(f, "/curve", H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-         H5Dclose);
-  });
-  EXPECT_NE(s.reason.find("/curve is not float64"), std::string::npos) << s.reason;
-
-  // the weights' snapshot count no longer matches /weights/attempt
-  const RunSpec spec3 = make_spec(config, 7);
-  const std::string path3 = write_run(dir.str(), spec3, run);
-  damage(path3, [](hid_t f) {
-    Id d(H5Dopen2(f, "/weights/attempt", H5P_DEFAULT), H5Dclose);
-    const hsize_t longer[1] = {99};
-    H5Dset_extent(d, longer);
-  });
-  s = inspect_run_file(path3, spec3.key);
-  EXPECT_EQ(s.state, RunState::kCorrupt);
-  EXPECT_NE(s.reason.find("/weights/W_AH"), std::string::npos) << s.reason;
 }
 
 TEST(RunFile, ForeignAndDamagedFilesAreCorrupt) {
@@ -666,16 +568,12 @@ TEST(RunFile, ForeignAndDamagedFilesAreCorrupt) {
   fs::create_directories(dir.path() / "runs");
 
   // not HDF5 at all
-  // run_status() trusts no file without its completion record and never opens one with HDF5;
-  // inspect_run_file() says what HDF5 finds in it.
+  // run_status() trusts no file without its completion record and never opens one with HDF5.
   const std::string path = run_file_path(dir.str(), spec.key);
   std::ofstream(path) << "key,value\n1,2\n";
   RunStatus s = run_status(dir.str(), spec.key);
   EXPECT_EQ(s.state, RunState::kCorrupt);
   EXPECT_NE(s.reason.find("no completion record"), std::string::npos) << s.reason;
-  s = inspect_run_file(path, spec.key);
-  EXPECT_EQ(s.state, RunState::kCorrupt);
-  EXPECT_NE(s.reason.find("not an HDF5 file"), std::string::npos) << s.reason;
 
   // HDF5, but not ours
   fs::remove(run_file_path(dir.str(), spec.key));
@@ -685,18 +583,12 @@ TEST(RunFile, ForeignAndDamagedFilesAreCorrupt) {
          H5Fclose);
   }
   EXPECT_EQ(run_status(dir.str(), spec.key).state, RunState::kCorrupt);
-  s = inspect_run_file(path, spec.key);
-  EXPECT_EQ(s.state, RunState::kCorrupt);
-  EXPECT_NE(s.reason.find("not an ilgm run file"), std::string::npos) << s.reason;
 
   // a complete run file of another run under this key's name
   const std::string other_path = write_run(dir.str(), other, synthesize(config, 6));
   fs::copy_file(other_path, run_file_path(dir.str(), spec.key),
                 fs::copy_options::overwrite_existing);
   EXPECT_EQ(run_status(dir.str(), spec.key).state, RunState::kCorrupt);
-  s = inspect_run_file(path, spec.key);
-  EXPECT_EQ(s.state, RunState::kCorrupt);
-  EXPECT_NE(s.reason.find("holds run " + other.key), std::string::npos) << s.reason;
   // ... and with the other run's record copied too, the record names the other run
   fs::copy_file(run_record_path(dir.str(), other.key), run_record_path(dir.str(), spec.key),
                 fs::copy_options::overwrite_existing);
@@ -716,9 +608,6 @@ TEST(RunFile, ForeignAndDamagedFilesAreCorrupt) {
     ASSERT_GE(H5Awrite(a, H5T_NATIVE_INT64, &old_version), 0);
   }
   EXPECT_EQ(run_status(dir.str(), spec.key).state, RunState::kCorrupt);
-  s = inspect_run_file(mine, spec.key);
-  EXPECT_EQ(s.state, RunState::kCorrupt);
-  EXPECT_NE(s.reason.find("written by an older ilgm, rerun it"), std::string::npos) << s.reason;
 
   // a complete file cut short (a copy that did not finish)
   const auto size = fs::file_size(other_path);
@@ -812,7 +701,7 @@ TEST(RunFile, WeightsOffAndNoAttemptTable) {
   const SyntheticRun run = synthesize(config, 8);
   ASSERT_TRUE(run.attempts.empty());
   const std::string path = write_run(dir.str(), spec, run, output);
-  EXPECT_TRUE(inspect_run_file(path, spec.key).complete());
+  EXPECT_TRUE(run_status(dir.str(), spec.key).complete());
   Id f(open_ro(path), H5Fclose);
   EXPECT_LE(H5Lexists(f, "weights", H5P_DEFAULT), 0);
   EXPECT_LE(H5Lexists(f, "attempts", H5P_DEFAULT), 0);
@@ -898,7 +787,7 @@ TEST(RunFile, MatricesThatDoNotExistAreLeftOut) {
   shapes.has_R = false;  // SE1a: no R layer
   const RunSpec spec = make_spec(config, 0);
   const std::string path = write_run(dir.str(), spec, synthesize(config, 9, shapes));
-  EXPECT_TRUE(inspect_run_file(path, spec.key).complete());
+  EXPECT_TRUE(run_status(dir.str(), spec.key).complete());
   Id f(open_ro(path), H5Fclose);
   EXPECT_GT(H5Lexists(f, "/weights/W_AH", H5P_DEFAULT), 0);
   EXPECT_GT(H5Lexists(f, "/weights/W_AV", H5P_DEFAULT), 0);

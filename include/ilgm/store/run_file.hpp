@@ -213,13 +213,6 @@ struct RunStatus {
   bool complete() const { return state == RunState::kComplete; }
 };
 
-/// Checks one file without trusting it: a path ending in `.tmp` is incomplete without being
-/// opened; otherwise the file must be HDF5, carry `format` = "ilgm-run" with a known
-/// `format_version`, the `key` `expected_key` (when not empty), `complete` = 1, and every
-/// dataset of the layout with consistent lengths. Never throws for a bad file: the reason is
-/// in the status. A missing file is kMissing.
-RunStatus inspect_run_file(const std::string& path, const std::string& expected_key = "");
-
 /// The state of run `key` in a results directory, without opening any file with HDF5: the
 /// published file if there is one (a link there is corrupt; otherwise complete only if its
 /// completion record is readable, names this key and this format version, and matches the

@@ -126,7 +126,7 @@ def _grasps(results: Results) -> Tuple[List[Dict], List[str]]:
                 o["half_extents"] = _round(model.half_extents, 3)
             grasps.append({
                 "config": cfg, "key": str(key), "sample": sample,
-                "grasp_type": str(row["grasp_type"]), "E": float(row["E"]),
+                "grasp_type": str(row["grasp_type"]), "E": _round(row["E"], 4),
                 "phalanx_radius": kin.HandGeometry.from_config(rf.config).phalanx_radius,
                 "arm_radius": ARM_RADIUS,
                 "segments": _round(segments[sample], 2), "object": o})

@@ -232,8 +232,8 @@ function webglAvailable() {
 }
 
 function graspLabel(g, configs) {
-  return `${configs[g.config].label} · run ${g.key} · sample ${g.sample} · ${g.grasp_type}` +
-    ` · E = ${g.E.toFixed(3)}`;
+  const E = g.E === null ? 'E not computed' : `E = ${g.E.toFixed(3)}`;
+  return `${configs[g.config].label} · run ${g.key} · sample ${g.sample} · ${g.grasp_type} · ${E}`;
 }
 
 function setupViewer(data) {

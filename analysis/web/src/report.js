@@ -251,7 +251,15 @@ function setupViewer(data) {
     box.className = 'message';
     return null;
   }
-  const viewer = new GraspViewer(box, data.viewer);
+  let viewer;
+  try {
+    viewer = new GraspViewer(box, data.viewer);
+  } catch (e) {  // e.g. a WebGL context that cannot be made on this machine
+    box.textContent = `The 3D view cannot be drawn here (${e.message}); the static grasp ` +
+      'picture is in report.html.';
+    box.className = 'message';
+    return null;
+  }
   data.grasps.forEach((g, i) => {
     const o = document.createElement('option');
     o.value = String(i);

@@ -1,8 +1,8 @@
 """The interactive report (report/interactive.html): written beside report.html and linked from
 it, it references nothing on the network; in Debian's headless Chromium (driven by
 playwright-core, analysis/web/test/check-report.mjs) it loads without a console error, draws
-one curve per configuration in each plot and non-blank pixels in the 3D view, which turns when
-dragged. Without the npm libraries the page and report.html say how to install them. The
+one curve per configuration in each plot, hides a configuration when its legend entry is
+clicked, and draws non-blank pixels in the 3D view, which turns when dragged. Without the npm libraries the page and report.html say how to install them. The
 posture loader reads stored segment end points when a run file has them and otherwise
 computes them.
 
@@ -111,6 +111,10 @@ def test_in_headless_chromium(report, se1b_dir, tmp_path):
     for p in r["plots"]:
         assert p["traces"] == configs and p["configs"] == configs, p
         assert p["drawn_lines"] >= configs, p  # every mean line drawn as an SVG path
+    # a legend click hides that one configuration: its mean line and its band
+    click = r["legend_click"]
+    assert len(click["hidden"]) == 1, click
+    assert click["drawn_lines"] < r["plots"][0]["drawn_lines"], (click, r["plots"][0])
     assert r["grasps"] >= 1 and r["message"] == ""
     v, after = r["viewer"], r["viewer_after_drag"]
     assert v["total"] > 0 and v["drawn"] > 0.005 * v["total"], v

@@ -58,6 +58,20 @@ try {
       remote_refs: refs.filter((u) => /^(https?:)?\/\//i.test(u)),
     };
   }));
+  // Clicking a configuration in the first plot's legend hides its mean line and band.
+  if (result.plots.length) {
+    const id = result.plots[0].id;
+    await page.locator(`#${id} .legend .traces .legendtoggle`).first().click();
+    await page.waitForTimeout(500);
+    result.legend_click = await page.evaluate((id) => {
+      const div = document.getElementById(id);
+      return {
+        hidden: div.data.filter((t) => t.meta.kind === 'mean' && t.visible === 'legendonly')
+          .map((t) => t.meta.config),
+        drawn_lines: div.querySelectorAll('.scatterlayer .trace .js-line').length,
+      };
+    }, id);
+  }
   // Turning the view must redraw it (the controls are wired to the renderer).
   if (result.viewer) {
     const canvas = page.locator('#grasp-view canvas');

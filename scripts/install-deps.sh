@@ -15,15 +15,16 @@ packages=(
   python3 python3-numpy python3-h5py python3-xarray python3-h5netcdf python3-pandas python3-matplotlib python3-scipy
   python3-pytest python3-nbconvert python3-nbformat python3-ipykernel jupyter-notebook
   jupyter-nbconvert   # the `jupyter nbconvert` command (python3-nbconvert has only the module)
-  chromium   # the interactive report's browser test (analysis/tests/test_interactive.py)
 )
-# Node.js and npm install the interactive report's libraries (analysis/web). Debian's, unless a
-# node with npm is there already: NodeSource's nodejs ships npm and conflicts with Debian's npm.
-if ! command -v npm >/dev/null 2>&1; then
-  packages+=(nodejs npm)
-fi
 if [[ "${1:-}" == "--with-slurm" ]]; then
   packages+=(slurm-wlm munge)
+fi
+# The interactive report: Chromium for its browser test (analysis/tests/test_interactive.py);
+# Node.js and npm to install its libraries (analysis/web). Debian's node and npm, unless a node
+# with npm is there already: NodeSource's nodejs ships npm and conflicts with Debian's npm.
+packages+=(chromium)
+if ! command -v npm >/dev/null 2>&1; then
+  packages+=(nodejs npm)
 fi
 
 missing=()

@@ -305,3 +305,26 @@ def report_link(info: Dict) -> str:
                 "and zoom (works offline; needs WebGL for the 3D view).</p>")
     return (f"<p class='note'>The interactive report is not available: "
             f"{html.escape(info['message'])}.</p>")
+
+
+def add_to_report(results: Results, html_path: "os.PathLike[str] | str") -> Dict:
+    """Writes ``interactive.html`` beside a written ``report.html``, puts report_link's
+    paragraph into ``report.html`` before its first section heading and records the page in
+    ``report.json`` (``interactive``: written, message, segments). Returns write_interactive's
+    result. report.py calls this last, so that the static report is made the same with or
+    without the interactive page."""
+    html_path = Path(html_path)
+    info = write_interactive(results, html_path.parent)
+    text = html_path.read_text(encoding="utf-8")
+    at = text.find("<h2")
+    if at < 0:
+        at = text.find("</body>")
+    if at < 0:
+        at = len(text)
+    html_path.write_text(text[:at] + report_link(info) + "\n" + text[at:], encoding="utf-8")
+    meta_path = html_path.parent / "report.json"
+    if meta_path.exists():
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+        meta["interactive"] = {k: info[k] for k in ("written", "message", "segments")}
+        meta_path.write_text(json.dumps(meta, indent=1), encoding="utf-8")
+    return info

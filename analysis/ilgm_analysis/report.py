@@ -23,7 +23,6 @@ import numpy as np
 import pandas as pd
 
 from . import figures as F
-from . import interactive
 from .results import Results, open_many
 from .stats import compare_configs, final_statistics
 
@@ -139,14 +138,12 @@ def make_report(path, out_dir: "os.PathLike[str] | str | None" = None,
     summary.to_csv(out / "summary_table.csv", index=False)
     comparisons = _comparisons(results, seed)
     html_path = out / "report.html"
-    page = interactive.write_interactive(results, out)  # interactive.html, see interactive.py
-    html_path.write_text(_html(results, figs, notes, summary, comparisons,
-                               interactive.report_link(page)), encoding="utf-8")
+    html_path.write_text(_html(results, figs, notes, summary, comparisons), encoding="utf-8")
     meta = {"results": str(results.dir), "sweep": results.sweep, "figures": figs,
-            "notes": notes, "generated": datetime.now(timezone.utc).isoformat(),
-            "interactive": {"written": page["written"], "message": page["message"],
-                            "segments": page["segments"]}}
+            "notes": notes, "generated": datetime.now(timezone.utc).isoformat()}
     (out / "report.json").write_text(json.dumps(meta, indent=1), encoding="utf-8")
+    from .interactive import add_to_report  # interactive.html beside, linked from report.html
+    add_to_report(results, html_path)
     return html_path
 
 
@@ -209,8 +206,7 @@ img { max-width: 100%; border: 1px solid #eee; }
 """
 
 
-def _html(results: Results, figs, notes, summary: pd.DataFrame, comp: pd.DataFrame,
-          interactive_link: str = "") -> str:
+def _html(results: Results, figs, notes, summary: pd.DataFrame, comp: pd.DataFrame) -> str:
     e = html.escape
     parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>ilgm report: "
              f"{e(results.sweep)}</title><style>{_CSS}</style></head><body>"]
@@ -225,7 +221,6 @@ def _html(results: Results, figs, notes, summary: pd.DataFrame, comp: pd.DataFra
                  + (e(", ".join(results.varied)) or "none") + ". Read from "
                  + ("index.h5" if results.from_index else "manifest.json and the run files")
                  + ".</p>")
-    parts.append(interactive_link)
     parts.append("<h2>Summary</h2>")
     parts.append("<p class='small'>Final test success = success rate of the last test-mode "
                  "evaluation (weights at the end of the session, α = 0, learning off) per run; "

@@ -5,10 +5,10 @@
 ``report.make_report`` calls :func:`add_to_report` last, which writes the page and links it
 from ``report.html``. The page loads nothing: plotly.js (``plotly.min.js``) and the page's
 bundle (``src/report.js`` with three.js and its OrbitControls, built by esbuild into
-``dist/report.js``) are inlined, and so are the data, as JSON. Every library comes from npm, pinned in
-``analysis/web/package-lock.json`` and installed by ``npm ci`` (``scripts/install-deps.sh``
-runs it). Without them the page says so and how to install them, and ``report.html`` says the
-same; the static report is written either way.
+``dist/report.js``) are inlined, and so are the data, as JSON. Every library comes from
+npm, pinned in ``analysis/web/package-lock.json`` and installed by ``npm ci``
+(``scripts/install-deps.sh`` runs it). Without them the page says so and how to install
+them, and ``report.html`` says the same; the static report is written either way.
 
 The data block (``<script type="application/json" id="ilgm-data">``) holds ``configs``
 (config hash -> label), ``curves`` (per plot: per configuration the x values and the mean,

@@ -2,9 +2,9 @@
 it, it references nothing on the network; in Debian's headless Chromium (driven by
 playwright-core, analysis/web/test/check-report.mjs) it loads without a console error, draws
 one curve per configuration in each plot, hides a configuration when its legend entry is
-clicked, and draws non-blank pixels in the 3D view, which turns when dragged. Without the npm libraries the page and report.html say how to install them. The
-posture loader reads stored segment end points when a run file has them and otherwise
-computes them.
+clicked, and draws non-blank pixels in the 3D view, which turns when dragged. Without the
+npm libraries the page and report.html say how to install them. The posture loader reads
+stored segment end points when a run file has them and otherwise computes them.
 
 The browser test skips when Chromium, node or the npm libraries are missing, unless the
 environment variable CI is set: there it fails, because CI must run it."""

@@ -142,6 +142,8 @@ def make_report(path, out_dir: "os.PathLike[str] | str | None" = None,
     meta = {"results": str(results.dir), "sweep": results.sweep, "figures": figs,
             "notes": notes, "generated": datetime.now(timezone.utc).isoformat()}
     (out / "report.json").write_text(json.dumps(meta, indent=1), encoding="utf-8")
+    from .interactive import add_to_report  # interactive.html beside, linked from report.html
+    add_to_report(results, html_path)
     return html_path
 
 

@@ -3,7 +3,7 @@
 Beside every run file ``runs/<key>.h5`` it publishes, the engine writes ``runs/<key>.done.json``::
 
     {"format": "ilgm-record", "record_version": 1, "key": K, "file": "K.h5",
-     "format_version": 5, "bytes": N, "sha256": "<64 lower-case hex digits>", "published": T}
+     "format_version": 6, "bytes": N, "sha256": "<64 lower-case hex digits>", "published": T}
 
 A run file is trusted only if that record exists, parses, names this key and file and the
 current run format, and gives the file's size and SHA-256; anything else at the run file's name
@@ -33,7 +33,7 @@ RECORD_FORMAT = "ilgm-record"
 RECORD_VERSION = 1
 #: Root attribute ``format_version`` of the run files the engine writes and reads
 #: (kRunFormatVersion in include/ilgm/store/run_file.hpp); a record must name it.
-RUN_FORMAT_VERSION = 5
+RUN_FORMAT_VERSION = 6
 #: Name of the record of run ``key``: ``<key>.done.json`` beside ``<key>.h5``.
 RECORD_SUFFIX = ".done.json"
 
@@ -276,7 +276,7 @@ def verify_run_file(results_dir: "os.PathLike[str] | str", key: str,
 
     Returns (True, "") when the file is a regular file (a symbolic link at its name is never
     followed) and ``runs/<key>.done.json`` exists, is an ``ilgm-record`` of version 1, names
-    ``key`` and ``<key>.h5``, gives ``format_version`` 5 and the file's size and SHA-256 (read in
+    ``key`` and ``<key>.h5``, gives ``format_version`` 6 and the file's size and SHA-256 (read in
     1 MiB blocks). Otherwise (False, reason), the reason as the engine words it (a run it counts
     as ``corrupt``): it names the run file or the record and what is wrong. ``digests`` reuses
     digests already computed (see :class:`DigestCache`).

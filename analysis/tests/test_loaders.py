@@ -91,7 +91,7 @@ def test_tidy_curves_equal_the_run_files(se1a, se1a_dir):
 
 
 def test_run_file_tables_are_2d_float64_with_named_columns(se1a, se1a_dir):
-    """format_version 5: /curve, /test and /postures are each one float64 [row, metric]
+    """format_version 6: /curve, /test and /postures are each one float64 [row, metric]
     dataset whose attributes name and describe the columns; the tables read by the package
     are exactly these values, integer columns as int64 (condition int32, grasp_type codes)."""
     from ilgm_analysis import runfile

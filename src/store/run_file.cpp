@@ -26,6 +26,7 @@
 #include "h5.hpp"
 #include "ilgm/build_info.hpp"
 #include "ilgm/core/error.hpp"
+#include "ilgm/sim/kinematics.hpp"
 #include "run_file_layout.hpp"
 
 namespace ilgm::engine {
@@ -460,6 +461,33 @@ layout::ColumnDef metric_table(const char* name, const std::vector<ColumnInfo>& 
   return def;
 }
 
+/// Segments of `/posture_segments`: the upper arm and forearm, then sim::Segment's phalanges.
+constexpr int kPostureSegments = 2 + sim::kNumSegments;
+const std::vector<std::string>& segment_names() {
+  static const std::vector<std::string> names{
+      "upper_arm",       "forearm",          "thumb_metacarpal", "thumb_proximal",
+      "thumb_distal",    "index_proximal",   "index_distal",     "middle_proximal",
+      "middle_distal",   "ring_proximal",    "ring_distal",      "little_proximal",
+      "little_distal"};
+  static_assert(kPostureSegments == 13);
+  return names;
+}
+
+layout::ColumnDef segments_column() {
+  layout::ColumnDef def;
+  def.name = "posture_segments";
+  def.file_type = H5T_IEEE_F64LE;
+  def.mem_type = H5T_NATIVE_DOUBLE;
+  def.floating = true;
+  def.units = "mu";
+  def.description =
+      "segments of each posture of /postures [sample, segment, end, xyz]: proximal and distal "
+      "end points in the world frame (origin at the shoulder, x forward, y left, z up), by the "
+      "engine's kinematics; segments in the attribute segment_names";
+  def.row_shape = {static_cast<hsize_t>(kPostureSegments), 2, 3};
+  return def;
+}
+
 /// The attributes that name a small table's columns: metrics, metric_units,
 /// metric_descriptions (one entry per column, in column order).
 void name_metrics(hid_t dataset, const std::vector<ColumnInfo>& columns, const std::string& where) {
@@ -545,6 +573,10 @@ struct RunFileWriter::Impl {
   h5::Handle file;
   h5::Handle weights_group;
   std::optional<Column> curve, test, postures;  // float64 [row, metric] each
+  /// `/posture_segments` [sample, segment, end, xyz]: each posture's segments, by the engine's
+  /// kinematics, so that no reader recomputes them.
+  std::optional<Column> posture_segments;
+  std::optional<sim::ArmHandModel> arm;  ///< of the run's configuration, for the segments
   /// `/test_conditions` [snapshot, condition, metric]; made with `/conditions` at the first test
   /// point, which gives the number of conditions.
   std::optional<Column> test_conditions;
@@ -655,6 +687,7 @@ void RunFileWriter::Impl::open_objects() {
   test.emplace(file, metric_table("test", test_columns(), ""), kCurveChunkRows, w + ": ");
   postures.emplace(file, metric_table("postures", posture_columns(), ""), kPostureChunkRows,
                    w + ": ");
+  posture_segments.emplace(file, segments_column(), kPostureChunkRows, w + ": ");
   if (output.write_weights) {
     weights_group = h5::open_group(file, "weights", w);
     using S = learn::WeightSnapshot;
@@ -764,6 +797,10 @@ void RunFileWriter::Impl::define_objects(bool placeholders) {
   name_metrics(postures->id(), posture_columns(), w + ": /postures");
   h5::write_attr(postures->id(), "joint_names", joint_names(), w + ": /postures");
   h5::write_attr(postures->id(), "grasp_type_codes", layout::grasp_type_codes(), w + ": /postures");
+  posture_segments.emplace(file, segments_column(), kPostureChunkRows, 0, Filter::kShuffleDeflate,
+                           w + ": ");
+  h5::write_attr(posture_segments->id(), "segment_names", segment_names(),
+                 w + ": /posture_segments");
   define_dimensions();
 }
 
@@ -788,6 +825,14 @@ void RunFileWriter::Impl::define_dimensions() {
   label(curve->id(), {"block", "curve_metric"}, w + ": /curve");
   label(test->id(), {"snapshot", "test_metric"}, w + ": /test");
   label(postures->id(), {"sample", "posture_metric"}, w + ": /postures");
+  scales.emplace("segment", h5::create_string_coordinate(file, "segment", segment_names(),
+                                                         "names of the segments", w));
+  scales.emplace("segment_end", h5::create_string_coordinate(
+                                    file, "segment_end", {"proximal", "distal"}, "ends", w));
+  scales.emplace("xyz", h5::create_string_coordinate(file, "xyz", {"x", "y", "z"},
+                                                     "world axes: forward, left, up", w));
+  label(posture_segments->id(), {"sample", "segment", "segment_end", "xyz"},
+        w + ": /posture_segments");
   if (output.write_weights) {
     // The weight snapshots have a snapshot dimension of their own: a run may test at other
     // attempts than it saves weights.
@@ -799,7 +844,7 @@ void RunFileWriter::Impl::define_dimensions() {
 }
 
 void RunFileWriter::Impl::close_all() {
-  for (auto* table : {&curve, &test, &postures, &test_conditions, &weight_attempt}) {
+  for (auto* table : {&curve, &test, &postures, &posture_segments, &test_conditions, &weight_attempt}) {
     if (*table) (*table)->close();
   }
   for (auto& c : attempts) c.close();
@@ -996,6 +1041,23 @@ void RunFileWriter::on_posture(const learn::PostureSample& p) {
   for (int j = 0; j < sim::kNumJoints; ++j) row[kPostureFirstJoint + j] = p.joints[j];
   ILGM_DEMAND(row.size() == posture_columns().size(), "posture row with the wrong column count");
   m.postures->append(row.data());
+  if (!m.arm) m.arm.emplace(m.spec.config);
+  const sim::ArmFrames frames = sim::arm_frames(*m.arm, p.joints);
+  const sim::HandPose hand = sim::hand_pose(*m.arm, p.joints);
+  std::array<double, kPostureSegments * 6> ends{};
+  auto put = [&](int segment, const sim::Vec3& from, const sim::Vec3& to) {
+    for (int k = 0; k < 3; ++k) {
+      ends[static_cast<std::size_t>(segment * 6 + k)] = from[k];
+      ends[static_cast<std::size_t>(segment * 6 + 3 + k)] = to[k];
+    }
+  };
+  put(0, sim::Vec3::Zero(), frames.p_elbow_W);  // the shoulder is the world's origin
+  put(1, frames.p_elbow_W, frames.p_wrist_W);
+  for (int i = 0; i < sim::kNumSegments; ++i) {
+    put(2 + i, hand.segments[static_cast<std::size_t>(i)].p_start_W,
+        hand.segments[static_cast<std::size_t>(i)].p_end_W);
+  }
+  m.posture_segments->append(ends.data());
 }
 
 void RunFileWriter::finish(const RunTimes& times) {
@@ -1138,6 +1200,7 @@ void RunFileWriter::abort() noexcept {
   m.curve.reset();
   m.test.reset();
   m.postures.reset();
+  m.posture_segments.reset();
   m.test_conditions.reset();
   m.weight_attempt.reset();
   m.attempts.clear();

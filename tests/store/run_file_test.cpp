@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 #include <Eigen/Core>
 
-#include <zlib.h>
 
 #include <algorithm>
 #include <cstring>
@@ -20,6 +19,7 @@
 
 #include "ilgm/build_info.hpp"
 #include "ilgm/core/error.hpp"
+#include "ilgm/sim/kinematics.hpp"
 #include "skip_or_fail.hpp"
 #include "store_test_util.hpp"
 
@@ -448,10 +448,11 @@ TEST(RunFile, EveryDatasetDocumentsItself) {
         return 0;
       },
       &datasets);
-  // config_json, curve, test, conditions, test_conditions, postures, the weights and their
-  // attempts, the attempt table; the dimension scales: block, snapshot, condition, sample and
-  // five metric coordinates at the root, snapshot and four unit dimensions in /weights
-  EXPECT_EQ(datasets.size(), 1u + 5u + 6u + 10u + 9u + 5u) << ::testing::PrintToString(datasets);
+  // config_json, the weights and their attempts, curve, test, conditions, test_conditions,
+  // postures, posture_segments, the attempt table; the dimension scales: block, snapshot,
+  // condition, sample, five metric coordinates and segment, segment_end, xyz at the root,
+  // snapshot and four unit dimensions in /weights
+  EXPECT_EQ(datasets.size(), 1u + 5u + 7u + 10u + 12u + 5u) << ::testing::PrintToString(datasets);
   for (const auto& d : datasets) {
     SCOPED_TRACE(d);
     EXPECT_FALSE(attr_string(f, d, "description").empty());
@@ -780,6 +781,48 @@ TEST(RunFile, AttemptTableAndWeightsHaveTheirOwnCompressionLevels) {
   EXPECT_EQ(default_output.weights_compression, 0);
 }
 
+TEST(RunFile, EachPostureStoresTheSegmentsTheEnginesKinematicsGiveItsJoints) {
+  TempDir dir("segments");
+  const Config config = small_config();
+  const RunSpec spec = make_spec(config, 0);
+  const SyntheticRun run = synthesize(config, 12);
+  ASSERT_FALSE(run.postures.empty());
+  const std::string path = write_run(dir.str(), spec, run);
+  Id f(open_ro(path), H5Fclose);
+  Id d(H5Dopen2(f, "/posture_segments", H5P_DEFAULT), H5Dclose);
+  ASSERT_GE(d.id, 0);
+  Id space(H5Dget_space(d), H5Sclose);
+  hsize_t dims[4] = {};
+  ASSERT_EQ(H5Sget_simple_extent_ndims(space), 4);
+  H5Sget_simple_extent_dims(space, dims, nullptr);
+  ASSERT_EQ(dims[0], run.postures.size());
+  ASSERT_EQ(dims[1], 13u);
+  ASSERT_EQ(dims[2], 2u);
+  ASSERT_EQ(dims[3], 3u);
+  std::vector<double> ends(dims[0] * 13 * 6);
+  ASSERT_GE(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, ends.data()), 0);
+  EXPECT_EQ(attr_strings(f, "/posture_segments", "segment_names").at(2), "thumb_metacarpal");
+  const sim::ArmHandModel arm(config);
+  for (std::size_t i = 0; i < run.postures.size(); ++i) {
+    SCOPED_TRACE(i);
+    const sim::JointVector& q = run.postures[i].joints;
+    const sim::ArmFrames frames = sim::arm_frames(arm, q);
+    const sim::HandPose hand = sim::hand_pose(arm, q);
+    auto point = [&](int segment, int end) {
+      const double* p = &ends[(i * 13 + static_cast<std::size_t>(segment)) * 6 + end * 3];
+      return sim::Vec3(p[0], p[1], p[2]);
+    };
+    EXPECT_EQ(point(0, 0), sim::Vec3::Zero());  // the shoulder
+    EXPECT_EQ(point(0, 1), frames.p_elbow_W);
+    EXPECT_EQ(point(1, 0), frames.p_elbow_W);
+    EXPECT_EQ(point(1, 1), frames.p_wrist_W);
+    for (int s = 0; s < sim::kNumSegments; ++s) {
+      EXPECT_EQ(point(2 + s, 0), hand.segments[static_cast<std::size_t>(s)].p_start_W) << s;
+      EXPECT_EQ(point(2 + s, 1), hand.segments[static_cast<std::size_t>(s)].p_end_W) << s;
+    }
+  }
+}
+
 TEST(RunFile, MatricesThatDoNotExistAreLeftOut) {
   TempDir dir("nor");
   const Config config = small_config();
@@ -957,7 +1000,7 @@ TEST(RunFile, HashesAreEqualForIdenticalRunsWhateverTheProvenance) {
   }
   std::size_t datasets = 0;
   for (const auto& [path, hash] : ha) datasets += path.find('@') == std::string::npos ? 1 : 0;
-  EXPECT_EQ(datasets, 1u + 5u + 6u + 10u + 9u + 5u);  // config_json, curve, ..., the scales
+  EXPECT_EQ(datasets, 1u + 5u + 7u + 10u + 12u + 5u);  // config_json, curve, ..., the scales
 }
 
 TEST(RunFile, HashesSeeASingleChangedValue) {

@@ -34,7 +34,7 @@ namespace ilgm::engine {
 
 inline constexpr const char* kRunFormat = "ilgm-run";  ///< root attribute `format`
 /// Root attribute `format_version` (docs/HDF5.md): files of another version are rerun.
-inline constexpr std::int64_t kRunFormatVersion = 5;
+inline constexpr std::int64_t kRunFormatVersion = 6;
 
 /// `<results_dir>/runs/<key>.h5`, the published run file.
 std::string run_file_path(const std::string& results_dir, const std::string& key);

@@ -15,7 +15,12 @@ Tidy tables (one row per observation, ready for ``groupby``):
 - ``final_test()`` — one row per complete run: its last test evaluation;
 - ``test_conditions()`` — one row per run × test evaluation × condition (``final=True``: the
   last evaluation only);
-- ``configs`` — one row per configuration with its varied values and a readable label.
+- ``configs`` — one row per configuration with its varied values and a readable label;
+- ``config_table()`` — one row per configuration with every configuration key.
+
+Every table above but ``runs`` and ``configs`` ends with one column per configuration key
+that is not varied (``config_keys=False`` leaves them out), so a saved or filtered table still
+says how its rows were made; :meth:`Results.to_xarray` gives the curves as labelled arrays.
 
 Only run files that match their completion records are read (``integrity.py``; the engine's
 rules): a run listed as complete whose file fails the check is counted as ``corrupt`` with the
@@ -403,26 +408,118 @@ class Results:
                                             f"too many open files: see docs/HDF5.md); rebuild "
                                             f"with `ilgm index {self.dir}`")
 
-    def curves(self) -> pd.DataFrame:
+    def curves(self, config_keys: bool = True) -> pd.DataFrame:
         """Learning (babbling) curves, tidy: one row per complete run × block, columns key,
-        config, replicate, the varied keys, ``block`` and every ``/curve`` metric
-        (first_attempt, attempts, successes, success_rate, mean_reward, mean_E, ...)."""
-        return self._stack("curves", CURVE_METRICS, "block", "curve", CURVE_COLUMNS)
+        config, replicate, the varied keys, ``block``, every ``/curve`` metric
+        (first_attempt, attempts, successes, success_rate, mean_reward, mean_E, ...) and then
+        every other configuration key (see :meth:`with_config_keys`; ``config_keys=False``
+        leaves them out)."""
+        t = self._stack("curves", CURVE_METRICS, "block", "curve", CURVE_COLUMNS)
+        return self.with_config_keys(t) if config_keys else t
 
-    def test_curves(self) -> pd.DataFrame:
+    def test_curves(self, config_keys: bool = True) -> pd.DataFrame:
         """Test curves, tidy: one row per complete run × test evaluation, columns key, config,
         replicate, the varied keys, ``snapshot`` (0-based evaluation index), ``attempt``
-        (attempts of learning done), trials, successes, success_rate, mean_E, grasp_*."""
-        return self._stack("test_curves", TEST_METRICS, "snapshot", "test", TEST_COLUMNS)
+        (attempts of learning done), trials, successes, success_rate, mean_E, grasp_*, then
+        every other configuration key."""
+        t = self._stack("test_curves", TEST_METRICS, "snapshot", "test", TEST_COLUMNS)
+        return self.with_config_keys(t) if config_keys else t
 
-    def final_test(self) -> pd.DataFrame:
+    def final_test(self, config_keys: bool = True) -> pd.DataFrame:
         """One row per complete run: its last test evaluation (the weights at the end of the
         session). Runs without any test evaluation are left out."""
-        t = self.test_curves()
+        t = self.test_curves(config_keys)
         if t.empty:
             return t
         idx = t.groupby("key", sort=False)["snapshot"].idxmax()
         return t.loc[idx].reset_index(drop=True)
+
+    # ---- every configuration key --------------------------------------------------------------
+
+    def config_table(self) -> pd.DataFrame:
+        """One row per configuration with a complete run: ``config`` and every configuration
+        key, the varied keys first (list values as tuples, so that the columns group)."""
+        rows = []
+        for cfg in self.complete_runs["config"].unique():
+            try:
+                full = self.config_of(cfg)
+            except ResultsError:
+                continue
+            rows.append({"config": cfg, **{k: _hashable(v) for k, v in full.items()}})
+        keys = list(dict.fromkeys(k for r in rows for k in r if k != "config"))
+        order = [k for k in self.varied if k in keys] + [k for k in keys if k not in self.varied]
+        return pd.DataFrame(rows, columns=["config"] + order)
+
+    def with_config_keys(self, table: pd.DataFrame) -> pd.DataFrame:
+        """``table`` (with a ``config`` column) with one column per configuration key it lacks,
+        appended after its own columns, so that a table filtered or saved on its own still
+        says every setting its rows were made with. A key whose name is already a column of
+        the table (``condition``, ``object_distance`` of the per-condition tables) comes as
+        ``config_<key>``."""
+        if "config" not in table.columns:
+            return table
+        full = self.config_table()
+        full = full[[k for k in full.columns if k not in self.varied or k not in table.columns]]
+        have = set(table.columns)
+        rename = {k: (f"config_{k}" if k in have else k) for k in full.columns if k != "config"}
+        extra = full.rename(columns=rename)
+        extra = extra[["config"] + [rename[k] for k in full.columns
+                                    if k != "config" and rename[k] not in have]]
+        if extra.shape[1] == 1:
+            return table
+        if table.empty:
+            return pd.DataFrame(columns=list(table.columns) + list(extra.columns[1:]))
+        out = table.merge(extra, on="config", how="left", sort=False)
+        out.index = table.index
+        return out
+
+    def to_xarray(self, table: str = "test", dims: str = "factors"):
+        """A tidy table as an ``xarray.Dataset`` with labelled dimensions, one data variable
+        per numeric metric.
+
+        ``table``: ``"test"`` (test curves, step dimension ``snapshot``), ``"learning"``
+        (babbling curves, ``block``) or ``"final"`` (last test evaluation, no step).
+        ``dims="factors"``: one dimension per varied key, then ``replicate`` and the step, so
+        that ``ds.success_rate.sel(Randomness=0.85).mean("replicate")`` is a curve; key
+        combinations that the sweep did not run (a ``[[zip]]`` pair takes only matched
+        values) are NaN. ``dims="run"``: dimensions ``run`` (the run key) and the step, with
+        config, replicate and the varied keys as coordinates along ``run``. List-valued keys
+        become their text ("[150, 150, 30]"). The keys that are not varied are in
+        ``ds.attrs``."""
+        import xarray as xr
+        if table == "test":
+            df, step = self.test_curves(config_keys=False), "snapshot"
+        elif table == "learning":
+            df, step = self.curves(config_keys=False), "block"
+        elif table == "final":
+            df, step = self.final_test(config_keys=False), None
+        else:
+            raise ValueError(f"table must be 'test', 'learning' or 'final', not {table!r}")
+        if dims not in ("factors", "run"):
+            raise ValueError(f"dims must be 'factors' or 'run', not {dims!r}")
+        df = df.copy()
+        for k in self.varied:
+            if df[k].map(lambda v: isinstance(v, tuple)).any():
+                df[k] = df[k].map(format_value)
+        ids = {"key", "config", "replicate", *self.varied}
+        metrics = [c for c in df.columns if c not in ids and c != step
+                   and pd.api.types.is_numeric_dtype(df[c])]
+        steps = [step] if step else []
+        if dims == "factors":
+            ds = df.set_index(list(self.varied) + ["replicate"] + steps)[metrics].to_xarray()
+        else:
+            ds = df.rename(columns={"key": "run"}).set_index(["run"] + steps)[metrics].to_xarray()
+            per_run = df.drop_duplicates("key").set_index("key")
+            for c in ["config", "replicate"] + list(self.varied):
+                ds = ds.assign_coords({c: ("run", per_run.loc[ds["run"].values, c].to_numpy())})
+        full = self.config_table()
+        if len(full):
+            for k in full.columns:
+                if k != "config" and k not in self.varied:
+                    v = full[k].iloc[0]
+                    ds.attrs[k] = list(v) if isinstance(v, tuple) else v
+        ds.attrs["sweep"] = self.sweep
+        return ds
 
     # ---- per-run tables concatenated --------------------------------------------------------
 
@@ -442,17 +539,23 @@ class Results:
             return pd.DataFrame(columns=self._id_columns())
         return pd.concat(frames, ignore_index=True)
 
-    def attempts(self, keys: Optional[Iterable[str]] = None) -> pd.DataFrame:
+    def attempts(self, keys: Optional[Iterable[str]] = None,
+                 config_keys: bool = True) -> pd.DataFrame:
         """Per-attempt tables of the given runs (default: every complete run), concatenated
-        with the run's id columns. Runs that did not record attempts contribute nothing."""
-        return self._concat(lambda rf: rf.attempts(), keys)
+        with the run's id columns, then every other configuration key. Runs that did not
+        record attempts contribute nothing."""
+        t = self._concat(lambda rf: rf.attempts(), keys)
+        return self.with_config_keys(t) if config_keys else t
 
-    def postures(self, keys: Optional[Iterable[str]] = None) -> pd.DataFrame:
-        """Final postures of successful grasps of the given runs (default: every complete run)."""
-        return self._concat(lambda rf: rf.postures(), keys)
+    def postures(self, keys: Optional[Iterable[str]] = None,
+                 config_keys: bool = True) -> pd.DataFrame:
+        """Final postures of successful grasps of the given runs (default: every complete run),
+        then every other configuration key."""
+        t = self._concat(lambda rf: rf.postures(), keys)
+        return self.with_config_keys(t) if config_keys else t
 
     def test_conditions(self, keys: Optional[Iterable[str]] = None,
-                        final: bool = False) -> pd.DataFrame:
+                        final: bool = False, config_keys: bool = True) -> pd.DataFrame:
         """Test mode per condition, tidy: one row per run × test evaluation × condition
         (``RunFile.test_conditions()`` with the run's id columns); ``final=True`` keeps only each
         run's last evaluation. Angles in rad; add degrees with ``numpy.degrees``."""
@@ -461,7 +564,8 @@ class Results:
             if final and len(df):
                 df = df[df["snapshot"] == df["snapshot"].max()].reset_index(drop=True)
             return df
-        return self._concat(get, keys)
+        t = self._concat(get, keys)
+        return self.with_config_keys(t) if config_keys else t
 
 
 def open_results(path: "os.PathLike[str] | str") -> Results:
@@ -578,36 +682,48 @@ class CombinedResults(Results):
             out.append(ids.merge(rest, on="key", how="inner"))
         return pd.concat(out, ignore_index=True)
 
-    def curves(self) -> pd.DataFrame:
-        self._exclude_corrupt()
-        return self._relabel([m.curves() for m in self.members])
+    # The members' tables come without configuration keys; they are added once here, from
+    # the configurations of every member, so that a key fixed within each member but
+    # different between them is a varied key and not two columns.
+    def _keys(self, t: pd.DataFrame, config_keys: bool) -> pd.DataFrame:
+        return self.with_config_keys(t) if config_keys else t
 
-    def test_curves(self) -> pd.DataFrame:
+    def curves(self, config_keys: bool = True) -> pd.DataFrame:
         self._exclude_corrupt()
-        return self._relabel([m.test_curves() for m in self.members])
+        return self._keys(self._relabel([m.curves(False) for m in self.members]), config_keys)
 
-    def attempts(self, keys: Optional[Iterable[str]] = None) -> pd.DataFrame:
+    def test_curves(self, config_keys: bool = True) -> pd.DataFrame:
+        self._exclude_corrupt()
+        return self._keys(self._relabel([m.test_curves(False) for m in self.members]),
+                          config_keys)
+
+    def attempts(self, keys: Optional[Iterable[str]] = None,
+                 config_keys: bool = True) -> pd.DataFrame:
         self._exclude_corrupt()
         keys = None if keys is None else set(keys)
-        return self._relabel([m.attempts(None if keys is None else
-                                         [k for k in m.runs["key"] if k in keys])
-                              for m in self.members])
+        return self._keys(self._relabel([m.attempts(None if keys is None else
+                                                    [k for k in m.runs["key"] if k in keys],
+                                                    False)
+                                         for m in self.members]), config_keys)
 
-    def postures(self, keys: Optional[Iterable[str]] = None) -> pd.DataFrame:
+    def postures(self, keys: Optional[Iterable[str]] = None,
+                 config_keys: bool = True) -> pd.DataFrame:
         self._exclude_corrupt()
         keys = None if keys is None else set(keys)
-        return self._relabel([m.postures(None if keys is None else
-                                         [k for k in m.runs["key"] if k in keys])
-                              for m in self.members])
+        return self._keys(self._relabel([m.postures(None if keys is None else
+                                                    [k for k in m.runs["key"] if k in keys],
+                                                    False)
+                                         for m in self.members]), config_keys)
 
     def test_conditions(self, keys: Optional[Iterable[str]] = None,
-                        final: bool = False) -> pd.DataFrame:
+                        final: bool = False, config_keys: bool = True) -> pd.DataFrame:
         self._exclude_corrupt()
         keys = None if keys is None else set(keys)
-        return self._relabel([m.test_conditions(None if keys is None else
-                                                [k for k in m.runs["key"] if k in keys],
-                                                final=final)
-                              for m in self.members])
+        return self._keys(self._relabel([m.test_conditions(None if keys is None else
+                                                           [k for k in m.runs["key"]
+                                                            if k in keys],
+                                                           final=final, config_keys=False)
+                                         for m in self.members]), config_keys)
 
 
 def open_many(paths: Sequence["os.PathLike[str] | str"]) -> Results:

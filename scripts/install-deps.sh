@@ -14,6 +14,7 @@ packages=(
   python3 python3-numpy python3-h5py python3-xarray python3-h5netcdf python3-pandas python3-matplotlib python3-scipy
   python3-pytest python3-nbconvert python3-nbformat python3-ipykernel jupyter-notebook
   jupyter-nbconvert   # the `jupyter nbconvert` command (python3-nbconvert has only the module)
+  python3-venv python3-pip python3-setuptools python3-wheel   # pip install -e analysis, offline
 )
 if [[ "${1:-}" == "--with-slurm" ]]; then
   packages+=(slurm-wlm munge)

@@ -1,5 +1,6 @@
-"""Command line: ``python3 -m ilgm_analysis COMMAND RESULTS`` (from ``analysis/``, or with
-``PYTHONPATH=analysis`` from the repository root).
+"""Command line: ``ilgm-analysis COMMAND RESULTS`` once the package is installed
+(``analysis/pyproject.toml``), or ``python3 -m ilgm_analysis COMMAND RESULTS`` from
+``analysis/`` (or with ``PYTHONPATH=analysis``).
 
     report RESULTS... [--out DIR] [--snapshot N] [--seed S]   figures + report.html
     summary RESULTS [--csv]                                 the per-configuration summary
@@ -14,6 +15,7 @@ whose files fail their completion-record check are left out and named on stderr
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 
@@ -23,7 +25,9 @@ matplotlib.use("Agg")
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python3 -m ilgm_analysis",
+    prog = ("ilgm-analysis" if os.path.basename(sys.argv[0]) == "ilgm-analysis"
+            else "python3 -m ilgm_analysis")
+    p = argparse.ArgumentParser(prog=prog,
                                 description="Analyse ilgm sweep results (HDF5).")
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("report", help="write figures and report.html into RESULTS/report/")

@@ -249,7 +249,8 @@ def test_postures_are_successful_grasps(se1a):
         assert r["E"] < rf.config["costThreshold"]
         att = rf.attempts()
         assert att.loc[att["attempt"] == r["attempt"], "outcome"].iloc[0] == "success"
-    assert list(post.columns[-18:]) == ia.JOINT_NAMES
+    # the joints end the posture columns; the configuration keys follow them
+    assert list(se1a.postures(config_keys=False).columns[-18:]) == ia.JOINT_NAMES
     assert np.allclose(post["object_distance"], 1300.0)
 
 

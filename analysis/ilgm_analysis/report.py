@@ -24,9 +24,10 @@ import pandas as pd
 
 from . import figures as F
 from .results import Results, open_many
-from .stats import compare_configs, final_statistics
+from .stats import factor_effects, final_statistics
 
-REPORT_DPI = 110
+#: PNG resolution: print quality (journals ask for 300 dpi); the SVG beside it scales freely.
+REPORT_DPI = 300
 
 #: Every figure a report can hold: file stem -> heading.
 FIGURES = {
@@ -92,6 +93,10 @@ def make_report(path, out_dir: "os.PathLike[str] | str | None" = None,
     figs: Dict[str, Dict] = {}
     notes: Dict[str, str] = {}
 
+    failed = _no_complete_run(results)
+    if failed:
+        return _write(results, out, figs, {stem: failed for stem in FIGURES}, seed, failed)
+
     _save(F.learning_curves(results, seed=seed), out, "learning_curves", figs)
 
     mode, keys, note = F.heatmap_axes(results)
@@ -134,11 +139,19 @@ def make_report(path, out_dir: "os.PathLike[str] | str | None" = None,
     except ValueError as e:
         notes["grasp_posture"] = f"skipped: {e}"
 
+    return _write(results, out, figs, notes, seed)
+
+
+def _write(results: Results, out: Path, figs: Dict, notes: Dict, seed: int,
+           failed: str = "") -> Path:
     summary = summary_table(results, seed=seed)
     summary.to_csv(out / "summary_table.csv", index=False)
-    comparisons = _comparisons(results, seed)
+    comparisons = factor_effects(results, seed=seed) if not failed else pd.DataFrame()
+    if not comparisons.empty:
+        comparisons.to_csv(out / "factor_effects.csv", index=False)
     html_path = out / "report.html"
-    html_path.write_text(_html(results, figs, notes, summary, comparisons), encoding="utf-8")
+    html_path.write_text(_html(results, figs, notes, summary, comparisons, failed),
+                         encoding="utf-8")
     meta = {"results": str(results.dir), "sweep": results.sweep, "figures": figs,
             "notes": notes, "generated": datetime.now(timezone.utc).isoformat()}
     (out / "report.json").write_text(json.dumps(meta, indent=1), encoding="utf-8")
@@ -181,15 +194,55 @@ def _kinds_text(kinds) -> str:
     return "they vary the object " + " and ".join(sorted(k for k in kinds if k != "none"))
 
 
-def _comparisons(results: Results, seed: int) -> pd.DataFrame:
-    """Every configuration against the first one (final test success), up to 12."""
-    cfgs = list(results.configs.loc[results.configs["complete"] > 0, "config"])
-    rows = []
-    labels = results.configs.set_index("config")["label"]
-    for b in cfgs[1:13]:
-        c = compare_configs(results, cfgs[0], b, seed=seed)
-        rows.append({"a": labels[cfgs[0]], "b": labels[b], **c.as_dict()})
-    return pd.DataFrame(rows)
+def _no_complete_run(results: Results) -> str:
+    """What to say instead of figures when no run is complete ("" when some run is): how many
+    runs failed or are missing, and the failures' reasons, so that a sweep whose every run
+    failed reads as that, not as empty data."""
+    if len(results.complete_runs):
+        return ""
+    counts = results.status_counts()
+    what = ", ".join(f"{int(v)} {k}" for k, v in counts.items() if v) or "no runs"
+    reasons = results.runs.loc[results.runs["status"] == "failed", "reason"]
+    common = reasons.value_counts()
+    why = (f"; reason: {common.index[0]}" + (f" (and {len(common) - 1} other reasons)"
+                                               if len(common) > 1 else "")
+           if len(common) else "")
+    head = (f"every run failed ({what})" if counts.get("failed", 0) == len(results.runs)
+            and len(results.runs) else f"no run is complete ({what})")
+    return f"not drawn: {head}{why}. Fix the cause and run the sweep again (`ilgm run` resumes)."
+
+
+def _effects_html(comp: pd.DataFrame) -> List[str]:
+    """The factor effects table (stats.factor_effects) with the words that say which p to
+    read."""
+    e = html.escape
+    m = len(comp)
+    parts = ["<h2>Effects of each factor on final test success (b − a)</h2>",
+             "<p class='small'>Each factor's levels compared pairwise within every combination "
+             "of the other factors' levels (nothing averaged over a factor). Effect sizes: the "
+             "difference of mean final test success with a 95% percentile-bootstrap interval, "
+             "and Hedges' g with its approximate 95% interval. <b>Primary test: the two-sided "
+             "permutation test of the difference of means over seeds; read "
+             f"<i>p (Holm)</i>, adjusted over the {m} comparisons of this table.</b> "
+             "<i>smallest p</i> is the lowest p these seeds allow: when it is above 0.05, no "
+             "difference can be shown with so few seeds. Welch's t-test (secondary, it assumes "
+             "normal data) is in factor_effects.csv.</p>",
+             "<table><tr><th class=l>factor</th><th class=l>within</th><th class=l>a</th>"
+             "<th class=l>b</th><th>n a</th><th>n b</th><th>difference [95% CI]</th>"
+             "<th>Hedges' g [95% CI]</th><th>p (permutation)</th><th>p (Holm)</th>"
+             "<th>smallest p</th></tr>"]
+    for _, r in comp.iterrows():
+        perm = "exact" if r["exact"] else f"{int(r['permutations'])} draws"
+        parts.append(
+            f"<tr><td class=l>{e(r['factor'])}</td><td class=l>{e(r['within']) or '–'}</td>"
+            f"<td class=l>{e(r['a'])}</td><td class=l>{e(r['b'])}</td><td>{r['n_a']}</td>"
+            f"<td>{r['n_b']}</td><td>{_fmt(r['difference'])} [{_fmt(r['diff_low'])}, "
+            f"{_fmt(r['diff_high'])}]</td><td>{_fmt(r['hedges_g'], 2)} [{_fmt(r['g_low'], 2)}, "
+            f"{_fmt(r['g_high'], 2)}]</td><td>{_fmt(r['p'])} ({perm})</td>"
+            f"<td><b>{_fmt(r['p_holm'])}</b></td><td>{_fmt(r['min_p'])}</td></tr>")
+    parts.append("</table><p class='small'>Also as <a href='factor_effects.csv'>"
+                 "factor_effects.csv</a>.</p>")
+    return parts
 
 
 _CSS = """
@@ -200,11 +253,12 @@ table { border-collapse: collapse; font-size: 0.85em; margin: 0.5em 0; }
 th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: right; }
 th { background: #f3f3f3; } td.l, th.l { text-align: left; }
 img { max-width: 100%; border: 1px solid #eee; }
-.note { color: #555; font-style: italic; } .small { font-size: 0.85em; color: #666; }
+.note { color: #555; font-style: italic; } .failed { color: #b2182b; } .small { font-size: 0.85em; color: #666; }
 """
 
 
-def _html(results: Results, figs, notes, summary: pd.DataFrame, comp: pd.DataFrame) -> str:
+def _html(results: Results, figs, notes, summary: pd.DataFrame, comp: pd.DataFrame,
+          failed: str = "") -> str:
     e = html.escape
     parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>ilgm report: "
              f"{e(results.sweep)}</title><style>{_CSS}</style></head><body>"]
@@ -219,6 +273,9 @@ def _html(results: Results, figs, notes, summary: pd.DataFrame, comp: pd.DataFra
                  + (e(", ".join(results.varied)) or "none") + ". Read from "
                  + ("index.h5" if results.from_index else "manifest.json and the run files")
                  + ".</p>")
+    if failed:
+        said = failed[len("not drawn: "):]
+        parts.append(f"<p class='failed'><b>{e(said[:1].upper() + said[1:])}</b></p>")
     parts.append("<h2>Summary</h2>")
     parts.append("<p class='small'>Final test success = success rate of the last test-mode "
                  "evaluation (weights at the end of the session, α = 0, learning off) per run; "
@@ -240,17 +297,7 @@ def _html(results: Results, figs, notes, summary: pd.DataFrame, comp: pd.DataFra
     parts.append("</table><p class='small'>Also as <a href='summary_table.csv'>"
                  "summary_table.csv</a>; per step in the sweep's <code>summary.csv</code>.</p>")
     if not comp.empty:
-        parts.append("<h2>Comparisons of final test success (b − a)</h2><table><tr>"
-                     "<th class=l>a</th><th class=l>b</th><th>n a</th><th>n b</th>"
-                     "<th>difference</th><th>95% CI (Welch)</th><th>Welch p</th>"
-                     "<th>permutation p</th></tr>")
-        for _, r in comp.iterrows():
-            perm = f"{_fmt(r['permutation_p'])} ({'exact' if r['exact'] else r['permutations']})"
-            parts.append(f"<tr><td class=l>{e(r['a'])}</td><td class=l>{e(r['b'])}</td>"
-                         f"<td>{r['n_a']}</td><td>{r['n_b']}</td><td>{_fmt(r['difference'])}</td>"
-                         f"<td>[{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}]</td>"
-                         f"<td>{_fmt(r['welch_p'])}</td><td>{perm}</td></tr>")
-        parts.append("</table>")
+        parts.extend(_effects_html(comp))
     bad = results.runs[results.runs["status"] != "complete"]
     if not bad.empty:
         parts.append("<h2>Runs that are not complete</h2><table><tr><th class=l>key</th>"

@@ -22,12 +22,15 @@ from __future__ import annotations
 
 import itertools
 import math
+import warnings
 from dataclasses import asdict, dataclass
-from typing import Optional, Sequence
+from typing import List, Optional, Sequence
 
 import numpy as np
 import pandas as pd
 from scipy import stats as _st
+
+from .results import format_value
 
 DEFAULT_BOOTSTRAP = 2000
 DEFAULT_PERMUTATIONS = 10000
@@ -173,45 +176,50 @@ def welch(a, b, confidence: float = 0.95):
     diff = b.mean() - a.mean()
     if se2 == 0:
         return (math.nan,) * 5
+    with warnings.catch_warnings():
+        # nearly equal seeds: scipy warns of lost precision; the t is then huge or NaN either way
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = _st.ttest_ind(b, a, equal_var=False)
+    t, p = float(res.statistic), float(res.pvalue)
+    # scipy 1.10's result has neither the degrees of freedom nor the interval.
     df = se2 ** 2 / (va ** 2 / (na - 1) + vb ** 2 / (nb - 1))
-    t = diff / math.sqrt(se2)
-    p = 2.0 * _st.t.sf(abs(t), df)
     half = _st.t.ppf(0.5 + confidence / 2.0, df) * math.sqrt(se2)
     return (float(t), float(df), float(p), float(diff - half), float(diff + half))
 
 
+def _abs_mean_difference(x, y, axis):
+    return np.abs(np.mean(y, axis=axis) - np.mean(x, axis=axis))
+
+
 def permutation_test(a, b, n_perm: int = DEFAULT_PERMUTATIONS, seed: int = 0):
-    """Two-sided permutation test of the difference of means: p = share of relabellings of the
-    pooled sample with |mean_b − mean_a| at least the observed one (tolerance 1e-12). Exact
-    (every relabelling) when there are at most ``n_perm`` of them, else Monte Carlo with ``n_perm``
-    draws from ``default_rng(seed)`` and p = (hits + 1) / (n_perm + 1).
-    Returns (p, permutations used, exact)."""
+    """Two-sided permutation test of the difference of means (``scipy.stats.permutation_test``
+    on |mean_b − mean_a|, alternative "greater"): p = share of relabellings of the pooled
+    sample with |mean_b − mean_a| at least the observed one. Exact (every relabelling) when
+    there are at most ``n_perm`` of them, else Monte Carlo with ``n_perm`` draws seeded by
+    ``seed`` and p = (hits + 1) / (n_perm + 1). Returns (p, permutations used, exact)."""
     a, b = _clean(a), _clean(b)
     na, nb = a.size, b.size
     if na == 0 or nb == 0:
         return (math.nan, 0, False)
-    pooled = np.concatenate([a, b])
-    n = pooled.size
-    observed = abs(b.mean() - a.mean())
-    tol = 1e-12 * max(1.0, abs(observed))
-    total = pooled.sum()
-    if math.comb(n, na) <= n_perm:
-        hits = 0
-        count = 0
-        for idx in itertools.combinations(range(n), na):
-            sa = pooled[list(idx)].sum()
-            d = abs((total - sa) / nb - sa / na)
-            hits += d >= observed - tol
-            count += 1
-        return (hits / count, count, True)
-    rng = np.random.default_rng(seed)
-    hits = 0
-    for _ in range(n_perm):
-        perm = rng.permutation(n)
-        sa = pooled[perm[:na]].sum()
-        d = abs((total - sa) / nb - sa / na)
-        hits += d >= observed - tol
-    return ((hits + 1) / (n_perm + 1), n_perm, False)
+    total = math.comb(na + nb, na)
+    exact = total <= n_perm
+    if min(na, nb) == 1 and exact:
+        # scipy needs two values per sample; a one-seed sample has na + nb relabellings (which
+        # value is alone), enumerated here.
+        pooled = np.concatenate([a, b])
+        alone_first = na == 1
+        observed = _abs_mean_difference(a, b, 0)
+        d = np.array([_abs_mean_difference(*((pooled[[i]], np.delete(pooled, i)) if alone_first
+                                               else (np.delete(pooled, i), pooled[[i]])), 0)
+                      for i in range(pooled.size)])
+        if na == nb:  # 1 against 1: the two relabellings give the same |difference|
+            return (1.0, total, True)
+        hits = int(np.sum(d >= observed - 1e-14 * max(1.0, abs(observed))))
+        return (hits / d.size, total, True)
+    r = _st.permutation_test((a, b), _abs_mean_difference, permutation_type="independent",
+                             vectorized=True, n_resamples=n_perm, alternative="greater",
+                             random_state=np.random.default_rng(seed))
+    return (float(r.pvalue), total if exact else n_perm, exact)
 
 
 def compare(a, b, confidence: float = 0.95, n_perm: int = DEFAULT_PERMUTATIONS,
@@ -271,6 +279,192 @@ def compare_along(results, key: str, a_value, b_value, metric: str = "success_ra
                 rows.append({**{k: a[k] for k in others}, "config_a": a["config"],
                              "config_b": b["config"], **c.as_dict()})
     return pd.DataFrame(rows)
+
+
+# ---- comparisons that follow the design ----------------------------------------------------
+
+def wilson_interval(successes, n, confidence: float = 0.95):
+    """Wilson score interval of a binomial proportion ``successes`` / ``n``: always within
+    [0, 1], and not degenerate at 0/n or n/n as the normal (Wald) interval is. (nan, nan) for
+    n = 0. Takes scalars or arrays (then returns two arrays)."""
+    k, n = np.asarray(successes, float), np.asarray(n, float)
+    z = _st.norm.ppf(0.5 + confidence / 2.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        phat = k / n
+        den = 1.0 + z * z / n
+        centre = (phat + z * z / (2 * n)) / den
+        half = z * np.sqrt(phat * (1 - phat) / n + z * z / (4 * n * n)) / den
+        lo, hi = np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
+    lo, hi = np.where(n > 0, lo, np.nan), np.where(n > 0, hi, np.nan)
+    if lo.ndim == 0:
+        return (float(lo), float(hi))
+    return (lo, hi)
+
+
+def holm(pvalues) -> np.ndarray:
+    """Holm's step-down adjustment of a family of p values (scipy 1.10 has none): the i-th
+    smallest of m p values becomes max over j ≤ i of min(1, (m − j + 1)·p_(j)). NaN values
+    are not part of the family and stay NaN."""
+    p = np.asarray(pvalues, float)
+    out = np.full(p.shape, np.nan)
+    ok = np.flatnonzero(np.isfinite(p))
+    m = ok.size
+    if m == 0:
+        return out
+    order = ok[np.argsort(p[ok], kind="stable")]
+    adj = np.minimum(1.0, (m - np.arange(m)) * p[order])
+    out[order] = np.maximum.accumulate(adj)
+    return out
+
+
+def hedges_g(a, b, confidence: float = 0.95):
+    """Standardised difference of means (b − a) with the small-sample correction (Hedges' g)
+    and its approximate normal CI (Hedges & Olkin 1985: se² = (n_a + n_b)/(n_a n_b) +
+    g²/(2(n_a + n_b))): (g, low, high). NaN with fewer than 2 values per sample or a pooled sd
+    of 0 (every seed the same value)."""
+    a, b = _clean(a), _clean(b)
+    na, nb = a.size, b.size
+    if na < 2 or nb < 2:
+        return (math.nan,) * 3
+    sp2 = ((na - 1) * a.var(ddof=1) + (nb - 1) * b.var(ddof=1)) / (na + nb - 2)
+    if sp2 <= 0:
+        return (math.nan,) * 3
+    d = (b.mean() - a.mean()) / math.sqrt(sp2)
+    g = d * (1.0 - 3.0 / (4.0 * (na + nb) - 9.0))
+    se = math.sqrt((na + nb) / (na * nb) + g * g / (2.0 * (na + nb)))
+    z = _st.norm.ppf(0.5 + confidence / 2.0)
+    return (float(g), float(g - z * se), float(g + z * se))
+
+
+def _mean_difference(x, y, axis):
+    return np.mean(y, axis=axis) - np.mean(x, axis=axis)
+
+
+def difference_interval(a, b, confidence: float = 0.95, n_boot: int = DEFAULT_BOOTSTRAP,
+                        seed: int = 0):
+    """Percentile bootstrap CI of mean(b) − mean(a), each sample resampled on its own
+    (``scipy.stats.bootstrap``): within the range of the possible differences, so within
+    [−1, 1] for rates. (nan, nan) with fewer than 2 values in a sample."""
+    a, b = _clean(a), _clean(b)
+    if a.size < 2 or b.size < 2 or n_boot < 1:
+        return (math.nan, math.nan)
+    if np.ptp(a) == 0 and np.ptp(b) == 0:
+        d = float(b[0] - a[0])
+        return (d, d)
+    r = _st.bootstrap((a, b), _mean_difference, vectorized=True, paired=False,
+                      confidence_level=confidence, n_resamples=n_boot, method="percentile",
+                      random_state=np.random.default_rng(seed))
+    return (float(r.confidence_interval.low), float(r.confidence_interval.high))
+
+
+def _value_key(v):
+    return tuple(v) if isinstance(v, (list, tuple, np.ndarray)) else v
+
+
+def design_factors(results) -> List[List[str]]:
+    """The factors of a sweep's design: the varied keys that take several values, grouped so
+    that keys that fix each other (a ``[[zip]]`` pair such as maxTILT with tilt_code_len)
+    form one factor, named by its first key. Each factor is a list of keys, the first
+    naming it."""
+    cfgs = results.configs
+    keys = [k for k in results.varied if cfgs[k].map(_value_key).nunique() > 1]
+
+    def fixes(a, b):
+        return bool((cfgs.assign(_a=cfgs[a].map(_value_key), _b=cfgs[b].map(_value_key))
+                     .groupby("_a")["_b"].nunique() <= 1).all())
+
+    groups: List[List[str]] = []
+    for k in keys:
+        for g in groups:
+            if fixes(g[0], k) and fixes(k, g[0]):
+                g.append(k)
+                break
+        else:
+            groups.append([k])
+    return groups
+
+
+def _smallest_p(na: int, nb: int, exact: bool, permutations: int) -> float:
+    """The smallest p :func:`permutation_test` can give: exact, the observed split alone (and
+    its mirror when the samples are of equal size) among all relabellings."""
+    if not na or not nb:
+        return math.nan
+    if not exact:
+        return 1.0 / (permutations + 1)
+    return min(1.0, (2.0 if na == nb else 1.0) / math.comb(na + nb, na))
+
+
+EFFECT_COLUMNS = ["factor", "within", "a", "b", "config_a", "config_b", "n_a", "n_b", "mean_a",
+                  "mean_b", "difference", "diff_low", "diff_high", "hedges_g", "g_low", "g_high",
+                  "p", "p_holm", "exact", "permutations", "min_p", "welch_p", "welch_low",
+                  "welch_high"]
+
+
+def factor_effects(results, metric: str = "success_rate", confidence: float = 0.95,
+                   n_perm: int = DEFAULT_PERMUTATIONS, n_boot: int = DEFAULT_BOOTSTRAP,
+                   seed: int = 0) -> pd.DataFrame:
+    """The effect of each factor on the final test ``metric``, within each combination of
+    the levels of the other factors (simple effects: nothing is averaged over a factor), for
+    every pair of its levels, b − a with a before b in the sweep's order.
+
+    Per row: ``factor`` (its first key; a zip partner moves with it), ``within`` (the other
+    factors' levels, "" for a one-factor sweep) and one column per other factor, the levels
+    ``a`` and ``b`` as text, the configurations and their seeds ``n_a``, ``n_b``, means,
+    effect sizes with ``confidence`` intervals — ``difference`` of means with a percentile
+    bootstrap interval (``diff_low``/``diff_high``, :func:`difference_interval`) and Hedges'
+    ``hedges_g`` (``g_low``/``g_high``, :func:`hedges_g`) — and the tests:
+
+    - ``p``: the **primary test**, a two-sided permutation test of the difference of means
+      over the seeds (:func:`permutation_test`; exact when the relabellings are at most
+      ``n_perm``). It assumes only that seeds are exchangeable under no effect, which holds
+      by design (independent seeds), and needs no normality of rates bounded by 0 and 1;
+    - ``p_holm``: ``p`` adjusted by Holm's method over every row of the table (the family is
+      all comparisons made): **the p value to read**;
+    - ``min_p``: the smallest ``p`` the seeds allow (an exact test of 2 against 2 seeds
+      cannot go below 1/3): when it exceeds 0.05, no effect can be shown with these seeds;
+    - ``welch_p``, ``welch_low``/``welch_high``: Welch's t-test and its CI of the
+      difference, secondary, for comparison with other work (they rely on normality that a
+      handful of rates does not have, and the CI can leave [−1, 1]).
+    """
+    ft = results.final_test(config_keys=False)
+    cfgs = results.configs[results.configs["complete"] > 0]
+    factors = design_factors(results)
+    rows = []
+    for fac in factors:
+        name = fac[0]
+        others = [g[0] for g in factors if g is not fac]
+        levels = list(dict.fromkeys(cfgs[name].map(_value_key)))
+        combos = [tuple(_value_key(r[o]) for o in others) for _, r in cfgs.iterrows()]
+        for gkey in dict.fromkeys(combos):
+            g = cfgs[[c == gkey for c in combos]]
+            within = ", ".join(f"{o}={format_value(v)}" for o, v in zip(others, gkey))
+            by_level = {lv: g[g[name].map(_value_key) == lv]["config"].tolist() for lv in levels}
+            present = [lv for lv in levels if by_level[lv]]
+            for i, la in enumerate(present):
+                for lb in present[i + 1:]:
+                    ca, cb = by_level[la][0], by_level[lb][0]
+                    xa = ft.loc[ft["config"].isin(by_level[la]), metric].to_numpy(float)
+                    xb = ft.loc[ft["config"].isin(by_level[lb]), metric].to_numpy(float)
+                    c = compare(xa, xb, confidence, n_perm, seed)
+                    dlo, dhi = difference_interval(xa, xb, confidence, n_boot, seed)
+                    gg, glo, ghi = hedges_g(xa, xb, confidence)
+                    na, nb = c.n_a, c.n_b
+                    rows.append({
+                        "factor": name, "within": within,
+                        **{o: v for o, v in zip(others, gkey)},
+                        "a": format_value(la), "b": format_value(lb), "config_a": ca,
+                        "config_b": cb, "n_a": na, "n_b": nb, "mean_a": c.mean_a,
+                        "mean_b": c.mean_b, "difference": c.difference, "diff_low": dlo,
+                        "diff_high": dhi, "hedges_g": gg, "g_low": glo, "g_high": ghi,
+                        "p": c.permutation_p, "exact": c.exact,
+                        "permutations": c.permutations,
+                        "min_p": _smallest_p(na, nb, c.exact, c.permutations),
+                        "welch_p": c.welch_p, "welch_low": c.ci_low, "welch_high": c.ci_high})
+    others_cols = [g[0] for g in factors]
+    out = pd.DataFrame(rows, columns=EFFECT_COLUMNS[:2] + others_cols + EFFECT_COLUMNS[2:])
+    if len(out):
+        out["p_holm"] = holm(out["p"].to_numpy(float))
+    return out
 
 
 def condition_success(results, keys=None, last_fraction: float = 1.0) -> pd.DataFrame:

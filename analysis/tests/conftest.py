@@ -94,6 +94,20 @@ tilt_code_len = [10, 5]
 [seeds]
 replicates = 2
 """,
+    # Three factors of 2 levels: figures and comparisons must not average over any of them.
+    "f3": f"""\
+name = "t_f3"
+base = "SE1a"
+master_seed = 17
+[set]
+{_SMALL}
+[product]
+Randomness = [0.85, 1.0]
+negReinforcement = [-0.1, 0.0]
+costThreshold = [0.8, 0.9]
+[seeds]
+replicates = 2
+""",
     # The paper keeps SE3a and SE3b in separate sweeps (sweeps/paper/se3a.toml, se3b.toml):
     # the SE3 notebook reads the two directories together.
     "se3a": f"""\

@@ -313,7 +313,10 @@ def test_two_directories_read_together(sweeps):
     t = both.test_curves()
     pd.testing.assert_frame_equal(
         t[t["affordance_sees_condition"]].drop(columns="affordance_sees_condition")
-        .reset_index(drop=True), two.test_curves().reset_index(drop=True), check_like=True)
+        .reset_index(drop=True),
+        # alone, SE3b's tables carry affordance_sees_condition as one of its fixed keys
+        two.test_curves().drop(columns="affordance_sees_condition").reset_index(drop=True),
+        check_like=True)
     cmp = stats.compare_along(both, "affordance_sees_condition", False, True)
     assert len(cmp) == 1 and cmp["n_a"].iloc[0] == len(one.runs)
     final_a = []

@@ -2,14 +2,17 @@
 without pyplot, so it works under Agg and in notebooks alike: ``fig.savefig("x.png")``, or end
 a notebook cell with ``fig``).
 
-- :func:`learning_curves` — babbling and test success per configuration, mean across seeds with
-  a 95% CI band;
-- :func:`final_success_heatmap` — final test success over two swept axes (one axis: axis ×
-  replicate); :func:`heatmap_axes` says which axes it would use, or why none;
+- :func:`learning_curves` — babbling and test success, colour = the levels of the design's
+  first factor, a row of panels per combination of the others; mean across seeds, each seed's
+  points and a 95% bootstrap band, a warning below 3 seeds;
+- :func:`final_success_heatmap` — final test success over two swept axes, a panel per
+  combination of further swept keys (one axis: axis × replicate); :func:`heatmap_axes` says
+  which axes it would use, or why none;
 - :func:`hand_position_maps`, :func:`wrist_rotation_maps` — the learned H map (azimuth ×
   elevation, summed over radius) and R map (bank × pitch, summed over heading) at any snapshot
   and input condition, averaged over a configuration's seeds;
-- :func:`grasp_type_mix` — grasp types of successful grasps per configuration (stacked bars);
+- :func:`grasp_type_mix` — grasp types of successful grasps per configuration: mean of the
+  seeds' shares and each seed's share;
 - :func:`grasp_picture` — a stored final posture in 3D with the object;
 - :func:`condition_curves` — final test success and learned wrist bank per input condition
   against the object tilt (SE3), mean across seeds with bootstrap intervals, off-grid
@@ -47,52 +50,104 @@ FINGER_COLORS = {"thumb": "#c44e52", "index": "#dd8452", "middle": "#55a868", "r
 
 
 def config_colors(n: int) -> List:
-    cmap = colormaps["tab10"] if n <= 10 else colormaps["viridis"]
-    return [cmap(i if n <= 10 else i / max(1, n - 1)) for i in range(n)]
+    """n categorical colours: tab10, then tab20, then tab20 again. A sequential map would
+    make neighbouring configurations look alike and suggest an order they need not have."""
+    cmap = colormaps["tab10"] if n <= 10 else colormaps["tab20"]
+    return [cmap(i % cmap.N) for i in range(n)]
+
+
+def _facets(results: Results):
+    """(hue, facets): the first factor of the design (stats.design_factors) to colour by, and
+    one entry per combination of the other factors' levels (a panel each), as (title,
+    configuration hashes). Every varied key is thus either a colour or a panel: nothing is
+    averaged over a key that the figure does not show."""
+    from .stats import design_factors
+    cfgs = results.configs[results.configs["complete"] > 0]
+    factors = design_factors(results)
+    hue = factors[0][0] if factors else None
+    rest = [f[0] for f in factors[1:]]
+    combos = [tuple(_key(r[k]) for k in rest) for _, r in cfgs.iterrows()]
+    facets = []
+    for combo in dict.fromkeys(combos):
+        title = ", ".join(f"{k}={format_value(v)}" for k, v in zip(rest, combo))
+        facets.append((title, [c for c, cc in zip(cfgs["config"], combos) if cc == combo]))
+    return hue, facets
 
 
 # ---- learning curves ------------------------------------------------------------------------
 
 def learning_curves(results: Results, confidence: float = 0.95, seed: int = 0) -> Figure:
-    """Two panels: babbling success per block (x = block centre) and test success at each
-    snapshot (x = attempts of learning done), one line per configuration: mean across seeds,
-    band = Student-t CI of the mean (no band where a configuration has one seed)."""
+    """Babbling success per block (x = block centre; left) and test success at each snapshot
+    (x = attempts of learning done; right). Colour: the levels of the design's first factor
+    (categorical palette); one row of panels per combination of the other factors' levels.
+    Per configuration and step: the mean across seeds (line), each seed's value (small points
+    just beside it) and a ``confidence`` percentile-bootstrap interval over seeds (band; it
+    stays within [0, 1], and is not drawn for one seed). Below 3 seeds a red warning names the
+    configurations: with so few seeds the band says little."""
     learn = curve_statistics(results, "learning", "success_rate", confidence, seed=seed)
     test = curve_statistics(results, "test", "success_rate", confidence, seed=seed)
-    fig = Figure(figsize=(11.5, 4.4), layout="constrained")
-    ax1, ax2 = fig.subplots(1, 2, sharey=True)
-    cfgs = results.configs
-    colors = config_colors(len(cfgs))
-    for (_, c), color in zip(cfgs.iterrows(), colors):
-        for ax, df, x in ((ax1, learn, "mid_attempt"), (ax2, test, "attempt")):
-            d = df[df["config"] == c["config"]]
-            if d.empty:
-                continue
-            n = int(d["n"].max())
-            ax.plot(d[x], d["mean"], color=color, marker="o", ms=3.5, lw=1.6,
-                    label=f"{c['label']} (n={n})")
-            ok = d["n"] >= 2
-            if ok.any():
-                ax.fill_between(d[x][ok], d["ci_low"][ok].clip(0, 1), d["ci_high"][ok].clip(0, 1),
-                                color=color, alpha=0.18, lw=0)
+    raw = {"learning": results.curves(config_keys=False),
+           "test": results.test_curves(config_keys=False)}
+    if not raw["learning"].empty:
+        raw["learning"] = raw["learning"].assign(
+            _x=raw["learning"]["first_attempt"] + raw["learning"]["attempts"] / 2.0)
+    if not raw["test"].empty:
+        raw["test"] = raw["test"].assign(_x=raw["test"]["attempt"])
+    hue, facets = _facets(results)
+    cfgs = results.configs.set_index("config")
+    levels = (list(dict.fromkeys(cfgs[hue].map(_key))) if hue else [None])
+    colors = dict(zip(levels, config_colors(len(levels))))
+    nrows = max(1, len(facets))
+    fig = Figure(figsize=(12.0, 3.9 * nrows + 0.9), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(nrows, 2, sharey=True, squeeze=False))
+    seeds = {}
     block = _first_config_value(results, "curve_block")
-    ax1.set_title(f"babbling success per block of {block} attempts" if block else
-                  "babbling success per block")
-    ax2.set_title("test success (α = 0, learning off)")
-    for ax in (ax1, ax2):
-        ax.set_xlabel("attempts of learning")
-        ax.set_ylim(-0.02, 1.02)
-        ax.grid(alpha=0.3)
-    ax1.set_ylabel("success rate")
-    handles, labels = ax2.get_legend_handles_labels() or ax1.get_legend_handles_labels()
-    if not handles:
-        handles, labels = ax1.get_legend_handles_labels()
-    if handles:
-        ax2.legend(handles, labels, fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0),
-                   frameon=False)
+    for row, (ftitle, members) in zip(axes, facets or [("", [])]):
+        for ax, name, df, x in ((row[0], "learning", learn, "mid_attempt"),
+                                (row[1], "test", test, "attempt")):
+            step = max(1.0, float(np.nanmin(np.diff(np.unique(df[x])))) if df[x].nunique() > 1
+                       else 1.0) if len(df) else 1.0
+            for k, cfg in enumerate(members):
+                level = _key(cfgs.loc[cfg, hue]) if hue else None
+                color = colors[level]
+                d = df[df["config"] == cfg]
+                if d.empty:
+                    continue
+                n = int(d["n"].max())
+                seeds[cfg] = n
+                label = (f"{hue}={format_value(level)}" if hue else "all runs") + f" (n={n})"
+                ax.plot(d[x], d["mean"], color=color, marker="o", ms=3.5, lw=1.6, label=label,
+                        gid=f"mean:{cfg}:{name}", zorder=3)
+                ok = d["n"] >= 2
+                if ok.any():
+                    ax.fill_between(d[x][ok], d["boot_low"][ok], d["boot_high"][ok],
+                                    color=color, alpha=0.18, lw=0, gid=f"band:{cfg}:{name}")
+                r = raw[name]
+                r = r[r["config"] == cfg]
+                # just right of the mean, each configuration at its own offset within a
+                # third of a step, so that seeds of different lines do not stack
+                ax.scatter(r["_x"] + step * (0.05 + 0.3 * k / max(1, len(members))),
+                           r["success_rate"], s=7,
+                           color=color, alpha=0.55, lw=0, gid=f"seeds:{cfg}:{name}", zorder=2)
+            what = ((f"babbling success per block of {block} attempts" if block else
+                     "babbling success per block") if name == "learning"
+                    else "test success (α = 0, learning off)")
+            ax.set_title(what + (f"\n{ftitle}" if ftitle else ""), fontsize=9.5)
+            ax.set_xlabel("attempts of learning")
+            ax.set_ylim(-0.02, 1.02)
+            ax.grid(alpha=0.3)
+        row[0].set_ylabel("success rate")
+        handles, labels = row[1].get_legend_handles_labels()
+        if not handles:
+            handles, labels = row[0].get_legend_handles_labels()
+        if handles:
+            row[1].legend(handles, labels, fontsize=8, loc="upper left",
+                          bbox_to_anchor=(1.02, 1.0), frameon=False)
     pct = int(round(confidence * 100))
-    fig.suptitle(f"{results.sweep}: success across seeds (line = mean, band = {pct}% CI, "
-                 f"Student t)", fontsize=11)
+    fig.suptitle(f"{results.sweep}: success across seeds (line: mean; points: seeds; band: "
+                 f"{pct}% bootstrap interval over seeds)", fontsize=11)
+    labels = cfgs["label"].to_dict()
+    _seed_warning(fig, seeds, labels)
     return fig
 
 
@@ -110,20 +165,27 @@ def heatmap_axes(results: Results) -> Tuple[str, List[str], str]:
     swept keys that each take several values and are not paired with each other (a zip
     partner is named in the axis label); ``"replicate"``: keys = [x], a single swept axis, shown
     as axis × replicate; ``"none"``: nothing is swept (note says so)."""
+    chosen = _independent_keys(results)
+    if len(chosen) >= 2:
+        extra = chosen[2:]
+        note = "" if not extra else (f"one panel per combination of the other swept keys "
+                                     f"({', '.join(extra)}), so no cell averages over them")
+        return "grid", chosen[:2], note
+    if len(chosen) == 1:
+        return "replicate", chosen, ("a single swept axis: the heat map shows one cell per run "
+                                     "(axis × replicate)")
+    return "none", [], "nothing is swept in this sweep (one configuration): no heat map"
+
+
+def _independent_keys(results: Results) -> List[str]:
+    """The swept keys that take several values, without the zip partners of earlier ones."""
     cfgs = results.configs
     keys = [k for k in results.varied if cfgs[k].map(_key).nunique() > 1]
     chosen: List[str] = []
     for k in keys:
         if all(not _determines(cfgs, c, k) for c in chosen):
             chosen.append(k)
-    if len(chosen) >= 2:
-        extra = chosen[2:]
-        note = "" if not extra else f"mean over the other swept keys ({', '.join(extra)})"
-        return "grid", chosen[:2], note
-    if len(chosen) == 1:
-        return "replicate", chosen, ("a single swept axis: the heat map shows one cell per run "
-                                     "(axis × replicate)")
-    return "none", [], "nothing is swept in this sweep (one configuration): no heat map"
+    return chosen
 
 
 def _key(v):
@@ -148,28 +210,39 @@ def _axis_label(results: Results, key: str) -> str:
 
 
 def final_success_heatmap(results: Results, metric: str = "success_rate") -> Optional[Figure]:
-    """Final test ``metric`` (mean over seeds) as a heat map over the axes of
-    :func:`heatmap_axes`; None when nothing is swept."""
+    """Final test ``metric`` as a heat map over the axes of :func:`heatmap_axes`; None when
+    nothing is swept. Two or more swept keys: each cell is the mean over the seeds of one
+    configuration (n = its seeds), one panel per combination of the swept keys beyond the
+    first two. One swept key: one cell per run (axis × replicate)."""
     mode, keys, note = heatmap_axes(results)
     if mode == "none":
         return None
-    ft = results.final_test()
-    fig = Figure(figsize=(7.2, 5.4), layout="constrained")
-    ax = fig.subplots()
+    ft = results.final_test(config_keys=False)
     if mode == "grid":
         xk, yk = keys
+        extra = _independent_keys(results)[2:]
         xs = sorted(results.configs[xk].map(_key).unique(), key=_sort_key)
         ys = sorted(results.configs[yk].map(_key).unique(), key=_sort_key)
-        M = np.full((len(ys), len(xs)), np.nan)
-        N = np.zeros_like(M, dtype=int)
-        if not ft.empty:
-            g = ft.assign(_x=ft[xk].map(_key), _y=ft[yk].map(_key)).groupby(["_x", "_y"])[metric]
-            for (xv, yv), s in g:
-                M[ys.index(yv), xs.index(xv)] = s.mean()
-                N[ys.index(yv), xs.index(xv)] = s.count()
+        combos = sorted(dict.fromkeys(tuple(_key(r[k]) for k in extra)
+                                      for _, r in results.configs.iterrows()),
+                        key=lambda c: tuple(_sort_key(v) for v in c))
+        panels = []
+        for combo in combos:
+            M = np.full((len(ys), len(xs)), np.nan)
+            N = np.zeros_like(M, dtype=int)
+            sel = ft
+            for k, v in zip(extra, combo):
+                sel = sel[sel[k].map(_key) == v]
+            if not sel.empty:
+                g = sel.assign(_x=sel[xk].map(_key), _y=sel[yk].map(_key)).groupby(
+                    ["_x", "_y"])[metric]
+                for (xv, yv), v in g:
+                    M[ys.index(yv), xs.index(xv)] = v.mean()
+                    N[ys.index(yv), xs.index(xv)] = v.count()
+            sub = ", ".join(f"{k}={format_value(v)}" for k, v in zip(extra, combo))
+            panels.append((M, N, sub))
         xlabels, ylabels = [format_value(v) for v in xs], [format_value(v) for v in ys]
-        ax.set_xlabel(_axis_label(results, xk))
-        ax.set_ylabel(_axis_label(results, yk))
+        xlabel, ylabel = _axis_label(results, xk), _axis_label(results, yk)
         title = f"final test {metric.replace('_', ' ')}: mean over seeds"
     else:
         xk = keys[0]
@@ -180,24 +253,38 @@ def final_success_heatmap(results: Results, metric: str = "success_rate") -> Opt
         for _, r in ft.iterrows():
             M[reps.index(r["replicate"]), xs.index(_key(r[xk]))] = r[metric]
             N[reps.index(r["replicate"]), xs.index(_key(r[xk]))] = 1
+        panels = [(M, N, "")]
         xlabels, ylabels = [format_value(v) for v in xs], [str(r) for r in reps]
-        ax.set_xlabel(_axis_label(results, xk))
-        ax.set_ylabel("replicate (seed)")
+        xlabel, ylabel = _axis_label(results, xk), "replicate (seed)"
         title = f"final test {metric.replace('_', ' ')} of every run"
-    vmax = 1.0 if metric == "success_rate" else np.nanmax(M) if np.isfinite(M).any() else 1.0
-    im = ax.imshow(M, origin="lower", cmap="viridis", vmin=0.0, vmax=vmax, aspect="auto")
-    ax.set_xticks(range(len(xlabels)), xlabels, rotation=30 if len(xlabels) > 6 else 0)
-    ax.set_yticks(range(len(ylabels)), ylabels)
-    for i in range(M.shape[0]):
-        for j in range(M.shape[1]):
-            text = "no run" if N[i, j] == 0 else (f"{M[i, j]:.2f}" if mode == "replicate"
-                                                 else f"{M[i, j]:.2f}\nn={N[i, j]}")
-            light = np.isfinite(M[i, j]) and M[i, j] < 0.55 * vmax
-            ax.text(j, i, text, ha="center", va="center", fontsize=8,
-                    color="white" if light else "black")
-    fig.colorbar(im, ax=ax, label=metric.replace("_", " "), shrink=0.9)
-    ax.set_title(title + (f"\n({note})" if note else ""), fontsize=10)
-    fig.suptitle(results.sweep, fontsize=11)
+    finite = [P[0] for P in panels if np.isfinite(P[0]).any()]
+    vmax = 1.0 if metric == "success_rate" else (max(float(np.nanmax(M)) for M in finite)
+                                                 if finite else 1.0)
+    ncols = min(3, len(panels))
+    nrows = int(math.ceil(len(panels) / ncols))
+    fig = Figure(figsize=(max(7.2, 4.6 * ncols + 1.2), 4.3 * nrows + 1.1), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(nrows, ncols, squeeze=False).ravel())
+    im = None
+    for ax, (M, N, sub) in zip(axes, panels):
+        im = ax.imshow(M, origin="lower", cmap="viridis", vmin=0.0, vmax=vmax, aspect="auto",
+                       gid=f"heatmap:{sub}")
+        ax.set_xticks(range(len(xlabels)), xlabels, rotation=30 if len(xlabels) > 6 else 0)
+        ax.set_yticks(range(len(ylabels)), ylabels)
+        for i in range(M.shape[0]):
+            for j in range(M.shape[1]):
+                text = "no run" if N[i, j] == 0 else (f"{M[i, j]:.2f}" if mode == "replicate"
+                                                     else f"{M[i, j]:.2f}\nn={N[i, j]}")
+                light = np.isfinite(M[i, j]) and M[i, j] < 0.55 * vmax
+                ax.text(j, i, text, ha="center", va="center", fontsize=8,
+                        color="white" if light else "black", gid=f"cell:{sub}:{i}:{j}")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        if sub:
+            ax.set_title(sub, fontsize=9.5)
+    for ax in axes[len(panels):]:
+        ax.set_visible(False)
+    fig.colorbar(im, ax=axes[:len(panels)].tolist(), label=metric.replace("_", " "), shrink=0.9)
+    fig.suptitle(f"{results.sweep}: {title}" + (f"\n({note})" if note else ""), fontsize=10.5)
     return fig
 
 
@@ -310,6 +397,16 @@ def _configs_to_map(results: Results, configs, max_configs: int) -> List[str]:
     return list(configs)[:max_configs]
 
 
+def _left_out(results: Results, configs, max_configs: int) -> str:
+    """A title's words for the configurations a map figure leaves out ("" when none)."""
+    every = (list(results.configs.loc[results.configs["complete"] > 0, "config"])
+             if configs is None else list(configs))
+    if len(every) <= max_configs:
+        return ""
+    return (f" — the first {max_configs} of {len(every)} configurations (pass configs=[...] "
+            f"for others)")
+
+
 def hand_position_maps(results: Results, snapshot: int = -1, conditions=None, configs=None,
                        max_configs: int = 6) -> Figure:
     """The learned Hand Position map p_H = N(W_AH·a) over azimuth × elevation (summed over
@@ -329,7 +426,8 @@ def hand_position_maps(results: Results, snapshot: int = -1, conditions=None, co
         panels.append(row)
         attempt = _snapshot_attempt(results, cfg, snapshot)
     title = ("Hand Position map p_H = N(W_AH·a), summed over radius"
-             + (f", weights at attempt {attempt}" if attempt is not None else ""))
+             + (f", weights at attempt {attempt}" if attempt is not None else "")
+             + _left_out(results, configs, max_configs))
     return _map_figure(panels, "azimuth (deg)", "elevation (deg)", title)
 
 
@@ -359,7 +457,8 @@ def wrist_rotation_maps(results: Results, snapshot: int = -1, conditions=None, c
             if given == "mode" else "N(W_AR·a) alone (not conditioned on H and V)"
             if given == "none" else f"p_R given H, V units {given}")
     title = (f"Wrist Rotation map {what}, summed over heading"
-             + (f", weights at attempt {attempt}" if attempt is not None else ""))
+             + (f", weights at attempt {attempt}" if attempt is not None else "")
+             + _left_out(results, configs, max_configs))
     return _map_figure(panels, "bank (deg)", "pitch (deg)", title)
 
 
@@ -730,36 +829,80 @@ def grasp_counts(results: Results) -> pd.DataFrame:
     return results.configs[["config", "label"]].merge(out, on="config")
 
 
-def grasp_type_mix(results: Results) -> Figure:
-    """Stacked horizontal bars: the share of each grasp type among the successful grasps of
-    each configuration, in babbling (all attempts) and in the final test; n = successful
-    grasps counted."""
-    counts = grasp_counts(results)
-    phases = [p for p in ("babbling", "final test") if p in set(counts["phase"])] or ["babbling"]
-    labels = list(results.configs["label"])
-    fig = Figure(figsize=(11, max(3.2, 0.55 * len(labels) + 2.0)), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(1, len(phases), sharey=True))
-    for ax, phase in zip(axes, phases):
-        c = counts[counts["phase"] == phase].set_index("label").reindex(labels)
-        left = np.zeros(len(labels))
-        total = c["total"].fillna(0).to_numpy()
+def grasp_shares(results: Results) -> pd.DataFrame:
+    """Per complete run and phase (babbling: every block; final test: the last evaluation):
+    the share of each grasp type among the run's successful grasps. Columns key, config,
+    replicate, phase, total (successful grasps of the run), power, precision, side, other
+    (shares; NaN for a run without a successful grasp)."""
+    cols = [f"grasp_{g}" for g in GRASP_TYPES]
+    frames = []
+    for phase, df in (("babbling", results.curves(config_keys=False)),
+                      ("final test", results.final_test(config_keys=False))):
+        if df.empty:
+            continue
+        s = df.groupby(["key", "config", "replicate"], sort=False)[cols].sum().reset_index()
+        total = s[cols].sum(axis=1)
+        out = s[["key", "config", "replicate"]].assign(phase=phase, total=total.astype(int))
         for g in GRASP_TYPES:
-            share = np.where(total > 0, c[g].fillna(0).to_numpy() / np.maximum(total, 1), 0.0)
-            ax.barh(range(len(labels)), share, left=left, color=GRASP_COLORS[g], label=g,
-                    height=0.7)
-            left += share
-        for i, n in enumerate(total):
-            ax.text(1.01, i, f"n={int(n)}", va="center", fontsize=8)
-        ax.set_xlim(0, 1.12)
-        ax.set_xticks([0, 0.25, 0.5, 0.75, 1.0])
-        ax.set_xlabel("share of successful grasps")
+            out[g] = (s[f"grasp_{g}"] / total.where(total > 0)).to_numpy()
+        frames.append(out)
+    if not frames:
+        return pd.DataFrame(columns=["key", "config", "replicate", "phase", "total"]
+                            + GRASP_TYPES)
+    return pd.concat(frames, ignore_index=True)
+
+
+def grasp_type_mix(results: Results) -> Figure:
+    """The grasp types of successful grasps per configuration, in babbling (every attempt;
+    top) and in the final test (bottom): per type a bar of the mean over seeds of each seed's
+    share, and each seed's share as a point on it, so that seeds that disagree show as
+    spread rather than being pooled into one mix. n = seeds with a successful grasp (a seed
+    without one has no mix and is not counted)."""
+    shares = grasp_shares(results)
+    phases = [p for p in ("babbling", "final test") if p in set(shares["phase"])] or ["babbling"]
+    cfgs = list(results.configs.loc[results.configs["complete"] > 0, "config"]) or \
+        list(results.configs["config"])
+    labels = results.configs.set_index("config")["label"].to_dict()
+    width = 0.8 / len(GRASP_TYPES)
+    fig = Figure(figsize=(max(8.0, 1.35 * len(cfgs) + 3.5), 3.6 * len(phases) + 1.2),
+                 layout="constrained")
+    axes = np.atleast_1d(fig.subplots(len(phases), 1, sharex=True, squeeze=False).ravel())
+    seeds = {}
+    for ax, phase in zip(axes, phases):
+        p = shares[shares["phase"] == phase]
+        for i, cfg in enumerate(cfgs):
+            d = p[(p["config"] == cfg) & (p["total"] > 0)]
+            if phase == phases[0]:
+                seeds[cfg] = len(d)
+            for k, g in enumerate(GRASP_TYPES):
+                x = i - 0.4 + width * (k + 0.5)
+                if len(d):
+                    ax.bar(x, d[g].mean(), width=width * 0.92, color=GRASP_COLORS[g],
+                           alpha=0.75, label=g if i == 0 else None, gid=f"mean:{phase}:{cfg}:{g}")
+                    jitter = (np.arange(len(d)) - (len(d) - 1) / 2) * width * 0.12
+                    ax.scatter(x + jitter, d[g], s=10, color="black", zorder=3, lw=0,
+                               gid=f"seeds:{phase}:{cfg}:{g}")
+            ax.text(i, 1.04, f"n={len(d)}", ha="center", fontsize=8)
+        ax.set_ylim(0, 1.12)
+        ax.set_ylabel("share of a seed's\nsuccessful grasps")
         ax.set_title(phase, fontsize=10)
-    axes[0].invert_yaxis()  # shared y axis: invert once, first configuration on top
-    axes[0].set_yticks(range(len(labels)), labels, fontsize=8)
-    axes[-1].legend(loc="upper left", bbox_to_anchor=(1.08, 1.0), frameon=False, fontsize=8)
-    fig.suptitle(f"{results.sweep}: grasp types of successful grasps (MODEL.md §6), summed over "
-                 f"seeds", fontsize=10.5)
+        ax.grid(axis="y", alpha=0.3)
+    axes[-1].set_xticks(range(len(cfgs)), [_short(labels[c]) for c in cfgs], fontsize=8,
+                        rotation=30 if len(cfgs) > 4 else 0)
+    handles = [_patch(GRASP_COLORS[g], g) for g in GRASP_TYPES]
+    from matplotlib.lines import Line2D
+    handles.append(Line2D([], [], color="black", marker="o", ls="none", ms=3, label="one seed"))
+    axes[0].legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                   frameon=False, fontsize=8)
+    fig.suptitle(f"{results.sweep}: grasp types of successful grasps (bar: mean over seeds "
+                 f"of each seed's share; points: seeds)", fontsize=10.5)
+    _seed_warning(fig, seeds, labels)
     return fig
+
+
+def _patch(color, label):
+    from matplotlib.patches import Patch
+    return Patch(facecolor=color, alpha=0.75, label=label)
 
 
 # ---- 3D grasp picture -----------------------------------------------------------------------

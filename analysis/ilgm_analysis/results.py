@@ -587,6 +587,20 @@ def open_results(path: "os.PathLike[str] | str") -> Results:
     return Results(p.parent, p, require_index=True)
 
 
+def combined_name(members: Sequence[Results]) -> str:
+    """The name of several results read together, for titles: their sweep names joined by
+    " + " when these differ; otherwise each name with its folder (two folders of one sweep
+    file must not read as "negrand + negrand"), the folder as given, or its full path where
+    the names given are alike too."""
+    names = [m.sweep or m.dir.name for m in members]
+    if len(set(names)) == len(names):
+        return " + ".join(names)
+    given = [str(m.dir) for m in members]
+    if len(set(given)) < len(given):
+        given = [str(m.dir.resolve()) for m in members]
+    return " + ".join(f"{n} ({d})" for n, d in zip(names, given))
+
+
 class CombinedResults(Results):
     """Several results directories read as one (e.g. the paper's SE3a and SE3b sweeps, which
     are separate sweeps): the run tables are stacked, and the varied keys are recomputed as the
@@ -601,7 +615,7 @@ class CombinedResults(Results):
         self.dir = self.members[0].dir
         self.index_path = self.members[0].index_path
         self.from_index = all(m.from_index for m in self.members)
-        self.sweep = " + ".join(m.sweep for m in self.members)
+        self.sweep = combined_name(self.members)
         self.manifest = None
         self._run_files = {}
         self._owner: Dict[str, Results] = {}

@@ -45,8 +45,10 @@ def check_report(html_path, expected, skipped, results_dir=None, runs=None, conf
         # the drawn size in pixels (matplotlib truncates the product to whole pixels)
         assert abs(w - inches[0] * REPORT_DPI) <= 1 and abs(h - inches[1] * REPORT_DPI) <= 1, stem
         assert w >= 600 and h >= 300, (stem, w, h)
-        # a drawn figure, not an empty canvas (which filters to all zeros)
-        assert drawn_share(raw, w, channels) > 0.01, stem
+        # a drawn figure, not an empty canvas (which filters to all zeros); filled areas filter
+        # to zeros too, so what counts is edges and text, whose share of the pixels falls as
+        # 1/dpi: 1% at 110 dpi
+        assert drawn_share(raw, w, channels) > 0.01 * 110 / REPORT_DPI, stem
         svg_text = svg.read_text()
         assert "<svg" in svg_text[:2000] and svg_text.count("<path") >= 10, stem
         assert f"src='{stem}.png'" in html and f"href='{stem}.svg'" in html

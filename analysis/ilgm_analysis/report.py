@@ -71,6 +71,12 @@ def _fmt(v, digits=3) -> str:
     return html.escape(str(v))
 
 
+def _few(n) -> str:
+    """The mark of a summary row whose intervals rest on fewer than 3 seeds."""
+    few = not pd.isna(n) and int(n) < 3
+    return " <span class='failed'>(n &lt; 3)</span>" if few else ""
+
+
 def _save(fig, out: Path, stem: str, record: Dict) -> None:
     png, svg = out / f"{stem}.png", out / f"{stem}.svg"
     fig.savefig(png, dpi=REPORT_DPI)
@@ -281,14 +287,17 @@ def _html(results: Results, figs, notes, summary: pd.DataFrame, comp: pd.DataFra
                  "evaluation (weights at the end of the session, α = 0, learning off) per run; "
                  "statistics across the complete seeds of each configuration: sd with n − 1, "
                  "95% CI of the mean by Student t and by percentile bootstrap (2000 resamples, "
-                 "seeded).</p>")
+                 "seeded). The t interval can leave [0, 1]; the bootstrap interval cannot, but "
+                 "with few seeds it is too narrow: rows with fewer than 3 seeds are marked "
+                 "<span class='failed'>n &lt; 3</span>.</p>")
     head = ["configuration", "runs", "complete", "n", "mean", "sd", "95% CI (t)",
             "95% CI (bootstrap)", "final babbling", "wall time / run (s)"]
     parts.append("<table><tr>" + "".join(f"<th{' class=l' if i == 0 else ''}>{h}</th>"
                                          for i, h in enumerate(head)) + "</tr>")
     for _, r in summary.iterrows():
         parts.append(
-            "<tr>" + f"<td class=l>{e(str(r['label']))}</td><td>{_fmt(r['runs'])}</td>"
+            "<tr>" + f"<td class=l>{e(str(r['label']))}{_few(r['n'])}</td>"
+            f"<td>{_fmt(r['runs'])}</td>"
             f"<td>{_fmt(r['complete'])}</td><td>{_fmt(r['n'] if not pd.isna(r['n']) else None)}"
             f"</td><td>{_fmt(r['mean'])}</td><td>{_fmt(r['sd'])}</td>"
             f"<td>[{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}]</td>"

@@ -12,6 +12,10 @@ Every function that resamples takes a ``seed`` and builds its own ``numpy.random
 - :func:`compare` — difference of means of two samples with its Welch CI, Welch's t-test and a
   two-sided permutation test; :func:`compare_configs` applies it to the final test success of two
   configurations;
+- :func:`factor_effects` — the design's comparisons: each factor's levels pairwise within
+  every combination of the other factors' levels, effect sizes with intervals, the primary
+  test (permutation) Holm-adjusted over the table; :func:`wilson_interval`, :func:`holm`,
+  :func:`hedges_g`, :func:`difference_interval` its parts;
 - :func:`condition_statistics` — :func:`describe` of a per-condition test metric (final test
   mode per input condition: tilt, location) per configuration and condition;
 - :func:`location_smoothness`, :func:`smoothness_statistics` — how smoothly the learned hand

@@ -7,8 +7,10 @@ From a notebook in ``analysis/notebooks/``::
     import ilgm_analysis as ia
     res = ia.open_results("../../results/default")
 
-From the shell: ``python3 -m ilgm_analysis report results/default`` (from ``analysis/``, or
-with ``PYTHONPATH=analysis`` from the repository root).
+From the shell: ``ilgm-analysis report results/default`` once installed
+(``pip install --no-build-isolation --no-deps -e analysis`` in a venv made with
+``--system-site-packages``), or ``python3 -m ilgm_analysis report results/default`` (from
+``analysis/``, or with ``PYTHONPATH=analysis`` from the repository root).
 """
 
 from .errors import CorruptRunError, CorruptRunWarning, ResultsError

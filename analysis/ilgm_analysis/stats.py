@@ -59,17 +59,19 @@ def t_interval(values, confidence: float = 0.95):
 
 def bootstrap_interval(values, confidence: float = 0.95, n_boot: int = DEFAULT_BOOTSTRAP,
                        seed: int = 0):
-    """Percentile bootstrap confidence interval of the mean: ``n_boot`` resamples with
-    replacement drawn by ``numpy.random.default_rng(seed)``. (nan, nan) for fewer than 2 values
-    or ``n_boot`` < 1 (no interval wanted)."""
+    """Percentile bootstrap confidence interval of the mean (``scipy.stats.bootstrap``,
+    ``n_boot`` resamples drawn by ``numpy.random.default_rng(seed)``): within the range of the
+    values, so within [0, 1] for rates. (nan, nan) for fewer than 2 values or ``n_boot`` < 1
+    (no interval wanted)."""
     a = _clean(values)
     if a.size < 2 or n_boot < 1:
         return (math.nan, math.nan)
-    rng = np.random.default_rng(seed)
-    idx = rng.integers(0, a.size, size=(n_boot, a.size))
-    means = a[idx].mean(axis=1)
-    lo, hi = np.quantile(means, [0.5 - confidence / 2.0, 0.5 + confidence / 2.0])
-    return (float(lo), float(hi))
+    if np.ptp(a) == 0:  # every resample has the same mean
+        return (float(a[0]), float(a[0]))
+    r = _st.bootstrap((a,), np.mean, vectorized=True, confidence_level=confidence,
+                      n_resamples=n_boot, method="percentile",
+                      random_state=np.random.default_rng(seed))
+    return (float(r.confidence_interval.low), float(r.confidence_interval.high))
 
 
 def describe(values, confidence: float = 0.95, n_boot: int = DEFAULT_BOOTSTRAP,

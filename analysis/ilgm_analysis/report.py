@@ -231,8 +231,10 @@ def _effects_html(comp: pd.DataFrame) -> List[str]:
              "permutation test of the difference of means over seeds; read "
              f"<i>p (Holm)</i>, adjusted over the {m} comparisons of this table.</b> "
              "<i>smallest p</i> is the lowest p these seeds allow: when it is above 0.05, no "
-             "difference can be shown with so few seeds. Welch's t-test (secondary, it assumes "
-             "normal data) is in factor_effects.csv.</p>",
+             "difference can be shown with so few seeds; rows with fewer than 3 seeds on a side "
+             "are marked <span class='failed'>n &lt; 3</span>: their bootstrap interval spans "
+             "only the few seeds' values and is far too narrow. Welch's t-test (secondary, it "
+             "assumes normal data) is in factor_effects.csv.</p>",
              "<table><tr><th class=l>factor</th><th class=l>within</th><th class=l>a</th>"
              "<th class=l>b</th><th>n a</th><th>n b</th><th>difference [95% CI]</th>"
              "<th>Hedges' g [95% CI]</th><th>p (permutation)</th><th>p (Holm)</th>"
@@ -242,7 +244,8 @@ def _effects_html(comp: pd.DataFrame) -> List[str]:
         parts.append(
             f"<tr><td class=l>{e(r['factor'])}</td><td class=l>{e(r['within']) or '–'}</td>"
             f"<td class=l>{e(r['a'])}</td><td class=l>{e(r['b'])}</td><td>{r['n_a']}</td>"
-            f"<td>{r['n_b']}</td><td>{_fmt(r['difference'])} [{_fmt(r['diff_low'])}, "
+            f"<td>{r['n_b']}{_few(min(r['n_a'], r['n_b']))}</td>"
+            f"<td>{_fmt(r['difference'])} [{_fmt(r['diff_low'])}, "
             f"{_fmt(r['diff_high'])}]</td><td>{_fmt(r['hedges_g'], 2)} [{_fmt(r['g_low'], 2)}, "
             f"{_fmt(r['g_high'], 2)}]</td><td>{_fmt(r['p'])} ({perm})</td>"
             f"<td><b>{_fmt(r['p_holm'])}</b></td><td>{_fmt(r['min_p'])}</td></tr>")

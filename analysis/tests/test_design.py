@@ -137,7 +137,7 @@ def test_report_names_the_primary_test(sweeps, tmp_path):
     assert "p (Holm)" in html and "adjusted over the 12 comparisons" in html
     assert "Welch p" not in html  # no second p without its role beside the primary one
     # 2 seeds per configuration: every summary row carries the few-seeds mark
-    assert html.count("(n &lt; 3)</span></td>") == 8
+    assert html.count("(n &lt; 3)</span></td>") == 8 + 12  # and every comparison
     fx = pd.read_csv(html_path.parent / "factor_effects.csv")
     assert len(fx) == 12 and "p_holm" in fx
 

@@ -17,8 +17,8 @@ from .errors import CorruptRunError, CorruptRunWarning, ResultsError
 from .integrity import verify_run_file
 from .runfile import (GRASP_TYPES, JOINT_NAMES, OUTCOMES, RunFile)
 from .results import CombinedResults, Results, open_many, open_results, STATUS_NAMES
-from . import stats, layers, kinematics, objects
+from . import stats, layers, objects
 
 __all__ = ["ResultsError", "CorruptRunError", "CorruptRunWarning", "verify_run_file", "RunFile",
            "Results", "CombinedResults", "open_results", "open_many", "stats", "layers",
-           "kinematics", "objects", "GRASP_TYPES", "JOINT_NAMES", "OUTCOMES", "STATUS_NAMES"]
+           "objects", "GRASP_TYPES", "JOINT_NAMES", "OUTCOMES", "STATUS_NAMES"]

@@ -37,11 +37,10 @@ from matplotlib import colormaps
 from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d projection)
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from . import kinematics as kin
 from . import layers as lay
 from . import objects as obj
 from .results import Results, format_value
-from .runfile import GRASP_TYPES, RunFile
+from .runfile import GRASP_TYPES, SEGMENT_NAMES, RunFile
 from .stats import curve_statistics
 
 GRASP_COLORS = {"power": "#4c72b0", "precision": "#dd8452", "side": "#55a868", "other": "#8c8c8c"}
@@ -948,8 +947,8 @@ def grasp_picture(rf: RunFile, sample: Optional[int] = None, label: str = "") ->
     if sample is None:
         sample = int(post["E"].to_numpy().argmin())
     row = post.iloc[sample]
-    geo = kin.HandGeometry.from_config(rf.config)
-    pose = kin.forward_kinematics(row, geo)
+    pose = _StoredPose(rf.posture_segments()[sample])
+    radius = float(rf.config.get("phalanx_radius", 16.0))
     model = obj.ObjectModel.from_config(rf.config)
     opose = obj.place_from_posture(model, row)
     fig = Figure(figsize=(12, 6.0), layout="constrained")
@@ -969,7 +968,7 @@ def grasp_picture(rf: RunFile, sample: Optional[int] = None, label: str = "") ->
             centre = (pts.max(axis=0) + pts.min(axis=0)) / 2
         scale = 290.0 / half  # points per mu, roughly, for line widths
         _draw_object(ax, model, opose)
-        _draw_arm_hand(ax, pose, geo, scale, whole=(k == 0))
+        _draw_arm_hand(ax, pose, radius, scale, whole=(k == 0))
         for i, lim in enumerate((ax.set_xlim, ax.set_ylim, ax.set_zlim)):
             lim(centre[i] - half, centre[i] + half)
         ax.set_box_aspect((1, 1, 1))
@@ -1001,7 +1000,33 @@ def _draw_object(ax, model: obj.ObjectModel, pose: obj.ObjectPose) -> None:
                         edgecolor="#6baed6", shade=True)
 
 
-def _draw_arm_hand(ax, pose: kin.Pose, geo: kin.HandGeometry, scale: float, whole: bool) -> None:
+class _StoredPose:
+    """One posture's points from its stored segments (RunFile.posture_segments), world frame,
+    mu: the arm chain, the phalanges by name, the palm from the wrist and the knuckles (the
+    proximal ends of the thumb metacarpal and of the long fingers' proximal phalanges)."""
+
+    def __init__(self, segments: np.ndarray):
+        ends = dict(zip(SEGMENT_NAMES, segments))
+        self.shoulder, self.elbow = ends["upper_arm"]
+        self.wrist = ends["forearm"][1]
+        self.segments = {n: (a, b) for n, (a, b) in ends.items() if n not in ("upper_arm", "forearm")}
+        self.knuckles = {f: ends[f"{f}_proximal"][0] for f in ("index", "middle", "ring", "little")}
+        self.thumb_base = ends["thumb_metacarpal"][0]
+        # MODEL.md §2: the palm centre is the mean of wrist, index and little knuckles; the palm
+        # normal p = r × d, with d from the wrist towards the knuckles and r from the little to
+        # the index knuckle (the side the fingers close toward).
+        self.palm_centre = (self.wrist + self.knuckles["index"] + self.knuckles["little"]) / 3.0
+        d = (self.knuckles["index"] + self.knuckles["little"]) / 2.0 - self.wrist
+        r = self.knuckles["index"] - self.knuckles["little"]
+        p = np.cross(r, d)
+        self.p = p / np.linalg.norm(p)
+
+    def palm_polygon(self) -> np.ndarray:
+        return np.array([self.wrist, self.thumb_base, self.knuckles["index"],
+                         self.knuckles["middle"], self.knuckles["ring"], self.knuckles["little"]])
+
+
+def _draw_arm_hand(ax, pose: _StoredPose, radius: float, scale: float, whole: bool) -> None:
     arm_w = max(2.0, min(14.0, 40.0 * scale))
     if whole:
         arm = np.array([pose.shoulder, pose.elbow, pose.wrist])
@@ -1015,7 +1040,7 @@ def _draw_arm_hand(ax, pose: kin.Pose, geo: kin.HandGeometry, scale: float, whol
     palm = Poly3DCollection([pose.palm_polygon()], facecolor="#e6b89c", edgecolor="#a0522d",
                             alpha=0.75)
     ax.add_collection3d(palm)
-    width = max(1.5, min(16.0, 2 * geo.phalanx_radius * scale))
+    width = max(1.5, min(16.0, 2 * radius * scale))
     for name, (a, b) in pose.segments.items():
         finger = name.split("_")[0]
         ax.plot(*np.array([a, b]).T, color=FINGER_COLORS[finger], lw=width,

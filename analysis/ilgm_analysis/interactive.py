@@ -31,27 +31,18 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 import pandas as pd
 
-from . import kinematics as kin
 from . import objects as obj
 from .errors import ResultsError
 from .figures import representative_sample
 from .results import Results
-from .runfile import RunFile, open_h5
+from .runfile import SEGMENT_NAMES, RunFile
 
 #: The npm project whose libraries the page inlines (package.json, package-lock.json).
 WEB_DIR = Path(__file__).resolve().parents[1] / "web"
 
-#: Segments of a posture, in the order of the stored ``/posture_segments`` rows' second axis:
-#: the arm, then the hand's in the order of sim::Segment (kinematics.SEGMENT_NAMES).
-SEGMENT_ORDER = ["upper_arm", "forearm"] + kin.SEGMENT_NAMES
+#: Segments of a posture, in the order of the stored ``/posture_segments`` rows' second axis.
+SEGMENT_ORDER = SEGMENT_NAMES
 
-#: Where a run file holds each posture's segment end points, written by the engine's
-#: kinematics: float64 ``[sample, segment, end, xyz]`` = ``[n_postures, 13, 2, 3]``, end 0 the
-#: proximal and end 1 the distal point, in mu in the world frame of ``/postures``' object
-#: placement (origin at the shoulder, x forward, y left, z up); attribute ``segment_names``
-#: = SEGMENT_ORDER. ``/postures/segments`` is read too, for a layout where ``/postures`` is a
-#: group.
-SEGMENTS_DATASETS = ("posture_segments", "postures/segments")
 
 #: Visual radius of the upper arm and forearm capsules (mu); the model has no arm thickness.
 ARM_RADIUS = 40.0
@@ -63,38 +54,9 @@ GRASPS_PER_CONFIG = 6
 # ---- postures -----------------------------------------------------------------------------
 
 def posture_segments(run: RunFile) -> Tuple[np.ndarray, str]:
-    """Segment end points of every stored posture of ``run``: ``[sample, segment, end, xyz]``
-    in mu (segments in SEGMENT_ORDER, end 0 proximal, end 1 distal), and where they came from:
-    ``"stored"`` when the run file holds them (SEGMENTS_DATASETS), ``"computed"`` when they
-    were computed here from the joint angles by :mod:`kinematics` (run files that do not hold
-    them). Raises ResultsError for a stored dataset of another shape or segment list."""
-    n = run.n_postures
-    with open_h5(run.path, "an ilgm run file") as f:
-        for name in SEGMENTS_DATASETS:
-            d = f.get(name)
-            if not hasattr(d, "shape"):
-                continue
-            want = (n, len(SEGMENT_ORDER), 2, 3)
-            if tuple(d.shape) != want:
-                raise ResultsError(run.path, f"/{name} has shape {tuple(d.shape)}, expected "
-                                             f"{want} [sample, segment, end, xyz]")
-            names = d.attrs.get("segment_names")
-            if names is not None:
-                got = [n.decode() if isinstance(n, bytes) else str(n) for n in names]
-                if got != SEGMENT_ORDER:
-                    raise ResultsError(run.path, f"/{name} segment_names {got}, expected "
-                                                 f"{SEGMENT_ORDER}")
-            return np.asarray(d[...], dtype=float), "stored"
-    post = run.postures()
-    out = np.zeros((len(post), len(SEGMENT_ORDER), 2, 3))
-    geometry = kin.HandGeometry.from_config(run.config)
-    for i in range(len(post)):
-        pose = kin.forward_kinematics(post.iloc[i], geometry)
-        out[i, 0] = pose.shoulder, pose.elbow
-        out[i, 1] = pose.elbow, pose.wrist
-        for j, name in enumerate(kin.SEGMENT_NAMES):
-            out[i, 2 + j] = pose.segments[name]
-    return out, "computed"
+    """Segment end points of every stored posture of ``run`` (RunFile.posture_segments) and
+    where they came from, ``"stored"``: the engine's kinematics, never recomputed here."""
+    return run.posture_segments(), "stored"
 
 
 def _grasps(results: Results) -> Tuple[List[Dict], List[str]]:
@@ -128,7 +90,7 @@ def _grasps(results: Results) -> Tuple[List[Dict], List[str]]:
             grasps.append({
                 "config": cfg, "key": str(key), "sample": sample,
                 "grasp_type": str(row["grasp_type"]), "E": _round(row["E"], 4),
-                "phalanx_radius": kin.HandGeometry.from_config(rf.config).phalanx_radius,
+                "phalanx_radius": float(rf.config.get("phalanx_radius", 16.0)),
                 "arm_radius": ARM_RADIUS,
                 "segments": _round(segments[sample], 2), "object": o})
             taken += 1
@@ -261,13 +223,9 @@ def write_interactive(results: Results, out: "os.PathLike[str] | str",
         return {"path": path, "written": False, "message": why, "segments": "none"}
     grasps, sources = _grasps(results)
     kinds = set(sources)
-    segments = "none" if not kinds else kinds.pop() if len(kinds) == 1 else "mixed"
+    segments = "stored" if kinds else "none"
     source_text = {
         "stored": "segment end points as stored in the run files by the engine's kinematics",
-        "computed": "segment end points computed from the stored joint angles by "
-                    "ilgm_analysis.kinematics (the run files hold no /posture_segments)",
-        "mixed": "segment end points stored in some run files and computed from the joint "
-                 "angles for the others",
         "none": "no stored postures"}[segments]
     data = {"configs": {c: {"label": str(l)} for c, l in
                         zip(results.configs["config"], results.configs["label"])},

@@ -16,7 +16,12 @@ from typing import List, Optional
 
 import numpy as np
 
-from .kinematics import rot_x
+
+
+def rot_x(a: float) -> np.ndarray:
+    """Rotation by ``a`` rad about x."""
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
 
 
 @dataclass

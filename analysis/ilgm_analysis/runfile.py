@@ -87,6 +87,15 @@ GRASP_TYPES = ["power", "precision", "side", "other"]
 OUTCOMES = ["success", "reach1_failed", "no_contact", "too_few_contacts", "object_behind_palm",
             "unstable", "hand_in_object"]
 #: Joint order of the joint columns of ``/postures`` (sim::JointVector order).
+#: Segments of ``/posture_segments`` (its attribute ``segment_names``): the upper arm (shoulder to
+#: elbow), the forearm (elbow to wrist), then the phalanges in the engine's order.
+SEGMENT_NAMES = [
+    "upper_arm", "forearm",
+    "thumb_metacarpal", "thumb_proximal", "thumb_distal",
+    "index_proximal", "index_distal", "middle_proximal", "middle_distal",
+    "ring_proximal", "ring_distal", "little_proximal", "little_distal",
+]
+
 JOINT_NAMES = [
     "shoulder_flex", "shoulder_abd", "shoulder_rot", "elbow", "wrist_pitch", "wrist_heading",
     "wrist_bank", "thumb_cmc_flex", "thumb_cmc_abd", "thumb_mcp", "index_mcp", "index_distal",
@@ -529,6 +538,28 @@ class RunFile:
             df["grasp_type"] = pd.Categorical([], categories=["none"] + GRASP_TYPES)
             return df
         return self._metric_table("postures")
+
+    def posture_segments(self) -> np.ndarray:
+        """The segments of every posture of ``postures()``, ``[sample, segment, end, xyz]`` in
+        mu in the world frame (origin at the shoulder, x forward, y left, z up), segments in
+        SEGMENT_NAMES, end 0 proximal and 1 distal: as the engine's kinematics stored them
+        (docs/HDF5.md, ``/posture_segments``). Raises ResultsError for another shape or segment
+        list, or a file without them."""
+        want = (self.n_postures, len(SEGMENT_NAMES), 2, 3)
+        with self._open() as f:
+            d = f.get("posture_segments")
+            if not hasattr(d, "shape"):
+                raise ResultsError(self.path, "no /posture_segments (run files of format "
+                                              f"{RUN_FORMAT_VERSION} have them)")
+            if tuple(d.shape) != want:
+                raise ResultsError(self.path, f"/posture_segments has shape {tuple(d.shape)}, "
+                                              f"expected {want} [sample, segment, end, xyz]")
+            names = [n.decode() if isinstance(n, bytes) else str(n)
+                     for n in d.attrs.get("segment_names", [])]
+            if names != SEGMENT_NAMES:
+                raise ResultsError(self.path, f"/posture_segments segment_names {names}, "
+                                              f"expected {SEGMENT_NAMES}")
+            return np.asarray(d[...], dtype=float)
 
     # ---- weights --------------------------------------------------------------------------
 

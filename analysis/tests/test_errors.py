@@ -146,7 +146,7 @@ def test_version_2_file_is_refused(run_file):
     with h5py.File(run_file, "r+") as f:
         to_version_2_layout(f)
     with pytest.raises(ResultsError, match=r"format_version 2 is not one this package knows "
-                                           r"\(5\).*rerun with this ilgm") as e:
+                                           r"\(6\).*rerun with this ilgm") as e:
         RunFile(run_file, verify=False)
     assert e.value.path == str(run_file) and str(run_file) in str(e.value)
 
@@ -156,7 +156,7 @@ def test_version_2_layout_under_the_current_version(run_file):
     layout."""
     with h5py.File(run_file, "r+") as f:
         to_version_2_layout(f)
-        f.attrs["format_version"] = np.int64(5)
+        f.attrs["format_version"] = np.int64(6)
     with pytest.raises(ResultsError, match=r"/curve is a group, expected one 2-D float64 "
                                            r"dataset \[row, metric\]") as e:
         RunFile(run_file, verify=False)

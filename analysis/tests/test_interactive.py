@@ -20,7 +20,7 @@ import h5py
 import numpy as np
 import pytest
 
-from ilgm_analysis import interactive, kinematics, open_results
+from ilgm_analysis import interactive, open_results
 from ilgm_analysis.errors import ResultsError
 from ilgm_analysis.report import make_report
 from ilgm_analysis.runfile import RunFile
@@ -84,8 +84,8 @@ def test_page_beside_report_and_offline(report):
     assert remote_refs(text) == [], remote_refs(text)
     assert remote_refs(report.read_text()) == []
     # the run files of these results hold no segments: computed from the joint angles
-    assert meta["interactive"]["segments"] == "computed"
-    assert "computed from the stored joint angles" in text
+    assert meta["interactive"]["segments"] == "stored"
+    assert "as stored in the run files by the engine" in text
 
 
 def test_in_headless_chromium(report, se1b_dir, tmp_path):
@@ -134,22 +134,27 @@ def test_without_libraries(se1b_dir, tmp_path):
     assert "not available" in link and "npm ci" in link and "href" not in link
 
 
-def test_posture_segments_computed(se1b_dir):
+def test_posture_segments_as_the_engine_stored_them(se1b_dir):
+    """The engine's segments: one chain from the shoulder (the origin) through the elbow to the
+    wrist, the arm segments as long as the configuration says, every phalanx as long as its
+    configured length."""
     res = open_results(se1b_dir)
     rf = next(res.run(k) for k in res.complete_runs["key"] if res.run(k).n_postures > 0)
     seg, source = interactive.posture_segments(rf)
-    assert source == "computed"
+    assert source == "stored"
     assert seg.shape == (rf.n_postures, len(interactive.SEGMENT_ORDER), 2, 3)
-    post = rf.postures()
-    geo = kinematics.HandGeometry.from_config(rf.config)
+    c = rf.config
     for i in range(rf.n_postures):
-        pose = kinematics.forward_kinematics(post.iloc[i], geo)
-        np.testing.assert_allclose(seg[i, 0], [pose.shoulder, pose.elbow])
-        np.testing.assert_allclose(seg[i, 1, 1], pose.wrist)
+        np.testing.assert_array_equal(seg[i, 0, 0], [0.0, 0.0, 0.0])
         np.testing.assert_allclose(seg[i, 1, 0], seg[i, 0, 1])  # the arm is one chain
-        for j, name in enumerate(kinematics.SEGMENT_NAMES):
-            np.testing.assert_allclose(seg[i, 2 + j], pose.segments[name])
-        np.testing.assert_allclose(np.linalg.norm(seg[i, 0, 1] - seg[i, 0, 0]), geo.upper_arm)
+        np.testing.assert_allclose(np.linalg.norm(seg[i, 0, 1] - seg[i, 0, 0]),
+                                   float(c["upper_arm_length"]))
+        np.testing.assert_allclose(np.linalg.norm(seg[i, 1, 1] - seg[i, 1, 0]),
+                                   float(c["forearm_length"]))
+        # each finger's distal segment starts where its proximal one ends
+        for finger in ("index", "middle", "ring", "little"):
+            j = interactive.SEGMENT_ORDER.index(f"{finger}_proximal")
+            np.testing.assert_allclose(seg[i, j + 1, 0], seg[i, j, 1], atol=1e-9)
 
 
 def test_posture_segments_stored(se1b_dir, tmp_path):
@@ -157,11 +162,12 @@ def test_posture_segments_stored(se1b_dir, tmp_path):
     segment list is an error naming the file."""
     res = open_results(se1b_dir)
     rf = next(res.run(k) for k in res.complete_runs["key"] if res.run(k).n_postures > 0)
-    computed, _ = interactive.posture_segments(rf)
+    engine, _ = interactive.posture_segments(rf)
     copy = tmp_path / f"{rf.key}.h5"
     shutil.copyfile(rf.path, copy)
-    stored = computed + 1.5  # not what the kinematics give, so a recomputation would show
+    stored = engine + 1.5  # another dataset, so that reading the wrong one would show
     with h5py.File(copy, "a") as f:
+        del f["posture_segments"]
         d = f.create_dataset("posture_segments", data=stored)
         d.attrs["segment_names"] = interactive.SEGMENT_ORDER
         d.attrs["units"] = "mu"

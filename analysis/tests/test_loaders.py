@@ -98,7 +98,7 @@ def test_run_file_tables_are_2d_float64_with_named_columns(se1a, se1a_dir):
     for _, r in se1a.runs.iterrows():
         rf = se1a.run(r["key"])
         with h5py.File(se1a_dir / r["file"], "r") as f:
-            assert int(f.attrs["format_version"]) == 5
+            assert int(f.attrs["format_version"]) == 6
             for name, columns, frame, rows in (
                     ("curve", runfile.CURVE_COLUMNS, rf.curve(), rf.n_blocks),
                     ("test", runfile.TEST_COLUMNS, rf.test(), rf.n_tests),

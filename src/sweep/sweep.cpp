@@ -9,6 +9,7 @@
 #include <toml++/toml.h>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -65,6 +66,7 @@ struct SweepFile {
   std::vector<Dimension> dims;  ///< product axes, then zip groups, each in file order
   std::vector<std::int64_t> replicates{0};
   OutputSettings output;
+  std::string text;  ///< the file as read ("" for a preset given on the command line)
 };
 
 SourceLocation at(const std::string& file, const toml::source_region& region,
@@ -527,6 +529,7 @@ SweepFile parse_sweep_file(const fs::path& path, const std::string& shown,
     throw InputError(msg.str());
   }
   SweepFile f;
+  f.text = text;
   f.path = path;
   f.shown = shown;
   f.name = path.stem().string();
@@ -687,28 +690,110 @@ Config resolve_base(const SweepFile& file, std::vector<std::pair<fs::path, std::
   return config;
 }
 
-Setting parse_override(const std::string& text) {
+/// One --set: a key and its values (one value fixes the key, several make it an axis).
+struct Override {
+  std::string key;
+  std::vector<Value> values;
+  SourceLocation where;
+  std::string text;  ///< as given
+};
+
+std::string trim_blanks(std::string s) {
+  const auto first = s.find_first_not_of(" \t");
+  const auto last = s.find_last_not_of(" \t");
+  return first == std::string::npos ? std::string() : s.substr(first, last - first + 1);
+}
+
+/// The comma-separated elements of `text` (commas inside [...] or "..." do not separate).
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> parts(1);
+  int depth = 0;
+  bool quoted = false;
+  for (const char c : text) {
+    if (c == '"') quoted = !quoted;
+    if (!quoted && c == '[') ++depth;
+    if (!quoted && c == ']') --depth;
+    if (!quoted && depth == 0 && c == ',') {
+      parts.emplace_back();
+    } else {
+      parts.back() += c;
+    }
+  }
+  for (auto& p : parts) p = trim_blanks(p);
+  return parts;
+}
+
+Override parse_override(const std::string& text) {
   const std::size_t eq = text.find('=');
   const SourceLocation flag{"--set", 0, ""};
   if (eq == std::string::npos || eq == 0) {
     throw InputError(flag, "'" + text + "': expected KEY=VALUE");
   }
-  auto trim = [](std::string s) {
-    const auto first = s.find_first_not_of(" \t");
-    const auto last = s.find_last_not_of(" \t");
-    return first == std::string::npos ? std::string() : s.substr(first, last - first + 1);
-  };
-  const std::string key = trim(text.substr(0, eq));
+  const std::string key = trim_blanks(text.substr(0, eq));
   const SourceLocation where{"--set", 0, key};
   const KeySpec& spec = key_spec(key, where);
-  Value v = normalized(spec, parse_value_text(spec, trim(text.substr(eq + 1)), where));
-  check_value(spec, v, where);
-  return Setting{key, std::move(v), where};
+  const std::string value_text = trim_blanks(text.substr(eq + 1));
+  std::vector<std::string> elements = split_list(value_text);
+  if (spec.type == ValueType::RealList) {
+    // "1,2,3" and "[1,2,3]" are one list (the --set syntax of a list key); only bracketed
+    // lists separated by commas are several values.
+    const bool all_bracketed =
+        elements.size() > 1 && std::all_of(elements.begin(), elements.end(), [](const auto& e) {
+          return e.size() >= 2 && e.front() == '[' && e.back() == ']';
+        });
+    if (!all_bracketed) elements = {value_text};
+  }
+  Override o{spec.name, {}, where, text};
+  for (std::size_t i = 0; i < elements.size(); ++i) {
+    if (elements[i].empty()) {
+      throw InputError(where, elements.size() == 1
+                                  ? std::string("empty value (write KEY=VALUE or KEY=V1,V2,...)")
+                                  : "element " + std::to_string(i + 1) + " of the list '" +
+                                        value_text + "' is empty");
+    }
+    Value v = normalized(spec, parse_value_text(spec, elements[i], where));
+    check_value(spec, v, where);
+    o.values.push_back(std::move(v));
+  }
+  if (o.values.size() > 1 && spec.role == KeyRole::RunOption) {
+    throw InputError(where,
+                     "is a run option (what is recorded or tested), not part of a run's identity: "
+                     "it cannot be swept (runs that differ only in it would share their keys); "
+                     "give one value, and use separate --output directories to compare values");
+  }
+  return o;
+}
+
+/// Applies a --set with several values: the key becomes a [product] axis (replacing the values
+/// of the file's axis of that key, or appended after the file's axes).
+void apply_axis_override(std::vector<Dimension>& dims, const Override& o) {
+  Column col{o.key, o.values, o.where};
+  check_values_distinct(col);
+  for (auto& d : dims) {
+    for (auto& c : d.columns) {
+      if (c.key != o.key) continue;
+      if (d.zip) {
+        throw InputError(o.where, "is paired with other keys in the [[zip]] group at " +
+                                      d.where.file + ":" + std::to_string(d.where.line) +
+                                      ": a list in --set cannot replace one column of it (give "
+                                      "one value to fix the key, or edit the file)");
+      }
+      c = std::move(col);
+      return;
+    }
+  }
+  Dimension dim;
+  dim.columns.push_back(std::move(col));
+  dim.where = o.where;
+  // After the last [product] axis, before the [[zip]] groups: the order a file gives them.
+  const auto first_zip =
+      std::find_if(dims.begin(), dims.end(), [](const Dimension& d) { return d.zip; });
+  dims.insert(first_zip, std::move(dim));
 }
 
 /// Fixes `key` in the grid: removes it from its axis (a product axis disappears; a zip group
 /// loses that column and must keep its rows distinct).
-void remove_from_axes(std::vector<Dimension>& dims, const Setting& override_) {
+void remove_from_axes(std::vector<Dimension>& dims, const Override& override_) {
   for (auto d = dims.begin(); d != dims.end(); ++d) {
     auto& cols = d->columns;
     const auto c = std::find_if(cols.begin(), cols.end(),
@@ -719,7 +804,7 @@ void remove_from_axes(std::vector<Dimension>& dims, const Setting& override_) {
       dims.erase(d);
     } else {
       check_rows_distinct(
-          *d, "after --set " + override_.key + "=" + format_value(override_.value) + ", ");
+          *d, "after --set " + override_.key + "=" + format_value(override_.values.front()) + ", ");
     }
     return;
   }
@@ -794,6 +879,98 @@ RunSpec run_of(const Config& config, const Identity& id, std::int64_t replicate,
   return run;
 }
 
+/// `text` as a TOML basic string.
+std::string toml_string(const std::string& text) {
+  std::string out = "\"";
+  for (const char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    switch (ch) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      case '\r': out += "\\r"; break;
+      default:
+        if (c < 0x20 || c == 0x7f) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04X", c);
+          out += buf;
+        } else {
+          out += ch;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+/// A value as TOML: format_value() writes numbers that read back to the same double, and the
+/// string keys take only their choices (identifiers), but strings are escaped all the same.
+std::string toml_value(const Value& v) {
+  if (const auto* text = std::get_if<std::string>(&v)) return toml_string(*text);
+  return format_value(v);
+}
+
+std::string toml_list(const std::vector<Value>& values) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < values.size(); ++i) out += (i ? ", " : "") + toml_value(values[i]);
+  return out + "]";
+}
+
+/// The sweep as one sweep file whose base is the preset at the end of the base chain (see
+/// Sweep::expanded). [set] holds every key the sweep fixes to a value other than the preset's.
+std::string expanded_text(const Sweep& sweep, const SweepFile& file, const Config& fixed,
+                          const std::string& root_preset) {
+  std::ostringstream out;
+  out << "# The sweep '" << sweep.name << "' as one file, written by ilgm run (docs/SWEEPS.md,\n"
+      << "# \"The written sweep file\"): 'ilgm run' of this file resumes or reruns the same runs.\n";
+  out << "name = " << toml_string(sweep.name) << "\n"
+      << "base = " << toml_string(root_preset) << "\n"
+      << "master_seed = " << sweep.master_seed << "\n";
+  if (!sweep.description.empty()) out << "description = " << toml_string(sweep.description) << "\n";
+  std::set<std::string> swept(sweep.axes.begin(), sweep.axes.end());
+  const Config base = preset(root_preset);
+  std::string set_lines;
+  for (const auto& k : config_keys()) {
+    if (swept.count(k.name) != 0) continue;
+    const Value v = k.get(fixed);
+    if (v == k.get(base)) continue;
+    set_lines += k.name + " = " + toml_value(v) + "\n";
+  }
+  if (!set_lines.empty()) out << "\n[set]\n" << set_lines;
+  bool product_header = false;
+  for (const auto& d : file.dims) {
+    if (d.zip) continue;
+    if (!product_header) out << "\n[product]\n";
+    product_header = true;
+    out << d.columns.front().key << " = " << toml_list(d.columns.front().values) << "\n";
+  }
+  for (const auto& d : file.dims) {
+    if (!d.zip) continue;
+    out << "\n[[zip]]\n";
+    for (const auto& c : d.columns) out << c.key << " = " << toml_list(c.values) << "\n";
+  }
+  out << "\n[seeds]\n";
+  bool counted = true;
+  for (std::size_t i = 0; i < file.replicates.size(); ++i)
+    counted = counted && file.replicates[i] == static_cast<std::int64_t>(i);
+  if (counted) {
+    out << "replicates = " << file.replicates.size() << "\n";
+  } else {
+    out << "list = [";
+    for (std::size_t i = 0; i < file.replicates.size(); ++i)
+      out << (i ? ", " : "") << file.replicates[i];
+    out << "]\n";
+  }
+  const OutputSettings& o = sweep.output;
+  out << "\n[output]\n"
+      << "dir = " << toml_string(o.dir) << "\n"
+      << "enabled = " << (o.enabled ? "true" : "false") << "\n"
+      << "weights = " << (o.write_weights ? "true" : "false") << "\n"
+      << "compression = " << o.compression << "\n"
+      << "weights_compression = " << o.weights_compression << "\n";
+  return out.str();
+}
+
 }  // namespace
 
 std::string run_key(const std::string& identity, std::int64_t replicate) {
@@ -806,15 +983,62 @@ RunSpec make_run(const Config& config, std::int64_t replicate, std::uint64_t mas
 
 Sweep load_sweep(const std::filesystem::path& path, const std::vector<std::string>& set_overrides,
                  const SweepLimits& limits) {
+  SweepArgs args;
+  args.source = path.string();
+  args.set = set_overrides;
+  return load_sweep(args, limits);
+}
+
+Sweep load_sweep(const SweepArgs& args, const SweepLimits& limits) {
   ILGM_DEMAND(limits.max_runs >= 1, "SweepLimits::max_runs must be at least 1");
-  const std::string shown = path.string();
-  SweepFile file = parse_sweep_file(path, shown, {}, limits);
-  std::vector<Setting> overrides;
-  for (const auto& text : set_overrides) overrides.push_back(parse_override(text));
+  const std::string shown = args.source;
+  const fs::path path(args.source);
+  std::error_code ec;
+  const std::vector<std::string>& presets = preset_names();
+  const bool is_preset = std::find(presets.begin(), presets.end(), args.source) != presets.end();
+  const bool from_file = names_a_file(args.source) || (!is_preset && fs::exists(path, ec));
+  SweepFile file;
+  if (from_file) {
+    file = parse_sweep_file(path, shown, {}, limits);
+  } else if (is_preset) {
+    file.shown = shown;
+    file.name = args.source;
+    file.base = args.source;
+    file.base_where = SourceLocation{"", 0, ""};
+  } else {
+    std::string all;
+    for (const auto& p : presets) all += (all.empty() ? "" : ", ") + p;
+    throw InputError("'" + args.source + "': neither a preset" + did_you_mean(args.source, presets) +
+                     " (presets: " + all + ") nor a sweep file (no such file; a sweep file "
+                     "ends in .toml)");
+  }
+  std::vector<Override> overrides;
+  for (const auto& text : args.set) overrides.push_back(parse_override(text));
+  if (args.replicates) {
+    const std::int64_t n = *args.replicates;
+    if (n < 1 || static_cast<std::uint64_t>(n) > limits.max_runs) {
+      throw InputError("--replicates " + std::to_string(n) + ": out of range [1, " +
+                       std::to_string(limits.max_runs) + "] (the runs a sweep may have)");
+    }
+    file.replicates.clear();
+    for (std::int64_t r = 0; r < n; ++r) file.replicates.push_back(r);
+  }
+  if (args.name) {
+    if (!valid_name(*args.name)) {
+      throw InputError("--name '" + *args.name +
+                       "': a sweep name is letters, digits, '_', '-' or '.' and not '.' or '..' "
+                       "(it names the results directory)");
+    }
+    file.name = *args.name;
+  }
+  if (args.master_seed) file.master_seed = *args.master_seed;
+  if (args.output_dir) {
+    if (args.output_dir->empty()) throw InputError("--output: must not be empty");
+    file.output.dir = *args.output_dir;
+  }
 
   std::map<std::string, SourceLocation> origin;
   std::vector<std::pair<fs::path, std::string>> chain;
-  std::error_code ec;
   chain.emplace_back(fs::weakly_canonical(path, ec), shown);
   std::string root_preset;
   Config fixed = resolve_base(file, chain, origin, root_preset, limits);
@@ -823,8 +1047,12 @@ Sweep load_sweep(const std::filesystem::path& path, const std::vector<std::strin
     origin[s.key] = s.where;
   }
   for (const auto& o : overrides) {
+    if (o.values.size() > 1) {
+      apply_axis_override(file.dims, o);
+      continue;
+    }
     remove_from_axes(file.dims, o);
-    set_value(fixed, o.key, o.value, o.where);
+    set_value(fixed, o.key, o.values.front(), o.where);
     origin[o.key] = o.where;
   }
 
@@ -835,6 +1063,7 @@ Sweep load_sweep(const std::filesystem::path& path, const std::vector<std::strin
   sweep.master_seed = file.master_seed;
   sweep.description = file.description;
   sweep.output = file.output;
+  sweep.source_text = file.text;
   if (sweep.output.dir.empty()) sweep.output.dir = "results/" + sweep.name;
   for (const auto& d : file.dims) {
     for (const auto& c : d.columns) sweep.axes.push_back(c.key);
@@ -881,7 +1110,12 @@ Sweep load_sweep(const std::filesystem::path& path, const std::vector<std::strin
       sweep.runs.push_back(std::move(run));
     }
   }
+  sweep.expanded = expanded_text(sweep, file, fixed, root_preset);
   return sweep;
+}
+
+std::filesystem::path expanded_sweep_path(const std::filesystem::path& dir) {
+  return dir / "sweep.toml";
 }
 
 std::vector<RunSpec> shard_runs(const std::vector<RunSpec>& runs, int k, int n) {

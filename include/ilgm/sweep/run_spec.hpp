@@ -53,6 +53,12 @@ struct Sweep {
   OutputSettings output;
   std::vector<std::string> axes;  ///< names of the varied keys, in file order
   std::vector<RunSpec> runs;    ///< in expansion order (product, then zip, then replicate)
+  /// The text of the sweep file as read ("" for a sweep of a preset given on the command line).
+  std::string source_text;
+  /// The whole sweep as one self-contained sweep file (a preset base, every fixed key in [set],
+  /// the axes, seeds and output settings, base files and flags applied): loading it gives the
+  /// same runs, keys and seeds. `ilgm run` writes it to <dir>/sweep.toml.
+  std::string expanded;
 };
 
 }  // namespace ilgm::engine

@@ -22,6 +22,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,35 @@ struct SweepLimits {
 Sweep load_sweep(const std::filesystem::path& path,
                  const std::vector<std::string>& set_overrides = {},
                  const SweepLimits& limits = {});
+
+/// A sweep as given on a command line (`ilgm run SOURCE --set ... --replicates N ...`, docs/
+/// SWEEPS.md "Sweeps on the command line"): a sweep file or a preset, changed by the flags.
+struct SweepArgs {
+  /// A sweep file, or a preset name (SE1a..SE4): a sweep of that preset with no axes and one
+  /// replicate, named after it. A preset's name always means the preset; any other word is a
+  /// file.
+  std::string source;
+  /// "KEY=VALUE" or "KEY=V1,V2,...", in order. One value fixes the key (a swept key leaves its
+  /// axis). Several values make the key a [product] axis: appended after the file's axes, or
+  /// replacing the values of its [product] axis if the file sweeps it (a [[zip]] column cannot be
+  /// replaced: error). A list-typed key takes one list as "1,2,3" or "[1,2,3]"; several lists
+  /// "[1,2],[3,4]" are an axis.
+  std::vector<std::string> set;
+  std::optional<std::int64_t> replicates;   ///< --replicates N: replicates 0..N-1
+  std::optional<std::string> name;          ///< --name NAME: the sweep name
+  std::optional<std::uint64_t> master_seed; ///< --master-seed S
+  /// --output DIR: the results directory (written into Sweep::expanded as [output] dir).
+  std::optional<std::string> output_dir;
+};
+
+/// load_sweep() of a command line (see SweepArgs). The run keys and seeds equal those of the
+/// sweep file that writes the same settings (Sweep::expanded is such a file). Errors name the
+/// flag and the key ("--set: key 'Randomnes': unknown key (did you mean 'Randomness'?)",
+/// "--set: key 'Randomness': element 2 of the list is empty"), or the file, line and key.
+Sweep load_sweep(const SweepArgs& args, const SweepLimits& limits = {});
+
+/// The sweep file of the directory `dir` a sweep writes: <dir>/sweep.toml (Sweep::expanded).
+std::filesystem::path expanded_sweep_path(const std::filesystem::path& dir);
 
 /// The run of `config` with replicate `replicate` under `master_seed`: fills config_json
 /// (canonical_json, every key), config_hash, key and seed by the formulas above (varied is left

@@ -1,6 +1,8 @@
 // manifest.json of a results directory; see ilgm/sweep/manifest.hpp.
 #include "ilgm/sweep/manifest.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <fstream>
@@ -42,6 +44,69 @@ ordered_json run_json(const RunSpec& run) {
   return j;
 }
 
+ordered_json invocation_json(const Invocation& i) {
+  ordered_json j;
+  j["command"] = i.command;
+  j["cwd"] = i.cwd;
+  j["ilgm_version"] = i.version;
+  j["git_commit"] = i.git_commit;
+  j["git_dirty"] = i.git_dirty;
+  j["host"] = i.host;
+  j["pid"] = i.pid;
+  j["sweep_file"] = i.sweep_file;
+  j["sweep_sha256"] = i.sweep_sha256;
+  j["started"] = i.started;
+  j["ended"] = i.ended;
+  j["exit_status"] = i.exit_status;
+  return j;
+}
+
+Invocation invocation_from_json(const json& j) {
+  Invocation i;
+  i.command = j.value("command", std::string());
+  i.cwd = j.value("cwd", std::string());
+  i.version = j.value("ilgm_version", std::string());
+  i.git_commit = j.value("git_commit", std::string());
+  i.git_dirty = j.value("git_dirty", -1);
+  i.host = j.value("host", std::string());
+  i.pid = j.value("pid", std::int64_t{0});
+  i.sweep_file = j.value("sweep_file", std::string());
+  i.sweep_sha256 = j.value("sweep_sha256", std::string());
+  i.started = j.value("started", std::string());
+  i.ended = j.value("ended", std::string());
+  i.exit_status = j.value("exit_status", -1);
+  return i;
+}
+
+bool same_invocation(const Invocation& a, const Invocation& b) {
+  return a.host == b.host && a.pid == b.pid && a.started == b.started;
+}
+
+/// An advisory lock on <dir>/.manifest.lock for one read-check-write of the manifest: without
+/// it, two shards starting together would each write the manifest they read plus their own
+/// invocation, and one invocation would be lost. Where the file system has no locks (some NFS
+/// mounts), it goes on without: the runs are the same either way, only an invocation may be
+/// lost.
+class ManifestLock {
+ public:
+  explicit ManifestLock(const fs::path& dir) {
+    const std::string path = (dir / ".manifest.lock").string();
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (fd_ < 0) return;
+    while (::flock(fd_, LOCK_EX) != 0) {
+      if (errno != EINTR) break;
+    }
+  }
+  ~ManifestLock() {
+    if (fd_ >= 0) ::close(fd_);  // closing releases the lock
+  }
+  ManifestLock(const ManifestLock&) = delete;
+  ManifestLock& operator=(const ManifestLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 /// The manifest text: the sweep pretty-printed, one run per line (greppable by key).
 std::string manifest_text(const Manifest& m) {
   const Sweep& s = m.sweep;
@@ -57,9 +122,14 @@ std::string manifest_text(const Manifest& m) {
                      {"weights", s.output.write_weights},
                      {"compression", s.output.compression},
                      {"weights_compression", s.output.weights_compression}};
+  sweep["text"] = s.source_text;
+  sweep["expanded"] = s.expanded;
   std::ostringstream out;
   out << "{\n \"format\": \"" << kFormat << "\",\n \"format_version\": " << kFormatVersion
-      << ",\n \"sweep\": " << sweep.dump() << ",\n \"run_count\": " << s.runs.size()
+      << ",\n \"sweep\": " << sweep.dump() << ",\n \"invocations\": [";
+  for (std::size_t i = 0; i < m.invocations.size(); ++i)
+    out << (i ? ",\n  " : "\n  ") << invocation_json(m.invocations[i]).dump();
+  out << (m.invocations.empty() ? "]" : "\n ]") << ",\n \"run_count\": " << s.runs.size()
       << ",\n \"earlier_run_count\": " << m.earlier_runs.size() << ",\n";
   auto list = [&out](const char* name, const std::vector<RunSpec>& runs, bool last) {
     out << " \"" << name << "\": [";
@@ -133,7 +203,7 @@ void write_atomically(const fs::path& path, const std::string& text) {
     publish_file(workspace.path(), path.string(), text);
   } catch (const RunError& e) {
     throw InputError(SourceLocation{path.string(), 0, ""},
-                     std::string("cannot write the manifest: ") + e.what());
+                     "cannot write " + path.filename().string() + ": " + e.what());
   }
 }
 
@@ -215,6 +285,12 @@ Manifest read_manifest(const std::filesystem::path& dir) {
     m.sweep.output.write_weights = o.at("weights").get<bool>();
     m.sweep.output.compression = o.at("compression").get<int>();
     m.sweep.output.weights_compression = o.at("weights_compression").get<int>();
+    // Manifests written before these fields were recorded have none: read as "".
+    m.sweep.source_text = s.value("text", std::string());
+    m.sweep.expanded = s.value("expanded", std::string());
+    if (j.contains("invocations")) {
+      for (const auto& i : j.at("invocations")) m.invocations.push_back(invocation_from_json(i));
+    }
     for (const auto& r : j.at("runs"))
       m.sweep.runs.push_back(run_from_json(r, m.sweep.master_seed, where));
     for (const auto& r : j.at("earlier_runs"))
@@ -225,14 +301,16 @@ Manifest read_manifest(const std::filesystem::path& dir) {
   }
 }
 
-Manifest write_or_check_manifest(const std::filesystem::path& dir, const Sweep& sweep) {
+Manifest write_or_check_manifest(const std::filesystem::path& dir, const Sweep& sweep,
+                                 const Invocation* invocation) {
   const fs::path path = manifest_path(dir);
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec)
     throw InputError(SourceLocation{dir.string(), 0, ""},
                      "cannot create the results directory: " + ec.message());
-  Manifest m{sweep, {}};
+  const ManifestLock lock(dir);
+  Manifest m{sweep, {}, {}};
   std::string existing;
   if (fs::exists(path, ec)) {
     const Manifest old = read_manifest(dir);
@@ -264,11 +342,29 @@ Manifest write_or_check_manifest(const std::filesystem::path& dir, const Sweep& 
         if (current.emplace(r.key, &r).second) m.earlier_runs.push_back(r);
       }
     }
+    m.invocations = old.invocations;
     existing = read_file_text(path);
   }
+  if (invocation != nullptr) m.invocations.push_back(*invocation);
   const std::string text = manifest_text(m);
   if (text != existing) write_atomically(path, text);
+  if (!sweep.expanded.empty()) {
+    const fs::path sweep_file = expanded_sweep_path(dir);
+    std::error_code exists_ec;
+    const bool same = fs::exists(sweep_file, exists_ec) && !is_symlink(sweep_file.string()) &&
+                      read_file_text(sweep_file) == sweep.expanded;
+    if (!same) write_atomically(sweep_file, sweep.expanded);
+  }
   return m;
+}
+
+void finish_invocation(const std::filesystem::path& dir, const Invocation& invocation) {
+  const ManifestLock lock(dir);
+  Manifest m = read_manifest(dir);
+  for (auto& i : m.invocations) {
+    if (same_invocation(i, invocation)) i = invocation;
+  }
+  write_atomically(manifest_path(dir), manifest_text(m));
 }
 
 }  // namespace ilgm::engine

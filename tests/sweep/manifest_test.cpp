@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 
@@ -87,9 +88,65 @@ TEST(Manifest, SameSweepAgainChangesNothing) {
   const std::string first = slurp(manifest_path(dir).string());
   write_or_check_manifest(dir, sweep);
   EXPECT_EQ(slurp(manifest_path(dir).string()), first);
-  std::size_t files = 0;
-  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir)) ++files;
-  EXPECT_EQ(files, 1u) << "no temporary file is left behind";
+  EXPECT_EQ(slurp(expanded_sweep_path(dir).string()), sweep.expanded);
+  std::set<std::string> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    files.insert(e.path().filename().string());
+  EXPECT_EQ(files, (std::set<std::string>{"manifest.json", "sweep.toml", ".manifest.lock"}))
+      << "no temporary file is left behind";
+}
+
+TEST(Manifest, EveryInvocationIsKeptAndItsEndRecorded) {
+  test::TempDir tmp;
+  const Sweep sweep = load_sweep(tmp.write("m.toml", kSweep));
+  const std::string dir = tmp.path("out");
+  Invocation first;
+  first.command = "ilgm run m.toml --threads 2";
+  first.host = "h";
+  first.pid = 10;
+  first.started = "2026-01-01T00:00:00Z";
+  first.git_commit = "abc";
+  Invocation second = first;
+  second.command = "ilgm run m.toml --shard 1 --of 2";  // another command line: not refused
+  second.pid = 11;
+  second.started = "2026-01-02T00:00:00Z";
+  write_or_check_manifest(dir, sweep, &first);
+  write_or_check_manifest(dir, sweep, &second);
+  second.ended = "2026-01-02T01:00:00Z";
+  second.exit_status = 1;
+  finish_invocation(dir, second);
+  const Manifest m = read_manifest(dir);
+  ASSERT_EQ(m.invocations.size(), 2u);
+  EXPECT_EQ(m.invocations[0].command, first.command);
+  EXPECT_EQ(m.invocations[0].ended, "") << "the first one never ended (killed)";
+  EXPECT_EQ(m.invocations[0].exit_status, -1);
+  EXPECT_EQ(m.invocations[1].command, second.command);
+  EXPECT_EQ(m.invocations[1].ended, "2026-01-02T01:00:00Z");
+  EXPECT_EQ(m.invocations[1].exit_status, 1);
+  EXPECT_EQ(m.invocations[1].git_commit, "abc");
+  EXPECT_EQ(m.sweep.source_text, slurp(tmp.path("m.toml")));
+  EXPECT_EQ(m.sweep.expanded, sweep.expanded);
+  // a checker without an invocation (as `ilgm plan` would be) keeps them
+  write_or_check_manifest(dir, sweep);
+  EXPECT_EQ(read_manifest(dir).invocations.size(), 2u);
+}
+
+TEST(Manifest, AManifestWithoutProvenanceStillReads) {
+  test::TempDir tmp;
+  const Sweep sweep = load_sweep(tmp.write("m.toml", kSweep));
+  const std::string dir = tmp.path("out");
+  write_or_check_manifest(dir, sweep);
+  // as written before the provenance fields: no "text", "expanded" or "invocations"
+  nlohmann::json j = nlohmann::json::parse(slurp(manifest_path(dir).string()));
+  j["sweep"].erase("text");
+  j["sweep"].erase("expanded");
+  j.erase("invocations");
+  const std::string text = j.dump();
+  std::ofstream(manifest_path(dir)) << text;
+  const Manifest m = read_manifest(dir);
+  EXPECT_TRUE(m.invocations.empty());
+  EXPECT_EQ(m.sweep.source_text, "");
+  expect_same_runs(m.sweep.runs, sweep.runs);
 }
 
 TEST(Manifest, GrowingAndShrinkingTheSweepKeepsEveryRunListed) {

@@ -11,16 +11,37 @@
 // still accounted for. The layout of the file is documented in docs/SWEEPS.md "The manifest".
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "ilgm/sweep/run_spec.hpp"
 
 namespace ilgm::engine {
 
+/// One `ilgm run` on a results directory: how and where it was made (docs/SWEEPS.md "The
+/// manifest", "invocations"). A resume or another shard is another invocation; none of these
+/// fields is checked against earlier invocations.
+struct Invocation {
+  std::string command;       ///< the command line, each word shell-quoted where it needs it
+  std::string cwd;           ///< the working directory (relative paths of `command` start here)
+  std::string version;       ///< ilgm version
+  std::string git_commit;    ///< the commit ilgm was built from, or "unknown"
+  int git_dirty = -1;        ///< 1 built with modified tracked files, 0 clean, -1 unknown
+  std::string host;
+  std::int64_t pid = 0;
+  std::string sweep_file;    ///< the sweep as given: a file or a preset name
+  std::string sweep_sha256;  ///< of Sweep::expanded (the sweep.toml this invocation wrote)
+  std::string started;       ///< UTC, ISO 8601 ("2026-12-24T01:23:45Z")
+  std::string ended;         ///< UTC, ISO 8601; "" while it runs or if it was killed
+  int exit_status = -1;      ///< its exit status; -1 while it runs or if it was killed
+};
+
 struct Manifest {
   Sweep sweep;                        ///< the sweep as last written; sweep.runs = its runs
   std::vector<RunSpec> earlier_runs;  ///< runs of earlier versions no longer in the sweep
+  std::vector<Invocation> invocations;  ///< every `ilgm run` on the directory, in start order
 };
 
 /// <dir>/manifest.json.
@@ -32,11 +53,22 @@ std::filesystem::path manifest_path(const std::filesystem::path& dir);
 /// (written under a unique temporary name, then renamed) and only when its content changes, so
 /// shards starting at the same time on a shared directory are safe.
 ///
+/// Also writes <dir>/sweep.toml (Sweep::expanded) when it differs, and appends `invocation`
+/// (when given) to the invocations of the manifest. Read, check and write happen under an
+/// advisory lock (flock on <dir>/.manifest.lock), so that shards starting together each keep
+/// their invocation.
+///
 /// Throws InputError naming the directory if it already holds the manifest of a sweep with a
 /// different name (both names in the message) or the same sweep under a different master seed
 /// (its runs would keep their keys but not their seeds), if the existing manifest cannot be
 /// read, or if the directory cannot be written. Returns the manifest as written.
-Manifest write_or_check_manifest(const std::filesystem::path& dir, const Sweep& sweep);
+Manifest write_or_check_manifest(const std::filesystem::path& dir, const Sweep& sweep,
+                                 const Invocation* invocation = nullptr);
+
+/// Records the end of `invocation` (its `ended` and `exit_status`) in <dir>/manifest.json: the
+/// entry with the same host, pid and start is replaced (under the lock). Throws InputError as
+/// read_manifest() does.
+void finish_invocation(const std::filesystem::path& dir, const Invocation& invocation);
 
 /// Reads <dir>/manifest.json. Every run's configuration, key and seed are rebuilt and checked
 /// against each other. Throws InputError naming the file if it is missing, malformed or

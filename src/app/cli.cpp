@@ -85,10 +85,17 @@ std::string set_syntax_error(const std::string& text) {
   const std::string key = trim(text.substr(0, eq));
   if (find_key(key) != nullptr) return "";
   if (const char* place = sweep_file_key_place(key)) {
+    static const std::vector<std::pair<std::string, std::string>> flag_of = {
+        {"replicates", "--replicates N"}, {"master_seed", "--master-seed S"},
+        {"name", "--name NAME"}, {"dir", "--output DIR"}};
+    std::string flag;
+    for (const auto& [k, f] : flag_of) {
+      if (k == key) flag = "; on the command line it is " + f;
+    }
     return "key '" + key + "': not a configuration key; '" + key + "' belongs in a sweep file (" +
            place +
            ", docs/SWEEPS.md), and --set takes configuration keys only ('ilgm presets' "
-           "lists them)";
+           "lists them)" + flag;
   }
   const std::string suggestion = did_you_mean(key, config_key_names());
   return "key '" + key + "': unknown key" +
@@ -238,7 +245,17 @@ struct FlagHelp {
 };
 
 const FlagHelp kSweepFlagHelp[] = {
-    {kFlagSet, "  --set KEY=VALUE   override a key of the sweep (repeatable; fixes a swept key)\n"},
+    {kFlagSet,
+     "  --set KEY=VALUE   fix a key of the sweep (repeatable; fixes a swept key)\n"
+     "  --set KEY=V1,V2,...\n"
+     "                    sweep the key over these values (a [product] axis)\n"},
+    {kFlagSweepArgs,
+     "  --replicates N    replicates 0..N-1 of every configuration (instead of [seeds])\n"
+     "  --name NAME       the sweep name (default: the file's, or the preset's name)\n"
+     "  --master-seed S   the master seed of the run seeds (default: the file's, or 0)\n"},
+    {kFlagPrintOutputDir,
+     "  --print-output-dir\n"
+     "                    print only the results directory of the sweep\n"},
     {kFlagShard, "  --shard K --of N  only the K-th of N balanced, disjoint shards\n"},
     {kFlagOutput, "  --output DIR      results directory (default: results/<sweep name>)\n"},
     {kFlagThreads, "  --threads N       worker threads, 1.." + std::to_string(kMaxThreads) +
@@ -253,8 +270,23 @@ const FlagHelp kSweepFlagHelp[] = {
 SweepOptions parse_sweep_options(const Args& args, unsigned accepted, const std::string& command) {
   SweepOptions options;
   CommandLine line(command, "");
-  line.add_positional("SWEEP.toml", "the sweep file", options.sweep_file);
+  line.add_positional("SWEEP", "the sweep", options.sweep_file);
   if (accepted & kFlagSet) line.add_set(options.set_overrides);
+  std::int64_t replicates = 0;
+  std::uint64_t master_seed = 0;
+  std::string name;
+  CLI::Option* replicates_flag = nullptr;
+  CLI::Option* master_seed_flag = nullptr;
+  CLI::Option* name_flag = nullptr;
+  if (accepted & kFlagSweepArgs) {
+    // The largest values a sweep file can hold (TOML integers are signed 64-bit), so that the
+    // written sweep.toml says the same.
+    const auto most = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+    replicates_flag = line.add_integer("--replicates", replicates, 1, most);
+    master_seed_flag = line.add_integer("--master-seed", master_seed, 0, most);
+    name_flag = line.add_text("--name", name, true);
+  }
+  if (accepted & kFlagPrintOutputDir) line.add_switch("--print-output-dir", options.print_output_dir);
   CLI::Option* shard = nullptr;
   CLI::Option* of = nullptr;
   if (accepted & kFlagShard) {
@@ -270,6 +302,10 @@ SweepOptions parse_sweep_options(const Args& args, unsigned accepted, const std:
     options.help = true;
     return options;
   }
+  if (replicates_flag != nullptr && replicates_flag->count() > 0) options.replicates = replicates;
+  if (master_seed_flag != nullptr && master_seed_flag->count() > 0)
+    options.master_seed = master_seed;
+  if (name_flag != nullptr && name_flag->count() > 0) options.name = name;
   if (shard != nullptr && (shard->count() > 0) != (of->count() > 0)) {
     line.fail(shard->count() > 0 ? "--shard needs --of N" : "--of needs --shard K");
   }
@@ -277,8 +313,21 @@ SweepOptions parse_sweep_options(const Args& args, unsigned accepted, const std:
     throw InputError("--shard " + std::to_string(options.shard) + " --of " +
                      std::to_string(options.shards) + ": K must be between 1 and N");
   }
-  if (options.sweep_file.empty()) line.fail("missing the sweep file (SWEEP.toml)");
+  if (options.sweep_file.empty())
+    line.fail("missing the sweep: a sweep file (SWEEP.toml) or a preset name (" +
+              join(preset_names()) + ")");
   return options;
+}
+
+engine::SweepArgs SweepOptions::sweep_args() const {
+  engine::SweepArgs a;
+  a.source = sweep_file;
+  a.set = set_overrides;
+  a.replicates = replicates;
+  a.name = name;
+  a.master_seed = master_seed;
+  if (!output_dir.empty()) a.output_dir = output_dir;
+  return a;
 }
 
 std::string sweep_options_help(unsigned accepted) {

@@ -10,8 +10,12 @@
 //     names get a "did you mean" suggestion when one is close (ilgm/core/suggest.hpp).
 //
 // The sweep commands (`ilgm plan`, `ilgm run`) share these flags:
-//   SWEEP.toml                 the sweep file (one positional argument)
-//   --set KEY=VALUE            override a key (repeatable; applied in order, after the file)
+//   SWEEP                      a sweep file or a preset name (one positional argument)
+//   --set KEY=VALUE[,VALUE...] override a key (repeatable; applied in order, after the file);
+//                              several values make the key a [product] axis
+//   --replicates N             replicates 0..N-1 (instead of the file's [seeds])
+//   --name NAME                the sweep name (and so the default results directory)
+//   --master-seed S            the master seed
 //   --shard K --of N           only the K-th of N balanced shards (1 <= K <= N)
 //   --output DIR               results directory (default: the sweep's, results/<name>)
 //   --threads N                worker threads, 1..kMaxThreads (default: all cores)
@@ -27,6 +31,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "ilgm/sweep/sweep.hpp"
 
 namespace ilgm::app {
 
@@ -100,12 +105,14 @@ enum SweepFlag : unsigned {
   kFlagThreads = 1u << 3,
   kFlagFailFast = 1u << 4,
   kFlagNoIndex = 1u << 5,
-  kAllSweepFlags =
-      kFlagSet | kFlagShard | kFlagOutput | kFlagThreads | kFlagFailFast | kFlagNoIndex,
+  kFlagSweepArgs = 1u << 6,  ///< --replicates, --name, --master-seed
+  kFlagPrintOutputDir = 1u << 7,  ///< --print-output-dir (plan only)
+  kAllSweepFlags = kFlagSet | kFlagShard | kFlagOutput | kFlagThreads | kFlagFailFast |
+                   kFlagNoIndex | kFlagSweepArgs,
 };
 
 struct SweepOptions {
-  std::string sweep_file;                  ///< the positional SWEEP.toml
+  std::string sweep_file;                  ///< the positional SWEEP: a sweep file or a preset
   std::vector<std::string> set_overrides;  ///< "KEY=VALUE" of every --set, in order
   int shard = 1;                           ///< --shard K (1 when not sharded)
   int shards = 1;                          ///< --of N (1 when not sharded)
@@ -113,7 +120,15 @@ struct SweepOptions {
   int threads = 0;                         ///< --threads N (0 = all cores)
   bool fail_fast = false;                  ///< --fail-fast
   bool no_index = false;                   ///< --no-index
+  std::optional<std::int64_t> replicates;  ///< --replicates N
+  std::optional<std::string> name;         ///< --name NAME
+  std::optional<std::uint64_t> master_seed;  ///< --master-seed S
+  bool print_output_dir = false;           ///< --print-output-dir
   bool help = false;                       ///< --help or -h was given (nothing else is checked)
+
+  /// The sweep these options describe (SWEEP, --set, --replicates, --name, --master-seed,
+  /// --output), for engine::load_sweep().
+  engine::SweepArgs sweep_args() const;
 };
 
 /// Parses `args` of `command` ("plan", "run"), accepting the flags in `accepted`; --help or -h

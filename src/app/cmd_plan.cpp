@@ -1,6 +1,7 @@
-// `ilgm plan SWEEP.toml [--set KEY=VALUE ...] [--shard K --of N]`: the runs a sweep expands to
-// (key, varied values, replicate, seed) and their count, without running anything. It accepts
-// every flag of `ilgm run`, so replacing `run` by `plan` in a command line previews it.
+// `ilgm plan SWEEP [--set KEY=VALUE[,VALUE...] ...] [--replicates N] [--name NAME] ...`: the runs
+// a sweep expands to (key, varied values, replicate, seed) and their count, without running
+// anything. It accepts every flag of `ilgm run`, so replacing `run` by `plan` in a command line
+// previews it. `--print-output-dir` prints only the results directory (Makefile.jobs uses it).
 #include <algorithm>
 #include <iostream>
 #include <set>
@@ -24,25 +25,32 @@ std::string cell(const Value& v) {
 }  // namespace
 
 int cmd_plan(const Args& args) {
-  const SweepOptions options = parse_sweep_options(args, kAllSweepFlags, "plan");
+  const unsigned accepted = kAllSweepFlags | kFlagPrintOutputDir;
+  const SweepOptions options = parse_sweep_options(args, accepted, "plan");
   if (options.help) {
-    std::cout << "usage: ilgm plan SWEEP.toml [--set KEY=VALUE ...] [--shard K --of N]\n"
-                 "Expands the sweep and prints its runs (key, varied values, replicate, seed)\n"
-                 "and their count, without running anything. The sweep format is docs/SWEEPS.md.\n"
-                 "It accepts every flag of 'ilgm run', so replacing 'run' by 'plan' in a command\n"
-                 "line previews it (--threads and --fail-fast have no effect here).\n\n"
-              << sweep_options_help(kAllSweepFlags);
+    std::cout << "usage: ilgm plan SWEEP [--set KEY=VALUE[,VALUE...] ...] [--replicates N]\n"
+                 "                 [--name NAME] [--master-seed S] [--shard K --of N]\n"
+                 "                 [--output DIR] [--print-output-dir]\n"
+                 "Expands the sweep (a sweep file, or a preset name such as SE1b) and prints its\n"
+                 "runs (key, varied values, replicate, seed) and their count, without running\n"
+                 "anything. The sweep format is docs/SWEEPS.md. It accepts every flag of\n"
+                 "'ilgm run', so replacing 'run' by 'plan' in a command line previews it\n"
+                 "(--threads and --fail-fast have no effect here).\n\n"
+              << sweep_options_help(accepted);
     return 0;
   }
-  const engine::Sweep sweep = engine::load_sweep(options.sweep_file, options.set_overrides);
+  const engine::Sweep sweep = engine::load_sweep(options.sweep_args());
+  if (options.print_output_dir) {
+    std::cout << sweep.output.dir << '\n';
+    return 0;
+  }
   const std::vector<engine::RunSpec> runs =
       engine::shard_runs(sweep.runs, options.shard, options.shards);
 
   std::cout << "sweep '" << sweep.name << "' (" << sweep.file << "): base " << sweep.base
             << ", master seed " << sweep.master_seed << '\n';
   if (!sweep.description.empty()) std::cout << sweep.description << '\n';
-  std::cout << "output: " << (options.output_dir.empty() ? sweep.output.dir : options.output_dir)
-            << "\n\n";
+  std::cout << "output: " << sweep.output.dir << "\n\n";
 
   std::vector<std::string> header{"key"};
   header.insert(header.end(), sweep.axes.begin(), sweep.axes.end());

@@ -1,10 +1,13 @@
-// `ilgm run SWEEP.toml [--output DIR] [--set KEY=VALUE ...] [--threads N] [--shard K --of N]
-//  [--fail-fast] [--no-index]`: expands the sweep, writes the manifest, runs the learners
-// concurrently, writes one HDF5 file per run, then index.h5 and summary.csv
-// (README.md "Using it"; docs/SWEEPS.md).
+// `ilgm run SWEEP [--output DIR] [--set KEY=VALUE[,VALUE...] ...] [--replicates N] [--name NAME]
+//  [--master-seed S] [--threads N] [--shard K --of N] [--fail-fast] [--no-index]`: expands the
+// sweep (a sweep file or a preset), writes the manifest and DIR/sweep.toml, runs the learners
+// concurrently, writes one HDF5 file per run, then index.h5 and summary.csv, and records the
+// invocation's end in the manifest (README.md "Using it"; docs/SWEEPS.md).
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <ctime>
 #include <cstdlib>  // std::getenv (ILGM_TEST_HOOKS)
 #include <filesystem>
 #include <fstream>
@@ -15,7 +18,9 @@
 
 #include "cli.hpp"
 #include "commands.hpp"
+#include "ilgm/build_info.hpp"
 #include "ilgm/core/error.hpp"
+#include "ilgm/core/hash.hpp"
 #include "ilgm/store/hdf5_store.hpp"
 #include "ilgm/store/index.hpp"
 #include "ilgm/sweep/manifest.hpp"
@@ -148,13 +153,58 @@ engine::LearnerFn with_injected_fault(engine::LearnerFn learner, [[maybe_unused]
 #endif
 }
 
+/// `word` as a POSIX shell reads it back: unchanged when it has only safe characters.
+std::string shell_quoted(const std::string& word) {
+  const bool plain = !word.empty() && word.find_first_not_of(
+                                          "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                          "0123456789_-+=.,/:@%^") == std::string::npos;
+  if (plain) return word;
+  std::string out = "'";
+  for (const char c : word) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+std::string utc_now() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return text;
+}
+
+/// How and where this `ilgm run` was made (engine::Invocation), its end still open.
+engine::Invocation this_invocation(const Args& args, const engine::Sweep& sweep) {
+  engine::Invocation i;
+  i.command = "ilgm run";
+  for (const auto& a : args) i.command += " " + shell_quoted(a);
+  std::error_code ec;
+  i.cwd = std::filesystem::current_path(ec).string();
+  i.version = build_info::kVersion;
+  // CMake writes "unknown" when it finds no git checkout; an empty value means the same.
+  i.git_commit = *build_info::kGitCommit != '\0' ? build_info::kGitCommit : "unknown";
+  i.git_dirty = build_info::kGitDirty;
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "unknown");
+  i.host = host;
+  i.pid = static_cast<std::int64_t>(::getpid());
+  i.sweep_file = sweep.file;
+  i.sweep_sha256 = sha256_hex(sweep.expanded);
+  i.started = utc_now();
+  return i;
+}
+
 }  // namespace
 
 int cmd_run(const Args& args) {
   const SweepOptions options = parse_sweep_options(args, kAllSweepFlags, "run");
   if (options.help) {
-    std::cout << "usage: ilgm run SWEEP.toml [--output DIR] [--set KEY=VALUE ...] [--threads N]\n"
+    std::cout << "usage: ilgm run SWEEP [--output DIR] [--set KEY=VALUE[,VALUE...] ...]\n"
+                 "                [--replicates N] [--name NAME] [--master-seed S] [--threads N]\n"
                  "                [--shard K --of N] [--fail-fast] [--no-index]\n"
+                 "SWEEP is a sweep file or a preset name (SE1b: one run of the preset; with\n"
+                 "--set KEY=V1,V2 --replicates N, a sweep over V1, V2 with N seeds each).\n"
+                 "The whole sweep is written to DIR/sweep.toml: 'ilgm run DIR/sweep.toml' resumes it.\n"
                  "Runs every run of the sweep that is not complete yet (resume is the default),\n"
                  "one learner per worker thread, one HDF5 file per run in DIR/runs/, then builds\n"
                  "DIR/index.h5 and DIR/summary.csv. Ctrl-C stops cleanly (finished runs are kept).\n"
@@ -166,10 +216,23 @@ int cmd_run(const Args& args) {
   }
   // A bad ILGM_INJECT_FAULT is bad input: rejected before the manifest is written.
   const engine::LearnerFn learner = with_injected_fault(ilgm_learner(), options.shard);
-  engine::Sweep sweep = engine::load_sweep(options.sweep_file, options.set_overrides);
-  if (!options.output_dir.empty()) sweep.output.dir = options.output_dir;
+  const engine::Sweep sweep = engine::load_sweep(options.sweep_args());
   const std::string dir = sweep.output.dir;
-  engine::write_or_check_manifest(dir, sweep);  // before anything runs; the whole sweep
+  engine::Invocation invocation = this_invocation(args, sweep);
+  // Before anything runs; the whole sweep. A run that ends, however it ends, records its end.
+  engine::write_or_check_manifest(dir, sweep, &invocation);
+  const auto finish = [&](int status) {
+    invocation.ended = utc_now();
+    invocation.exit_status = status;
+    try {
+      engine::finish_invocation(dir, invocation);
+    } catch (const InputError& e) {
+      // The results stand without it: say so, and keep the run's own exit status.
+      std::cerr << "ilgm run: could not record the end of this run in the manifest: " << e.what()
+                << '\n';
+    }
+    return status;
+  };
   const std::vector<engine::RunSpec> runs = engine::shard_runs(sweep.runs, options.shard, options.shards);
 
   std::ostream& log = std::cerr;
@@ -224,7 +287,7 @@ int cmd_run(const Args& args) {
   if (signal_number != 0) {
     log << "ilgm run: stopped by signal " << signal_number
         << "; finished runs are kept, rerun the same command to resume\n";
-    return 128 + signal_number;
+    return finish(128 + signal_number);
   }
   if (sweep.output.enabled && !options.no_index) {
     engine::IndexOptions index_options;
@@ -239,8 +302,8 @@ int cmd_run(const Args& args) {
     std::cout << "results: " << (std::filesystem::path(dir) / "runs").string()
               << " (index not built: run 'ilgm index " << dir << "' when all shards are done)\n";
   }
-  if (report.failed > 0 || report.not_started > 0 || report.interrupted > 0) return 1;
-  return 0;
+  if (report.failed > 0 || report.not_started > 0 || report.interrupted > 0) return finish(1);
+  return finish(0);
 }
 
 }  // namespace ilgm::app

@@ -72,9 +72,11 @@ endforeach()
 # (it rewrites a file's attribute with libhdf5), and the run identity across replicates and
 # sweeps; pinned_hashes_test.cpp: small runs against the hashes pinned in tests/app/pinned/.
 ilgm_add_test(app_cli_run_tests SOURCES cli_run_test.cpp cli_resume_test.cpp pinned_hashes_test.cpp
+              cli_sweep_args_test.cpp
               LIBS ilgm_exec ilgm_store HDF5::HDF5)
 target_include_directories(app_cli_run_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
 add_dependencies(app_cli_run_tests ilgm)
 if(ILGM_TEST_HOOKS)
   target_compile_definitions(app_cli_run_tests PRIVATE ILGM_TEST_HOOKS)
 endif()
+

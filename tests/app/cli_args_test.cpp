@@ -99,8 +99,8 @@ TEST(CliArgs, SweepCommands) {
               "file (under [seeds]"},
              {{cmd, kSweep, "--set", "MAXBABBLE=-3"}, "--set: key 'MAXBABBLE': "},
              {{cmd, kSweep, "--set"}, "--set: missing value"},
-             {{cmd}, "missing the sweep file (SWEEP.toml)"},
-             {{cmd, kSweep, "b.toml"}, "unexpected argument 'b.toml': the sweep file is already"},
+             {{cmd}, "missing the sweep: a sweep file (SWEEP.toml) or a preset name (SE1a"},
+             {{cmd, kSweep, "b.toml"}, "unexpected argument 'b.toml': the sweep is already"},
          }) {
       expect_rejected(c);
     }

@@ -67,8 +67,33 @@ TEST(Cli, ErrorsNameTheFlag) {
   EXPECT_NE(error_of({"x.toml", "-t"}).find("unknown option '-t'"), std::string::npos);
   EXPECT_NE(error_of({"x.toml", "--threads", "2"}, kFlagSet).find("unknown option '--threads'"),
             std::string::npos);
-  EXPECT_NE(error_of({}).find("missing the sweep file"), std::string::npos);
+  EXPECT_NE(error_of({}).find("missing the sweep: a sweep file"), std::string::npos);
   EXPECT_NE(error_of({"a.toml", "b.toml"}).find("unexpected argument 'b.toml'"), std::string::npos);
+}
+
+TEST(Cli, SweepFlags) {
+  const auto o = parse({"SE1b", "--set", "Randomness=0.5,1.0", "--replicates", "5", "--name",
+                        "explore", "--master-seed=7", "--output", "out"});
+  const engine::SweepArgs a = o.sweep_args();
+  EXPECT_EQ(a.source, "SE1b");
+  EXPECT_EQ(a.set, (std::vector<std::string>{"Randomness=0.5,1.0"}));
+  EXPECT_EQ(a.replicates, std::optional<std::int64_t>(5));
+  EXPECT_EQ(a.name, std::optional<std::string>("explore"));
+  EXPECT_EQ(a.master_seed, std::optional<std::uint64_t>(7));
+  EXPECT_EQ(a.output_dir, std::optional<std::string>("out"));
+  const engine::SweepArgs none = parse({"x.toml"}).sweep_args();
+  EXPECT_FALSE(none.replicates || none.name || none.master_seed || none.output_dir);
+  EXPECT_NE(error_of({"x.toml", "--replicates", "0"}).find("--replicates: expected an integer >= 1"),
+            std::string::npos);
+  EXPECT_NE(error_of({"x.toml", "--master-seed", "-1"}).find("--master-seed: expected an integer"),
+            std::string::npos);
+  EXPECT_NE(error_of({"x.toml", "--name", ""}).find("--name: must not be empty"),
+            std::string::npos);
+  EXPECT_NE(error_of({"x.toml", "--print-output-dir"}).find("unknown option"), std::string::npos);
+  EXPECT_TRUE(parse({"x.toml", "--print-output-dir"}, kAllSweepFlags | kFlagPrintOutputDir)
+                  .print_output_dir);
+  EXPECT_NE(set_syntax_error("replicates=3").find("on the command line it is --replicates N"),
+            std::string::npos);
 }
 
 TEST(Cli, SetKeysAreConfigurationKeys) {

@@ -18,5 +18,6 @@ int cmd_run(const Args& args);
 int cmd_attempt(const Args& args);
 int cmd_learn(const Args& args);
 int cmd_babble(const Args& args);
+int cmd_report(const Args& args);
 
 }  // namespace ilgm::app

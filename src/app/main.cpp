@@ -29,6 +29,8 @@ const std::map<std::string, Command>& commands() {
       {"plan", {cmd_plan, "expand a sweep file and list its runs (key, values, seed) without running"}},
       {"status", {cmd_status, "done / failed / pending runs of a results directory"}},
       {"verify", {cmd_verify, "check every run file of a results directory against its record"}},
+      {"report",
+       {cmd_report, "figures and report.html of a results directory (python3 -m ilgm_analysis)"}},
       {"index", {cmd_index, "build index.h5 and summary.csv of a results directory"}},
       {"hash",
        {cmd_hash, "content hashes of the datasets of HDF5 files (compare runs bit for bit)"}},

@@ -1,6 +1,6 @@
 // Sweeps from the command line end to end (`ilgm plan|run PRESET-OR-FILE --set K=V1,V2
 // --replicates N --name NAME --master-seed S`), the sweep.toml and the provenance a run leaves
-// in its results folder, `ilgm plan --print-output-dir`.
+// in its results folder, `ilgm plan --print-output-dir`, and `ilgm report`.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -188,6 +188,50 @@ TEST_F(CliSweepArgs, TheResultsFolderAloneResumesTheSweepAndRecordsEachInvocatio
   EXPECT_NE(refused.output.find("[output] compression = 1, now it is 5"), std::string::npos)
       << refused.output;
   EXPECT_EQ(read_manifest(dir).invocations.size(), 3u) << "a refused run is not recorded";
+}
+
+TEST_F(CliSweepArgs, ReportFindsTheAnalysisPackageWithoutPythonpath) {
+  const std::string dir = tmp_.path("rep");
+  ASSERT_EQ(run_ilgm(with({"run", "SE1a", "--set", "Randomness=0.85,1.0", "--name", "rep",
+                           "--output", dir},
+                          kSmall))
+                .status,
+            0);
+  {
+    const ScopedEnv no_path("PYTHONPATH", nullptr);
+    const ScopedEnv no_override("ILGM_ANALYSIS_PATH", nullptr);
+    const Result r = run_ilgm({"report", dir, "--out", tmp_.path("figures")});
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_TRUE(fs::exists(tmp_.path("figures") + "/report.html")) << r.output;
+    // the package's own errors come through with its exit status
+    const Result missing = run_ilgm({"report", tmp_.path("no-such-results")});
+    EXPECT_EQ(missing.status, 2) << missing.output;
+    EXPECT_NE(missing.output.find("no-such-results"), std::string::npos) << missing.output;
+  }
+  {
+    const ScopedEnv bad("ILGM_ANALYSIS_PATH", tmp_.path("").c_str());
+    const Result r = run_ilgm({"report", dir});
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find("ILGM_ANALYSIS_PATH=" + tmp_.path("") +
+                            ": no ilgm_analysis/__main__.py there"),
+              std::string::npos)
+        << r.output;
+  }
+  {
+    const ScopedEnv good("ILGM_ANALYSIS_PATH", ILGM_SOURCE_DIR "/analysis");
+    const Result r = run_ilgm({"report", dir, "--out", tmp_.path("again")});
+    EXPECT_EQ(r.status, 0) << r.output;
+  }
+  {
+    const ScopedEnv no_python("ILGM_PYTHON", "/nonexistent/python3");
+    const Result r = run_ilgm({"report", dir});
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find("cannot run /nonexistent/python3: no such file"), std::string::npos)
+        << r.output;
+  }
+  const Result help = run_ilgm({"report", "--help"});
+  EXPECT_EQ(help.status, 0);
+  EXPECT_NE(help.output.find("usage: ilgm report RESULTS"), std::string::npos);
 }
 
 }  // namespace

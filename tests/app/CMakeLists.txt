@@ -80,3 +80,8 @@ if(ILGM_TEST_HOOKS)
   target_compile_definitions(app_cli_run_tests PRIVATE ILGM_TEST_HOOKS)
 endif()
 
+# Makefile.jobs: the output folder comes from the sweep (its name and [output] dir) unless OUT is
+# given, and a local run of two shards writes there.
+add_test(NAME app_makefile_jobs_output_dir
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/makefile_jobs_test.sh $<TARGET_FILE:ilgm> ${CMAKE_SOURCE_DIR})
+set_tests_properties(app_makefile_jobs_output_dir PROPERTIES LABELS app TIMEOUT 300)

@@ -1,7 +1,7 @@
 // `ilgm report DIR [args...]`: the figures and report of a results directory, made by the Python
 // analysis package (analysis/ilgm_analysis): runs `/usr/bin/python3 -m ilgm_analysis report DIR
-// args...` with the package found without the user setting PYTHONPATH (docs/SWEEPS.md, "The
-// report"). Where the package comes from, first match wins:
+// args...` with the package found without the user setting PYTHONPATH (README.md, "Where the
+// results and figures are"). Where the package comes from, first match wins:
 //   1. ILGM_ANALYSIS_PATH, a folder holding ilgm_analysis/ (put first on PYTHONPATH);
 //   2. the package as python3 imports it already (installed, or on the user's PYTHONPATH);
 //   3. the source tree's analysis/ folder, compiled in (ILGM_ANALYSIS_DIR).

@@ -219,18 +219,23 @@ int cmd_run(const Args& args) {
   const engine::Sweep sweep = engine::load_sweep(options.sweep_args());
   const std::string dir = sweep.output.dir;
   engine::Invocation invocation = this_invocation(args, sweep);
-  // Before anything runs; the whole sweep. A run that ends, however it ends, records its end.
-  engine::write_or_check_manifest(dir, sweep, &invocation);
+  engine::write_or_check_manifest(dir, sweep);  // before anything runs; the whole sweep
+  // The provenance of this invocation, at its start and at its end. The runs do not depend on
+  // it: when it cannot be written, say so and go on (a read-only folder then fails the runs
+  // with their own message), keeping the run's own exit status.
+  const auto record = [&](const char* what) {
+    try {
+      engine::record_invocation(dir, invocation);
+    } catch (const InputError& e) {
+      std::cerr << "ilgm run: warning: could not record " << what
+                << " of this run in the manifest: " << e.what() << '\n';
+    }
+  };
+  record("the start");
   const auto finish = [&](int status) {
     invocation.ended = utc_now();
     invocation.exit_status = status;
-    try {
-      engine::finish_invocation(dir, invocation);
-    } catch (const InputError& e) {
-      // The results stand without it: say so, and keep the run's own exit status.
-      std::cerr << "ilgm run: could not record the end of this run in the manifest: " << e.what()
-                << '\n';
-    }
+    record("the end");
     return status;
   };
   const std::vector<engine::RunSpec> runs = engine::shard_runs(sweep.runs, options.shard, options.shards);

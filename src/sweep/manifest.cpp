@@ -3,6 +3,7 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <fstream>
@@ -95,6 +96,14 @@ class ManifestLock {
     if (fd_ < 0) return;
     while (::flock(fd_, LOCK_EX) != 0) {
       if (errno != EINTR) break;
+    }
+    // A line that says what the file is: an empty file in a results folder is taken for the
+    // remains of a failed write. Best effort (on a full disk the lock works all the same).
+    struct stat st {};
+    if (::fstat(fd_, &st) == 0 && st.st_size == 0) {
+      static constexpr char kNote[] =
+          "lock file of manifest.json: ilgm run holds it while it reads and rewrites the manifest\n";
+      [[maybe_unused]] const ssize_t n = ::write(fd_, kNote, sizeof kNote - 1);
     }
   }
   ~ManifestLock() {
@@ -301,8 +310,7 @@ Manifest read_manifest(const std::filesystem::path& dir) {
   }
 }
 
-Manifest write_or_check_manifest(const std::filesystem::path& dir, const Sweep& sweep,
-                                 const Invocation* invocation) {
+Manifest write_or_check_manifest(const std::filesystem::path& dir, const Sweep& sweep) {
   const fs::path path = manifest_path(dir);
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -345,7 +353,6 @@ Manifest write_or_check_manifest(const std::filesystem::path& dir, const Sweep& 
     m.invocations = old.invocations;
     existing = read_file_text(path);
   }
-  if (invocation != nullptr) m.invocations.push_back(*invocation);
   const std::string text = manifest_text(m);
   if (text != existing) write_atomically(path, text);
   if (!sweep.expanded.empty()) {
@@ -358,12 +365,14 @@ Manifest write_or_check_manifest(const std::filesystem::path& dir, const Sweep& 
   return m;
 }
 
-void finish_invocation(const std::filesystem::path& dir, const Invocation& invocation) {
+void record_invocation(const std::filesystem::path& dir, const Invocation& invocation) {
   const ManifestLock lock(dir);
   Manifest m = read_manifest(dir);
+  bool found = false;
   for (auto& i : m.invocations) {
-    if (same_invocation(i, invocation)) i = invocation;
+    if (same_invocation(i, invocation)) i = invocation, found = true;
   }
+  if (!found) m.invocations.push_back(invocation);
   write_atomically(manifest_path(dir), manifest_text(m));
 }
 

@@ -110,11 +110,13 @@ TEST(Manifest, EveryInvocationIsKeptAndItsEndRecorded) {
   second.command = "ilgm run m.toml --shard 1 --of 2";  // another command line: not refused
   second.pid = 11;
   second.started = "2026-01-02T00:00:00Z";
-  write_or_check_manifest(dir, sweep, &first);
-  write_or_check_manifest(dir, sweep, &second);
+  write_or_check_manifest(dir, sweep);
+  record_invocation(dir, first);
+  write_or_check_manifest(dir, sweep);  // a second shard or a resume
+  record_invocation(dir, second);
   second.ended = "2026-01-02T01:00:00Z";
   second.exit_status = 1;
-  finish_invocation(dir, second);
+  record_invocation(dir, second);  // its end replaces its entry
   const Manifest m = read_manifest(dir);
   ASSERT_EQ(m.invocations.size(), 2u);
   EXPECT_EQ(m.invocations[0].command, first.command);
@@ -126,7 +128,7 @@ TEST(Manifest, EveryInvocationIsKeptAndItsEndRecorded) {
   EXPECT_EQ(m.invocations[1].git_commit, "abc");
   EXPECT_EQ(m.sweep.source_text, slurp(tmp.path("m.toml")));
   EXPECT_EQ(m.sweep.expanded, sweep.expanded);
-  // a checker without an invocation (as `ilgm plan` would be) keeps them
+  // checking the sweep again keeps them
   write_or_check_manifest(dir, sweep);
   EXPECT_EQ(read_manifest(dir).invocations.size(), 2u);
 }

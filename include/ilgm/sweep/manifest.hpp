@@ -53,22 +53,23 @@ std::filesystem::path manifest_path(const std::filesystem::path& dir);
 /// (written under a unique temporary name, then renamed) and only when its content changes, so
 /// shards starting at the same time on a shared directory are safe.
 ///
-/// Also writes <dir>/sweep.toml (Sweep::expanded) when it differs, and appends `invocation`
-/// (when given) to the invocations of the manifest. Read, check and write happen under an
-/// advisory lock (flock on <dir>/.manifest.lock), so that shards starting together each keep
-/// their invocation.
+/// Also writes <dir>/sweep.toml (Sweep::expanded) when it differs. The invocations of an
+/// existing manifest are kept. Read, check and write happen under an advisory lock (flock on
+/// <dir>/.manifest.lock), so that shards starting together each keep their invocation.
 ///
 /// Throws InputError naming the directory if it already holds the manifest of a sweep with a
 /// different name (both names in the message) or the same sweep under a different master seed
 /// (its runs would keep their keys but not their seeds), if the existing manifest cannot be
 /// read, or if the directory cannot be written. Returns the manifest as written.
-Manifest write_or_check_manifest(const std::filesystem::path& dir, const Sweep& sweep,
-                                 const Invocation* invocation = nullptr);
+Manifest write_or_check_manifest(const std::filesystem::path& dir, const Sweep& sweep);
 
-/// Records the end of `invocation` (its `ended` and `exit_status`) in <dir>/manifest.json: the
-/// entry with the same host, pid and start is replaced (under the lock). Throws InputError as
-/// read_manifest() does.
-void finish_invocation(const std::filesystem::path& dir, const Invocation& invocation);
+/// Records `invocation` in <dir>/manifest.json (written by write_or_check_manifest() first): the
+/// entry with the same host, pid and start is replaced (so a second call records the end), else
+/// it is appended; under the lock. Separate from write_or_check_manifest() so that a folder
+/// where only the provenance cannot be written (read-only) still reaches the runs, which then
+/// fail with their own message. Throws InputError as read_manifest() does, or naming the file
+/// when it cannot be written.
+void record_invocation(const std::filesystem::path& dir, const Invocation& invocation);
 
 /// Reads <dir>/manifest.json. Every run's configuration, key and seed are rebuilt and checked
 /// against each other. Throws InputError naming the file if it is missing, malformed or

@@ -9,8 +9,8 @@
 // do the sanitizers (address, leak, undefined) and libFuzzer's -timeout and -rss_limit_mb (a
 // hang or a huge expansion the loader should have refused). A loaded sweep must be what
 // sweep.hpp promises: 1..max_runs runs, a sweep name that is safe as a directory name, each
-// key the 16 hex digits of its identity and replicate, no key twice, and shards that partition
-// the runs.
+// key the 16 hex digits of its identity and replicate, no key twice, shards that partition
+// the runs, and a written sweep file (Sweep::expanded) that loads to the same runs.
 //
 // The loader runs with SweepLimits{1000} rather than its default of 100,000 runs: under the
 // sanitizers and coverage one configuration takes about 2 ms to expand (its canonical JSON
@@ -104,6 +104,28 @@ void check_sweep(const ilgm::engine::Sweep& sweep) {
   if (total != sweep.runs.size()) fail("shards do not partition the runs");
 }
 
+/// The written sweep file (Sweep::expanded) must load to the same runs: a results folder is
+/// resumed from it alone (docs/SWEEPS.md, "The written sweep file").
+void check_expanded(const ilgm::engine::Sweep& sweep, const fs::path& path) {
+  std::error_code ec;
+  fs::create_directories(path.parent_path(), ec);
+  write_file(path, sweep.expanded);
+  ilgm::engine::Sweep again;
+  try {
+    again = ilgm::engine::load_sweep(path, {}, kLimits);
+  } catch (const ilgm::InputError& e) {
+    fail(std::string("the expanded sweep does not load: ") + e.what() + "\n" + sweep.expanded);
+  }
+  if (again.runs.size() != sweep.runs.size()) fail("the expanded sweep has other runs");
+  for (std::size_t i = 0; i < sweep.runs.size(); ++i) {
+    if (again.runs[i].key != sweep.runs[i].key || again.runs[i].seed != sweep.runs[i].seed ||
+        again.runs[i].config_json != sweep.runs[i].config_json) {
+      fail("run " + sweep.runs[i].key + " differs in the expanded sweep");
+    }
+  }
+  if (again.expanded != sweep.expanded) fail("the expanded sweep is not a fixed point");
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -137,6 +159,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     const ilgm::engine::Sweep sweep = ilgm::engine::load_sweep(sweep_path, overrides, kLimits);
     check_sweep(sweep);
+    check_expanded(sweep, scratch.dir / "expanded" / "sweep.toml");
     if (verbose) std::fprintf(stderr, "loaded: %zu runs\n", sweep.runs.size());
   } catch (const ilgm::InputError& e) {
     // The documented answer to bad input.

@@ -3,6 +3,7 @@
 // both must give the runs, keys and seeds of the equivalent sweep file.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <map>
 
 #include "ilgm/sweep/sweep.hpp"
@@ -224,6 +225,31 @@ list = [3, 1]
     EXPECT_EQ(again.runs[i].config_json, s.runs[i].config_json);  // run options too
   }
   EXPECT_EQ(again.expanded, s.expanded);  // a fixed point: rewriting it changes nothing
+}
+
+TEST(ExpandedSweep, EveryCommittedSweepReloadsToTheSameRuns) {
+  test::TempDir tmp;
+  std::size_t files = 0;
+  for (const auto& entry :
+       std::filesystem::recursive_directory_iterator(ILGM_SOURCE_DIR "/sweeps")) {
+    if (entry.path().extension() != ".toml") continue;
+    ++files;
+    SCOPED_TRACE(entry.path().string());
+    const Sweep s = load_sweep(entry.path());
+    const Sweep again = load_sweep(tmp.write("x/" + std::to_string(files) + "/sweep.toml",
+                                             s.expanded));
+    EXPECT_EQ(again.name, s.name);
+    EXPECT_EQ(again.master_seed, s.master_seed);
+    EXPECT_EQ(again.axes, s.axes);
+    EXPECT_EQ(again.output.dir, s.output.dir);
+    ASSERT_EQ(again.runs.size(), s.runs.size());
+    for (std::size_t i = 0; i < s.runs.size(); ++i) {
+      EXPECT_EQ(again.runs[i].key, s.runs[i].key);
+      EXPECT_EQ(again.runs[i].seed, s.runs[i].seed);
+      EXPECT_EQ(again.runs[i].config_json, s.runs[i].config_json);
+    }
+  }
+  EXPECT_GT(files, 5u);
 }
 
 }  // namespace

@@ -72,9 +72,16 @@ endforeach()
 # (it rewrites a file's attribute with libhdf5), and the run identity across replicates and
 # sweeps; pinned_hashes_test.cpp: small runs against the hashes pinned in tests/app/pinned/.
 ilgm_add_test(app_cli_run_tests SOURCES cli_run_test.cpp cli_resume_test.cpp pinned_hashes_test.cpp
+              cli_sweep_args_test.cpp
               LIBS ilgm_exec ilgm_store HDF5::HDF5)
 target_include_directories(app_cli_run_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
 add_dependencies(app_cli_run_tests ilgm)
 if(ILGM_TEST_HOOKS)
   target_compile_definitions(app_cli_run_tests PRIVATE ILGM_TEST_HOOKS)
 endif()
+
+# Makefile.jobs: the output folder comes from the sweep (its name and [output] dir) unless OUT is
+# given, and a local run of two shards writes there.
+add_test(NAME app_makefile_jobs_output_dir
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/makefile_jobs_test.sh $<TARGET_FILE:ilgm> ${CMAKE_SOURCE_DIR})
+set_tests_properties(app_makefile_jobs_output_dir PROPERTIES LABELS app TIMEOUT 300)

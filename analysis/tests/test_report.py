@@ -4,6 +4,7 @@ gives the run counts and the engine's numbers in its summary table; from the pac
 the command line."""
 
 import json
+from html import escape as html_escape
 import math
 import os
 import re
@@ -96,6 +97,21 @@ def test_report_single_axis_sweep_without_R(se1a_dir, se1a_report):
     for label in res.configs["label"]:
         assert label in html
     assert figures.heatmap_axes(res)[0] == "replicate"
+
+
+def test_report_shows_how_the_results_were_made(se1a_dir, se1a_report):
+    """The report's provenance: every `ilgm run` on the folder with its command, commit and
+    host, the sweep file's text and the expanded sweep, as the manifest records them."""
+    manifest = json.loads((se1a_dir / "manifest.json").read_text())
+    html = se1a_report.read_text()
+    assert "How these results were made" in html
+    assert manifest["invocations"], "the engine recorded no invocation"
+    for inv in manifest["invocations"]:
+        for field in ("command", "git_commit", "host", "started"):
+            assert str(inv[field]) and html_escape(str(inv[field])) in html, field
+    assert manifest["sweep"]["expanded"].splitlines()[0] in html.replace("&#x27;", "'")
+    meta = json.loads((se1a_report.parent / "report.json").read_text())
+    assert meta["provenance"]["invocations"] == manifest["invocations"]
 
 
 def test_report_two_axes_with_R(se3_dir, se1a_report, tmp_path):

@@ -365,9 +365,6 @@ std::vector<std::string> read_attr_strings(hid_t loc, const std::string& name,
   return values;
 }
 
-std::int64_t read_attr_int64(hid_t loc, const std::string& name, const std::string& where) {
-  return read_scalar<std::int64_t>(loc, name, H5T_NATIVE_INT64, H5T_INTEGER, where);
-}
 double read_attr_double(hid_t loc, const std::string& name, const std::string& where) {
   return read_scalar<double>(loc, name, H5T_NATIVE_DOUBLE, H5T_FLOAT, where);
 }
@@ -480,22 +477,6 @@ void write_string_dataset(hid_t loc, const std::string& name, const std::string&
       H5Dcreate2(loc, name.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), w, "create");
   const char* text = value.c_str();
   check(H5Dwrite(dset, type, H5S_ALL, H5S_ALL, one_element_transfer(w), &text), w, "write");
-}
-
-std::string read_string_dataset(hid_t loc, const std::string& name, const std::string& where) {
-  const std::string w = where + ": dataset '" + name + "'";
-  Handle dset = open_dataset(loc, name, where);
-  Handle type = type_handle(H5Dget_type(dset), w, "H5Dget_type");
-  if (H5Tget_class(type) != H5T_STRING || H5Tis_variable_str(type) <= 0) {
-    throw RunError(w + ": not a variable-length string");
-  }
-  if (!dataset_dims(dset, w).empty()) throw RunError(w + ": not a scalar");
-  Handle mem = string_type();
-  char* text = nullptr;
-  check(H5Dread(dset, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, &text), w, "read");
-  std::string value = text != nullptr ? text : "";
-  H5free_memory(text);
-  return value;
 }
 
 Handle file_access(H5F_libver_t low, const std::string& where) {

@@ -128,8 +128,6 @@ std::string read_attr_string(hid_t loc, const std::string& name, const std::stri
 /// A 1-D array attribute of variable-length strings (as write_attr of a vector writes it).
 std::vector<std::string> read_attr_strings(hid_t loc, const std::string& name,
                                            const std::string& where);
-/// Reads a scalar integer attribute, converted to int64.
-std::int64_t read_attr_int64(hid_t loc, const std::string& name, const std::string& where);
 double read_attr_double(hid_t loc, const std::string& name, const std::string& where);
 
 // ---- datasets ------------------------------------------------------------------------------
@@ -145,7 +143,6 @@ Handle write_dataset(hid_t loc, const std::string& name, hid_t file_type, hid_t 
 /// Writes a scalar variable-length UTF-8 string dataset.
 void write_string_dataset(hid_t loc, const std::string& name, const std::string& value,
                           const std::string& where);
-std::string read_string_dataset(hid_t loc, const std::string& name, const std::string& where);
 
 // ---- dimension scales (H5DS), as netCDF-4 readers (h5netcdf, xarray) read them -------------
 /// A dimension without coordinate values: the empty, extendible dataset `name` of `loc`, a

@@ -752,19 +752,22 @@ void RunFileWriter::Impl::define_objects(bool placeholders) {
   // one dataset per column: every dataset costs libhdf5 30-60 us to create and close. They are
   // a few hundred bytes, where deflate saves nothing, so only the per-attempt table and the
   // weights (at their own level) are compressed.
-  curve.emplace(file,
-                metric_table("curve", curve_columns(),
-                             "learning (babbling) curve [block, metric]: one row per block of "
-                             "curve_block attempts"),
-                kCurveChunkRows, 0, Filter::kShuffleDeflate, w + ": ");
-  name_metrics(curve->id(), curve_columns(), w + ": /curve");
+  auto small_table = [&](std::optional<Column>& table, const char* name,
+                         const std::vector<ColumnInfo>& columns, const std::string& description,
+                         hsize_t chunk_rows) {
+    table.emplace(file, metric_table(name, columns, description), chunk_rows, 0,
+                  Filter::kShuffleDeflate, w + ": ");
+    name_metrics(table->id(), columns, w + ": /" + name);
+  };
+  small_table(curve, "curve", curve_columns(),
+              "learning (babbling) curve [block, metric]: one row per block of curve_block "
+              "attempts",
+              kCurveChunkRows);
   h5::write_attr(curve->id(), "curve_block", spec.config.curve_block, w + ": /curve");
-  test.emplace(file,
-               metric_table("test", test_columns(),
-                            "test curve [snapshot, metric]: one row per test-mode evaluation of "
-                            "saved weights (alpha = 0, learning off)"),
-               kCurveChunkRows, 0, Filter::kShuffleDeflate, w + ": ");
-  name_metrics(test->id(), test_columns(), w + ": /test");
+  small_table(test, "test", test_columns(),
+              "test curve [snapshot, metric]: one row per test-mode evaluation of saved weights "
+              "(alpha = 0, learning off)",
+              kCurveChunkRows);
   h5::write_attr(test->id(), "test_attempts", spec.config.test_attempts, w + ": /test");
 
   if (output.write_weights) {
@@ -789,12 +792,10 @@ void RunFileWriter::Impl::define_objects(bool placeholders) {
     }
   }
 
-  postures.emplace(file,
-                   metric_table("postures", posture_columns(),
-                                "final hand postures of successful grasps (at most "
-                                "posture_samples) [sample, metric], for pictures"),
-                   kPostureChunkRows, 0, Filter::kShuffleDeflate, w + ": ");
-  name_metrics(postures->id(), posture_columns(), w + ": /postures");
+  small_table(postures, "postures", posture_columns(),
+              "final hand postures of successful grasps (at most posture_samples) [sample, "
+              "metric], for pictures",
+              kPostureChunkRows);
   h5::write_attr(postures->id(), "joint_names", joint_names(), w + ": /postures");
   h5::write_attr(postures->id(), "grasp_type_codes", layout::grasp_type_codes(), w + ": /postures");
   posture_segments.emplace(file, segments_column(), kPostureChunkRows, 0, Filter::kShuffleDeflate,
@@ -1043,7 +1044,8 @@ void RunFileWriter::on_posture(const learn::PostureSample& p) {
   m.postures->append(row.data());
   if (!m.arm) m.arm.emplace(m.spec.config);
   const sim::ArmFrames frames = sim::arm_frames(*m.arm, p.joints);
-  const sim::HandPose hand = sim::hand_pose(*m.arm, p.joints);
+  sim::HandPose hand;
+  sim::compute_hand_pose(*m.arm, frames, p.joints, hand);  // on these frames, not new ones
   std::array<double, kPostureSegments * 6> ends{};
   auto put = [&](int segment, const sim::Vec3& from, const sim::Vec3& to) {
     for (int k = 0; k < 3; ++k) {

@@ -81,7 +81,8 @@ if(ILGM_TEST_HOOKS)
 endif()
 
 # Makefile.jobs: the output folder comes from the sweep (its name and [output] dir) unless OUT is
-# given, and a local run of two shards writes there.
-add_test(NAME app_makefile_jobs_output_dir
+# given, and a local run of two shards writes there; submit (with a fake sbatch) splits the
+# shards into arrays below MAX_ARRAY_SIZE with their offsets and ARRAY_LIMIT, and refuses bad values.
+add_test(NAME app_makefile_jobs
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/makefile_jobs_test.sh $<TARGET_FILE:ilgm> ${CMAKE_SOURCE_DIR})
-set_tests_properties(app_makefile_jobs_output_dir PROPERTIES LABELS app TIMEOUT 300)
+set_tests_properties(app_makefile_jobs PROPERTIES LABELS app TIMEOUT 300)

@@ -117,10 +117,12 @@ links_ok() {  # links_ok DIR N: DIR/slurm/shard-K.out, K = 1..N, each the log of
 depends_on_all() {  # depends_on_all DEPENDENCY ARRAY_JOB...: scontrol's Dependency= names each array
   local dependency=$1 a
   shift
+  (( $# > 0 )) || return 1
   for a; do grep -qF "afterany:${a}_*" <<<"$dependency" || return 1; done
 }
 one_at_a_time() {  # one_at_a_time ARRAY_JOB...: in each, no task started before the previous one ended
   local a
+  (( $# > 0 )) || return 1
   for a; do
     tasks_of "$a" | sort -k4 | awk 'NR > 1 && $4 < end { bad = 1 } { end = $5 } END { exit bad }' || return 1
   done
@@ -129,14 +131,15 @@ one_at_a_time() {  # one_at_a_time ARRAY_JOB...: in each, no task started before
 # -- 4. 7 shards, more than one array may hold here (MaxArraySize=4: tasks 1..3)
 split_extra="$extra --replicates 4"  # 8 runs: every one of the 7 shards has a run
 "$ILGM" run "$sweep" --output "$work/local8" --threads 2 $split_extra >"$work/local8.log" 2>&1
-check "split: the cluster refuses an array of 4 tasks" bash -c '! sbatch --array=1-4 --wrap true >/dev/null 2>&1'
+check "split: the cluster refuses an array of 4 tasks" bash -c '! sbatch --array=1-4 --output=/dev/null --wrap true >/dev/null 2>&1'
 make -s -f Makefile.jobs submit ILGM="$ILGM" SWEEP="$sweep" SHARDS=7 OUT="$work/split" CPUS=1 MEM=500M \
      TIME=00:20:00 EXTRA="$split_extra" >"$work/submit4.log" 2>&1
 cat "$work/submit4.log"
 index=$(cat "$work/split/slurm/index.jobid")
-dependency=$(scontrol show job "$index" | grep -o 'Dependency=[^ ]*')  # before the arrays finish
+# asked before the arrays finish (Slurm drops a dependency once it is met)
+dependency=$([[ -n $index ]] && scontrol show job "$index" | grep -o 'Dependency=[^ ]*')
 wait_for_jobs
-mapfile -t arrays <"$work/split/slurm/array.jobid"
+mapfile -t arrays < <(cat "$work/split/slurm/array.jobid")
 check "split: 3 arrays in array.jobid" test "${#arrays[@]}" -eq 3
 check "split: 3 + 3 + 1 tasks, all COMPLETED" test "$(completed "${arrays[@]}")" = "3 3 1 "
 check "split: every shard ran exactly once" test "$(shards_ran "$work/split")" = "1 2 3 4 5 6 7 "
@@ -155,7 +158,7 @@ make -s -f Makefile.jobs submit ILGM="$ILGM" SWEEP="$sweep" SHARDS=7 OUT="$work/
      TIME=00:20:00 ARRAY_LIMIT=1 EXTRA="--set MAXBABBLE=6000" >"$work/submit5.log" 2>&1
 cat "$work/submit5.log"
 wait_for_jobs
-mapfile -t arrays <"$work/limit/slurm/array.jobid"
+mapfile -t arrays < <(cat "$work/limit/slurm/array.jobid")
 check "limit: 3 arrays of 3 + 3 + 1 tasks, all COMPLETED" test "$(completed "${arrays[@]}")" = "3 3 1 "
 check "limit: Slurm throttles every array to 1 task" \
   test "$(for a in "${arrays[@]}"; do scontrol show job "$a" | grep -o 'ArrayTaskThrottle=[0-9]*' | sort -u; done | tr '\n' ' ')" \

@@ -169,5 +169,6 @@ check "limit: ilgm status reports all done" "$ILGM" status "$work/limit"
 
 echo "slurm: $passed passed, $failed failed"
 cleanup  # stop the daemons before their state (pid files) is removed with the work folder
+trap - EXIT  # a second cluster.sh stop would make the state folder again (mkdir -p)
 [[ $failed -eq 0 ]] && rm -rf "$work"
 [[ $failed -eq 0 ]]

@@ -11,7 +11,7 @@
 #
 #   scripts/update-pinned-hashes.sh [BUILD_DIR]     (default build/)
 set -euo pipefail
-export LC_ALL=C  # runs/*.h5 in byte order, the order the test reads them in
+export LC_ALL=C  # runs/*/*.h5 in byte order (key order), the order the test reads them in
 cd "$(dirname "$0")/.."
 build=${1:-build}
 ilgm="$build/src/app/ilgm"
@@ -28,7 +28,7 @@ for sweep in tests/app/pinned/*.toml; do
     echo "# Content hashes of the runs of tests/app/pinned/$name.toml (ilgm hash, the file name"
     echo "# replaced by the run key). Regenerate with scripts/update-pinned-hashes.sh, only"
     echo "# after a deliberate change of what a run computes or stores."
-    for file in "$out"/runs/*.h5; do
+    for file in "$out"/runs/*/*.h5; do
       key=$(basename "$file" .h5)
       "$ilgm" hash "$file" | sed "s|  .*:|  $key:|"
     done

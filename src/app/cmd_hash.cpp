@@ -22,14 +22,22 @@ namespace {
 /// child dies and the file is reported by name.
 std::string hash_lines(const std::string& file) {
   namespace fs = std::filesystem;
-  const fs::path path(file);
-  const fs::path runs = path.parent_path();
-  if (path.extension() == ".h5" && runs.filename() == "runs") {
-    const std::string key = path.stem().string();
-    if (fs::exists(fs::symlink_status(engine::run_record_path(runs.parent_path().string(), key)))) {
-      const engine::RunStatus status = engine::run_status(runs.parent_path().string(), key);
+  const fs::path path = fs::absolute(file).lexically_normal();
+  const std::string key = path.stem().string();
+  // The run file of a results folder: <dir>/runs/<ab>/<key>.h5, or <dir>/runs/<key>.h5 in a
+  // folder of the flat layout.
+  for (const fs::path& dir : {path.parent_path().parent_path().parent_path(),
+                              path.parent_path().parent_path()}) {
+    if (path.extension() != ".h5" ||
+        fs::path(engine::found_run_path(engine::run_file_path(dir.string(), key))) != path) {
+      continue;
+    }
+    if (fs::exists(fs::symlink_status(
+            engine::found_run_path(engine::run_record_path(dir.string(), key))))) {
+      const engine::RunStatus status = engine::run_status(dir.string(), key);
       if (!status.complete()) throw InputError(status.reason);
     }
+    break;
   }
   int fds[2];
   if (::pipe(fds) != 0) throw RunError(std::string("pipe: ") + std::strerror(errno));

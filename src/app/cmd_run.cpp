@@ -206,11 +206,12 @@ int cmd_run(const Args& args) {
                  "--set KEY=V1,V2 --replicates N, a sweep over V1, V2 with N seeds each).\n"
                  "The whole sweep is written to DIR/sweep.toml: 'ilgm run DIR/sweep.toml' resumes it.\n"
                  "Runs every run of the sweep that is not complete yet (resume is the default),\n"
-                 "one learner per worker thread, one HDF5 file per run in DIR/runs/, then builds\n"
-                 "DIR/index.h5 and DIR/summary.csv. Ctrl-C stops cleanly (finished runs are kept).\n"
-                 "Runs that another live process has claimed (runs/<key>.claim) are skipped and\n"
-                 "listed; it computes them. Exit status: 0 every run complete or held by another\n"
-                 "process, 1 a run failed, 2 bad input, 130/143 stopped.\n\n"
+                 "one learner per worker thread, one HDF5 file per run in DIR/runs/<ab>/ (ab: the\n"
+                 "key's first two digits), then builds DIR/index.h5 and DIR/summary.csv. Ctrl-C\n"
+                 "stops cleanly (finished runs are kept). Runs that another live process has\n"
+                 "claimed (runs/<ab>/<key>.claim) are skipped and listed; it computes them.\n"
+                 "Exit status: 0 every run complete or held by another process, 1 a run failed,\n"
+                 "2 bad input, 130/143 stopped.\n\n"
               << sweep_options_help(kAllSweepFlags);
     return 0;
   }

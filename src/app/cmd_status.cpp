@@ -6,6 +6,7 @@
 #include <iostream>
 #include <map>
 #include <set>
+#include <vector>
 
 #include "cli.hpp"
 #include "commands.hpp"
@@ -111,20 +112,33 @@ int cmd_verify(const Args& args) {
       ++absent;
     }
   }
-  // Names the sweep does not account for: files left by hand, or planted.
-  const fs::path runs = fs::path(dir) / "runs";
-  std::error_code ec;
-  for (fs::directory_iterator it(runs, ec), end; !ec && it != end; it.increment(ec)) {
-    const std::string name = it->path().filename().string();
-    const auto dot = name.find('.');
-    const std::string key = name.substr(0, dot);
-    if (name.rfind(kPrivateDirPrefix, 0) == 0) continue;  // a process's private directory
-    const bool checked = keys.count(key) > 0 && name == key + ".h5";  // by run_status above
-    if (it->is_symlink(ec) && !checked) {
-      ++links;
-      problems.push_back("link    " + it->path().string() + ": a symbolic link (never followed)");
-    } else if (keys.count(key) == 0 && !it->is_symlink(ec)) {
-      problems.push_back("unknown " + it->path().string() + ": not a run of this sweep");
+  // Names the sweep does not account for: files left by hand, or planted. Run files are in the
+  // subfolders runs/<ab>/, or in runs/ itself in a folder of the flat layout.
+  std::vector<fs::path> folders{fs::path(dir) / "runs"};
+  for (std::size_t f = 0; f < folders.size(); ++f) {
+    const bool top = f == 0;
+    std::error_code ec;
+    for (fs::directory_iterator it(folders[f], ec), end; !ec && it != end; it.increment(ec)) {
+      const std::string name = it->path().filename().string();
+      const std::string key = name.substr(0, name.find('.'));
+      const bool link = it->is_symlink(ec);
+      if (top && name.rfind(kPrivateDirPrefix, 0) == 0) continue;  // a process's private directory
+      if (top && name.size() == 2 && !link && it->is_directory(ec)) {
+        folders.push_back(it->path());
+        continue;
+      }
+      const bool in_place = top || key.compare(0, 2, folders[f].filename().string()) == 0;
+      const bool known = keys.count(key) > 0 && in_place;
+      // The run file that run_status() judged above (a link there is a damaged run).
+      const bool checked = known && it->path().string() ==
+                                        engine::found_run_path(engine::run_file_path(dir, key));
+      if (link && !checked) {
+        ++links;
+        problems.push_back("link    " + it->path().string() + ": a symbolic link (never followed)");
+      } else if (!known && !link) {
+        problems.push_back("unknown " + it->path().string() +
+                           (in_place ? ": not a run of this sweep" : ": not in its run's folder"));
+      }
     }
   }
   for (const char* name : {"manifest.json", "index.h5", "summary.csv"}) {

@@ -71,7 +71,7 @@ std::string claim_text() {
 }  // namespace
 
 std::string run_claim_path(const std::string& results_dir, const std::string& key) {
-  return (fs::path(results_dir) / "runs" / (key + ".claim")).string();
+  return (fs::path(run_dir(results_dir, key)) / (key + ".claim")).string();
 }
 
 std::string ClaimInfo::describe() const {
@@ -83,7 +83,7 @@ std::string ClaimInfo::describe() const {
 
 std::optional<ClaimInfo> read_claim(const std::string& results_dir, const std::string& key,
                                     std::chrono::seconds lease) {
-  auto o = observe(run_claim_path(results_dir, key), lease);
+  auto o = observe(found_run_path(run_claim_path(results_dir, key)), lease);
   if (!o) return std::nullopt;
   return o->info;
 }
@@ -111,6 +111,7 @@ std::variant<std::unique_ptr<RunClaim>, ClaimInfo> RunClaim::acquire(const std::
   // process ever sees a claim half-written, so a claim that does not parse is stale.
   const std::string temp =
       (fs::path(run_workspace(results_dir)) / (key + ".claim")).string();
+  ensure_run_dir(run_dir(results_dir, key));
   ::unlink(temp.c_str());
   write_new_file(temp, text, false);
   const int fd = ::open(temp.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC);

@@ -42,9 +42,8 @@ struct RunEntry {
   hsize_t snapshots = 0;  ///< rows of /test (complete runs)
   hsize_t conditions = 0; ///< rows of /conditions (complete runs with a test)
   double wall_time_s = kNaN;
+  std::string file;  ///< relative_run_file() (complete runs): what the links and `file` name
 };
-
-std::string relative_run_file(const std::string& key) { return "runs/" + key + ".h5"; }
 
 std::string hex16(std::uint64_t value) {
   char text[17];
@@ -182,7 +181,7 @@ void write_stack(hid_t file, const std::string& where, const std::string& name,
   for (std::size_t r = 0; r < runs.size(); ++r) {
     const hsize_t n = entries[r].*steps;
     if (!entries[r].status.complete() || n == 0) continue;
-    const std::string source_file = relative_run_file(runs[r].key);
+    const std::string& source_file = entries[r].file;
     const hsize_t start[3] = {r, 0, 0};
     const hsize_t count[3] = {1, n, metrics.size()};
     h5::check(H5Sselect_hyperslab(selection, H5S_SELECT_SET, start, nullptr, count, nullptr), w,
@@ -246,7 +245,7 @@ void write_whole_stack(hid_t file, const std::string& where, const std::string& 
               w, "select mapping");
     h5::Handle source_space = h5::simple_space(extent, w);
     h5::check(H5Sselect_all(source_space), w, "select source");
-    const std::string source_file = relative_run_file(runs[r].key);
+    const std::string& source_file = entries[r].file;
     h5::check(H5Pset_virtual(dcpl, selection, source_file.c_str(), source_dataset.c_str(),
                              source_space),
               w, "H5Pset_virtual");
@@ -343,7 +342,8 @@ void write_summary(const std::string& path, const std::string& temp, const std::
       for (std::size_t r : list) {
         if (!entries[r].status.complete()) continue;
         values.push_back(
-            read_curve(run_file_path(results_dir, runs[r].key), curve.group, curve.metrics));
+            read_curve((fs::path(results_dir) / entries[r].file).string(), curve.group,
+                       curve.metrics));
         for (const auto& v : values.back()) steps = std::max(steps, v.size());
       }
       std::vector<double> sample;
@@ -389,8 +389,9 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
     RunEntry& e = entries[r];
     e.status = run_status(results_dir, runs[r].key);
     if (e.status.complete()) {
+      e.file = relative_run_file(results_dir, runs[r].key);
       try {
-        read_run_shape(run_file_path(results_dir, runs[r].key), e);
+        read_run_shape((fs::path(results_dir) / e.file).string(), e);
       } catch (const RunError& error) {
         e.status = {RunState::kCorrupt, error.what()};
       }
@@ -467,7 +468,7 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
         states.push_back(static_cast<std::int8_t>(entries[r].status.state));
         statuses_reason.push_back(entries[r].status.reason);
         walls.push_back(entries[r].status.complete() ? entries[r].wall_time_s : kNaN);
-        files.push_back(entries[r].status.complete() ? relative_run_file(runs[r].key) : "");
+        files.push_back(entries[r].status.complete() ? entries[r].file : "");
       }
       const std::size_t n = runs.size();
       write_string_column(table, tw, "key", keys, "run key (file stem of runs/<key>.h5)");
@@ -587,7 +588,7 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
                      w + ": /runs");
       for (std::size_t r = 0; r < runs.size(); ++r) {
         if (!entries[r].status.complete()) continue;
-        const std::string target = relative_run_file(runs[r].key);
+        const std::string& target = entries[r].file;
         h5::check(H5Lcreate_external(target.c_str(), "/", group, runs[r].key.c_str(), H5P_DEFAULT,
                                      H5P_DEFAULT),
                   w + ": /runs/" + runs[r].key, "create external link");

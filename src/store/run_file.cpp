@@ -33,14 +33,42 @@ namespace ilgm::engine {
 
 namespace fs = std::filesystem;
 
+std::string run_dir(const std::string& results_dir, const std::string& key) {
+  return (fs::path(results_dir) / "runs" / key.substr(0, 2)).string();
+}
 std::string run_file_path(const std::string& results_dir, const std::string& key) {
-  return (fs::path(results_dir) / "runs" / (key + ".h5")).string();
+  return (fs::path(run_dir(results_dir, key)) / (key + ".h5")).string();
 }
 std::string run_record_path(const std::string& results_dir, const std::string& key) {
-  return (fs::path(results_dir) / "runs" / (key + ".done.json")).string();
+  return (fs::path(run_dir(results_dir, key)) / (key + ".done.json")).string();
 }
 std::string run_failure_path(const std::string& results_dir, const std::string& key) {
-  return (fs::path(results_dir) / "runs" / (key + ".failed.json")).string();
+  return (fs::path(run_dir(results_dir, key)) / (key + ".failed.json")).string();
+}
+
+std::string flat_run_path(const std::string& path) {
+  const fs::path name(path);
+  return (name.parent_path().parent_path() / name.filename()).string();
+}
+
+std::string found_run_path(const std::string& path) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) == 0) return path;
+  const std::string flat = flat_run_path(path);
+  return ::lstat(flat.c_str(), &st) == 0 ? flat : path;
+}
+
+std::string relative_run_file(const std::string& results_dir, const std::string& key) {
+  return fs::path(found_run_path(run_file_path(results_dir, key)))
+      .lexically_relative(results_dir)
+      .generic_string();
+}
+
+void ensure_run_dir(const std::string& dir) {
+  struct stat st {};
+  const bool missing = ::lstat(dir.c_str(), &st) != 0;
+  ensure_real_directory(dir);
+  if (missing) fsync_path(fs::path(dir).parent_path().string(), true);
 }
 
 std::string run_workspace(const std::string& results_dir) {
@@ -1158,12 +1186,13 @@ std::vector<PublishFailure> publish_run_files(const std::vector<ClosedRunFile>& 
   }
   // 2. The names, each atomically: the record first, then the file, so that a file is never
   // visible under its name without its record (a kill between the two renames leaves a record
-  // without its file, which vouches for nothing); 3. the directories, once each.
+  // without its file, which vouches for nothing); 3. the subfolders, once each.
   std::vector<std::string> dirs;
   for (std::size_t i = 0; i < files.size(); ++i) {
     if (!ok[i]) continue;
     const ClosedRunFile& f = files[i];
     try {
+      ensure_run_dir(parent_dir(f.final_path));
       rename_path(record_temp[i], f.record_path);
       rename_path(f.temp_path, f.final_path);
     } catch (const std::exception& e) {
@@ -1220,6 +1249,7 @@ void RunFileWriter::abort() noexcept {
 void write_failure(const std::string& results_dir, const RunSpec& spec, const std::string& reason) {
   const std::string path = run_failure_path(results_dir, spec.key);
   const std::string workspace = run_workspace(results_dir);
+  ensure_run_dir(run_dir(results_dir, spec.key));
   nlohmann::json j;
   j["key"] = spec.key;
   j["replicate"] = spec.replicate;
@@ -1230,7 +1260,7 @@ void write_failure(const std::string& results_dir, const RunSpec& spec, const st
 }
 
 std::optional<FailureRecord> read_failure(const std::string& results_dir, const std::string& key) {
-  const std::string path = run_failure_path(results_dir, key);
+  const std::string path = found_run_path(run_failure_path(results_dir, key));
   struct stat st {};
   if (::lstat(path.c_str(), &st) != 0) return std::nullopt;
   try {

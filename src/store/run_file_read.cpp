@@ -36,12 +36,21 @@ const char* run_state_name(RunState state) {
 }
 
 RunStatus run_status(const std::string& results_dir, const std::string& key) {
-  const std::string path = run_file_path(results_dir, key);
+  const std::string dir = run_dir(results_dir, key);
   struct stat st {};
+  if (::lstat(dir.c_str(), &st) == 0 && !S_ISDIR(st.st_mode)) {
+    return {RunState::kCorrupt, dir + (S_ISLNK(st.st_mode) ? ": is a symbolic link (never followed)"
+                                                           : ": not a directory")};
+  }
+  const std::string fanned = run_file_path(results_dir, key);
+  const std::string path = found_run_path(fanned);
   if (::lstat(path.c_str(), &st) == 0) {
     if (S_ISLNK(st.st_mode)) return {RunState::kCorrupt, path + ": is a symbolic link (never followed)"};
     if (!S_ISREG(st.st_mode)) return {RunState::kCorrupt, path + ": not a regular file"};
-    const std::string record_path = run_record_path(results_dir, key);
+    // The record beside the file, which alone vouches for it.
+    const std::string record_path = path == fanned
+                                        ? run_record_path(results_dir, key)
+                                        : flat_run_path(run_record_path(results_dir, key));
     try {
       if (::lstat(record_path.c_str(), &st) != 0) {
         return {RunState::kCorrupt,

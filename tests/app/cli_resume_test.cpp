@@ -90,7 +90,7 @@ class CliResume : public ::testing::Test {
     std::map<std::string, FileStamp> published;  ///< the final files it left
   };
   /// Runs signal_sweep() into `out` and sends `signal` once a run is published (only final
-  /// names count: runs/<key>.h5). Publishing waits for the disk (one syncfs per group), which
+  /// names count: runs/<ab>/<key>.h5). Publishing waits for the disk (one syncfs per group), which
   /// on a busy machine can take longer than the long run: then the long run is made twice as
   /// long and the sweep run again, until the signal lands before the last run is published.
   Interrupted interrupt(const std::string& out, int signal) {

@@ -63,13 +63,15 @@ inline pid_t spawn_ilgm(const std::vector<std::string>& args, const std::string&
   return pid;
 }
 
-/// Files of `dir` whose names end exactly in `suffix`.
+/// Files of `dir` and its subfolders whose names end exactly in `suffix`; for a `runs/` folder,
+/// those of the run subfolders (and of the flat layout), not those of private directories.
 inline int count_files(const std::string& dir, const std::string& suffix) {
   int n = 0;
   std::error_code ec;
   if (!fs::exists(dir, ec)) return 0;
-  for (const auto& e : fs::directory_iterator(dir, ec)) {
-    const std::string name = e.path().filename().string();
+  for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.rfind(kPrivateDirPrefix, 0) == 0) it.disable_recursion_pending();
     if (name.size() >= suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) ++n;
   }
   return n;
@@ -105,7 +107,7 @@ inline std::string read_text(const std::string& path) {
 inline std::map<std::string, std::map<std::string, std::string>> sweep_hashes(const std::string& dir) {
   std::map<std::string, std::map<std::string, std::string>> all;
   for (const auto& run : read_manifest(dir).sweep.runs) {
-    const std::string path = run_file_path(dir, run.key);
+    const std::string path = found_run_path(run_file_path(dir, run.key));
     all[run.key] = fs::exists(path) ? dataset_hashes(path) : std::map<std::string, std::string>{};
   }
   return all;

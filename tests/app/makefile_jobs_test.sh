@@ -50,5 +50,5 @@ grep -q "cannot read sweep file 'missing.toml'" out.log || fail "plan's message:
 jobs -j 2 SWEEP=named.toml SHARDS=2 >run.log 2>&1 || { cat run.log; fail "local run"; }
 [[ -f results/named-sweep/index.h5 && -f results/named-sweep/sweep.toml ]] ||
   fail "no index.h5 or sweep.toml in results/named-sweep: $(ls -R)"
-[[ $(ls results/named-sweep/runs/*.h5 | wc -l) -eq 2 ]] || fail "run files: $(ls results/named-sweep/runs)"
+[[ $(ls results/named-sweep/runs/*/*.h5 | wc -l) -eq 2 ]] || fail "run files: $(ls -R results/named-sweep/runs)"
 echo "makefile_jobs_test: ok"

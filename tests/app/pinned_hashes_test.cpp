@@ -40,10 +40,10 @@ std::vector<std::string> expected_lines(const fs::path& path) {
 }
 
 /// `<hash>  <key>:<object>` for every hash of every run file in `dir`, in key order (the order
-/// of the script's `runs/*.h5`) and, within a file, in `ilgm hash`'s order.
+/// of the script's `runs/*/*.h5`) and, within a file, in `ilgm hash`'s order.
 std::vector<std::string> actual_lines(const std::string& dir) {
   std::set<std::string> keys;
-  for (const auto& e : fs::directory_iterator(fs::path(dir) / "runs")) {
+  for (const auto& e : fs::recursive_directory_iterator(fs::path(dir) / "runs")) {
     const std::string name = e.path().filename().string();
     if (name.size() > 3 && name.compare(name.size() - 3, 3, ".h5") == 0) {
       keys.insert(name.substr(0, name.size() - 3));

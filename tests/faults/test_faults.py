@@ -40,6 +40,10 @@ Randomness = [0.6, 0.9]
 replicates = 3
 """
 RUNS = 6
+#: The run subfolders runs/<ab>/ (a pattern: a process's private directory runs/.ilgm-tmp-*/
+#: holds files under the same names while it writes them) and the published run files in them.
+SUBFOLDER = "[0-9a-f][0-9a-f]"
+PUBLISHED = SUBFOLDER + "/*.h5"
 
 
 def need_root():
@@ -76,7 +80,7 @@ def run_sweep(work, out, *extra, check=0):
 def hashes(out):
     """{run key: [sha256 dataset ...]} of every run file, without the file names."""
     result = {}
-    for f in sorted((Path(out) / "runs").glob("*.h5")):
+    for f in sorted((Path(out) / "runs").glob(PUBLISHED)):
         lines = ilgm("hash", f, check=0).stdout.splitlines()
         result[f.stem] = [re.sub(r"  .*?:/", "  /", line) for line in lines]
     return result
@@ -158,10 +162,10 @@ def test_a_kill_storm_ends_bit_identical(work):
         p = subprocess.Popen([ILGM, "run", sweep, "--output", out, "--threads", "2"],
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         if starts % 4 == 0:
-            before = len(list(out.glob("runs/*.h5")))
+            before = len(list(out.glob("runs/" + PUBLISHED)))
             deadline = time.time() + 120
             while (p.poll() is None and time.time() < deadline
-                   and len(list(out.glob("runs/*.h5"))) <= before):
+                   and len(list(out.glob("runs/" + PUBLISHED))) <= before):
                 time.sleep(0.01)
             time.sleep(rng.uniform(0.0, 0.3))
         else:
@@ -175,7 +179,7 @@ def test_a_kill_storm_ends_bit_identical(work):
         r = ilgm("verify", out)
         assert r.returncode == 0, f"a kill left a damaged file:\n{r.stdout}"
     assert kills == KILLS, f"the sweep completed after {kills} kills in {starts} starts"
-    published = len(list((out / "runs").glob("*.h5")))
+    published = len(list((out / "runs").glob(PUBLISHED)))
     assert published > 0, "no run was published before the final resume"
     r = ilgm("run", sweep, "--output", out, "--threads", "2", check=0)
     # On a quiet machine the storm may have published every run; the resume then has nothing
@@ -194,7 +198,7 @@ def test_sigterm_stops_cleanly_and_a_resume_completes(work, reference):
     p = subprocess.Popen([ILGM, "run", work / "faults.toml", "--output", out, "--threads", "1"],
                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
-    while time.time() < deadline and not list(out.glob("runs/*.claim")):
+    while time.time() < deadline and not list(out.glob("runs/" + SUBFOLDER + "/*.claim")):
         time.sleep(0.005)  # until a run is being computed
     p.send_signal(signal.SIGTERM)
     _, stderr = p.communicate(timeout=60)
@@ -212,7 +216,7 @@ def test_no_planted_link_is_followed(work, reference):
     victim = work / "victim"
     victim.mkdir()
     run_sweep(work, work / "links-plan", "--no-index")  # to learn the run keys
-    keys = [f.stem for f in (work / "links-plan" / "runs").glob("*.h5")]
+    keys = [f.stem for f in (work / "links-plan" / "runs").glob(PUBLISHED)]
     (out / "runs").mkdir(parents=True)
     targets = []
 
@@ -223,23 +227,27 @@ def test_no_planted_link_is_followed(work, reference):
         os.symlink(target, link)
 
     for k in keys:
+        (out / "runs" / k[:2]).mkdir(exist_ok=True)
         for suffix in (".h5", ".done.json", ".failed.json", ".h5.tmp", ".failed.json.tmp"):
+            plant(out / "runs" / k[:2] / (k + suffix))
+        for suffix in (".h5", ".done.json", ".failed.json", ".claim"):  # the flat layout's names
             plant(out / "runs" / (k + suffix))
     for name in ("index.h5", "summary.csv", "index.h5.tmp", "summary.csv.tmp"):
         plant(out / name)
     # A link at a claim's name is no one's claim: taken over, never followed.
-    plant(out / "runs" / (keys[0] + ".claim"))
+    plant(out / "runs" / keys[0][:2] / (keys[0] + ".claim"))
     run_sweep(work, out)
     for t in targets:
         assert t.read_text() == SENTINEL, f"{t} was written through a link"
     for k in keys:
         for suffix in (".h5", ".done.json"):
-            assert not (out / "runs" / (k + suffix)).is_symlink(), k + suffix
+            assert not (out / "runs" / k[:2] / (k + suffix)).is_symlink(), k + suffix
     assert not (out / "index.h5").is_symlink() and not (out / "summary.csv").is_symlink()
     assert hashes(out) == reference
     v = ilgm("verify", out)  # the planted links that ilgm had no reason to replace are listed
     assert v.returncode == 1 and f"{RUNS} intact, 0 damaged" in v.stdout, v.stdout
     assert ".h5.tmp: a symbolic link" in v.stdout, v.stdout
+    assert f"runs/{keys[0]}.h5: a symbolic link" in v.stdout, v.stdout
 
     # A link at the manifest or at runs/ is reported, never used.
     out2 = work / "links2"
@@ -254,16 +262,35 @@ def test_no_planted_link_is_followed(work, reference):
     r = ilgm("run", work / "faults.toml", "--output", out3)
     assert r.returncode in (1, 2) and "symbolic link" in r.stderr, r.stderr
     assert list((victim / "dir").iterdir()) == []
+
+    # A link at a run subfolder runs/<ab>, to a folder holding that subfolder's genuine files:
+    # nothing is read or written through it; its runs fail and are reported, the others complete.
+    out4 = work / "links4"
+    sub = keys[0][:2]
+    shutil.copytree(work / "links-plan" / "runs" / sub, victim / "sub")
+    planted = {p.name: p.read_bytes() for p in (victim / "sub").iterdir()}
+    (out4 / "runs").mkdir(parents=True)
+    os.symlink(victim / "sub", out4 / "runs" / sub)
+    r = ilgm("run", work / "faults.toml", "--output", out4, "--threads", "2")
+    assert r.returncode == 1 and f"runs/{sub}: is a symbolic link" in r.stderr, r.stderr
+    assert {p.name: p.read_bytes() for p in (victim / "sub").iterdir()} == planted
+    behind = sum(k.startswith(sub) for k in keys)
+    assert f"{RUNS - behind} done" in r.stderr, r.stderr
+    s = ilgm("status", out4)
+    assert s.returncode == 1 and f"done     {RUNS - behind}\n" in s.stdout, s.stdout
+    v = ilgm("verify", out4)
+    assert v.returncode == 1 and f"{RUNS - behind} intact, {behind} damaged" in v.stdout, v.stdout
+    assert f"runs/{sub}: a symbolic link (never followed)" in v.stdout, v.stdout
     for t in targets:
         assert t.read_text() == SENTINEL
-    print(f"\nlinks: {len(targets)} planted, none followed")
+    print(f"\nlinks: {len(targets) + 1} planted, none followed")
 
 
 def test_every_damaged_byte_is_detected_and_rerun(work, reference):
     rng = random.Random(3)
     out = work / "flips"
     shutil.copytree(work / "ref", out)
-    files = sorted((out / "runs").glob("*.h5"))
+    files = sorted((out / "runs").glob(PUBLISHED))
     for i in range(FLIPS):
         f = rng.choice(files)
         data = bytearray(f.read_bytes())
@@ -299,7 +326,8 @@ def test_a_full_disk_fails_cleanly_and_a_larger_one_resumes(work, reference):
         assert hashes(out) == reference
         assert litter(out) == []
         # Read-only: a clear message with the path and the errno text, nothing written.
-        for f in (out / "runs").glob(f"{sorted(reference)[0]}.*"):
+        first = sorted(reference)[0]
+        for f in (out / "runs" / first[:2]).glob(f"{first}.*"):
             f.unlink()
         subprocess.run(["mount", "-o", "remount,ro", mnt], check=True)
         r = ilgm("run", work / "faults.toml", "--output", out)
@@ -312,7 +340,7 @@ def test_another_user_without_write_permission_gets_a_message(work):
     need_root()
     out = work / "owned"
     run_sweep(work, out, "--no-index")
-    first = sorted((out / "runs").glob("*.h5"))[0]
+    first = sorted((out / "runs").glob(PUBLISHED))[0]
     first.unlink()
     os.chmod(work, 0o755)
     r = subprocess.run(["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", ILGM, "run",

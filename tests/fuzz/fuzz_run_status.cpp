@@ -1,23 +1,27 @@
 // libFuzzer target: the completeness check of a run file, ilgm::engine::run_status(), and the
 // completion record parser, ilgm::engine::parse_completion_record().
 //
-// From the input (FuzzedDataProvider): what lies at each name of run K in a scratch results
-// directory (runs/K.h5: a regular file, nothing, a symbolic link or a directory; runs/K.done.json:
-// a regular file, nothing or a link; optionally runs/K.failed.json and runs/K.claim), the run
-// file's bytes, and its record: raw bytes, the valid record of those bytes, the valid record
-// with one field replaced or removed, or the valid record with a few bytes edited. The valid
-// records make the "complete" branch reachable; the edits probe its edges.
+// From the input (FuzzedDataProvider): where run K's files lie in a scratch results directory
+// (its subfolder runs/01/; runs/ itself, the flat layout of older versions; or a subfolder that
+// is a symbolic link to a folder holding them), what lies at each name (K.h5: a regular file,
+// nothing, a symbolic link or a directory; K.done.json: a regular file, nothing or a link;
+// optionally K.failed.json and K.claim), the run file's bytes, and its record: raw bytes, the
+// valid record of those bytes, the valid record with one field replaced or removed, or the
+// valid record with a few bytes edited. The valid records make the "complete" branch
+// reachable; the edits probe its edges.
 //
 // Asserted, besides no crash, leak or undefined behaviour:
 //  * parse_completion_record() on the record text returns or throws RunError, nothing else;
-//  * run_status() says complete exactly when runs/K.h5 and its record are regular files and the
+//  * run_status() says complete exactly when the subfolder is not a link, K.h5 and its record
+//    are regular files (in either layout) and the
 //    record parses, names K, "K.h5" and this format version, and gives the size and SHA-256 of the
 //    file's bytes as computed here (sha256_hex over the bytes written, not file_digest); and a
 //    record said complete is checked once more field by field with nlohmann::json, so the
 //    parser cannot vouch for bytes its JSON does not describe;
 //  * the valid record of a regular file is complete;
-//  * without runs/K.h5: failed if there is a failure record, else incomplete if there is a
-//    claim, else missing; with it: complete or corrupt; a reason unless complete.
+//  * with the subfolder a link: corrupt, whatever lies behind it; else without K.h5: failed if
+//    there is a failure record, else incomplete if there is a claim, else missing; with it:
+//    complete or corrupt; a reason unless complete.
 //  * HDF5 never sees the bytes: H5Fopen and H5Fis_hdf5, the calls by which ilgm hands a file to
 //    libhdf5, are defined below to abort, and the static ilgm_store binds to them.
 #include <fuzzer/FuzzedDataProvider.h>
@@ -215,21 +219,32 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const bool failure = (layout >> 5) & 1;
   const bool claim = (layout >> 6) & 1;
   const int mode = (layout >> 7) & 3;
+  const bool flat = (layout >> 9) & 1;
+  const bool folder_link = ((layout >> 10) & 3) == 3;
 
   const std::string bytes = fdp.ConsumeRandomLengthString(4096);
   const std::string side = fdp.ConsumeRandomLengthString(256);  // failure record / claim text
   const std::string record = record_text(fdp, mode, bytes);
 
   const std::string results = scratch.dir.string();
-  const fs::path h5 = ilgm::engine::run_file_path(results, kKey);
-  const fs::path done = ilgm::engine::run_record_path(results, kKey);
-  const fs::path failed = ilgm::engine::run_failure_path(results, kKey);
-  const fs::path claimed = ilgm::engine::run_claim_path(results, kKey);
+  const fs::path folder = ilgm::engine::run_dir(results, kKey);
   std::error_code ec;
-  for (const fs::path& p : {h5, done, failed, claimed}) {
-    fs::remove_all(p, ec);
-    fs::remove_all(p.string() + ".target", ec);
+  fs::remove_all(scratch.runs, ec);
+  fs::create_directory(scratch.runs);
+  if (folder_link) {
+    fs::create_directory(scratch.runs / "elsewhere");
+    fs::create_directory_symlink("elsewhere", folder);
+  } else {
+    fs::create_directory(folder);
   }
+  // A name of run K's subfolder, or the same name in runs/ itself.
+  auto at = [&](const std::string& path) {
+    return fs::path(flat ? ilgm::engine::flat_run_path(path) : path);
+  };
+  const fs::path h5 = at(ilgm::engine::run_file_path(results, kKey));
+  const fs::path done = at(ilgm::engine::run_record_path(results, kKey));
+  const fs::path failed = at(ilgm::engine::run_failure_path(results, kKey));
+  const fs::path claimed = at(ilgm::engine::run_claim_path(results, kKey));
   place(h5, file_kind, bytes);
   place(done, record_kind, record);
   if (failure) write_file(failed, side);
@@ -254,11 +269,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // ILGM_FUZZ_VERBOSE=1 prints each input's outcome (to see what the seeds reach).
   static const bool verbose = std::getenv("ILGM_FUZZ_VERBOSE") != nullptr;
   if (verbose) {
-    std::fprintf(stderr, "file %d record %d mode %d: %s (%s)\n", file_kind, record_kind, mode,
-                 ilgm::engine::run_state_name(status.state), status.reason.c_str());
+    std::fprintf(stderr, "file %d record %d mode %d flat %d link %d: %s (%s)\n", file_kind,
+                 record_kind, mode, flat, folder_link, ilgm::engine::run_state_name(status.state),
+                 status.reason.c_str());
   }
   const bool expected =
-      file_kind == 0 && record_kind == 0 && record.size() <= kRecordLimit && parsed &&
+      !folder_link && file_kind == 0 && record_kind == 0 && record.size() <= kRecordLimit &&
+      parsed &&
       parsed->key == kKey && parsed->file == std::string(kKey) + ".h5" &&
       parsed->format_version == ilgm::engine::kRunFormatVersion &&
       parsed->digest.bytes == bytes.size() && parsed->digest.sha256 == ilgm::sha256_hex(bytes);
@@ -269,6 +286,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   if (status.complete() && !vouches(record, bytes)) {
     fail("complete, but the record does not describe the file: " + record);
+  }
+  if (folder_link) {
+    if (status.state != RunState::kCorrupt ||
+        status.reason.find("symbolic link") == std::string::npos) {
+      fail(std::string("a subfolder that is a link: ") +
+           ilgm::engine::run_state_name(status.state) + " (" + status.reason +
+           "), expected corrupt");
+    }
+    return 0;
   }
   if (mode == 1 && file_kind == 0 && record_kind == 0 && !status.complete()) {
     fail("the valid record of a regular file is not complete: " + status.reason);

@@ -24,11 +24,13 @@ def record(data: bytes, **changes) -> bytes:
 
 
 def seed(file_kind=0, record_kind=0, failure=False, claim=False, mode=1, data=b"", side=b"",
-         front=b"", back=()):
+         front=b"", back=(), flat=False, folder_link=False):
     """file_kind 0 regular, 5 none, 6 link, 7 directory; record_kind 0 regular, 2 none, 3 link;
-    mode 0 raw record (front), 1 valid, 2 one field replaced, 3 bytes edited. `back` are the
-    one-byte integers the mode reads, in the order it reads them."""
-    layout = file_kind | record_kind << 3 | failure << 5 | claim << 6 | mode << 7
+    mode 0 raw record (front), 1 valid, 2 one field replaced, 3 bytes edited; flat: the files in
+    runs/ itself; folder_link: the subfolder runs/01 a link. `back` are the one-byte integers
+    the mode reads, in the order it reads them."""
+    layout = (file_kind | record_kind << 3 | failure << 5 | claim << 6 | mode << 7 | flat << 9
+              | (3 if folder_link else 0) << 10)
     ints = [layout >> 8, layout & 0xFF, *back]  # each read from the end of what is left
     return string(data) + string(side) + front + bytes(reversed(ints))
 
@@ -61,6 +63,12 @@ SEEDS = {
                     side=b'{"owner": {"host": "h", "pid": 1, "start_ticks": 0}, '
                          b'"since": "2026-12-23T00:00:00.000Z"}'),
     "nothing": seed(file_kind=5),
+    "flat_valid": seed(data=FILE, flat=True),
+    "flat_no_record": seed(record_kind=2, data=FILE, flat=True),
+    "flat_failed": seed(file_kind=5, failure=True, flat=True,
+                        side=b'{"reason": "injected", "time": "2026-12-23T00:00:00.000Z"}'),
+    "folder_link_valid": seed(data=FILE, folder_link=True),
+    "folder_link_flat_valid": seed(data=FILE, flat=True, folder_link=True),
 }
 
 if __name__ == "__main__":

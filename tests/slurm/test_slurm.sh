@@ -50,12 +50,12 @@ wait_for_jobs() {  # wait until none of our jobs is pending or running
 }
 
 hashes() {  # hashes DIR -> sorted "hash dataset" lines of every run file, keyed by file name
-  (cd "$1/runs" && for f in *.h5; do "$ILGM" hash "$f"; done) | sort
+  (cd "$1/runs" && for f in */*.h5; do "$ILGM" hash "$f"; done) | sort
 }
 
 # -- reference: the whole sweep locally in one process
 "$ILGM" run "$sweep" --output "$work/local" --threads 2 $extra >"$work/local.log" 2>&1
-check "local reference sweep completes" test "$(ls "$work/local/runs/"*.h5 2>/dev/null | wc -l)" -gt 0
+check "local reference sweep completes" test "$(ls "$work/local/runs/"*/*.h5 2>/dev/null | wc -l)" -gt 0
 
 # -- 1. job array of 3 shards + dependent index job
 make -s -f Makefile.jobs submit ILGM="$ILGM" SWEEP="$sweep" SHARDS=3 OUT="$work/slurm" CPUS=1 MEM=500M \
@@ -77,11 +77,11 @@ check "fault: Slurm reports the shard task FAILED" \
 check "fault: ilgm status reports failed runs and exits non-zero" bash -c "! '$ILGM' status '$work/fault' > '$work/status.txt'"
 check "fault: status names the reason" grep -q "injected fault" "$work/status.txt"
 # the files of the shards that finished must not be rewritten by the resubmission
-before=$(cd "$work/fault/runs" && stat -c '%n %i %Y' *.h5 | sort)
+before=$(cd "$work/fault/runs" && stat -c '%n %i %Y' */*.h5 | sort)
 make -s -f Makefile.jobs submit ILGM="$ILGM" SWEEP="$sweep" SHARDS=3 OUT="$work/fault" CPUS=1 MEM=500M \
      TIME=00:20:00 EXTRA="$extra" >"$work/submit3.log" 2>&1
 wait_for_jobs
-after=$(cd "$work/fault/runs" && stat -c '%n %i %Y' *.h5 | sort)
+after=$(cd "$work/fault/runs" && stat -c '%n %i %Y' */*.h5 | sort)
 check "resubmit: completes the sweep" "$ILGM" status "$work/fault"
 check "resubmit: finished runs were not rerun" bash -c "comm -23 <(echo \"$before\") <(echo \"$after\") | grep -q . && exit 1 || exit 0"
 check "resubmit: results bit-identical to one local process" diff <(hashes "$work/local") <(hashes "$work/fault")

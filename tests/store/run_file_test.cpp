@@ -80,7 +80,7 @@ TEST(RunFile, EveryRecordAndAttributeRoundTrips) {
   const SyntheticRun run = synthesize(config, 99, shapes);
   const std::string path = write_run(dir.str(), spec, run, {}, "my-sweep");
 
-  EXPECT_EQ(path, (dir.path() / "runs" / (spec.key + ".h5")).string());
+  EXPECT_EQ(path, (dir.path() / "runs" / spec.key.substr(0, 2) / (spec.key + ".h5")).string());
   EXPECT_TRUE(fs::exists(path));
   EXPECT_FALSE(fs::exists(path + ".tmp"));
 
@@ -566,7 +566,7 @@ TEST(RunFile, ForeignAndDamagedFilesAreCorrupt) {
   const Config config = small_config();
   const RunSpec spec = make_spec(config, 0);
   const RunSpec other = make_spec(config, 1);
-  fs::create_directories(dir.path() / "runs");
+  fs::create_directories(run_dir(dir.str(), spec.key));
 
   // not HDF5 at all
   // run_status() trusts no file without its completion record and never opens one with HDF5.
@@ -623,7 +623,7 @@ TEST(RunFile, ForeignAndDamagedFilesAreCorrupt) {
 TEST(RunFile, CompletionRecordNumbersOutsideTheirTypeAreRefused) {
   TempDir dir("record_numbers");
   const std::string key = "0123456789abcdef";
-  fs::create_directories(dir.path() / "runs");
+  fs::create_directories(run_dir(dir.str(), key));
   const std::string bytes = "\x89HDF\r\n\x1a\n not really a run file";
   std::ofstream(run_file_path(dir.str(), key), std::ios::binary) << bytes;
   const CompletionRecord valid{key,
@@ -1092,7 +1092,7 @@ namespace {
 // process killed while it wrote one must not hold its run for the lease.
 TEST(Claims, AClaimThatDoesNotParseIsTakenOverAndALiveOneIsNot) {
   TempDir dir("claims");
-  fs::create_directories(dir.path() / "runs");
+  fs::create_directories(run_dir(dir.str(), "k1"));
   std::ofstream(run_claim_path(dir.str(), "k1")) << "{\"own";
   auto taken = RunClaim::acquire(dir.str(), "k1");
   ASSERT_TRUE(std::holds_alternative<std::unique_ptr<RunClaim>>(taken));

@@ -423,7 +423,7 @@ inline bool have_command(const std::string& name) {
 inline void write_stale_claim(const std::string& dir, const std::string& key) {
   ProcessId gone = this_process();
   gone.pid = 0x3fffffff;  // above the kernel's pid_max: no such process
-  std::filesystem::create_directories(std::filesystem::path(dir) / "runs");
+  std::filesystem::create_directories(run_dir(dir, key));
   std::ofstream(run_claim_path(dir, key))
       << "{\"owner\":" << process_json(gone) << ",\"since\":\"2026-01-01T00:00:00.000Z\"}\n";
 }

@@ -2,10 +2,10 @@
 // run the same sweep into one results folder (a resubmitted Slurm job overlapping the first, two
 // shells) never both compute it and never both publish it.
 //
-// The claim of run <key> is the file `runs/<key>.claim`, written whole in the claimant's
-// private directory and linked to that name (link(2) never replaces a name and is atomic on
-// local and NFS file systems alike), holding the claimant's host, pid and the pid's start
-// time. It is
+// The claim of run <key> is the file `runs/<ab>/<key>.claim` beside the run's other files
+// (ilgm/store/run_file.hpp), written whole in the claimant's private directory and linked to
+// that name (link(2) never replaces a name and is atomic on local and NFS file systems alike),
+// holding the claimant's host, pid and the pid's start time. It is
 //   * live while its process runs (checked on the same host through /proc), or, for a claimant
 //     on another host, while its modification time is less than the lease old: a claimant
 //     renews (touches) its claims every lease / 4;
@@ -32,7 +32,7 @@ namespace ilgm::engine {
 /// How long a claim of a process on another host stays live without being renewed.
 inline constexpr std::chrono::seconds kClaimLease{600};
 
-/// `<results_dir>/runs/<key>.claim`.
+/// `run_dir()/<key>.claim` (ilgm/store/run_file.hpp).
 std::string run_claim_path(const std::string& results_dir, const std::string& key);
 
 /// What a claim file says.
@@ -44,7 +44,8 @@ struct ClaimInfo {
   std::string describe() const;
 };
 
-/// The claim of run `key` as another process sees it; nullopt when there is none.
+/// The claim of run `key` as another process sees it, at found_run_path(run_claim_path());
+/// nullopt when there is none.
 std::optional<ClaimInfo> read_claim(const std::string& results_dir, const std::string& key,
                                     std::chrono::seconds lease = kClaimLease);
 
@@ -56,13 +57,14 @@ class RunClaim {
   RunClaim(const RunClaim&) = delete;
   RunClaim& operator=(const RunClaim&) = delete;
 
-  /// Claims run `key`, taking over a stale claim. Returns the claim, or what holds the run.
-  /// Throws RunError when the claim file cannot be created (read-only folder, disk full).
+  /// Claims run `key`, taking over a stale claim; makes the run's subfolder first
+  /// (ensure_run_dir). Returns the claim, or what holds the run. Throws RunError when the claim
+  /// file cannot be created (read-only folder, disk full, a symbolic link at the subfolder).
   static std::variant<std::unique_ptr<RunClaim>, ClaimInfo> acquire(
       const std::string& results_dir, const std::string& key,
       std::chrono::seconds lease = kClaimLease);
 
-  /// Whether `runs/<key>.claim` is still this claim's file (not released, not taken over).
+  /// Whether the claim file (path()) is still this claim's file (not released, not taken over).
   bool held() const;
   /// Touches the claim file (its modification time is the lease's start).
   void renew();

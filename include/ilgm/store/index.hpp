@@ -3,7 +3,8 @@
 //
 // index.h5 stacks every run's curves without copying them: `/curves` [run, block, metric] and
 // `/test_curves` [run, snapshot, metric] are HDF5 virtual datasets whose rows map the datasets
-// of `runs/<key>.h5` (NaN where a run is not complete or has fewer blocks), next to a run table
+// of `runs/<ab>/<key>.h5` (NaN where a run is not complete or has fewer blocks; `runs/<key>.h5`
+// in a folder of the flat layout of older versions), next to a run table
 // (`/run_table`: key, replicate, seed, status, wall time, one column per varied key) and external
 // links `/runs/<key>` to every complete run file. All paths inside are relative to the results
 // directory, so the directory can be moved or copied as a whole.

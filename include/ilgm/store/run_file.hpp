@@ -2,14 +2,18 @@
 // publishing it atomically, recording failures, checking a file before trusting it, and content
 // hashes of its datasets (the layout is docs/HDF5.md).
 //
-// A run's files live in `<results dir>/runs/`:
+// A run's files live in the subfolder `<results dir>/runs/<ab>/` named by the first two hex
+// digits of its key (256 subfolders, so that no folder of a sweep of a million runs holds more
+// than a few thousand names):
 //   <key>.h5           the published, complete run file (never exists half-written)
 //   <key>.done.json    its completion record: size and SHA-256 of the file's bytes at
 //                      publication, checked before the file is trusted or opened
 //   <key>.claim        the claim of the process computing the run (ilgm/store/claims.hpp)
 //   <key>.failed.json  why the run failed (reason, time); removed when a later attempt succeeds
-//   .ilgm-tmp-XXXXXX/  a process's private directory (mode 0700): the files it is writing,
-//                      renamed into place when complete (ilgm/core/safe_file.hpp)
+// and `runs/.ilgm-tmp-XXXXXX/` is a process's private directory (mode 0700): the files it is
+// writing, renamed into place when complete (ilgm/core/safe_file.hpp); runs/ and the
+// subfolders are one file system, so the renames are atomic. Folders written by older versions
+// hold the same names in `runs/` itself (the flat layout); they are still read (found_run_path).
 //
 // Threading: every function here calls HDF5, which Debian builds without thread safety. All
 // calls are serialised by one process-wide lock, so concurrent use is safe but not parallel; the
@@ -36,15 +40,33 @@ inline constexpr const char* kRunFormat = "ilgm-run";  ///< root attribute `form
 /// Root attribute `format_version` (docs/HDF5.md): files of another version are rerun.
 inline constexpr std::int64_t kRunFormatVersion = 6;
 
-/// `<results_dir>/runs/<key>.h5`, the published run file.
+/// `<results_dir>/runs/<ab>`, the subfolder of run `key`'s files (`ab`: the key's first two
+/// characters).
+std::string run_dir(const std::string& results_dir, const std::string& key);
+/// `run_dir()/<key>.h5`, the published run file.
 std::string run_file_path(const std::string& results_dir, const std::string& key);
-/// `<results_dir>/runs/<key>.done.json`, the completion record.
+/// `run_dir()/<key>.done.json`, the completion record.
 std::string run_record_path(const std::string& results_dir, const std::string& key);
-/// `<results_dir>/runs/<key>.failed.json`, the failure record.
+/// `run_dir()/<key>.failed.json`, the failure record.
 std::string run_failure_path(const std::string& results_dir, const std::string& key);
+/// The name `path`, a name in a run's subfolder (the functions above, run_claim_path), has in
+/// `runs/` itself: where the flat layout of folders written by older versions keeps it.
+std::string flat_run_path(const std::string& path);
+/// The name a reader looks at for `path`, a name in a run's subfolder: `path` if anything is
+/// there, else flat_run_path(path) if anything is there, else `path`. lstat(2) only. Does not
+/// check the subfolder: a reader that looks into it checks first that it is not a symbolic link
+/// (run_status does).
+std::string found_run_path(const std::string& path);
+/// found_run_path(run_file_path()) relative to `results_dir`, as index.h5 links it:
+/// `runs/<ab>/<key>.h5`, or `runs/<key>.h5` in a folder of the flat layout.
+std::string relative_run_file(const std::string& results_dir, const std::string& key);
+/// Makes `dir`, a run's subfolder (run_dir), if it is missing, fsyncing `runs/` so that its name
+/// survives a crash of the machine with the files published into it. Throws RunError if a
+/// symbolic link or a file is there (never followed) or it cannot be made.
+void ensure_run_dir(const std::string& dir);
 /// This process's private directory in `<results_dir>/runs/`, where it writes files before
-/// renaming them into place: made at the first call for a folder (after removing the private
-/// directories of processes that are gone, remove_stale_private_dirs), made again if it
+/// renaming them into their subfolders: made at the first call for a folder (after removing the
+/// private directories of processes that are gone, remove_stale_private_dirs), made again if it
 /// vanished, and removed at the process's exit. Creates `runs/` if needed; throws RunError if
 /// `runs/` is a symbolic link or cannot be created. Thread-safe.
 std::string run_workspace(const std::string& results_dir);
@@ -116,9 +138,9 @@ struct RunTimes {
 struct ClosedRunFile {
   std::string key;
   std::string temp_path;     ///< in the writer's private directory (run_temp_path)
-  std::string final_path;    ///< runs/<key>.h5
-  std::string record_path;   ///< runs/<key>.done.json
-  std::string failure_path;  ///< runs/<key>.failed.json, removed once the file is published
+  std::string final_path;    ///< run_file_path(): runs/<ab>/<key>.h5
+  std::string record_path;   ///< run_record_path(): runs/<ab>/<key>.done.json
+  std::string failure_path;  ///< run_failure_path(), removed once the file is published
   /// The run's claim: checked before the file is published (a run whose claim another process
   /// took over is discarded) and released after. None: the caller does not claim runs (tests).
   std::shared_ptr<RunClaim> claim;
@@ -132,16 +154,15 @@ inline constexpr std::size_t kSyncFileSystemFrom = 3;
 /// is deleted and returned with `lost_claim`), its size and SHA-256 computed and its completion
 /// record written beside it in the private directory; then the files and records are made
 /// durable (one syncfs for several files in one directory, else an fsync each); then, for each
-/// run, the record is renamed to its name and then the file to its own (each atomic on POSIX
-/// file systems: the file appears with its record in place), and a stale failure record
-/// removed; then each
-/// directory is fsynced once and the claims released. A file that cannot be made durable or
-/// renamed is deleted and returned with the reason, and the others are published even so; a
-/// directory that cannot be fsynced fails the files in it, which stay published. Never throws
-/// for a file system error.
+/// run, its subfolder is checked (ensure_run_dir), the record is renamed to its name and then
+/// the file to its own (each atomic on POSIX file systems: the file appears with its record in
+/// place), and a stale failure record removed; then each subfolder is fsynced once and the
+/// claims released. A file that cannot be made durable or renamed is deleted and returned with
+/// the reason, and the others are published even so; a subfolder that cannot be fsynced fails
+/// the files in it, which stay published. Never throws for a file system error.
 std::vector<PublishFailure> publish_run_files(const std::vector<ClosedRunFile>& files);
 
-/// Streams one run's results into `runs/<key>.h5.tmp` as they arrive (memory stays constant:
+/// Streams one run's results into run_temp_path() as they arrive (memory stays constant:
 /// rows are buffered at most one chunk at a time) and publishes the file with finish().
 /// Records must arrive in the order the learner produces them (blocks 0, 1, 2, ...).
 /// Failures of HDF5 or of the file system throw RunError naming the file and the object.
@@ -165,8 +186,8 @@ class RunFileWriter final : public learn::ResultSink {
   void on_posture(const learn::PostureSample& posture) override;
 
   /// Writes buffered rows and the run-time provenance, sets the root attribute `complete` = 1
-  /// (the last write), closes the file, fsyncs it, renames it to `runs/<key>.h5` (atomic on
-  /// POSIX file systems), fsyncs the directory and removes a stale `<key>.failed.json`:
+  /// (the last write), closes the file, fsyncs it, renames it to `runs/<ab>/<key>.h5` (atomic
+  /// on POSIX file systems), fsyncs the subfolder and removes a stale `<key>.failed.json`:
   /// publish_run_files({close(times)}), throwing its failure.
   /// After a throw the writer is unusable; destroy it (or call abort()) to remove the temporary.
   void finish(const RunTimes& times);
@@ -176,15 +197,15 @@ class RunFileWriter final : public learn::ResultSink {
   /// Closes the file and deletes the temporary. Never throws; idempotent; no-op after finish().
   void abort() noexcept;
 
-  const std::string& path() const;       ///< the published path, runs/<key>.h5
-  const std::string& temp_path() const;  ///< the temporary path, runs/<key>.h5.tmp
+  const std::string& path() const;       ///< the published path, run_file_path()
+  const std::string& temp_path() const;  ///< the temporary path, run_temp_path()
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 
-/// Records that a run failed: `runs/<key>.failed.json` = {key, replicate, seed, reason, time}
+/// Records that a run failed: run_failure_path() = {key, replicate, seed, reason, time}
 /// (written in the private directory and renamed). Throws RunError if it cannot be written.
 void write_failure(const std::string& results_dir, const RunSpec& spec, const std::string& reason);
 
@@ -192,8 +213,8 @@ struct FailureRecord {
   std::string reason;
   std::string time;  ///< ISO 8601 UTC
 };
-/// The failure record of run `key`, if there is one (an unreadable record gives a reason that
-/// says so rather than an exception).
+/// The failure record of run `key`, if there is one, at found_run_path(run_failure_path()) (an
+/// unreadable record gives a reason that says so rather than an exception).
 std::optional<FailureRecord> read_failure(const std::string& results_dir, const std::string& key);
 
 /// What is known about one run's output. The values are also the codes of the `status` enum
@@ -213,11 +234,13 @@ struct RunStatus {
   bool complete() const { return state == RunState::kComplete; }
 };
 
-/// The state of run `key` in a results directory, without opening any file with HDF5: the
+/// The state of run `key` in a results directory, without opening any file with HDF5: corrupt
+/// if its subfolder is a symbolic link or not a directory (never looked into); else the
 /// published file if there is one (a link there is corrupt; otherwise complete only if its
 /// completion record is readable, names this key and this format version, and matches the
 /// file's size and SHA-256), else its failure record, else its claim (incomplete), else
-/// missing. Never throws for a bad file; thread-safe.
+/// missing. Each name is looked up with found_run_path() (the record beside the file found), so
+/// a folder of the flat layout reads alike. Never throws for a bad file; thread-safe.
 RunStatus run_status(const std::string& results_dir, const std::string& key);
 
 /// SHA-256 (lower-case hex) of every dataset of an HDF5 file, keyed by its path ("/curve",

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "cli_support.hpp"
+#include "flat_layout.hpp"
 #include "ilgm/store/run_file.hpp"
 #include "ilgm/sweep/manifest.hpp"
 #include "temp_dir.hpp"
@@ -239,6 +240,67 @@ TEST_F(CliResume, CorruptTruncatedAndOlderFormatFinalFilesAreRerunToTheCleanResu
   const Result after = run_ilgm({"status", dir("r")});
   EXPECT_EQ(after.status, 0) << after.output;
   EXPECT_NE(after.output.find("done     6\n"), std::string::npos) << after.output;
+}
+
+// A folder written by an older version, every run's files in runs/ itself (the flat layout):
+// status, verify, index and hash read it, and a resume skips its complete runs, leaving their
+// files in place, and publishes the others into their subfolders.
+TEST_F(CliResume, AFolderOfTheFlatLayoutIsReadAndItsCompleteRunsAreSkipped) {
+  const Result clean = run_ilgm(run_args("flat"));
+  ASSERT_EQ(clean.status, 0) << clean.output;
+  const auto clean_hashes = sweep_hashes(dir("flat"));
+  const auto runs = read_manifest(dir("flat")).sweep.runs;
+  ASSERT_EQ(runs.size(), std::size_t(kRuns));
+  std::map<std::string, FileStamp> kept;
+  for (const auto& run : runs) {
+    ilgm::test::move_to_flat_layout(dir("flat"), run.key);
+    const std::string flat = found_run_path(run_file_path(dir("flat"), run.key));
+    ASSERT_EQ(flat, (fs::path(dir("flat")) / "runs" / (run.key + ".h5")).string());
+    kept[run.key] = stamp_of(flat);
+  }
+  // Run 0 was never run.
+  const std::string missing = runs[0].key;
+  fs::remove(found_run_path(run_file_path(dir("flat"), missing)));
+  fs::remove(found_run_path(run_record_path(dir("flat"), missing)));
+  kept.erase(missing);
+
+  const Result status = run_ilgm({"status", dir("flat")});
+  EXPECT_EQ(status.status, 1) << status.output;
+  EXPECT_NE(status.output.find("done     5\n"), std::string::npos) << status.output;
+  const Result verify = run_ilgm({"verify", dir("flat")});
+  EXPECT_EQ(verify.status, 0) << verify.output;
+  EXPECT_NE(verify.output.find("6 runs, 5 intact, 0 damaged"), std::string::npos) << verify.output;
+  EXPECT_EQ(verify.output.find("unknown"), std::string::npos) << verify.output;
+  const Result index = run_ilgm({"index", dir("flat")});
+  EXPECT_EQ(index.status, 0) << index.output;
+  EXPECT_NE(index.output.find("5 of 6 runs complete"), std::string::npos) << index.output;
+  const std::string first = found_run_path(run_file_path(dir("flat"), runs[1].key));
+  const Result hash = run_ilgm({"hash", first});
+  EXPECT_EQ(hash.status, 0) << hash.output;
+  const std::string curve_line =
+      clean_hashes.at(runs[1].key).at("/curve") + "  " + first + ":/curve\n";
+  EXPECT_NE(hash.output.find(curve_line), std::string::npos) << hash.output;
+
+  const Result resumed = run_ilgm(run_args("flat"));
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("1 done, 5 already complete"), std::string::npos) << resumed.output;
+  for (const auto& [key, stamp] : kept) {
+    EXPECT_TRUE(stamp_of(found_run_path(run_file_path(dir("flat"), key))) == stamp)
+        << key << " was rerun or moved";
+  }
+  EXPECT_TRUE(fs::is_regular_file(run_file_path(dir("flat"), missing)));
+  EXPECT_EQ(sweep_hashes(dir("flat")), clean_hashes);
+  const Result after = run_ilgm({"status", dir("flat")});
+  EXPECT_EQ(after.status, 0) << after.output;
+
+  // A flat file is checked against its record like any other.
+  std::string bytes = read_text(first);
+  bytes[bytes.size() / 2] ^= 1;
+  std::ofstream(first, std::ios::binary | std::ios::trunc) << bytes;
+  EXPECT_EQ(run_ilgm({"hash", first}).status, 2);
+  const Result damaged = run_ilgm({"verify", dir("flat")});
+  EXPECT_EQ(damaged.status, 1) << damaged.output;
+  EXPECT_NE(damaged.output.find("damaged " + runs[1].key), std::string::npos) << damaged.output;
 }
 
 /// Hashes of the datasets that hold what a run learned: its babbling curve, its tests and its

@@ -8,6 +8,7 @@
 
 #include "ilgm/store/index.hpp"
 #include "ilgm/store/statistics.hpp"
+#include "flat_layout.hpp"
 #include "skip_or_fail.hpp"
 #include "store_test_util.hpp"
 
@@ -225,6 +226,35 @@ TEST(Index, RunTableAndExternalLinks) {
   for (int s = 0; s <= 4; ++s) EXPECT_EQ(members.at(s), run_state_name(static_cast<RunState>(s)));
   EXPECT_EQ(attr_strings(f, "/run_table", "varied_keys"),
             (std::vector<std::string>{"Randomness", "MAXBABBLE"}));  // axes first, then by name
+}
+
+// A folder of the flat layout of older versions (here every other run, the others in their
+// subfolders): the index links and maps each run file where it is.
+TEST(Index, AFolderOfTheFlatLayoutIsIndexedWhereItsFilesAre) {
+  TempDir dir("flat");
+  const SweepOnDisk sweep(dir.str());
+  for (std::size_t r = 0; r < sweep.runs.size(); r += 2) {
+    ilgm::test::move_to_flat_layout(dir.str(), sweep.runs[r].key);
+  }
+  const IndexReport report = build_index(dir.str(), sweep.runs, {"unit-sweep", {"Randomness"}});
+  EXPECT_EQ(report.complete, 6u);
+  EXPECT_EQ(report.failed, 1u);
+  EXPECT_EQ(report.missing, 1u);
+  EXPECT_EQ(report.incomplete, 1u);
+  expect_stacks_match(report.index_path, sweep);
+  Id f(open_ro(report.index_path), H5Fclose);
+  const auto files = read_strings(f, "/run_table/file");
+  ASSERT_EQ(files.size(), 9u);
+  for (std::size_t r = 0; r < 9; ++r) {
+    const std::string& key = sweep.runs[r].key;
+    const std::string want = r >= 6       ? ""
+                             : r % 2 == 0 ? "runs/" + key + ".h5"
+                                          : "runs/" + key.substr(0, 2) + "/" + key + ".h5";
+    EXPECT_EQ(files[r], want) << r;
+    if (r < 6) {
+      EXPECT_EQ(attr_string(f, "/runs/" + key, "key"), key);  // through the link
+    }
+  }
 }
 
 TEST(Index, SurvivesMovingTheResultsDirectory) {

@@ -21,6 +21,7 @@
 #include "ilgm/core/error.hpp"
 #include "ilgm/sim/kinematics.hpp"
 #include "skip_or_fail.hpp"
+#include "flat_layout.hpp"
 #include "store_test_util.hpp"
 
 namespace ilgm::engine {
@@ -1101,6 +1102,100 @@ TEST(Claims, AClaimThatDoesNotParseIsTakenOverAndALiveOneIsNot) {
   ASSERT_TRUE(std::holds_alternative<ClaimInfo>(again));
   EXPECT_FALSE(std::get<ClaimInfo>(again).stale);
   EXPECT_NE(std::get<ClaimInfo>(again).describe().find("held by pid"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace ilgm::engine::testing
+
+namespace ilgm::engine::testing {
+namespace {
+
+std::string names_in(const fs::path& dir) {
+  std::string names;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) names += e.path().string() + "\n";
+  return names;
+}
+
+// A folder written by an older version holds every run's files in runs/ itself: each run reads
+// as it would from its subfolder, and a run computed again is published into its subfolder,
+// which is read first.
+TEST(RunLayout, AFolderOfTheFlatLayoutReadsAsItsSubfoldersWould) {
+  TempDir dir("flat");
+  Config config = preset("SE1a");
+  config.MAXBABBLE = 200;
+  config.curve_block = 100;
+  const RunSpec done = make_spec(config, 0), failed = make_spec(config, 1),
+                claimed = make_spec(config, 2), damaged = make_spec(config, 3);
+  write_run(dir.str(), done, synthesize(config, 1));
+  write_failure(dir.str(), failed, "exploded");
+  write_stale_claim(dir.str(), claimed.key);
+  write_run(dir.str(), damaged, synthesize(config, 2));
+  std::map<std::string, RunStatus> before;
+  for (const RunSpec* r : {&done, &failed, &claimed, &damaged}) {
+    before[r->key] = run_status(dir.str(), r->key);
+    ilgm::test::move_to_flat_layout(dir.str(), r->key);
+  }
+  const std::string flat = (dir.path() / "runs" / (done.key + ".h5")).string();
+  ASSERT_TRUE(fs::is_regular_file(flat));
+  EXPECT_FALSE(fs::exists(run_file_path(dir.str(), done.key)));
+  EXPECT_EQ(found_run_path(run_file_path(dir.str(), done.key)), flat);
+  EXPECT_EQ(relative_run_file(dir.str(), done.key), "runs/" + done.key + ".h5");
+  for (const auto& [key, status] : before) {
+    const RunStatus now = run_status(dir.str(), key);
+    EXPECT_EQ(now.state, status.state) << key << ": " << now.reason;
+  }
+  EXPECT_TRUE(run_status(dir.str(), done.key).complete());
+  EXPECT_EQ(run_status(dir.str(), failed.key).reason, "exploded");
+  EXPECT_EQ(run_status(dir.str(), claimed.key).state, RunState::kIncomplete);
+  EXPECT_EQ(dataset_hashes(found_run_path(run_file_path(dir.str(), done.key))),
+            dataset_hashes(flat));
+
+  // Damaged in place, then computed again: the new file goes to the subfolder, read first.
+  const std::string old = found_run_path(run_file_path(dir.str(), damaged.key));
+  fs::resize_file(old, fs::file_size(old) / 2);
+  EXPECT_EQ(run_status(dir.str(), damaged.key).state, RunState::kCorrupt);
+  write_run(dir.str(), damaged, synthesize(config, 2));
+  EXPECT_TRUE(run_status(dir.str(), damaged.key).complete());
+  EXPECT_EQ(relative_run_file(dir.str(), damaged.key),
+            "runs/" + damaged.key.substr(0, 2) + "/" + damaged.key + ".h5");
+}
+
+// A symbolic link planted at a run's subfolder, to a folder holding that run's genuine files:
+// nothing is read through it (the run is corrupt) and nothing is written through it.
+TEST(RunLayout, ALinkAtARunSubfolderIsNeverFollowed) {
+  TempDir dir("sublink"), victim("sublink_victim");
+  Config config = preset("SE1a");
+  config.MAXBABBLE = 200;
+  config.curve_block = 100;
+  const RunSpec spec = make_spec(config, 0);
+  write_run(victim.str(), spec, synthesize(config, 1));
+  ASSERT_TRUE(run_status(victim.str(), spec.key).complete());
+  const std::string listing = names_in(victim.path());
+  fs::create_directories(dir.path() / "runs");
+  const std::string sub = run_dir(dir.str(), spec.key);
+  fs::create_directory_symlink(run_dir(victim.str(), spec.key), sub);
+
+  const RunStatus s = run_status(dir.str(), spec.key);
+  EXPECT_EQ(s.state, RunState::kCorrupt);
+  EXPECT_EQ(s.reason, sub + ": is a symbolic link (never followed)");
+  try {
+    RunClaim::acquire(dir.str(), spec.key);
+    ADD_FAILURE() << "claimed through a link";
+  } catch (const RunError& e) {
+    EXPECT_NE(std::string(e.what()).find(sub + ": is a symbolic link"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(write_failure(dir.str(), spec, "exploded"), RunError);
+  RunFileWriter writer(dir.str(), spec, "test", {});
+  feed(writer, synthesize(config, 1));
+  try {
+    writer.finish(times_at(1700000000, 1.25));
+    ADD_FAILURE() << "published through a link";
+  } catch (const RunError& e) {
+    EXPECT_NE(std::string(e.what()).find(sub + ": is a symbolic link"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(names_in(victim.path()), listing);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 """Completion records: is a run file the one the engine published, byte for byte?
 
-Beside every run file ``runs/<key>.h5`` it publishes, the engine writes ``runs/<key>.done.json``::
+Beside every run file ``runs/<ab>/<key>.h5`` it publishes (``ab``: the key's first two
+characters), the engine writes ``runs/<ab>/<key>.done.json``::
 
     {"format": "ilgm-record", "record_version": 1, "key": K, "file": "K.h5",
      "format_version": 6, "bytes": N, "sha256": "<64 lower-case hex digits>", "published": T}
@@ -15,6 +16,9 @@ publication (with h5py or otherwise) changes the hash like any other damage.
 
 Hashing costs one read of the file (about 1 s per GB); :class:`DigestCache` computes each
 file's digest once per version of the file.
+
+Folders written by older versions of the engine hold the same names in ``runs/`` itself (the
+flat layout); :func:`run_path` finds a run's files in either, as the engine does.
 """
 
 from __future__ import annotations
@@ -53,6 +57,35 @@ class _Refused(Exception):
 def record_path(run_path: "os.PathLike[str] | str", key: str) -> Path:
     """The completion record of run ``key`` whose file is ``run_path``."""
     return Path(run_path).with_name(key + RECORD_SUFFIX)
+
+
+def run_path(results_dir: "os.PathLike[str] | str", key: str, suffix: str = ".h5") -> Path:
+    """Where run ``key``'s file ``<key><suffix>`` (``.h5``, ``.done.json``, ``.failed.json``)
+    is read in a results directory, by the engine's rule (``found_run_path()``): in the run's
+    subfolder, ``runs/<ab>/<key><suffix>``, if anything is there, else ``runs/<key><suffix>``
+    if anything is there (the flat layout of folders written by older versions), else the
+    subfolder's name. Links are not followed; check :func:`run_dir_refusal` first."""
+    runs = Path(results_dir) / "runs"
+    fanned = runs / key[:2] / (key + suffix)
+    flat = runs / (key + suffix)
+    if not os.path.lexists(fanned) and os.path.lexists(flat):
+        return flat
+    return fanned
+
+
+def run_dir_refusal(results_dir: "os.PathLike[str] | str", key: str) -> str:
+    """Why run ``key``'s subfolder ``runs/<ab>`` is never looked into, in the engine's words
+    (a symbolic link, or not a directory: the run is corrupt); "" for a directory or nothing."""
+    sub = Path(results_dir) / "runs" / key[:2]
+    try:
+        st = os.lstat(sub)
+    except OSError:
+        return ""
+    if stat.S_ISLNK(st.st_mode):
+        return f"{sub}: is a symbolic link (never followed)"
+    if not stat.S_ISDIR(st.st_mode):
+        return f"{sub}: not a directory"
+    return ""
 
 
 def _open_regular(path: Path) -> int:
@@ -272,13 +305,18 @@ def verify_run_path(path: "os.PathLike[str] | str", key: Optional[str] = None,
 
 def verify_run_file(results_dir: "os.PathLike[str] | str", key: str,
                     digests: Optional[DigestCache] = None) -> Tuple[bool, str]:
-    """Whether ``<results_dir>/runs/<key>.h5`` may be trusted, by the engine's rules.
+    """Whether run ``key``'s file in ``results_dir`` may be trusted, by the engine's rules.
 
-    Returns (True, "") when the file is a regular file (a symbolic link at its name is never
-    followed) and ``runs/<key>.done.json`` exists, is an ``ilgm-record`` of version 1, names
+    The file is :func:`run_path` (``runs/<ab>/<key>.h5``, or ``runs/<key>.h5`` in a folder of
+    the flat layout). Returns (True, "") when its subfolder is not a symbolic link, the file is
+    a regular file (a symbolic link at its name is never followed) and ``<key>.done.json``
+    beside it exists, is an ``ilgm-record`` of version 1, names
     ``key`` and ``<key>.h5``, gives ``format_version`` 6 and the file's size and SHA-256 (read in
     1 MiB blocks). Otherwise (False, reason), the reason as the engine words it (a run it counts
     as ``corrupt``): it names the run file or the record and what is wrong. ``digests`` reuses
     digests already computed (see :class:`DigestCache`).
     """
-    return verify_run_path(Path(results_dir) / "runs" / f"{key}.h5", key, digests)
+    refusal = run_dir_refusal(results_dir, key)
+    if refusal:
+        return False, refusal
+    return verify_run_path(run_path(results_dir, key), key, digests)

@@ -43,7 +43,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import CorruptRunError, CorruptRunWarning, ResultsError
-from .integrity import DigestCache, verify_run_file
+from .integrity import DigestCache, run_dir_refusal, run_path, verify_run_file
 from .runfile import (CURVE_COLUMNS, INDEX_FORMAT, TEST_COLUMNS, RunFile, check_format,
                       enum_names, open_h5, read_column)
 
@@ -190,8 +190,10 @@ class Results:
 
     def _inspect(self, key: str):
         """(status, reason, wall time, file) of one run, as ``ilgm index`` would record it."""
-        runs_dir = self.dir / "runs"
-        final = runs_dir / f"{key}.h5"
+        refusal = run_dir_refusal(self.dir, key)
+        if refusal:
+            return "corrupt", refusal, np.nan, ""
+        final = run_path(self.dir, key)
         if os.path.lexists(final):  # a link at the name is corrupt, even a dangling one
             try:
                 rf = RunFile(final, expected_key=key, digests=self._digests)
@@ -202,12 +204,12 @@ class Results:
                 return ("incomplete" if incomplete else "corrupt"), e.problem, np.nan, ""
             self._run_files[key] = rf
             return "complete", "", float(rf.provenance.get("wall_time_s", np.nan)), \
-                f"runs/{key}.h5"
-        failed = runs_dir / f"{key}.failed.json"
+                final.relative_to(self.dir).as_posix()
+        failed = run_path(self.dir, key, ".failed.json")
         if failed.exists():
             from .runfile import _failure_reason
             return "failed", _failure_reason(failed), np.nan, ""
-        if (runs_dir / f"{key}.h5.tmp").exists():
+        if run_path(self.dir, key, ".h5.tmp").exists():
             return "incomplete", "only a temporary file (interrupted run)", np.nan, ""
         return "missing", "not run yet", np.nan, ""
 
@@ -290,8 +292,7 @@ class Results:
             raise ResultsError(self.dir, f"no run '{key}' in sweep '{self.sweep}'")
         r = rows.iloc[0]
         if r["status"] != "complete":
-            raise ResultsError(self.dir / "runs" / f"{key}.h5",
-                               f"run is {r['status']}: {r['reason']}")
+            raise ResultsError(run_path(self.dir, key), f"run is {r['status']}: {r['reason']}")
         rf = RunFile(self.dir / r["file"], expected_key=key, digests=self._digests)
         self._run_files[key] = rf
         return rf
@@ -581,7 +582,8 @@ def open_results(path: "os.PathLike[str] | str") -> Results:
                                  "results/<sweep> or its index.h5)")
     if p.is_dir():
         return Results(p, p / "index.h5", require_index=False)
-    if p.suffix == ".h5" and p.name != "index.h5" and (p.parent.name == "runs"):
+    in_runs = "runs" in (p.parent.name, p.parent.parent.name)  # runs/<ab>/, or the flat runs/
+    if p.suffix == ".h5" and p.name != "index.h5" and in_runs:
         raise ResultsError(path, "is a run file; open it with RunFile(path), or open the results "
                                  "directory")
     return Results(p.parent, p, require_index=True)

@@ -1,4 +1,4 @@
-"""One run file ``runs/<key>.h5``, checked before it is trusted (layout: docs/HDF5.md).
+"""One run file ``runs/<ab>/<key>.h5``, checked before it is trusted (layout: docs/HDF5.md).
 
 A :class:`RunFile` first checks the file's bytes against its completion record
 ``<key>.done.json`` beside it (size and SHA-256, by the engine's rules: ``integrity.py``), so
@@ -11,7 +11,7 @@ so a notebook never holds hundreds of HDF5 handles open.
 
 Example::
 
-    rf = RunFile("results/default/runs/b558cd18a4cdc9c0.h5")
+    rf = RunFile("results/default/runs/b5/b558cd18a4cdc9c0.h5")
     rf.config["Randomness"]          # 0.85, from /config_json
     rf.test()                        # DataFrame, one row per test-mode evaluation
     W = rf.weights(-1)               # final snapshot: {"W_AH": [H, A] array, ...}
@@ -365,7 +365,7 @@ class RunFile:
         if name.endswith(".failed.json"):
             raise ResultsError(path, "a failure record, not a run file: "
                                      + _failure_reason(self.path))
-        with self._open("an ilgm run file runs/<key>.h5") as f:
+        with self._open("an ilgm run file runs/<ab>/<key>.h5") as f:
             check_format(f, path, RUN_FORMAT)
             complete = f.attrs.get("complete")
             if complete is None or int(complete) != 1:

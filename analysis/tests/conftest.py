@@ -276,6 +276,27 @@ def se1a(se1a_dir):
     return ia.open_results(se1a_dir)
 
 
+#: The published run files of a results directory, runs/<ab>/<key>.h5 (a pattern: a process's
+#: private directory runs/.ilgm-tmp-*/ holds files of the same names while it writes them).
+PUBLISHED = "runs/[0-9a-f][0-9a-f]/*.h5"
+
+
+def run_name(results_dir, key: str, suffix: str = ".h5") -> Path:
+    """The name the engine publishes run ``key``'s file ``<key><suffix>`` under:
+    ``runs/<ab>/<key><suffix>`` (``ab``: the key's first two characters)."""
+    return Path(results_dir) / "runs" / key[:2] / (key + suffix)
+
+
+def to_flat_layout(results_dir) -> None:
+    """Moves every run's files from its subfolder to ``runs/<key>.*`` and removes the empty
+    subfolders: a results directory as older versions of the engine wrote it."""
+    runs = Path(results_dir) / "runs"
+    for sub in runs.glob("[0-9a-f][0-9a-f]"):
+        for f in sub.iterdir():
+            f.rename(runs / f.name)
+        sub.rmdir()
+
+
 def final_conditions_by_hand(results_dir: Path):
     """Every run file's last /test_conditions row read with h5py (not through the package):
     one row per run x condition with the /conditions fields, every metric, condition, config
@@ -284,7 +305,7 @@ def final_conditions_by_hand(results_dir: Path):
     import numpy as np
     import pandas as pd
     frames = []
-    for path in sorted((Path(results_dir) / "runs").glob("*.h5")):
+    for path in sorted(Path(results_dir).glob(PUBLISHED)):
         with h5py.File(path, "r") as f:
             fields = [str(m) for m in f["conditions"].attrs["metrics"]]
             metrics = [str(m) for m in f["test_conditions"].attrs["metrics"]]

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import ilgm_analysis as ia
-from conftest import reseal_record
+from conftest import reseal_record, run_name
 from ilgm_analysis import (CorruptRunError, CorruptRunWarning, ResultsError, RunFile,
                            open_results)
 
@@ -327,10 +327,10 @@ def test_damaged_table_in_a_directory_without_index(se1a, tmp_path):
     shutil.copytree(se1a.dir, copy)
     (copy / "index.h5").unlink()
     key = se1a.runs["key"].iloc[0]
-    with h5py.File(copy / "runs" / f"{key}.h5", "r+") as f:
+    with h5py.File(run_name(copy, key), "r+") as f:
         names = list(f["test"].attrs["metrics"])
         rewrite_table(f, "test", metrics=names[::-1])
-    reseal_record(copy / "runs" / f"{key}.h5")  # as if published so: the structure is at fault
+    reseal_record(run_name(copy, key))  # as if published so: the structure is at fault
     res = open_results(copy)
     row = res.runs[res.runs["key"] == key].iloc[0]
     assert row["status"] == "corrupt"
@@ -360,14 +360,14 @@ def test_damaged_runs_in_a_directory_without_index(se1a, tmp_path):
     shutil.copytree(se1a.dir, copy)
     (copy / "index.h5").unlink()
     keys = list(se1a.runs["key"])
-    with h5py.File(copy / "runs" / f"{keys[0]}.h5", "r+") as f:
+    with h5py.File(run_name(copy, keys[0]), "r+") as f:
         f.attrs["complete"] = np.int8(0)
-    reseal_record(copy / "runs" / f"{keys[0]}.h5")
-    (copy / "runs" / f"{keys[1]}.h5").rename(copy / "runs" / f"{keys[1]}.h5.tmp")
-    (copy / "runs" / f"{keys[2]}.h5").unlink()
-    (copy / "runs" / f"{keys[3]}.h5").write_bytes(b"garbage")
-    (copy / "runs" / f"{keys[4]}.h5").unlink()
-    (copy / "runs" / f"{keys[4]}.failed.json").write_text(json.dumps(
+    reseal_record(run_name(copy, keys[0]))
+    run_name(copy, keys[1]).rename(run_name(copy, keys[1], ".h5.tmp"))
+    run_name(copy, keys[2]).unlink()
+    run_name(copy, keys[3]).write_bytes(b"garbage")
+    run_name(copy, keys[4]).unlink()
+    run_name(copy, keys[4], ".failed.json").write_text(json.dumps(
         {"key": keys[4], "replicate": 1, "seed": 1, "reason": "RunError: boom", "time": "x"}))
     res = open_results(copy)
     status = dict(zip(res.runs["key"], res.runs["status"]))
@@ -386,8 +386,8 @@ def test_file_damaged_after_indexing(se1a, tmp_path):
     copy = tmp_path / "res"
     shutil.copytree(se1a.dir, copy)
     key = se1a.runs["key"].iloc[0]
-    data = (copy / "runs" / f"{key}.h5").read_bytes()
-    (copy / "runs" / f"{key}.h5").write_bytes(data[:1000])
+    data = run_name(copy, key).read_bytes()
+    run_name(copy, key).write_bytes(data[:1000])
     with pytest.warns(CorruptRunWarning, match=f"run {key}: .*damaged: its bytes \\(1000,"):
         res = open_results(copy)
     assert set(res.curves()["key"]) == set(se1a.runs["key"]) - {key}

@@ -19,7 +19,7 @@ import pandas as pd
 import pytest
 
 import ilgm_analysis as ia
-from conftest import REPO, ilgm_binary
+from conftest import PUBLISHED, REPO, ilgm_binary, run_name, to_flat_layout
 from ilgm_analysis import CorruptRunError, CorruptRunWarning, ResultsError, RunFile
 from ilgm_analysis import integrity, stats
 from ilgm_analysis.report import make_report, summary_table
@@ -96,12 +96,70 @@ def assert_left_out(res, key, reason, intact):
         res.run(key)
 
 
+def engine_index(folder):
+    """Runs `ilgm index` on ``folder``; returns its run table: key -> (status, reason)."""
+    proc = subprocess.run([str(ilgm_binary()), "index", str(folder)], capture_output=True,
+                          text=True)
+    assert proc.returncode == 0, proc.stderr
+    with h5py.File(folder / "index.h5", "r") as f:
+        t = f["run_table"]
+        names = {int(v): k for k, v in h5py.check_enum_dtype(t["status"].dtype).items()}
+        return {k: (names[int(s)], r) for k, s, r in
+                zip(t["key"].asstr()[...], t["status"][...], t["reason"].asstr()[...])}
+
+
+@pytest.mark.parametrize("with_index", [True, False], ids=["index", "manifest"])
+def test_a_folder_of_the_flat_layout_reads_alike(folder, intact, with_index):
+    """A results folder as older versions of the engine wrote it, every run's files in runs/
+    itself: read as the engine reads it (its index rebuilt by `ilgm index`, or without an
+    index), every table as from the folder of subfolders."""
+    to_flat_layout(folder)
+    keys = keys_of(folder)
+    assert not list(folder.glob(PUBLISHED)) and (folder / "runs" / f"{keys[0]}.h5").is_file()
+    (folder / "index.h5").unlink()
+    if with_index:
+        assert {s for s, _ in engine_index(folder).values()} == {"complete"}
+    res = open_quietly(folder)
+    assert res.from_index == with_index
+    assert list(res.runs["file"]) == [f"runs/{k}.h5" for k in keys]
+    for name, get in TABLES.items():
+        pd.testing.assert_frame_equal(get(res), intact[name], obj=name)
+    assert all(ia.verify_run_file(folder, k) == (True, "") for k in keys)
+    flip_middle_byte(folder / "runs" / f"{keys[1]}.h5")
+    ok, reason = ia.verify_run_file(folder, keys[1])
+    assert not ok and "damaged" in reason, reason
+
+
+def test_a_link_at_a_run_subfolder_is_never_followed(folder, tmp_path):
+    """runs/<ab> replaced by a link to a folder holding its genuine files: its runs are corrupt
+    with the engine's reason, never read through the link; the others load."""
+    keys = keys_of(folder)
+    sub = keys[0][:2]
+    behind = {k for k in keys if k.startswith(sub)}
+    elsewhere = tmp_path / "elsewhere"
+    (folder / "runs" / sub).rename(elsewhere)
+    os.symlink(elsewhere, folder / "runs" / sub)
+    (folder / "index.h5").unlink()
+    reason = f"{folder / 'runs' / sub}: is a symbolic link (never followed)"
+    engine = engine_index(folder)
+    assert {k for k, (s, _) in engine.items() if s == "corrupt"} == behind
+    assert all(engine[k][1] == reason for k in behind)
+    for with_index in (True, False):
+        if not with_index:
+            (folder / "index.h5").unlink()
+        runs = open_quietly(folder).runs.set_index("key")
+        assert set(runs.index[runs["status"] == "corrupt"]) == behind, with_index
+        assert all(runs.loc[k, "reason"] == reason for k in behind)
+        assert (runs["status"] == "complete").sum() == len(keys) - len(behind)
+        assert ia.verify_run_file(folder, keys[0]) == (False, reason)
+
+
 @pytest.mark.parametrize("with_index", [True, False], ids=["index", "manifest"])
 def test_flipped_byte_is_left_out_and_named(folder, intact, with_index):
     """One byte flipped in the middle of a run file: named in a warning, corrupt with the
     engine's reason, in no table; RunFile on it raises with the path and the reason."""
     key = keys_of(folder)[2]
-    path = folder / "runs" / f"{key}.h5"
+    path = run_name(folder, key)
     if not with_index:
         (folder / "index.h5").unlink()
     flip_middle_byte(path)
@@ -121,7 +179,7 @@ def test_value_edited_with_h5py_is_never_averaged(folder, intact):
     run is left out, so no table, statistic or summary ever sees the 5.0."""
     keys = keys_of(folder)
     key = keys[0]
-    path = folder / "runs" / f"{key}.h5"
+    path = run_name(folder, key)
     with h5py.File(path, "r+") as f:
         for table in ("curve", "test"):
             col = [str(m) for m in f[table].attrs["metrics"]].index("success_rate")
@@ -146,12 +204,12 @@ def test_removed_record_is_left_out(folder, intact, with_index):
     key = keys_of(folder)[4]
     if not with_index:
         (folder / "index.h5").unlink()
-    (folder / "runs" / f"{key}.done.json").unlink()
+    run_name(folder, key, ".done.json").unlink()
     reason = rf"no completion record \({key}\.done\.json\)"
     res = open_warned(folder, key, reason) if with_index else ia.open_results(folder)
     assert_left_out(res, key, reason, intact)
     with pytest.raises(CorruptRunError, match=reason + r".*verify=False"):
-        RunFile(folder / "runs" / f"{key}.h5")
+        RunFile(run_name(folder, key))
 
 
 @pytest.mark.parametrize("with_index", [True, False], ids=["index", "manifest"])
@@ -162,17 +220,18 @@ def test_symbolic_link_at_a_run_name_is_left_out(folder, intact, with_index):
     a, b = keys[1], keys[3]
     if not with_index:
         (folder / "index.h5").unlink()
-    (folder / "runs" / f"{a}.h5").unlink()
-    os.symlink(f"{b}.h5", folder / "runs" / f"{a}.h5")
+    run_name(folder, a).unlink()
+    link = run_name(folder, a)
+    os.symlink(os.path.relpath(run_name(folder, b), link.parent), link)
     reason = r"is a symbolic link \(never followed\)"
     res = open_warned(folder, a, reason) if with_index else ia.open_results(folder)
     assert_left_out(res, a, reason, intact)
     assert res.runs.set_index("key").loc[b, "status"] == "complete"
     with pytest.raises(CorruptRunError, match=reason):
-        RunFile(folder / "runs" / f"{a}.h5")
+        RunFile(run_name(folder, a))
     # a dangling link at a run's name is corrupt too, not a missing run
-    (folder / "runs" / f"{a}.h5").unlink()
-    os.symlink("nowhere.h5", folder / "runs" / f"{a}.h5")
+    run_name(folder, a).unlink()
+    os.symlink("nowhere.h5", run_name(folder, a))
     (folder / "index.h5").unlink(missing_ok=True)
     row = ia.open_results(folder).runs.set_index("key").loc[a]
     assert row["status"] == "corrupt" and re.search(reason, row["reason"]), row["reason"]
@@ -205,7 +264,7 @@ def test_file_damaged_after_opening_is_left_out(folder, intact):
     res = open_quietly(folder)
     key = res.runs["key"].iloc[5]
     pd.testing.assert_frame_equal(res.curves(), intact["curves"])
-    flip_middle_byte(folder / "runs" / f"{key}.h5")
+    flip_middle_byte(run_name(folder, key))
     with pytest.warns(CorruptRunWarning, match=f"run {key}: .*damaged"):
         curves = res.curves()
     pd.testing.assert_frame_equal(curves, without(intact["curves"], key))
@@ -216,7 +275,7 @@ def test_file_damaged_after_opening_is_left_out(folder, intact):
 def test_report_names_the_damaged_run(folder, tmp_path):
     """The report and the command line leave the run out and name it."""
     key = keys_of(folder)[0]
-    flip_middle_byte(folder / "runs" / f"{key}.h5")
+    flip_middle_byte(run_name(folder, key))
     with pytest.warns(CorruptRunWarning, match=key):
         html = make_report(folder, tmp_path / "report").read_text()
     table = html.split("Runs that are not complete", 1)[1]
@@ -237,7 +296,7 @@ def test_runs_read_together_leave_the_damaged_run_out(sweeps, tmp_path):
     key = ia.open_results(b).runs["key"].iloc[0]
     both = ia.open_many([a, b])
     before = both.test_conditions(final=True)
-    flip_middle_byte(b / "runs" / f"{key}.h5")
+    flip_middle_byte(run_name(b, key))
     with pytest.warns(CorruptRunWarning, match=key):
         after = both.test_conditions(final=True)
     assert key in set(before["key"]) and key not in set(after["key"])
@@ -252,11 +311,11 @@ def test_loose_files(folder, tmp_path):
     key = keys_of(folder)[0]
     loose = tmp_path / "loose"
     loose.mkdir()
-    shutil.copy(folder / "runs" / f"{key}.h5", loose)
+    shutil.copy(run_name(folder, key), loose)
     with pytest.raises(CorruptRunError, match="no completion record"):
         RunFile(loose / f"{key}.h5")
     assert RunFile(loose / f"{key}.h5", verify=False).key == key
-    shutil.copy(folder / "runs" / f"{key}.done.json", loose)
+    shutil.copy(run_name(folder, key, ".done.json"), loose)
     rf = RunFile(loose / f"{key}.h5")
     assert rf.key == key and len(rf.curve()) == 4
     # checked again at each read, not only when opened
@@ -264,7 +323,7 @@ def test_loose_files(folder, tmp_path):
     with pytest.raises(CorruptRunError, match="damaged"):
         rf.curve()
     # under another name its record does not vouch for it
-    shutil.copy(folder / "runs" / f"{key}.h5", loose / "copy.h5")
+    shutil.copy(run_name(folder, key), loose / "copy.h5")
     with pytest.raises(CorruptRunError, match="no completion record"):
         RunFile(loose / "copy.h5")
     with pytest.raises(CorruptRunError, match=f"not named {key}.h5"):
@@ -279,44 +338,54 @@ def rewrite_record(path, change):
 
 #: Damages of one run each (by position in the manifest), as (what, how).
 DAMAGES = [
-    ("flipped byte", lambda runs, k: flip_middle_byte(runs / f"{k}.h5")),
-    ("truncated", lambda runs, k: (runs / f"{k}.h5").write_bytes(
-        (runs / f"{k}.h5").read_bytes()[:-1])),
-    ("no record", lambda runs, k: (runs / f"{k}.done.json").unlink()),
+    ("flipped byte", lambda runs, k: flip_middle_byte(at(runs, k, ".h5"))),
+    ("truncated", lambda runs, k: at(runs, k, ".h5").write_bytes(
+        at(runs, k, ".h5").read_bytes()[:-1])),
+    ("no record", lambda runs, k: at(runs, k, ".done.json").unlink()),
     ("record of another run", lambda runs, k: rewrite_record(
-        runs / f"{k}.done.json", lambda r: r.update(key="0000000000000000"))),
+        at(runs, k, ".done.json"), lambda r: r.update(key="0000000000000000"))),
     ("record of another file", lambda runs, k: rewrite_record(
-        runs / f"{k}.done.json", lambda r: r.update(file="other.h5"))),
+        at(runs, k, ".done.json"), lambda r: r.update(file="other.h5"))),
     ("older format", lambda runs, k: rewrite_record(
-        runs / f"{k}.done.json", lambda r: r.update(format_version=3))),
-    ("no sha256", lambda runs, k: rewrite_record(runs / f"{k}.done.json",
+        at(runs, k, ".done.json"), lambda r: r.update(format_version=3))),
+    ("no sha256", lambda runs, k: rewrite_record(at(runs, k, ".done.json"),
                                                  lambda r: r.pop("sha256"))),
     ("short sha256", lambda runs, k: rewrite_record(
-        runs / f"{k}.done.json", lambda r: r.update(sha256=r["sha256"][:63]))),
+        at(runs, k, ".done.json"), lambda r: r.update(sha256=r["sha256"][:63]))),
     ("upper-case sha256", lambda runs, k: rewrite_record(
-        runs / f"{k}.done.json", lambda r: r.update(sha256=r["sha256"].upper()))),
+        at(runs, k, ".done.json"), lambda r: r.update(sha256=r["sha256"].upper()))),
     ("other size", lambda runs, k: rewrite_record(
-        runs / f"{k}.done.json", lambda r: r.update(bytes=r["bytes"] + 1))),
+        at(runs, k, ".done.json"), lambda r: r.update(bytes=r["bytes"] + 1))),
     ("record version 2", lambda runs, k: rewrite_record(
-        runs / f"{k}.done.json", lambda r: r.update(record_version=2))),
+        at(runs, k, ".done.json"), lambda r: r.update(record_version=2))),
     ("foreign record", lambda runs, k: rewrite_record(
-        runs / f"{k}.done.json", lambda r: r.update(format="other"))),
-    ("not JSON", lambda runs, k: (runs / f"{k}.done.json").write_text("{not json")),
+        at(runs, k, ".done.json"), lambda r: r.update(format="other"))),
+    ("not JSON", lambda runs, k: at(runs, k, ".done.json").write_text("{not json")),
     ("record is a link", lambda runs, k: (
-        (runs / f"{k}.done.json").unlink(),
-        os.symlink(f"{keys_in(runs)[0]}.done.json", runs / f"{k}.done.json"))),
+        at(runs, k, ".done.json").unlink(),
+        os.symlink(beside(runs, k, keys_in(runs)[0], ".done.json"), at(runs, k, ".done.json")))),
     ("directory at the name", lambda runs, k: (
-        (runs / f"{k}.h5").unlink(), (runs / f"{k}.h5").mkdir())),
+        at(runs, k, ".h5").unlink(), at(runs, k, ".h5").mkdir())),
     ("link at the name, no record", lambda runs, k: (
-        (runs / f"{k}.h5").unlink(), (runs / f"{k}.done.json").unlink(),
-        os.symlink(f"{keys_in(runs)[0]}.h5", runs / f"{k}.h5"))),
+        at(runs, k, ".h5").unlink(), at(runs, k, ".done.json").unlink(),
+        os.symlink(beside(runs, k, keys_in(runs)[0], ".h5"), at(runs, k, ".h5")))),
     ("dangling link at the name", lambda runs, k: (
-        (runs / f"{k}.h5").unlink(), os.symlink("nowhere.h5", runs / f"{k}.h5"))),
+        at(runs, k, ".h5").unlink(), os.symlink("nowhere.h5", at(runs, k, ".h5")))),
 ]
 
 
+def at(runs, k, suffix):
+    """Run ``k``'s file ``<k><suffix>`` in the folder ``runs``."""
+    return runs / k[:2] / (k + suffix)
+
+
+def beside(runs, k, other, suffix):
+    """Run ``other``'s file ``<other><suffix>`` as a link beside run ``k``'s files names it."""
+    return os.path.relpath(at(runs, other, suffix), at(runs, k, suffix).parent)
+
+
 def keys_in(runs):
-    return sorted(p.name[:-len(".done.json")] for p in runs.glob("*.done.json"))
+    return sorted(p.name[:-len(".done.json")] for p in runs.glob("*/*.done.json"))
 
 
 def test_same_verdicts_and_reasons_as_the_engine(se1a_dir, tmp_path):
@@ -355,7 +424,7 @@ def test_same_verdicts_and_reasons_as_the_engine(se1a_dir, tmp_path):
 
 def test_digests_are_computed_once_per_version(folder):
     key = keys_of(folder)[0]
-    path = folder / "runs" / f"{key}.h5"
+    path = run_name(folder, key)
     cache = integrity.DigestCache()
     assert ia.verify_run_file(folder, key, cache) == (True, "")
     assert ia.verify_run_file(folder, key, cache) == (True, "")
@@ -373,7 +442,8 @@ def test_file_swapped_after_its_check_is_not_read(folder, monkeypatch):
     """h5py opens by name: a link (or another file) put at the name after the record check
     passed is caught by what h5py actually opened, never read as the run."""
     keys = keys_of(folder)
-    a, b = folder / "runs" / f"{keys[0]}.h5", f"{keys[1]}.h5"
+    a = run_name(folder, keys[0])
+    b = os.path.relpath(run_name(folder, keys[1]), a.parent)
     real_open = ia.runfile.open_h5
 
     def swap_then_open(path, what):

@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 import ilgm_analysis as ia
+from conftest import PUBLISHED, run_name
 from ilgm_analysis import layers as lay
 from ilgm_analysis import stats
 
@@ -32,7 +33,7 @@ def by_hand_int(f, table, metric):
 def by_hand_final_test(results_dir):
     """Final test success of every run read straight from the run files: key -> value."""
     out = {}
-    for path in sorted((results_dir / "runs").glob("*.h5")):
+    for path in sorted(results_dir.glob(PUBLISHED)):
         with h5py.File(path, "r") as f:
             out[path.stem] = float(by_hand(f, "test", "success_rate")[-1])
     return out
@@ -48,7 +49,7 @@ def test_run_table_matches_manifest(se1a, se1a_dir):
     assert se1a.varied == ["Randomness"]
     assert set(runs["status"]) == {"complete"}
     assert (runs["wall_time_s"] > 0).all()
-    assert list(runs["file"]) == [f"runs/{k}.h5" for k in runs["key"]]
+    assert list(runs["file"]) == [f"runs/{k[:2]}/{k}.h5" for k in runs["key"]]
     # Two configurations of three replicates each.
     assert len(se1a.configs) == 2
     assert list(se1a.configs["complete"]) == [3, 3]
@@ -361,7 +362,7 @@ def test_test_conditions_are_tidy_and_add_up(sweeps):
         assert list(v.attrs["dims"]) == ["run", "snapshot", "condition", "metric"]
         assert list(v.attrs["metrics"]) == ia.runfile.CONDITION_TEST_COLUMNS
         for r, key in enumerate(res.runs["key"]):
-            with h5py.File(d / "runs" / f"{key}.h5", "r") as rf:
+            with h5py.File(run_name(d, key), "r") as rf:
                 np.testing.assert_array_equal(v[r], rf["test_conditions"][...])
 
 

@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 import xarray as xr  # scripts/install-deps.sh installs python3-xarray and python3-h5netcdf
+from conftest import PUBLISHED, run_name
 
 
 def a_run_file(results: Path) -> Path:
-    return sorted((results / "runs").glob("*.h5"))[0]
+    return sorted(results.glob(PUBLISHED))[0]
 
 
 def test_a_run_file_has_named_dimensions_and_metric_coordinates(se1a_dir):
@@ -51,7 +52,7 @@ def test_the_index_stacks_runs_along_a_run_coordinate(se1a_dir):
         assert ds.test_curves.dims == ("run", "snapshot", "test_metric")
         np.testing.assert_array_equal(ds.curves.values, f["curves"][...])
         one = ds.curves.sel(run=keys[0], curve_metric="success_rate").values
-        with h5py.File(se1a_dir / "runs" / f"{keys[0]}.h5", "r") as run:
+        with h5py.File(run_name(se1a_dir, keys[0]), "r") as run:
             column = list(run["curve"].attrs["metrics"]).index("success_rate")
             np.testing.assert_array_equal(one[: run["curve"].shape[0]], run["curve"][:, column])
     with xr.open_dataset(path, engine="h5netcdf", group="run_table") as table:

@@ -22,7 +22,9 @@ namespace {
 /// child dies and the file is reported by name.
 std::string hash_lines(const std::string& file) {
   namespace fs = std::filesystem;
-  const fs::path path = fs::absolute(file).lexically_normal();
+  std::error_code ec;
+  fs::path path = fs::absolute(file, ec);
+  path = (ec ? fs::path(file) : path).lexically_normal();
   const std::string key = path.stem().string();
   // The run file of a results folder: <dir>/runs/<ab>/<key>.h5, or <dir>/runs/<key>.h5 in a
   // folder of the flat layout.

@@ -3,8 +3,8 @@
 // hashes of its datasets (the layout is docs/HDF5.md).
 //
 // A run's files live in the subfolder `<results dir>/runs/<ab>/` named by the first two hex
-// digits of its key (256 subfolders, so that no folder of a sweep of a million runs holds more
-// than a few thousand names):
+// digits of its key (256 subfolders: a sweep of a million runs puts about 4,000 runs in each,
+// rather than millions of names in one folder, which parallel file systems serve worst):
 //   <key>.h5           the published, complete run file (never exists half-written)
 //   <key>.done.json    its completion record: size and SHA-256 of the file's bytes at
 //                      publication, checked before the file is trusted or opened

@@ -163,5 +163,5 @@ grep -q "ILGM_SHARD_OFFSET=6x is not a whole number" <<<"$out" || fail "array.sb
 jobs -j 2 SWEEP=named.toml SHARDS=2 >run.log 2>&1 || { cat run.log; fail "local run"; }
 [[ -f results/named-sweep/index.h5 && -f results/named-sweep/sweep.toml ]] ||
   fail "no index.h5 or sweep.toml in results/named-sweep: $(ls -R)"
-[[ $(ls results/named-sweep/runs/*.h5 | wc -l) -eq 2 ]] || fail "run files: $(ls results/named-sweep/runs)"
+[[ $(ls results/named-sweep/runs/*/*.h5 | wc -l) -eq 2 ]] || fail "run files: $(ls -R results/named-sweep/runs)"
 echo "makefile_jobs_test: ok"

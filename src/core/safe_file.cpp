@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cerrno>
@@ -241,10 +242,40 @@ bool remove_private_dir(const fs::path& dir) {
   return fs::remove(dir, ec) && !ec;
 }
 
+/// "<host>-<pid>-<start_ticks>-" of `p`, the host as the first 8 hex digits of its SHA-256 (a
+/// fixed alphabet, whatever the host's name): the owner as a private directory's name tells it.
+std::string owner_tag(const ProcessId& p) {
+  return sha256_hex(p.host).substr(0, 8) + "-" + std::to_string(p.pid) + "-" +
+         std::to_string(p.start_ticks) + "-";
+}
+
+/// The owner that a private directory's name tells (owner_tag), for a directory without a
+/// readable `owner` file: one whose process was killed between making it and writing the file,
+/// or while removing it. Its host is known only if it is this one (else process_liveness says
+/// kUnknown). nullopt for another name.
+std::optional<ProcessId> owner_from_name(const std::string& name) {
+  const std::string tag = name.substr(std::min(name.size(), std::strlen(kPrivateDirPrefix)));
+  const auto a = tag.find('-'), b = tag.find('-', a + 1), c = tag.find('-', b + 1);
+  if (a != 8 || b == std::string::npos || c == std::string::npos) return std::nullopt;
+  ProcessId p;
+  const std::string host_hash = tag.substr(0, 8);
+  p.host = host_hash == sha256_hex(this_process().host).substr(0, 8) ? this_process().host
+                                                                      : "host#" + host_hash;
+  try {
+    p.pid = std::stoll(tag.substr(a + 1, b - a - 1));
+    p.start_ticks = std::stoull(tag.substr(b + 1, c - b - 1));
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  return p;
+}
+
 }  // namespace
 
 PrivateDir::PrivateDir(const std::string& parent) {
-  std::string templ = (fs::path(parent) / (std::string(kPrivateDirPrefix) + "XXXXXX")).string();
+  std::string templ = (fs::path(parent) / (std::string(kPrivateDirPrefix) +
+                                           owner_tag(this_process()) + "XXXXXX"))
+                          .string();
   if (::mkdtemp(templ.data()) == nullptr) fail(parent, "cannot create a private directory", errno);
   path_ = templ;
   try {
@@ -277,6 +308,7 @@ int remove_stale_private_dirs(const std::string& parent, std::chrono::seconds le
       owner = parse_process_json(read_small_file((it->path() / "owner").string(), 4096));
     } catch (const std::exception&) {
     }
+    if (!owner) owner = owner_from_name(name);
     const Liveness live = owner ? process_liveness(*owner) : Liveness::kUnknown;
     if (live == Liveness::kGone) {
       stale = true;

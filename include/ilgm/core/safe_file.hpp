@@ -62,9 +62,11 @@ struct FileDigest {
 FileDigest file_digest(const std::string& path);
 
 /// A directory of this process's own inside `parent` (mode 0700, created by mkdtemp as
-/// `.ilgm-tmp-XXXXXX`, holding a file `owner` with process_json(this_process())). Removed with
-/// its contents on destruction. One left behind by a killed process is removed by
-/// remove_stale_private_dirs().
+/// `.ilgm-tmp-<host>-<pid>-<start_ticks>-XXXXXX`, the host as the first 8 hex digits of its
+/// SHA-256, holding a file `owner` with process_json(this_process())). Removed with its contents
+/// on destruction. One left behind by a killed process is removed by
+/// remove_stale_private_dirs(), which reads the owner from the name when the process was killed
+/// before it wrote `owner` or while it removed the directory.
 class PrivateDir {
  public:
   explicit PrivateDir(const std::string& parent);
@@ -82,8 +84,9 @@ class PrivateDir {
 /// Prefix of a PrivateDir's name.
 inline constexpr const char* kPrivateDirPrefix = ".ilgm-tmp-";
 
-/// Removes the PrivateDirs in `parent` whose owner is gone (on this host), or, owned on
-/// another host or without an owner file, last modified more than `lease` ago. Returns how
+/// Removes the PrivateDirs in `parent` whose owner (its `owner` file, else its name) is gone (on
+/// this host), or, owned on another host or by no owner that can be read, last modified more
+/// than `lease` ago. Returns how
 /// many were removed. Best effort: never throws.
 int remove_stale_private_dirs(const std::string& parent, std::chrono::seconds lease);
 

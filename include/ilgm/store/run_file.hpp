@@ -10,7 +10,7 @@
 //                      publication, checked before the file is trusted or opened
 //   <key>.claim        the claim of the process computing the run (ilgm/store/claims.hpp)
 //   <key>.failed.json  why the run failed (reason, time); removed when a later attempt succeeds
-// and `runs/.ilgm-tmp-XXXXXX/` is a process's private directory (mode 0700): the files it is
+// and `runs/.ilgm-tmp-*/` is a process's private directory (mode 0700): the files it is
 // writing, renamed into place when complete (ilgm/core/safe_file.hpp); runs/ and the
 // subfolders are one file system, so the renames are atomic. Folders written by older versions
 // hold the same names in `runs/` itself (the flat layout); they are still read (found_run_path).

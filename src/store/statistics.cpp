@@ -26,33 +26,34 @@ double student_t_quantile(double p, double df) {
   return boost::math::quantile(boost::math::students_t_distribution<double>(df), p);
 }
 
-SampleSummary summarize(const std::vector<double>& values) {
+void SampleAccumulator::add(double value) {
+  if (std::isnan(value)) return;
+  ++n_;
+  const double delta = value - mean_;
+  mean_ += delta / static_cast<double>(n_);
+  squares_ += delta * (value - mean_);
+}
+
+SampleSummary SampleAccumulator::summary() const {
   SampleSummary s;
-  double sum = 0.0;
-  for (double v : values) {
-    if (std::isnan(v)) continue;
-    sum += v;
-    ++s.n;
-  }
-  if (s.n == 0) {
-    s.mean = s.sd = s.ci95_low = s.ci95_high = kNaN;
-    return s;
-  }
-  s.mean = sum / static_cast<double>(s.n);
-  if (s.n < 2) {
+  s.n = n_;
+  s.mean = n_ == 0 ? kNaN : mean_;
+  if (n_ < 2) {
     s.sd = s.ci95_low = s.ci95_high = kNaN;
     return s;
   }
-  double squares = 0.0;
-  for (double v : values) {
-    if (!std::isnan(v)) squares += (v - s.mean) * (v - s.mean);
-  }
-  s.sd = std::sqrt(squares / static_cast<double>(s.n - 1));
-  const double half = student_t_quantile(0.975, static_cast<double>(s.n - 1)) * s.sd /
-                      std::sqrt(static_cast<double>(s.n));
+  s.sd = std::sqrt(squares_ / static_cast<double>(n_ - 1));
+  const double half = student_t_quantile(0.975, static_cast<double>(n_ - 1)) * s.sd /
+                      std::sqrt(static_cast<double>(n_));
   s.ci95_low = s.mean - half;
   s.ci95_high = s.mean + half;
   return s;
+}
+
+SampleSummary summarize(const std::vector<double>& values) {
+  SampleAccumulator accumulator;
+  for (const double v : values) accumulator.add(v);
+  return accumulator.summary();
 }
 
 }  // namespace ilgm::engine

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "ilgm/core/units.hpp"
 
@@ -93,6 +94,25 @@ TEST(Statistics, SummaryOfASample) {
   EXPECT_EQ(constant.sd, 0.0);
   EXPECT_EQ(constant.ci95_low, 0.25);
   EXPECT_EQ(constant.ci95_high, 0.25);
+}
+
+TEST(Statistics, OnePassAgreesWithTwoPass) {
+  // A sample far from zero relative to its spread (mean / sd about 1400), where a naive
+  // one-pass sum of squares would lose most digits. Welford's update keeps the mean to about
+  // n * 2^-52 relative, and the sd to about n * 2^-52 * mean / sd, of the two-pass values
+  // (computed here in long double): the bounds below.
+  std::vector<double> values;
+  for (int i = 0; i < 1000; ++i) values.push_back(1000.0 + std::sin(i));
+  long double sum = 0, squares = 0;
+  for (const double v : values) sum += v;
+  const long double mean = sum / values.size();
+  for (const double v : values) squares += (v - mean) * (v - mean);
+  const double sd = static_cast<double>(std::sqrt(squares / (values.size() - 1)));
+  const SampleSummary s = summarize(values);
+  EXPECT_EQ(s.n, 1000u);
+  const double n_eps = 1000 * 0x1p-52;
+  EXPECT_NEAR(s.mean, static_cast<double>(mean), n_eps * 1000.0);
+  EXPECT_NEAR(s.sd, sd, n_eps * 1000.0);  // n eps (mean / sd) relative to sd
 }
 
 }  // namespace

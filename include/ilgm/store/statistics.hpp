@@ -28,7 +28,23 @@ struct SampleSummary {
   double ci95_high = 0.0;  ///< mean + t(0.975, n-1) sd / sqrt(n); NaN when n < 2
 };
 
-/// Mean, standard deviation and 95% confidence interval of the mean of `values` (two-pass).
+/// A sample summarised as it arrives, in one pass (Welford's update of the mean and of the sum
+/// of squared deviations), so that a summary needs no copy of its sample: the index summarises
+/// every (configuration, step, metric) while it reads the runs one at a time. NaN values are
+/// left out. Against the two-pass formulas the results differ only in the last bits.
+class SampleAccumulator {
+ public:
+  void add(double value);
+  SampleSummary summary() const;
+
+ private:
+  std::size_t n_ = 0;
+  double mean_ = 0.0;
+  double squares_ = 0.0;  ///< sum of squared deviations from the running mean
+};
+
+/// Mean, standard deviation and 95% confidence interval of the mean of `values`
+/// (SampleAccumulator over them).
 SampleSummary summarize(const std::vector<double>& values);
 
 }  // namespace ilgm::engine

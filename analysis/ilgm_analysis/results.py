@@ -54,7 +54,7 @@ TEST_METRICS = list(TEST_COLUMNS)
 _INTEGER_METRICS = {"block", "first_attempt", "attempts", "successes", "reach1_failures",
                     "no_contact", "hand_in_object", "grasp_power", "grasp_precision", "grasp_side", "grasp_other",
                     "attempt", "trials", "offgrid_trials", "offgrid_successes"}
-_RUN_READ_SLICE = 256  # runs per read of a virtual dataset (each opens its source files)
+_RUN_READ_SLICE = 256  # runs per read of an index stack: memory stays that of a slice
 
 
 def _hashable(v):
@@ -334,7 +334,7 @@ class Results:
 
     def _stack(self, dataset: str, metrics: Sequence[str], step_name: str,
                group: str, columns: Sequence[str]) -> pd.DataFrame:
-        # The index's virtual datasets read the run files directly: check them first.
+        # A run whose file no longer matches its record is left out here as everywhere.
         self._exclude_corrupt()
         runs = self.runs
         complete = runs["status"].to_numpy() == "complete"
@@ -353,7 +353,6 @@ class Results:
                     try:
                         block = d[start:start + _RUN_READ_SLICE]  # [run, step, metric]
                     except OSError as e:
-                        self._find_bad_run(start, _RUN_READ_SLICE)
                         raise ResultsError(self.index_path, f"reading /{dataset} failed: {e}")
                     for i in range(block.shape[0]):
                         r = start + i
@@ -365,10 +364,6 @@ class Results:
                         df.insert(0, step_name, np.nonzero(rows)[0])
                         df.insert(0, "_run", r)
                         frames.append(df)
-            # Sources the index could not open read as NaN: say so rather than lose data.
-            have = {int(x) for df in frames for x in df["_run"].iloc[:1]}
-            lost = [runs["key"].iloc[r] for r in np.nonzero(complete)[0] if r not in have]
-            self._check_lost(lost, dataset, group)
         else:
             for r in np.nonzero(complete)[0]:
                 rf = self.run(runs["key"].iloc[r])
@@ -389,24 +384,6 @@ class Results:
             if c in _INTEGER_METRICS or c == step_name:
                 out[c] = out[c].astype(np.int64)
         return out[cols]
-
-    def _find_bad_run(self, start: int, count: int) -> None:
-        """Opens the run files of rows start..start+count; raises for the first bad one."""
-        part = self.runs.iloc[start:start + count]
-        for key in part.loc[part["status"] == "complete", "key"]:
-            self._run_files.pop(key, None)
-            self.run(key)
-
-    def _check_lost(self, lost: List[str], dataset: str, group: str) -> None:
-        for key in lost:
-            self._run_files.pop(key, None)
-            rf = self.run(key)  # raises a clear error if the file went bad since indexing
-            n = rf.n_blocks if group == "curve" else rf.n_tests
-            if n > 0:
-                raise ResultsError(rf.path, f"the index's /{dataset} reads nothing for this run "
-                                            f"although the file has {n} rows (moved files, or "
-                                            f"too many open files: see docs/HDF5.md); rebuild "
-                                            f"with `ilgm index {self.dir}`")
 
     def curves(self, config_keys: bool = True) -> pd.DataFrame:
         """Learning (babbling) curves, tidy: one row per complete run × block, columns key,

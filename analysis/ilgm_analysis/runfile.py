@@ -36,7 +36,7 @@ RUN_FORMAT = "ilgm-run"
 INDEX_FORMAT = "ilgm-index"
 #: format_version values this package reads, per format (docs/HDF5.md; ``ilgm run`` reruns
 #: files of older versions).
-KNOWN_FORMAT_VERSIONS = {"ilgm-run": (RUN_FORMAT_VERSION,), "ilgm-index": (2,)}
+KNOWN_FORMAT_VERSIONS = {"ilgm-run": (RUN_FORMAT_VERSION,), "ilgm-index": (3,)}
 
 #: Columns of ``/curve`` (float64 ``[block, metric]``, docs/HDF5.md), in file order.
 CURVE_COLUMNS = [

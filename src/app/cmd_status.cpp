@@ -67,9 +67,9 @@ int cmd_status(const Args& args) {
 int cmd_index(const Args& args) {
   const std::string dir = directory_argument(
       args, "index",
-      "usage: ilgm index DIR\n(Re)builds DIR/index.h5 (run table, curves stacked [run, block,\n"
-      "metric] as virtual datasets) and DIR/summary.csv (per configuration and block: n, mean,\n"
-      "sd, 95% CI across seeds) from the complete run files in DIR/runs.\n");
+      "usage: ilgm index DIR\n(Re)builds DIR/index.h5 (run table, curves copied into stacks [run,\n"
+      "block, metric]) and DIR/summary.csv (per configuration and block: n, mean, sd, 95% CI\n"
+      "across seeds) from the complete run files in DIR/runs.\n");
   if (dir.empty()) return 0;
   const engine::Manifest manifest = engine::read_manifest(dir);
   engine::IndexOptions options;

@@ -1,5 +1,9 @@
-// index.h5 (run table, virtual curve stacks, external links) and summary.csv.
+// index.h5 (run table, the runs' curves copied into stacks, external links) and summary.csv,
+// built in one pass over the runs and one over their configurations, so that memory is bounded
+// whatever the number of runs (index.hpp gives the bound).
 #include "ilgm/store/index.hpp"
+
+#include <hdf5_hl.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -8,9 +12,13 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <future>
 #include <limits>
 #include <map>
 #include <set>
+#include <tuple>
+#include <type_traits>
 
 #include "h5.hpp"
 #include "ilgm/core/error.hpp"
@@ -34,17 +42,20 @@ std::vector<std::string> test_metric_names() { return column_names(test_columns(
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+/// Rows of a run table column held before they are written (a write per row would cost about
+/// a third more time): the table's memory is one batch.
+constexpr hsize_t kBatch = 1024;
+/// Bytes of a chunk (more only when one run's table is larger): small enough that reading one
+/// run (h5py, the summary) reads little else.
+constexpr std::size_t kChunkBytes = 64 * 1024;
+/// Chunks of a dataset that libhdf5 caches: those that the rows being written fill (a run's
+/// row spans more than one when a longer run made the dataset grow), each written when it
+/// leaves the cache. So memory is these chunks, not libhdf5's default of 1 MiB per dataset.
+constexpr std::size_t kCachedChunks = 4;
 
-/// What the index needs to know of one run.
-struct RunEntry {
-  RunStatus status;
-  hsize_t blocks = 0;     ///< rows of /curve (complete runs)
-  hsize_t snapshots = 0;  ///< rows of /test (complete runs)
-  hsize_t conditions = 0; ///< rows of /conditions (complete runs with a test)
-  double wall_time_s = kNaN;
-};
-
-std::string relative_run_file(const std::string& key) { return "runs/" + key + ".h5"; }
+/// A run file's path relative to the results directory, as index.h5 stores it:
+/// run_file_path() of an empty directory, so that it follows wherever the run files are kept.
+std::string relative_run_file(const std::string& key) { return run_file_path("", key); }
 
 std::string hex16(std::uint64_t value) {
   char text[17];
@@ -52,218 +63,217 @@ std::string hex16(std::uint64_t value) {
   return text;
 }
 
-/// Opens a complete run file and reads the lengths of its curves and its wall time.
-void read_run_shape(const std::string& path, RunEntry& entry) {
+/// The dataspace of `dataset` with the block at `start` of size `count` selected.
+h5::Handle select_in(hid_t dataset, const std::vector<hsize_t>& start,
+                     const std::vector<hsize_t>& count, const std::string& where) {
+  h5::Handle space = h5::space_handle(H5Dget_space(dataset), where, "H5Dget_space");
+  h5::check(
+      H5Sselect_hyperslab(space, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
+      where, "H5Sselect_hyperslab");
+  return space;
+}
+
+/// A dataset [run, d1, ..., dk] of index.h5, chunked, that the runs fill row by row. An axis
+/// given as 0 grows to the longest run's as rows come (the curves: no pass over the run files
+/// is needed to find their length), so the dataset is made at the first row, whose shape gives
+/// the chunks theirs. Stacks write each run at its place and libhdf5's chunk cache gathers the
+/// runs of a chunk; run table columns put() rows in order, written a batch at a time. What no
+/// run wrote reads as the fill value, NaN for float64.
+class RunDataset {
+ public:
+  RunDataset(hid_t loc, std::string name, hid_t file_type, hid_t mem_type, hsize_t runs,
+             std::vector<hsize_t> axes, std::string units, std::string description,
+             const std::string& where)
+      : loc_(loc),
+        name_(std::move(name)),
+        attrs_{std::move(units), std::move(description)},
+        where_(where) {
+    file_type_ = h5::type_handle(H5Tcopy(file_type), where_, "H5Tcopy");
+    mem_type_ = h5::type_handle(H5Tcopy(mem_type), where_, "H5Tcopy");
+    dims_ = {runs};
+    dims_.insert(dims_.end(), axes.begin(), axes.end());
+  }
+
+  const std::vector<hsize_t>& dims() const { return dims_; }
+
+  /// Writes `rows` rows from `first` on from `data` (of the memory type, row-major), each of
+  /// the shape `extent` (the axes after run).
+  void write(hsize_t first, hsize_t rows, const std::vector<hsize_t>& extent, const void* data) {
+    if (!dataset_.valid()) create(extent);
+    std::vector<hsize_t> start(dims_.size(), 0), count{rows};
+    start[0] = first;
+    count.insert(count.end(), extent.begin(), extent.end());
+    if (!std::equal(count.begin() + 1, count.end(), dims_.begin() + 1, std::less_equal<>())) {
+      for (std::size_t k = 1; k < dims_.size(); ++k) dims_[k] = std::max(dims_[k], count.at(k));
+      h5::check(H5Dset_extent(dataset_, dims_.data()), where_, "H5Dset_extent");
+    }
+    h5::check(H5Dwrite(dataset_, mem_type_, h5::simple_space(count, where_),
+                       select_in(dataset_, start, count, where_), H5P_DEFAULT, data),
+              where_, "write runs");
+  }
+
+  /// Adds the next row of a column of fixed shape: a number, a bool (h5::bool_type()), a
+  /// string or a list.
+  template <class T>
+  void put(const T& value) {
+    if constexpr (std::is_same_v<T, std::string>) {
+      texts_.push_back(value);
+    } else if constexpr (std::is_same_v<T, std::vector<double>>) {
+      for (const double v : value) put_bytes(v);
+    } else {
+      static_assert(std::is_arithmetic_v<T>, "a number, a bool, a string or a list");
+      put_bytes(std::conditional_t<std::is_same_v<T, bool>, std::int8_t, T>(value));
+    }
+    if (++pending_ < kBatch && written_ + pending_ < dims_[0]) return;
+    std::vector<const char*> texts;
+    for (const auto& t : texts_) texts.push_back(t.c_str());
+    write(written_, pending_, {dims_.begin() + 1, dims_.end()},
+          texts_.empty() ? static_cast<const void*>(bytes_.data()) : texts.data());
+    written_ += pending_;
+    pending_ = 0;
+    bytes_.clear();
+    texts_.clear();
+  }
+
+  /// Row `run` [d1, ..., dk] as float64.
+  std::vector<double> read(hsize_t run) const {
+    std::vector<hsize_t> start(dims_.size(), 0), count = dims_;
+    start[0] = run;
+    count[0] = 1;
+    std::size_t n = 1;
+    for (const hsize_t c : count) n *= static_cast<std::size_t>(c);
+    std::vector<double> row(n, kNaN);
+    if (!dataset_.valid() || n == 0) return row;
+    h5::check(H5Dread(dataset_, H5T_NATIVE_DOUBLE, h5::simple_space(count, where_),
+                      select_in(dataset_, start, count, where_), H5P_DEFAULT, row.data()),
+              where_, "read a run");
+    return row;
+  }
+
+  /// The dataset, made now if no run wrote a row.
+  hid_t finish() {
+    if (!dataset_.valid()) create(std::vector<hsize_t>(dims_.size() - 1, 1));
+    return dataset_;
+  }
+
+ private:
+  void create(const std::vector<hsize_t>& extent) {
+    std::vector<hsize_t> max_dims{std::max<hsize_t>(dims_[0], 1)}, chunk{1};  // max >= a chunk
+    std::size_t bytes = H5Tget_size(file_type_);
+    for (std::size_t k = 1; k < dims_.size(); ++k) {
+      max_dims.push_back(dims_[k] == 0 ? H5S_UNLIMITED : dims_[k]);
+      chunk.push_back(std::max({extent.at(k - 1), dims_[k], hsize_t{1}}));
+      bytes *= static_cast<std::size_t>(chunk[k]);
+    }
+    chunk[0] = std::clamp<hsize_t>(kChunkBytes / bytes, 1, max_dims[0]);
+    h5::Handle space = h5::space_handle(
+        H5Screate_simple(static_cast<int>(dims_.size()), dims_.data(), max_dims.data()), where_,
+        "H5Screate_simple");
+    h5::Handle dcpl = h5::plist_handle(H5Pcreate(H5P_DATASET_CREATE), where_, "H5Pcreate");
+    // No time stamps: the same runs give the same index.
+    h5::check(H5Pset_obj_track_times(dcpl, false), where_, "H5Pset_obj_track_times");
+    h5::check(H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data()), where_,
+              "H5Pset_chunk");
+    if (H5Tequal(mem_type_, H5T_NATIVE_DOUBLE) > 0) {
+      h5::check(H5Pset_fill_value(dcpl, H5T_NATIVE_DOUBLE, &kNaN), where_, "H5Pset_fill_value");
+    }
+    h5::Handle dapl = h5::plist_handle(H5Pcreate(H5P_DATASET_ACCESS), where_, "H5Pcreate");
+    h5::check(
+        H5Pset_chunk_cache(dapl, 521, kCachedChunks * bytes * chunk[0], H5D_CHUNK_CACHE_W0_DEFAULT),
+        where_, "H5Pset_chunk_cache");
+    dataset_ = h5::dataset_handle(
+        H5Dcreate2(loc_, name_.c_str(), file_type_, space, H5P_DEFAULT, dcpl, dapl), where_,
+        "create dataset");
+    h5::write_attr(dataset_, "units", attrs_[0], where_);
+    h5::write_attr(dataset_, "description", attrs_[1], where_);
+  }
+
+  template <class T>
+  void put_bytes(T value) {
+    const auto* p = reinterpret_cast<const unsigned char*>(&value);
+    bytes_.insert(bytes_.end(), p, p + sizeof value);
+  }
+
+  hid_t loc_;
+  std::string name_, attrs_[2], where_;
+  h5::Handle file_type_, mem_type_, dataset_;
+  std::vector<hsize_t> dims_;
+  std::vector<unsigned char> bytes_;  // rows put and not yet written
+  std::vector<std::string> texts_;
+  hsize_t pending_ = 0, written_ = 0;
+};
+
+/// A stack of index.h5: the dataset `source` of every complete run file (its columns from
+/// `first` on, named `columns`) along a first axis `run`; `scales` names the other axes.
+struct StackDef {
+  const char* name;
+  const char* source;
+  std::size_t first;
+  std::vector<ColumnInfo> columns;
+  std::vector<std::string> scales;
+  const char* description;
+};
+
+std::vector<StackDef> stack_defs() {
+  // /curves leaves out /curve's first column, `block`: the block axis itself.
+  ILGM_DEMAND(std::string(curve_columns()[0].name) == "block", "index: /curve starts with block");
+  const auto def = [](const char* name, const char* source, std::size_t first,
+                      const std::vector<ColumnInfo>& columns, std::vector<std::string> scales,
+                      const char* description) {
+    return StackDef{name, source, first, columns, std::move(scales), description};
+  };
+  return {def("curves", "curve", 1, {curve_columns().begin() + 1, curve_columns().end()},
+              {"block", "curve_metric"},
+              "learning curves of every run [run, block, metric], from runs/<key>.h5:/curve "
+              "without its block column; NaN where the run is not complete or shorter"),
+          def("test_curves", "test", 0, test_columns(), {"snapshot", "test_metric"},
+              "test curves of every run [run, snapshot, metric], from runs/<key>.h5:/test; NaN "
+              "where the run is not complete or shorter"),
+          def("conditions", "conditions", 0, condition_columns(), {"condition", "condition_field"},
+              "the conditions each run's test mode evaluated [run, condition, field], from "
+              "runs/<key>.h5:/conditions; NaN where the run is not complete or has fewer"),
+          def("test_conditions", "test_conditions", 0, condition_test_columns(),
+              {"snapshot", "condition", "condition_metric"},
+              "test mode per condition of every run [run, snapshot, condition, metric], from "
+              "runs/<key>.h5:/test_conditions; NaN where the run is not complete, shorter or "
+              "has fewer conditions")};
+}
+
+/// A table of a run file: its shape and its values (row-major).
+struct Table {
+  std::vector<hsize_t> extent;
+  std::vector<double> values;
+};
+
+/// Reads the tables of `defs` (the columns from `first` on) and the wall time of a complete
+/// run file, all before anything is copied: a file that fails to read leaves only its row
+/// (corrupt) in the index. A run without tests has neither /conditions nor /test_conditions.
+std::vector<Table> read_run(const std::string& path, const std::vector<StackDef>& defs,
+                            double& wall_time_s) {
   h5::Handle fapl = h5::file_access(H5F_LIBVER_EARLIEST, path);
   h5::Handle file = h5::file_handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl), path, "open");
-  {
-    h5::Handle d = h5::open_dataset(file, "/curve", path);
-    entry.blocks = h5::dataset_dims(d, path + ": /curve").at(0);
-  }
-  {
-    h5::Handle d = h5::open_dataset(file, "/test", path);
-    entry.snapshots = h5::dataset_dims(d, path + ": /test").at(0);
-  }
-  if (entry.snapshots > 0) {
-    h5::Handle d = h5::open_dataset(file, "/conditions", path);
-    entry.conditions = h5::dataset_dims(d, path + ": /conditions").at(0);
+  std::vector<Table> tables(defs.size());
+  for (std::size_t s = 0; s < defs.size() && (s < 2 || tables[1].extent[0] > 0); ++s) {
+    const StackDef& def = defs[s];
+    const std::string w = path + ": /" + def.source;
+    h5::Handle d = h5::open_dataset(file, def.source, path);
+    std::vector<hsize_t> extent = h5::dataset_dims(d, w);
+    const std::size_t width = def.first + def.columns.size();
+    if (extent.size() != def.scales.size() || extent.back() != width) {
+      throw RunError(w + ": not of the shape of the format");
+    }
+    const std::vector<double> all = h5::read_doubles(d, w);
+    for (std::size_t v = 0; v < all.size(); ++v) {
+      if (v % width >= def.first) tables[s].values.push_back(all[v]);
+    }
+    extent.back() = def.columns.size();
+    tables[s].extent = std::move(extent);
   }
   h5::Handle prov = h5::open_group(file, "provenance", path);
-  if (h5::attribute_exists(prov, "wall_time_s")) {
-    entry.wall_time_s = h5::read_attr_double(prov, "wall_time_s", path + ": /provenance");
-  }
-}
-
-/// A contiguous 1-D (or [n, width]) dataset of `n` rows with description and units.
-void write_column(hid_t group, const std::string& where, const std::string& name, hid_t file_type,
-                  hid_t mem_type, std::vector<hsize_t> dims, const void* data,
-                  const std::string& units, const std::string& description) {
-  h5::write_dataset(group, name, file_type, mem_type, dims, data, units, description,
-                    where + "/" + name);
-}
-
-void write_string_column(hid_t group, const std::string& where, const std::string& name,
-                         const std::vector<std::string>& values, const std::string& description) {
-  h5::Handle type = h5::string_type();
-  std::vector<const char*> texts;
-  for (const auto& v : values) texts.push_back(v.c_str());
-  write_column(group, where, name, type, type, {values.size()}, texts.data(), "", description);
-}
-
-/// One column of the run table holding the value of configuration key `key` for every run.
-void write_varied_column(hid_t group, const std::string& where, const std::string& key,
-                         const std::vector<RunSpec>& runs) {
-  const KeySpec* spec = find_key(key);
-  ILGM_DEMAND(spec != nullptr, "index: varied key '" + key + "' is not a configuration key");
-  const std::string description = "configuration key " + key + ": " + spec->meaning;
-  const std::size_t n = runs.size();
-  switch (spec->type) {
-    case ValueType::Bool: {
-      std::vector<std::int8_t> v;
-      for (const auto& r : runs) v.push_back(std::get<bool>(get_value(r.config, key)) ? 1 : 0);
-      h5::Handle type = h5::bool_type();
-      write_column(group, where, key, type, type, {n}, v.data(), spec->unit, description);
-      break;
-    }
-    case ValueType::Int: {
-      std::vector<std::int64_t> v;
-      for (const auto& r : runs) v.push_back(std::get<std::int64_t>(get_value(r.config, key)));
-      write_column(group, where, key, H5T_STD_I64LE, H5T_NATIVE_INT64, {n}, v.data(), spec->unit,
-                   description);
-      break;
-    }
-    case ValueType::Real: {
-      std::vector<double> v;
-      for (const auto& r : runs) v.push_back(std::get<double>(get_value(r.config, key)));
-      write_column(group, where, key, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, v.data(), spec->unit,
-                   description);
-      break;
-    }
-    case ValueType::String: {
-      std::vector<std::string> v;
-      for (const auto& r : runs) v.push_back(std::get<std::string>(get_value(r.config, key)));
-      write_string_column(group, where, key, v, description);
-      break;
-    }
-    case ValueType::RealList: {
-      const std::size_t width = spec->list_length;
-      std::vector<double> v;
-      for (const auto& r : runs) {
-        const auto list = std::get<std::vector<double>>(get_value(r.config, key));
-        ILGM_DEMAND(list.size() == width, "index: list key '" + key + "' of the wrong length");
-        v.insert(v.end(), list.begin(), list.end());
-      }
-      write_column(group, where, key, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, width}, v.data(),
-                   spec->unit, description);
-      break;
-    }
-  }
-}
-
-const std::vector<ColumnInfo>& table_columns(const std::string& table) {
-  return table == "curve" ? curve_columns() : test_columns();
-}
-
-/// Position of column `name` in the run file's table `/<table>`.
-std::size_t column_index(const std::string& table, const std::string& name) {
-  const auto& columns = table_columns(table);
-  for (std::size_t i = 0; i < columns.size(); ++i) {
-    if (name == columns[i].name) return i;
-  }
-  ILGM_DEMAND(false, "index: no column " + table + ":" + name);
-  return 0;
-}
-
-/// A virtual dataset [run, step, metric] mapping the columns `metrics` of the table
-/// `/<group>` [step, column] of every complete run: one mapping per run (the metrics are
-/// consecutive columns of the table), so libhdf5 holds one mapping per run, not one per metric.
-void write_stack(hid_t file, const std::string& where, const std::string& name,
-                 const std::string& group, const std::vector<std::string>& metrics,
-                 const std::vector<RunSpec>& runs, const std::vector<RunEntry>& entries,
-                 hsize_t RunEntry::*steps, const std::string& step_name,
-                 const std::string& description) {
-  const std::string w = where + ": /" + name;
-  hsize_t max_steps = 0;
-  for (const auto& e : entries) max_steps = std::max(max_steps, e.*steps);
-  const std::vector<hsize_t> dims{runs.size(), max_steps, metrics.size()};
-  h5::Handle space = h5::simple_space(dims, w);
-  h5::Handle dcpl = h5::plist_handle(H5Pcreate(H5P_DATASET_CREATE), w, "H5Pcreate");
-  h5::check(H5Pset_obj_track_times(dcpl, false), w, "H5Pset_obj_track_times");
-  const double fill = kNaN;
-  h5::check(H5Pset_fill_value(dcpl, H5T_NATIVE_DOUBLE, &fill), w, "H5Pset_fill_value");
-  const hsize_t first_column = column_index(group, metrics.at(0));
-  const hsize_t columns = table_columns(group).size();
-  for (std::size_t m = 0; m < metrics.size(); ++m) {
-    ILGM_DEMAND(column_index(group, metrics[m]) == first_column + m,
-                "index: the metrics of /" + name + " are not consecutive columns of /" + group);
-  }
-  h5::Handle selection = h5::simple_space(dims, w);
-  const std::string source_dataset = "/" + group;
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    const hsize_t n = entries[r].*steps;
-    if (!entries[r].status.complete() || n == 0) continue;
-    const std::string source_file = relative_run_file(runs[r].key);
-    const hsize_t start[3] = {r, 0, 0};
-    const hsize_t count[3] = {1, n, metrics.size()};
-    h5::check(H5Sselect_hyperslab(selection, H5S_SELECT_SET, start, nullptr, count, nullptr), w,
-              "select mapping");
-    h5::Handle source = h5::simple_space({n, columns}, w);
-    const hsize_t source_start[2] = {0, first_column};
-    const hsize_t source_count[2] = {n, metrics.size()};
-    h5::check(
-        H5Sselect_hyperslab(source, H5S_SELECT_SET, source_start, nullptr, source_count, nullptr),
-        w, "select source columns");
-    h5::check(H5Pset_virtual(dcpl, selection, source_file.c_str(), source_dataset.c_str(), source),
-              w, "H5Pset_virtual");
-  }
-  h5::Handle dset = h5::dataset_handle(
-      H5Dcreate2(file, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), w,
-      "create virtual dataset");
-  h5::write_attr(dset, "description", description, w);
-  h5::write_attr(dset, "units", "see attribute metric_units", w);
-  h5::write_attr(dset, "dims", std::vector<std::string>{"run", step_name, "metric"}, w);
-  h5::write_attr(dset, "metrics", metrics, w);
-  std::vector<std::string> units;
-  for (const auto& m : metrics)
-    units.emplace_back(table_columns(group)[column_index(group, m)].units);
-  h5::write_attr(dset, "metric_units", units, w);
-}
-
-/// A virtual dataset [run, d1, ..., dk] mapping the whole dataset `/<source>` of rank k of every
-/// complete run whose `extent` (its shape, given per run) is not empty, NaN elsewhere. The last
-/// dimension (metrics or fields, fixed by the format) is the same for every run.
-void write_whole_stack(hid_t file, const std::string& where, const std::string& name,
-                       const std::string& source, const std::vector<RunSpec>& runs,
-                       const std::vector<RunEntry>& entries,
-                       const std::vector<std::vector<hsize_t>>& extents,
-                       const std::vector<ColumnInfo>& columns,
-                       const std::vector<std::string>& dim_names, const std::string& description) {
-  const std::string w = where + ": /" + name;
-  const std::size_t rank = dim_names.size() - 1;  // of the source
-  std::vector<hsize_t> dims(rank + 1, 0);
-  dims[0] = runs.size();
-  for (const auto& e : extents) {
-    for (std::size_t k = 0; k < e.size(); ++k) dims[k + 1] = std::max(dims[k + 1], e[k]);
-  }
-  dims[rank] = columns.size();
-  h5::Handle space = h5::simple_space(dims, w);
-  h5::Handle dcpl = h5::plist_handle(H5Pcreate(H5P_DATASET_CREATE), w, "H5Pcreate");
-  h5::check(H5Pset_obj_track_times(dcpl, false), w, "H5Pset_obj_track_times");
-  const double fill = kNaN;
-  h5::check(H5Pset_fill_value(dcpl, H5T_NATIVE_DOUBLE, &fill), w, "H5Pset_fill_value");
-  h5::Handle selection = h5::simple_space(dims, w);
-  const std::string source_dataset = "/" + source;
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    const std::vector<hsize_t>& extent = extents[r];
-    if (!entries[r].status.complete() || extent.empty() || extent[0] == 0) continue;
-    ILGM_DEMAND(extent.size() == rank && extent[rank - 1] == columns.size(),
-                "index: /" + name + ": a run's extent does not fit");
-    std::vector<hsize_t> start(rank + 1, 0), count(rank + 1, 1);
-    start[0] = r;
-    for (std::size_t k = 0; k < rank; ++k) count[k + 1] = extent[k];
-    h5::check(H5Sselect_hyperslab(selection, H5S_SELECT_SET, start.data(), nullptr, count.data(),
-                                  nullptr),
-              w, "select mapping");
-    h5::Handle source_space = h5::simple_space(extent, w);
-    h5::check(H5Sselect_all(source_space), w, "select source");
-    const std::string source_file = relative_run_file(runs[r].key);
-    h5::check(H5Pset_virtual(dcpl, selection, source_file.c_str(), source_dataset.c_str(),
-                             source_space),
-              w, "H5Pset_virtual");
-  }
-  h5::Handle dset = h5::dataset_handle(
-      H5Dcreate2(file, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), w,
-      "create virtual dataset");
-  h5::write_attr(dset, "description", description, w);
-  h5::write_attr(dset, "units", "see attribute metric_units", w);
-  h5::write_attr(dset, "dims", dim_names, w);
-  std::vector<std::string> names, units;
-  for (const auto& c : columns) {
-    names.emplace_back(c.name);
-    units.emplace_back(c.units);
-  }
-  h5::write_attr(dset, "metrics", names, w);
-  h5::write_attr(dset, "metric_units", units, w);
+  wall_time_s = h5::attribute_exists(prov, "wall_time_s")
+                    ? h5::read_attr_double(prov, "wall_time_s", path + ": /provenance")
+                    : kNaN;
+  return tables;
 }
 
 // ---- summary.csv -----------------------------------------------------------------------------
@@ -285,88 +295,69 @@ std::string number(double value) {
   return std::string(text, result.ptr);
 }
 
-/// Reads the columns `metrics` of the table `/<group>` [step, column]: [metric][step].
-std::vector<std::vector<double>> read_curve(const std::string& path, const std::string& group,
-                                            const std::vector<std::string>& metrics) {
-  h5::Handle fapl = h5::file_access(H5F_LIBVER_EARLIEST, path);
-  h5::Handle file = h5::file_handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl), path, "open");
-  const std::string object = "/" + group;
-  h5::Handle d = h5::open_dataset(file, object, path);
-  const std::vector<double> table = h5::read_doubles(d, path + ": " + object);
-  const std::size_t columns = table_columns(group).size();
-  const std::size_t steps = table.size() / columns;
-  std::vector<std::vector<double>> values;
-  for (const auto& m : metrics) {
-    const std::size_t c = column_index(group, m);
-    std::vector<double> column(steps);
-    for (std::size_t i = 0; i < steps; ++i) column[i] = table[i * columns + c];
-    values.push_back(std::move(column));
-  }
-  return values;
-}
+/// (hash, position) of every run.
+using Members = std::vector<std::pair<std::uint64_t, std::size_t>>;
 
-void write_summary(const std::string& path, const std::string& temp, const std::string& results_dir,
-                   const std::vector<RunSpec>& runs, const std::vector<RunEntry>& entries,
-                   const std::vector<std::string>& varied) {
-  // `temp` is in a PrivateDir: no other user can have planted a link there.
+/// Writes summary.csv to `temp` (in a PrivateDir, where no one can have planted a link) from
+/// the curves as copied into the index (stacks 0 and 1). `members` holds (configuration hash,
+/// position) of every run: sorted, it puts each configuration's runs together, so only one
+/// configuration's accumulators exist at a time whatever the order of the runs; configurations
+/// are then taken in the order of their first run.
+void write_summary(const std::string& temp, const std::vector<RunSpec>& runs, Members& members,
+                   const std::vector<std::string>& varied, const std::vector<StackDef>& defs,
+                   const std::vector<RunDataset>& stacks) {
   std::ofstream out(temp, std::ios::binary | std::ios::trunc);
   if (!out) throw RunError(temp + ": cannot create");
   out << "config";
   for (const auto& k : varied) out << ',' << csv_field(k);
   out << ",curve,step,metric,n,mean,sd,ci95_low,ci95_high\n";
-
-  // Configurations in order of first appearance.
-  std::vector<std::uint64_t> order;
-  std::map<std::uint64_t, std::vector<std::size_t>> members;
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    auto& list = members[runs[r].config_hash];
-    if (list.empty()) order.push_back(runs[r].config_hash);
-    list.push_back(r);
+  std::sort(members.begin(), members.end());
+  std::vector<std::pair<std::size_t, std::size_t>> configs;  // (first run, first member)
+  for (std::size_t i = 0; i < members.size(); ++i) {
+    if (i == 0 || members[i].first != members[i - 1].first) {
+      configs.emplace_back(members[i].second, i);
+    }
   }
-  struct Curve {
-    const char* label;
-    const char* group;
-    std::vector<std::string> metrics;
-  };
-  const std::vector<Curve> curves{{"learning", "curve", curve_metric_names()},
-                                  {"test", "test", test_metric_names()}};
-  for (const std::uint64_t hash : order) {
-    const auto& list = members[hash];
+  std::sort(configs.begin(), configs.end());
+  for (const auto& [first_run, begin] : configs) {
+    const std::uint64_t hash = members[begin].first;
     std::string prefix = hex16(hash);
     for (const auto& k : varied) {
-      prefix += ',' + csv_field(format_value(get_value(runs[list.front()].config, k)));
+      prefix += ',' + csv_field(format_value(get_value(runs[first_run].config, k)));
     }
-    for (const auto& curve : curves) {
-      // values[run][metric][step] of the configuration's complete runs
-      std::vector<std::vector<std::vector<double>>> values;
+    for (std::size_t c = 0; c < 2; ++c) {
+      const std::vector<ColumnInfo>& metrics = defs[c].columns;
+      std::vector<SampleAccumulator> sample(stacks[c].dims()[1] * metrics.size());
+      // A run's rows past its end, and every row of a run that is not complete, are NaN and
+      // add nothing. Every row a run has holds numbers (its first columns are counts), so the
+      // configuration has the steps up to its last row with a number.
       std::size_t steps = 0;
-      for (std::size_t r : list) {
-        if (!entries[r].status.complete()) continue;
-        values.push_back(
-            read_curve(run_file_path(results_dir, runs[r].key), curve.group, curve.metrics));
-        for (const auto& v : values.back()) steps = std::max(steps, v.size());
-      }
-      std::vector<double> sample;
-      for (std::size_t step = 0; step < steps; ++step) {
-        for (std::size_t m = 0; m < curve.metrics.size(); ++m) {
-          sample.clear();
-          for (const auto& run : values) {
-            if (step < run[m].size()) sample.push_back(run[m][step]);
-          }
-          const SampleSummary s = summarize(sample);
-          out << prefix << ',' << curve.label << ',' << step << ',' << curve.metrics[m] << ','
-              << s.n << ',' << number(s.mean) << ',' << number(s.sd) << ',' << number(s.ci95_low)
-              << ',' << number(s.ci95_high) << '\n';
+      for (std::size_t i = begin; i < members.size() && members[i].first == hash; ++i) {
+        const std::vector<double> row = stacks[c].read(members[i].second);
+        for (std::size_t v = 0; v < row.size(); ++v) {
+          sample[v].add(row[v]);
+          if (!std::isnan(row[v])) steps = std::max(steps, v / metrics.size() + 1);
         }
+      }
+      for (std::size_t v = 0; v < steps * metrics.size(); ++v) {
+        const SampleSummary s = sample[v].summary();
+        out << prefix << ',' << (c == 0 ? "learning" : "test") << ',' << v / metrics.size() << ','
+            << metrics[v % metrics.size()].name << ',' << s.n << ',' << number(s.mean) << ','
+            << number(s.sd) << ',' << number(s.ci95_low) << ',' << number(s.ci95_high) << '\n';
       }
     }
   }
-  out.flush();
-  if (!out) throw RunError(temp + ": cannot write: " + std::strerror(errno));
   out.close();
   if (!out) throw RunError(temp + ": cannot write: " + std::strerror(errno));
-  rename_path(temp, path);
 }
+
+/// What the run table's columns take from a run.
+struct Row {
+  const RunSpec& run;
+  const RunStatus& status;
+  double wall_time_s;
+};
+using Fill = std::function<void(RunDataset&, const Row&)>;
 
 }  // namespace
 
@@ -377,55 +368,31 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
   report.runs = runs.size();
   report.index_path = (fs::path(results_dir) / "index.h5").string();
   report.summary_path = (fs::path(results_dir) / "summary.csv").string();
-  {
-    std::set<std::string> keys;
-    for (const auto& r : runs) {
-      ILGM_DEMAND(keys.insert(r.key).second, "build_index: run key " + r.key + " appears twice");
-    }
-  }
 
-  std::vector<RunEntry> entries(runs.size());
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    RunEntry& e = entries[r];
-    e.status = run_status(results_dir, runs[r].key);
-    if (e.status.complete()) {
-      try {
-        read_run_shape(run_file_path(results_dir, runs[r].key), e);
-      } catch (const RunError& error) {
-        e.status = {RunState::kCorrupt, error.what()};
-      }
-    }
-    switch (e.status.state) {
-      case RunState::kComplete:
-        ++report.complete;
-        break;
-      case RunState::kIncomplete:
-        ++report.incomplete;
-        break;
-      case RunState::kFailed:
-        ++report.failed;
-        break;
-      case RunState::kCorrupt:
-        ++report.corrupt;
-        break;
-      case RunState::kMissing:
-        ++report.missing;
-        break;
-    }
-  }
+  // The one structure that grows with the runs, 16 bytes each: first (hash of the key,
+  // position), sorted so that equal keys meet; then (configuration hash, position).
+  Members members(runs.size());
+  const std::hash<std::string> hash{};
+  for (std::size_t r = 0; r < runs.size(); ++r) members[r] = {hash(runs[r].key), r};
+  const auto key = [&runs](const auto& m) -> const std::string& { return runs[m.second].key; };
+  std::sort(members.begin(), members.end(), [&key](const auto& a, const auto& b) {
+    return std::tie(a.first, key(a)) < std::tie(b.first, key(b));
+  });
+  const auto twice =
+      std::adjacent_find(members.begin(), members.end(),
+                         [&key](const auto& a, const auto& b) { return key(a) == key(b); });
+  ILGM_DEMAND(twice == members.end(), "build_index: run key " + key(*twice) + " appears twice");
 
   // Varied keys: the given axis order first, then any other varied key by name.
-  std::vector<std::string> varied;
-  {
-    std::set<std::string> all;
-    for (const auto& r : runs) {
-      for (const auto& [k, v] : r.varied) all.insert(k);
-    }
-    for (const auto& a : options.axes) {
-      if (all.erase(a) > 0) varied.push_back(a);
-    }
-    varied.insert(varied.end(), all.begin(), all.end());
+  std::set<std::string> others;
+  for (const auto& r : runs) {
+    for (const auto& [k, v] : r.varied) others.insert(k);
   }
+  std::vector<std::string> varied;
+  for (const auto& a : options.axes) {
+    if (others.erase(a) > 0) varied.push_back(a);
+  }
+  varied.insert(varied.end(), others.begin(), others.end());
 
   // Written in a directory of this process's own and renamed into place: a link planted at
   // index.h5 or summary.csv is replaced, never written through.
@@ -433,171 +400,178 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
   remove_stale_private_dirs(results_dir, kClaimLease);  // of a process killed while indexing
   const PrivateDir workspace(results_dir);
   const std::string temp = workspace.file("index.h5");
-  {
-    const std::string& w = temp;
-    h5::Handle fapl = h5::file_access(H5F_LIBVER_V18, w);
-    h5::Handle fcpl = h5::plist_handle(H5Pcreate(H5P_FILE_CREATE), w, "H5Pcreate");
-    h5::check(H5Pset_obj_track_times(fcpl, false), w, "H5Pset_obj_track_times");
-    h5::Handle file =
-        h5::file_handle(H5Fcreate(temp.c_str(), H5F_ACC_TRUNC, fcpl, fapl), w, "create file");
-    h5::write_attr(file, "format", kIndexFormat, w);
-    h5::write_attr(file, "format_version", kIndexFormatVersion, w);
-    h5::write_attr(file, "sweep", options.sweep_name, w);
-    h5::write_attr(file, "runs", static_cast<std::int64_t>(runs.size()), w);
-    h5::write_attr(file, "description",
-                   "ILGM sweep index: run table, curves of every run stacked as virtual datasets "
-                   "over runs/<key>.h5 (NaN where missing), external links /runs/<key>; layout in "
-                   "docs/HDF5.md",
-                   w);
+  const std::string& w = temp;
+  h5::Handle fcpl = h5::plist_handle(H5Pcreate(H5P_FILE_CREATE), w, "H5Pcreate");
+  h5::check(H5Pset_obj_track_times(fcpl, false), w, "H5Pset_obj_track_times");
+  h5::Handle file = h5::file_handle(
+      H5Fcreate(temp.c_str(), H5F_ACC_TRUNC, fcpl, h5::file_access(H5F_LIBVER_V18, w)), w,
+      "create file");
+  h5::write_attr(file, "format", kIndexFormat, w);
+  h5::write_attr(file, "format_version", kIndexFormatVersion, w);
+  h5::write_attr(file, "sweep", options.sweep_name, w);
+  h5::write_attr(file, "runs", static_cast<std::int64_t>(runs.size()), w);
+  h5::write_attr(file, "description",
+                 "ILGM sweep index: run table, the curves of every run copied into stacks [run, "
+                 "...] (NaN where missing), external links /runs/<key>; layout in docs/HDF5.md",
+                 w);
 
-    // ---- the run table
-    {
-      h5::Handle table = h5::create_group(file, "run_table", w);
-      const std::string tw = w + ": /run_table";
-      std::vector<std::string> keys, configs, statuses_reason, files;
-      std::vector<std::int64_t> replicates;
-      std::vector<std::uint64_t> seeds;
-      std::vector<std::int8_t> states;
-      std::vector<double> walls;
-      for (std::size_t r = 0; r < runs.size(); ++r) {
-        keys.push_back(runs[r].key);
-        configs.push_back(hex16(runs[r].config_hash));
-        replicates.push_back(runs[r].replicate);
-        seeds.push_back(runs[r].seed);
-        states.push_back(static_cast<std::int8_t>(entries[r].status.state));
-        statuses_reason.push_back(entries[r].status.reason);
-        walls.push_back(entries[r].status.complete() ? entries[r].wall_time_s : kNaN);
-        files.push_back(entries[r].status.complete() ? relative_run_file(runs[r].key) : "");
-      }
-      const std::size_t n = runs.size();
-      write_string_column(table, tw, "key", keys, "run key (file stem of runs/<key>.h5)");
-      write_string_column(table, tw, "config", configs,
-                          "configuration hash (16 hex digits); runs of one configuration differ "
-                          "only by replicate");
-      write_column(table, tw, "replicate", H5T_STD_I64LE, H5T_NATIVE_INT64, {n}, replicates.data(),
-                   "index", "replicate index (seeds axis)");
-      write_column(table, tw, "seed", H5T_STD_U64LE, H5T_NATIVE_UINT64, {n}, seeds.data(), "",
-                   "the run's random seed");
-      std::vector<std::pair<std::string, int>> members;
-      for (int s = 0; s <= static_cast<int>(RunState::kMissing); ++s) {
-        members.emplace_back(run_state_name(static_cast<RunState>(s)), s);
-      }
-      h5::Handle status_type = h5::enum_type(members, tw + "/status");
-      write_column(table, tw, "status", status_type, status_type, {n}, states.data(), "code",
-                   "state of the run's output when the index was built");
-      write_string_column(table, tw, "reason", statuses_reason,
-                          "why the run is not complete (empty when complete)");
-      write_column(table, tw, "wall_time_s", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, walls.data(),
-                   "s", "wall time of the run (NaN unless complete)");
-      write_string_column(table, tw, "file", files,
-                          "run file relative to the results directory (empty unless complete)");
-      std::vector<std::string> columns{"key",    "config", "replicate",   "seed",
-                                       "status", "reason", "wall_time_s", "file"};
-      for (const auto& k : varied) {
-        ILGM_DEMAND(std::find(columns.begin(), columns.end(), k) == columns.end(),
-                    "index: varied key '" + k + "' collides with a run table column");
-        write_varied_column(table, tw, k, runs);
-        columns.push_back(k);
-      }
-      h5::write_attr(table, "description", "one row per run of the sweep, in manifest order", tw);
-      h5::write_attr(table, "columns", columns, tw);
-      h5::write_attr(table, "varied_keys", varied, tw);
-    }
-
-    // ---- the stacked curves (virtual datasets)
-    write_stack(file, w, "curves", "curve", curve_metric_names(), runs, entries, &RunEntry::blocks,
-                "block",
-                "learning curves of every run [run, block, metric] (virtual: maps "
-                "runs/<key>.h5:/curve [block, metric] without its block column; NaN where the run "
-                "is not complete or shorter)");
-    write_stack(
-        file, w, "test_curves", "test", test_metric_names(), runs, entries, &RunEntry::snapshots,
-        "snapshot",
-        "test curves of every run [run, snapshot, metric] (virtual: maps "
-        "runs/<key>.h5:/test [snapshot, metric]; NaN where the run is not complete or shorter)");
-
-    // ---- test mode per condition (virtual datasets)
-    {
-      std::vector<std::vector<hsize_t>> condition_extents, test_extents;
-      for (const auto& e : entries) {
-        const bool some = e.status.complete() && e.snapshots > 0;
-        condition_extents.push_back(
-            some ? std::vector<hsize_t>{e.conditions, condition_columns().size()}
-                 : std::vector<hsize_t>{});
-        test_extents.push_back(some ? std::vector<hsize_t>{e.snapshots, e.conditions,
-                                                           condition_test_columns().size()}
-                                    : std::vector<hsize_t>{});
-      }
-      write_whole_stack(file, w, "conditions", "conditions", runs, entries, condition_extents,
-                        condition_columns(), {"run", "condition", "field"},
-                        "the conditions each run's test mode evaluated [run, condition, field] "
-                        "(virtual: maps runs/<key>.h5:/conditions; NaN where the run is not "
-                        "complete or has fewer conditions)");
-      write_whole_stack(file, w, "test_conditions", "test_conditions", runs, entries,
-                        test_extents, condition_test_columns(),
-                        {"run", "snapshot", "condition", "metric"},
-                        "test mode per condition of every run [run, snapshot, condition, metric] "
-                        "(virtual: maps runs/<key>.h5:/test_conditions; NaN where the run is not "
-                        "complete, shorter or has fewer conditions)");
-    }
-
-    // ---- dimension scales: named dimensions and coordinates for netCDF-4 readers (xarray)
-    {
-      std::vector<std::string> keys;
-      for (const auto& r : runs) keys.push_back(r.key);
-      std::map<std::string, h5::Handle> scales;
-      scales.emplace("run", h5::create_string_coordinate(
-                                file, "run", keys, "run keys, in manifest order (/run_table)", w));
-      for (const char* d : {"block", "snapshot", "condition"}) {
-        scales.emplace(d, h5::create_dimension(file, d, w));
-      }
-      const std::vector<std::pair<const char*, std::vector<std::string>>> metrics{
-          {"curve_metric", curve_metric_names()},
-          {"test_metric", test_metric_names()},
-          {"condition_field", column_names(condition_columns())},
-          {"condition_metric", column_names(condition_test_columns())}};
-      for (const auto& [name, values] : metrics) {
-        scales.emplace(name, h5::create_string_coordinate(file, name, values,
-                                                          "names of the columns", w));
-      }
-      const std::vector<std::pair<std::string, std::vector<std::string>>> labelled{
-          {"curves", {"run", "block", "curve_metric"}},
-          {"test_curves", {"run", "snapshot", "test_metric"}},
-          {"conditions", {"run", "condition", "condition_field"}},
-          {"test_conditions", {"run", "snapshot", "condition", "condition_metric"}}};
-      for (const auto& [dataset, dims] : labelled) {
-        if (!h5::link_exists(file, dataset)) continue;
-        h5::Handle d = h5::open_dataset(file, dataset, w);
-        std::vector<hid_t> ids;
-        for (const auto& dim : dims) ids.push_back(scales.at(dim));
-        h5::attach_dimensions(d, ids, w + ": /" + dataset);
-      }
-      h5::Handle table = h5::open_group(file, "run_table", w);
-      for (const auto& column : h5::read_attr_strings(table, "columns", w)) {
-        h5::Handle d = h5::open_dataset(table, column, w);
-        h5::attach_dimensions(d, {scales.at("run")}, w + ": /run_table/" + column);
-      }
-    }
-
-    // ---- external links to the complete run files
-    {
-      h5::Handle group = h5::create_group(file, "runs", w);
-      h5::write_attr(group, "description",
-                     "external links to the complete run files (runs/<key>.h5), by key",
-                     w + ": /runs");
-      for (std::size_t r = 0; r < runs.size(); ++r) {
-        if (!entries[r].status.complete()) continue;
-        const std::string target = relative_run_file(runs[r].key);
-        h5::check(H5Lcreate_external(target.c_str(), "/", group, runs[r].key.c_str(), H5P_DEFAULT,
-                                     H5P_DEFAULT),
-                  w + ": /runs/" + runs[r].key, "create external link");
-      }
-    }
-    file.close(w);
+  // ---- the run table: each column with what it takes from a run
+  const hsize_t n = runs.size();
+  h5::Handle table = h5::create_group(file, "run_table", w);
+  const std::string tw = w + ": /run_table";
+  h5::Handle text = h5::string_type(), boolean = h5::bool_type();
+  std::vector<std::pair<std::string, int>> states;
+  for (int s = 0; s <= static_cast<int>(RunState::kMissing); ++s) {
+    states.emplace_back(run_state_name(static_cast<RunState>(s)), s);
   }
+  h5::Handle status_type = h5::enum_type(states, tw + "/status");
+  std::vector<std::pair<RunDataset, Fill>> columns;
+  std::vector<std::string> names;
+  const auto add = [&](const std::string& name, hid_t type, hid_t mem_type,
+                       std::vector<hsize_t> axes, const std::string& units,
+                       const std::string& description, Fill fill) {
+    ILGM_DEMAND(std::find(names.begin(), names.end(), name) == names.end(),
+                "index: varied key '" + name + "' collides with a run table column");
+    columns.emplace_back(
+        RunDataset(table, name, type, mem_type, n, axes, units, description, tw + "/" + name),
+        std::move(fill));
+    names.push_back(name);
+  };
+  using C = RunDataset;
+  add("key", text, text, {}, "", "run key (file stem of runs/<key>.h5)",
+      [](C& c, const Row& r) { c.put(r.run.key); });
+  add("config", text, text, {}, "",
+      "configuration hash (16 hex digits); runs of one configuration differ only by replicate",
+      [](C& c, const Row& r) { c.put(hex16(r.run.config_hash)); });
+  add("replicate", H5T_STD_I64LE, H5T_NATIVE_INT64, {}, "index", "replicate index (seeds axis)",
+      [](C& c, const Row& r) { c.put(r.run.replicate); });
+  add("seed", H5T_STD_U64LE, H5T_NATIVE_UINT64, {}, "", "the run's random seed",
+      [](C& c, const Row& r) { c.put(r.run.seed); });
+  add("status", status_type, status_type, {}, "code",
+      "state of the run's output when the index was built",
+      [](C& c, const Row& r) { c.put(static_cast<std::int8_t>(r.status.state)); });
+  add("reason", text, text, {}, "", "why the run is not complete (empty when complete)",
+      [](C& c, const Row& r) { c.put(r.status.reason); });
+  add("wall_time_s", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, "s",
+      "wall time of the run (NaN unless complete)",
+      [](C& c, const Row& r) { c.put(r.status.complete() ? r.wall_time_s : kNaN); });
+  add("file", text, text, {}, "",
+      "run file relative to the results directory (empty unless complete)", [](C& c, const Row& r) {
+        c.put(r.status.complete() ? relative_run_file(r.run.key) : std::string());
+      });
+  for (const auto& k : varied) {
+    const KeySpec* spec = find_key(k);
+    ILGM_DEMAND(spec != nullptr, "index: varied key '" + k + "' is not a configuration key");
+    // By ValueType, which is also the position of the key's type in Value.
+    const hid_t types[] = {boolean, H5T_STD_I64LE, H5T_IEEE_F64LE, text, H5T_IEEE_F64LE};
+    const hid_t mem_types[] = {boolean, H5T_NATIVE_INT64, H5T_NATIVE_DOUBLE, text,
+                               H5T_NATIVE_DOUBLE};
+    const auto type = static_cast<std::size_t>(spec->type);
+    std::vector<hsize_t> axes;
+    if (spec->type == ValueType::RealList) axes.push_back(spec->list_length);
+    add(k, types[type], mem_types[type], axes, spec->unit,
+        "configuration key " + k + ": " + spec->meaning, [k, type](C& c, const Row& r) {
+          const Value value = get_value(r.run.config, k);
+          ILGM_DEMAND(value.index() == type, "index: key '" + k + "' has a value of another type");
+          std::visit([&c](const auto& v) { c.put(v); }, value);
+        });
+  }
+  RunDataset run_coordinate(file, "run", text, text, n, {}, "",
+                            "run keys, in manifest order (/run_table)", w + ": /run");
+  h5::Handle links = h5::create_group(file, "runs", w);
+  h5::write_attr(links, "description", "external links to the complete run files, by key",
+                 w + ": /runs");
+  const std::vector<StackDef> defs = stack_defs();
+  std::vector<RunDataset> stacks;
+  for (const auto& def : defs) {
+    std::vector<hsize_t> axes(def.scales.size(), 0);  // 0: grows with the runs
+    axes.back() = def.columns.size();
+    stacks.emplace_back(file, def.name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n, axes,
+                        "see attribute metric_units", def.description, w + ": /" + def.name);
+  }
+
+  // ---- one pass over the runs: each is checked, read once, copied and let go
+  std::size_t* const counts[] = {&report.complete, &report.incomplete, &report.failed,
+                                 &report.corrupt, &report.missing};  // by RunState
+  // run_status() reads each run file whole (its SHA-256) and needs no libhdf5, whose lock this
+  // thread holds: a second thread checks the next kBatch runs while this one copies, so that
+  // the disk and the hashing overlap the copying.
+  const auto check = [&runs, &results_dir](std::size_t from) {
+    return std::async(std::launch::async, [&runs, &results_dir, from] {
+      std::vector<RunStatus> statuses;
+      for (std::size_t r = from; r < std::min<std::size_t>(from + kBatch, runs.size()); ++r) {
+        statuses.push_back(run_status(results_dir, runs[r].key));
+      }
+      return statuses;
+    });
+  };
+  std::future<std::vector<RunStatus>> next = check(0);
+  std::vector<RunStatus> checked;
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const RunSpec& run = runs[r];
+    if (r % kBatch == 0) {
+      checked = next.get();
+      if (r + kBatch < runs.size()) next = check(r + kBatch);
+    }
+    RunStatus status = std::move(checked[r % kBatch]);
+    double wall_time_s = kNaN;
+    std::vector<Table> tables;
+    if (status.complete()) {
+      try {
+        tables = read_run(run_file_path(results_dir, run.key), defs, wall_time_s);
+      } catch (const RunError& error) {
+        status = {RunState::kCorrupt, error.what()};
+      }
+    }
+    ++*counts[static_cast<std::size_t>(status.state)];
+    for (auto& [column, fill] : columns) fill(column, Row{run, status, wall_time_s});
+    run_coordinate.put(run.key);
+    members[r] = {run.config_hash, r};
+    if (!status.complete()) continue;
+    for (std::size_t s = 0; s < stacks.size(); ++s) {
+      if (tables[s].values.empty()) continue;  // no rows (without tests: no conditions)
+      stacks[s].write(r, 1, tables[s].extent, tables[s].values.data());
+    }
+    h5::check(H5Lcreate_external(relative_run_file(run.key).c_str(), "/", links, run.key.c_str(),
+                                 H5P_DEFAULT, H5P_DEFAULT),
+              w + ": /runs/" + run.key, "create external link");
+  }
+  h5::write_attr(table, "description", "one row per run of the sweep, in manifest order", tw);
+  h5::write_attr(table, "columns", names, tw);
+  h5::write_attr(table, "varied_keys", varied, tw);
+
+  // ---- dimension scales: named dimensions and coordinates for netCDF-4 readers (xarray)
+  const hid_t run_scale = run_coordinate.finish();
+  h5::check(H5DSset_scale(run_scale, "run"), w + ": /run", "H5DSset_scale");
+  std::map<std::string, h5::Handle> scales;
+  for (const char* d : {"block", "snapshot", "condition"}) {
+    scales.emplace(d, h5::create_dimension(file, d, w));
+  }
+  for (std::size_t s = 0; s < stacks.size(); ++s) {
+    const StackDef& def = defs[s];
+    const std::string sw = w + ": /" + def.name, last = def.scales.back();
+    scales.emplace(last, h5::create_string_coordinate(file, last, column_names(def.columns),
+                                                      "names of the columns", w));
+    std::vector<std::string> dims{"run"}, units;
+    std::vector<hid_t> ids{run_scale};
+    for (const auto& scale : def.scales) {
+      dims.push_back(scale == last ? scale.substr(scale.rfind('_') + 1) : scale);  // "metric"
+      ids.push_back(scales.at(scale));
+    }
+    for (const auto& c : def.columns) units.emplace_back(c.units);
+    const hid_t d = stacks[s].finish();
+    h5::write_attr(d, "dims", dims, sw);
+    h5::write_attr(d, "metrics", column_names(def.columns), sw);
+    h5::write_attr(d, "metric_units", units, sw);
+    h5::attach_dimensions(d, ids, sw);
+  }
+  for (auto& c : columns) h5::attach_dimensions(c.first.finish(), {run_scale}, tw);
+
+  const std::string summary_temp = workspace.file("summary.csv");
+  write_summary(summary_temp, runs, members, varied, defs, stacks);
+  file.close(w);
   rename_path(temp, report.index_path);
-  write_summary(report.summary_path, workspace.file("summary.csv"), results_dir, runs, entries,
-                varied);
+  rename_path(summary_temp, report.summary_path);
   return report;
 }
 

@@ -1,7 +1,10 @@
-// index.h5 and summary.csv: the virtual curve stacks read back as the per-run curves with NaN
-// padding, the run table, external links, moving the directory, h5py, and the statistics.
+// index.h5 and summary.csv: the curve stacks read back as the per-run curves with NaN padding,
+// in any order of the runs, the run table, external links, moving the directory, h5py, and the
+// statistics.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -159,7 +162,7 @@ void expect_stacks_match(const std::string& index, const SweepOnDisk& sweep) {
   }
 }
 
-TEST(Index, VirtualStacksEqualThePerRunCurvesWithNanPadding) {
+TEST(Index, StacksEqualThePerRunCurvesWithNanPadding) {
   TempDir dir("index");
   const SweepOnDisk sweep(dir.str());
   const IndexReport report = build_index(dir.str(), sweep.runs, {"unit-sweep", {"Randomness"}});
@@ -172,17 +175,48 @@ TEST(Index, VirtualStacksEqualThePerRunCurvesWithNanPadding) {
   EXPECT_FALSE(fs::exists(report.index_path + ".tmp"));
   expect_stacks_match(report.index_path, sweep);
 
-  Id f(open_ro(report.index_path), H5Fclose);
-  H5O_info_t info;
-  ASSERT_GE(H5Oget_info_by_name(f, "/curves", &info, H5P_DEFAULT), 0);
-  {
-    Id d(H5Dopen2(f, "/curves", H5P_DEFAULT), H5Dclose);
-    Id dcpl(H5Dget_create_plist(d), H5Pclose);
-    EXPECT_EQ(H5Pget_layout(dcpl), H5D_VIRTUAL);  // no copy of the data
-    std::size_t mappings = 0;
-    H5Pget_virtual_count(dcpl, &mappings);
-    EXPECT_EQ(mappings, 6u);  // one per run: the metrics are one slab of its /curve table
+  // Copies: the stacks read the same without the run files.
+  fs::remove_all(dir.str() + "/runs");
+  expect_stacks_match(report.index_path, sweep);
+}
+
+std::string hex16_of(std::uint64_t value) {
+  char text[17];
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(value));
+  return text;
+}
+
+/// The lines of a summary.csv after its header, sorted.
+std::vector<std::string> sorted_rows(const std::string& path) {
+  std::ifstream csv(path);
+  std::vector<std::string> rows;
+  for (std::string line; std::getline(csv, line);) rows.push_back(line);
+  rows.erase(rows.begin());
+  std::sort(rows.begin(), rows.end());
+  return rows;
+}
+
+TEST(Index, ShortRunsFirstAndConfigurationsInterleaved) {
+  // The stacks grow when a longer run comes (B's 3 blocks first, then A's 5), and summary.csv
+  // groups the runs of each configuration wherever they are: the same rows as in sweep order.
+  TempDir dir("order");
+  const SweepOnDisk sweep(dir.str());
+  const IndexReport ordered = build_index(dir.str(), sweep.runs, {"s", {"Randomness"}});
+  const std::vector<std::string> expected = sorted_rows(ordered.summary_path);
+  SweepOnDisk shuffled = sweep;
+  const std::size_t order[9] = {3, 0, 6, 4, 1, 7, 5, 2, 8};
+  for (std::size_t r = 0; r < 9; ++r) {
+    shuffled.runs[r] = sweep.runs[order[r]];
+    shuffled.records[r] = sweep.records[order[r]];
   }
+  const IndexReport report = build_index(dir.str(), shuffled.runs, {"s", {"Randomness"}});
+  expect_stacks_match(report.index_path, shuffled);
+  EXPECT_EQ(sorted_rows(report.summary_path), expected);
+  std::ifstream csv(report.summary_path);
+  std::string header, first;
+  std::getline(csv, header);
+  std::getline(csv, first);
+  EXPECT_EQ(first.rfind(hex16_of(sweep.runs[3].config_hash) + ",0.9,", 0), 0u) << first;
 }
 
 TEST(Index, RunTableAndExternalLinks) {
@@ -335,12 +369,12 @@ TEST(Index, H5pyReadsTheIndexAndTheRunFiles) {
   const nlohmann::json j = nlohmann::json::parse(out);
   EXPECT_EQ(j["curves_shape"],
             (std::vector<int>{9, 5, static_cast<int>(curve_metric_names().size())}));
-  EXPECT_TRUE(j["curves_is_virtual"].get<bool>());
+  EXPECT_FALSE(j["curves_is_virtual"].get<bool>());  // copied
   EXPECT_EQ(j["metrics"].get<std::vector<std::string>>(), curve_metric_names());
   EXPECT_EQ(j["status"][6], "failed");
   EXPECT_EQ(j["status"][8], "incomplete");
   EXPECT_EQ(j["keys"][1], spec.key);
-  // curves[1, :, success_rate] through the virtual dataset; NaN rows for run 7 (missing)
+  // curves[1, :, success_rate] as copied; NaN rows for run 7 (missing)
   const std::size_t m = 3;  // success_rate
   ASSERT_EQ(curve_metric_names()[m], "success_rate");
   for (std::size_t b = 0; b < 5; ++b) {

@@ -401,14 +401,7 @@ def test_same_verdicts_and_reasons_as_the_engine(se1a_dir, tmp_path):
         keys = keys_of(copy)
         for (what, damage), key in zip(group, keys[1:]):
             damage(copy / "runs", key)
-        proc = subprocess.run([str(ilgm_binary()), "index", str(copy)], capture_output=True,
-                              text=True)
-        assert proc.returncode == 0, proc.stderr
-        with h5py.File(copy / "index.h5", "r") as f:
-            t = f["run_table"]
-            names = {int(v): k for k, v in h5py.check_enum_dtype(t["status"].dtype).items()}
-            engine = {k: (names[int(s)], r) for k, s, r in
-                      zip(t["key"].asstr()[...], t["status"][...], t["reason"].asstr()[...])}
+        engine = engine_index(copy)
         for n, key in enumerate(keys):
             ok, reason = ia.verify_run_file(copy, key)
             what = group[n - 1][0] if 0 < n <= len(group) else "intact"

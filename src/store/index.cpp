@@ -353,6 +353,7 @@ struct Row {
   const RunSpec& run;
   const RunStatus& status;
   double wall_time_s;
+  const std::string& file;  ///< relative_run_file() of a complete run, else empty
 };
 using Fill = std::function<void(RunDataset&, const Row&)>;
 
@@ -454,9 +455,7 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
       [](C& c, const Row& r) { c.put(r.status.complete() ? r.wall_time_s : kNaN); });
   add("file", text, text, {}, "",
       "run file relative to the results directory (empty unless complete)",
-      [&results_dir](C& c, const Row& r) {
-        c.put(r.status.complete() ? relative_run_file(results_dir, r.run.key) : std::string());
-      });
+      [](C& c, const Row& r) { c.put(r.file); });
   for (const auto& k : varied) {
     const KeySpec* spec = find_key(k);
     ILGM_DEMAND(spec != nullptr, "index: varied key '" + k + "' is not a configuration key");
@@ -514,15 +513,20 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
     RunStatus status = std::move(checked[r % kBatch]);
     double wall_time_s = kNaN;
     std::vector<Table> tables;
+    // Where the file is (its subfolder, or runs/ in a folder of the flat layout): looked up
+    // once, for reading it, the `file` column and the link.
+    std::string file;
     if (status.complete()) {
+      file = relative_run_file(results_dir, run.key);
       try {
-        tables = read_run(found_run_path(run_file_path(results_dir, run.key)), defs, wall_time_s);
+        tables = read_run((fs::path(results_dir) / file).string(), defs, wall_time_s);
       } catch (const RunError& error) {
         status = {RunState::kCorrupt, error.what()};
+        file.clear();
       }
     }
     ++*counts[static_cast<std::size_t>(status.state)];
-    for (auto& [column, fill] : columns) fill(column, Row{run, status, wall_time_s});
+    for (auto& [column, fill] : columns) fill(column, Row{run, status, wall_time_s, file});
     run_coordinate.put(run.key);
     members[r] = {run.config_hash, r};
     if (!status.complete()) continue;
@@ -530,8 +534,8 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
       if (tables[s].values.empty()) continue;  // no rows (without tests: no conditions)
       stacks[s].write(r, 1, tables[s].extent, tables[s].values.data());
     }
-    h5::check(H5Lcreate_external(relative_run_file(results_dir, run.key).c_str(), "/", links,
-                                 run.key.c_str(), H5P_DEFAULT, H5P_DEFAULT),
+    h5::check(H5Lcreate_external(file.c_str(), "/", links, run.key.c_str(), H5P_DEFAULT,
+                                 H5P_DEFAULT),
               w + ": /runs/" + run.key, "create external link");
   }
   h5::write_attr(table, "description", "one row per run of the sweep, in manifest order", tw);

@@ -61,6 +61,29 @@ std::optional<Observed> observe(const std::string& path, std::chrono::seconds le
   return o;
 }
 
+/// Moves the claim at `path` judged stale (`seen`) aside and removes it. Another process may
+/// have taken it over and claimed the run since, so what was moved is checked; someone else's
+/// claim is put back. False when the claim had gone already.
+bool remove_judged(const std::string& path, const Observed& seen) {
+  static std::atomic<std::uint64_t> counter{0};
+  const std::string aside = path + ".stale." + std::to_string(this_process().pid) + "." +
+                            std::to_string(++counter);
+  if (std::rename(path.c_str(), aside.c_str()) != 0) {
+    if (errno == ENOENT) return false;
+    throw RunError(path + ": cannot take over a stale claim: " + std::strerror(errno));
+  }
+  struct stat st {};
+  const bool judged =
+      ::lstat(aside.c_str(), &st) == 0 && st.st_dev == seen.dev && st.st_ino == seen.ino;
+  if (!judged) {
+    // link() does not replace a claim made in the meantime: then that one stands, and the
+    // claimant of the one moved finds at publication that it lost it.
+    (void)::link(aside.c_str(), path.c_str());
+  }
+  ::unlink(aside.c_str());
+  return true;
+}
+
 std::string claim_text() {
   nlohmann::json j;
   j["owner"] = nlohmann::json::parse(process_json(this_process()));
@@ -88,6 +111,13 @@ std::optional<ClaimInfo> read_claim(const std::string& results_dir, const std::s
   return o->info;
 }
 
+bool remove_stale_claim(const std::string& results_dir, const std::string& key,
+                        std::chrono::seconds lease) {
+  const std::string path = found_run_path(run_claim_path(results_dir, key));
+  const auto seen = observe(path, lease);
+  return seen && seen->info.stale && remove_judged(path, *seen);
+}
+
 RunClaim::RunClaim(std::string path, int fd) : path_(std::move(path)), fd_(fd) {
   struct stat st {};
   if (::fstat(fd_, &st) == 0) {
@@ -101,7 +131,6 @@ RunClaim::~RunClaim() { release(); }
 std::variant<std::unique_ptr<RunClaim>, ClaimInfo> RunClaim::acquire(const std::string& results_dir,
                                                                      const std::string& key,
                                                                      std::chrono::seconds lease) {
-  static std::atomic<std::uint64_t> counter{0};
   const std::string path = run_claim_path(results_dir, key);
   const std::string text = claim_text();
   // Each round either creates the claim, finds a live one, or removes a stale one; a few rounds
@@ -138,23 +167,7 @@ std::variant<std::unique_ptr<RunClaim>, ClaimInfo> RunClaim::acquire(const std::
       mine->abandon();
       return seen->info;
     }
-    // Take over: move the stale claim aside. Another process may have done so and claimed the
-    // run since, so what was moved is checked; someone else's claim is put back.
-    const std::string aside = path + ".stale." + std::to_string(this_process().pid) + "." +
-                              std::to_string(++counter);
-    if (std::rename(path.c_str(), aside.c_str()) != 0) {
-      if (errno == ENOENT) continue;
-      throw RunError(path + ": cannot take over a stale claim: " + std::strerror(errno));
-    }
-    struct stat st {};
-    const bool judged = ::lstat(aside.c_str(), &st) == 0 && st.st_dev == seen->dev &&
-                        st.st_ino == seen->ino;
-    if (!judged) {
-      // link() does not replace a claim made in the meantime: then that one stands, and the
-      // claimant of the one moved finds at publication that it lost it.
-      (void)::link(aside.c_str(), path.c_str());
-    }
-    ::unlink(aside.c_str());
+    remove_judged(path, *seen);  // taken over: the next round claims the run
   }
   mine->abandon();
   const auto seen = observe(path, lease);

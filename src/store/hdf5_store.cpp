@@ -61,7 +61,12 @@ class Hdf5Store final : public RunStore {
     std::lock_guard<std::mutex> lock(mutex_);
     for (auto& [key, claim] : claims_) claim->release();
   }
-  bool is_complete(const RunSpec& run) override { return run_status(dir_, run.key).complete(); }
+  bool is_complete(const RunSpec& run) override {
+    if (!run_status(dir_, run.key).complete()) return false;
+    // A claimant killed after publishing, before releasing its claim, leaves the claim behind.
+    remove_stale_claim(dir_, run.key);
+    return true;
+  }
   ClaimResult claim(const RunSpec& run) override {
     auto got = RunClaim::acquire(dir_, run.key);
     if (auto* held = std::get_if<ClaimInfo>(&got)) return {ClaimOutcome::kHeld, held->describe()};

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "ilgm/exec/runner.hpp"  // run_all: a sweep through the HDF5 store
+#include "ilgm/store/claims.hpp"
 #include "ilgm/store/hdf5_store.hpp"
 #include "store_test_util.hpp"
 
@@ -133,6 +134,33 @@ TEST(Hdf5Store, TheStorePublishesWhatWaitsWhenItIsDestroyed) {
     a = finish_through(*store, 0);
   }
   EXPECT_TRUE(run_status(dir.str(), a.key).complete());
+}
+
+// A claimant killed between publishing a run and releasing its claim leaves the claim beside a
+// complete result. The next sweep finds the run complete and removes the stale claim; a live
+// claim (another process between its two steps) stays.
+TEST(Hdf5Store, ARunFoundCompleteLosesAStaleClaimAndKeepsALiveOne) {
+  TempDir dir("leftover");
+  const RunSpec stale = make_spec(tiny_config(), 0), live = make_spec(tiny_config(), 1);
+  write_run(dir.str(), stale, synthesize(stale.config, 1));
+  write_run(dir.str(), live, synthesize(live.config, 2));
+  write_stale_claim(dir.str(), stale.key);
+  auto held = RunClaim::acquire(dir.str(), live.key);
+  ASSERT_TRUE(std::holds_alternative<std::unique_ptr<RunClaim>>(held));
+  auto store = make_hdf5_store(dir.str(), "publish", OutputSettings{});
+  EXPECT_TRUE(store->is_complete(stale));
+  EXPECT_TRUE(store->is_complete(live));
+  EXPECT_FALSE(fs::exists(run_claim_path(dir.str(), stale.key)));
+  EXPECT_TRUE(std::get<std::unique_ptr<RunClaim>>(held)->held());
+  EXPECT_FALSE(remove_stale_claim(dir.str(), live.key));
+  // An incomplete run's stale claim is the take-over's business (RunClaim::acquire), not this.
+  const RunSpec interrupted = make_spec(tiny_config(), 2);
+  write_stale_claim(dir.str(), interrupted.key);
+  EXPECT_FALSE(store->is_complete(interrupted));
+  EXPECT_TRUE(fs::exists(run_claim_path(dir.str(), interrupted.key)));
+  for (const auto& e : fs::recursive_directory_iterator(dir.path())) {
+    EXPECT_EQ(e.path().filename().string().find(".stale."), std::string::npos) << e.path();
+  }
 }
 
 /// A learner that reports a tiny run (the HDF5 store needs nothing more).

@@ -49,6 +49,12 @@ struct ClaimInfo {
 std::optional<ClaimInfo> read_claim(const std::string& results_dir, const std::string& key,
                                     std::chrono::seconds lease = kClaimLease);
 
+/// Removes the claim of run `key` if it is stale, as a take-over would; a live claim is left.
+/// For a run found complete: its claimant was killed between publishing it and releasing the
+/// claim, and the claim would otherwise stay beside the result. Returns whether one was removed.
+bool remove_stale_claim(const std::string& results_dir, const std::string& key,
+                        std::chrono::seconds lease = kClaimLease);
+
 /// A claim this process holds. Thread-safe; released (its file removed, if still this claim's)
 /// on destruction.
 class RunClaim {

@@ -176,7 +176,7 @@ def provenance(results: Results) -> Dict:
     sweep = m.get("sweep", {}) or {}
     return {"sweep_file": sweep.get("file", ""), "sweep_text": sweep.get("text", ""),
             "sweep_expanded": sweep.get("expanded", ""),
-            "invocations": list(m.get("invocations", []) or [])}
+            "invocations": list(results.invocations)}
 
 
 def _provenance_html(results: Results) -> List[str]:
@@ -189,7 +189,7 @@ def _provenance_html(results: Results) -> List[str]:
     head = ["command", "working directory", "ilgm", "commit", "host", "started", "ended",
             "exit status"]
     parts.append("<p class='small'>Every <code>ilgm run</code> on this folder (each shard and "
-                 "each resume), from <code>manifest.json</code>. An empty end: still running, "
+                 "each resume), from <code>invocations.jsonl</code>. An empty end: still running, "
                  "killed, or stopped by an error.</p>")
     parts.append("<table><tr>" + "".join(f"<th class=l>{h}</th>" for h in head) + "</tr>")
     for inv in p["invocations"]:

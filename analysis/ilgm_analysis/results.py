@@ -118,6 +118,7 @@ class Results:
                 raise ResultsError(manifest_path, f"foreign file: format = "
                                                   f"{self.manifest.get('format')!r}, expected "
                                                   f"'ilgm-manifest'")
+        self.invocations = read_invocations(directory, self.manifest)
         self._run_files: Dict[str, RunFile] = {}
         self._digests = DigestCache()
         if index_path.exists():
@@ -181,7 +182,7 @@ class Results:
             status, reason, wall, file = self._inspect(key)
             row.update(status=status, reason=reason, wall_time_s=wall, file=file)
             for k in self.varied:
-                row[k] = _hashable(r.get("varied", {}).get(k, r.get("config", {}).get(k)))
+                row[k] = _hashable(r.get("varied", {}).get(k, manifest_config(m, r).get(k)))
             rows.append(row)
         cols = ["key", "config", "replicate", "seed", "status", "reason", "wall_time_s", "file"]
         self.runs = pd.DataFrame(rows, columns=cols + self.varied)
@@ -304,7 +305,7 @@ class Results:
             if self.manifest is not None:
                 for r in self.manifest.get("runs", []):
                     if "%016x" % (int(r.get("config_hash", 0)) & (2**64 - 1)) == config:
-                        return dict(r.get("config", {}))
+                        return manifest_config(self.manifest, r)
             raise ResultsError(self.dir, f"configuration {config} has no complete run")
         return self.run(keys.iloc[0]).config
 
@@ -546,6 +547,47 @@ class Results:
         return self.with_config_keys(t) if config_keys else t
 
 
+def manifest_config(manifest: dict, run: dict) -> dict:
+    """The full configuration of a run line of ``manifest``: its own ``config`` (an earlier run,
+    or a manifest of format 2), else the manifest's ``base_config`` with the run's varied
+    values (docs/SWEEPS.md, "The manifest")."""
+    if "config" in run:
+        return dict(run["config"])
+    config = dict(manifest.get("base_config", {}))
+    config.update(run.get("varied", {}))
+    return config
+
+
+def read_invocations(directory: Path, manifest: Optional[dict]) -> List[dict]:
+    """Every ``ilgm run`` on the folder, in start order: those a manifest of format 2 holds,
+    then the lines of ``invocations.jsonl``, where a line with the host, pid and start of an
+    earlier one is its end and replaces it. A line that does not parse (cut by a crash) is
+    skipped."""
+    found: List[dict] = list((manifest or {}).get("invocations", []) or [])
+
+    def same(a, b):
+        return all(a.get(f) == b.get(f) for f in ("host", "pid", "started"))
+
+    path = Path(directory) / "invocations.jsonl"
+    if path.is_symlink():
+        raise ResultsError(path, "is a symbolic link (never followed)")
+    if path.exists():
+        for line in path.read_text(errors="replace").splitlines():
+            try:
+                inv = json.loads(line)
+            except ValueError:
+                continue
+            if not isinstance(inv, dict):
+                continue
+            for i, old in enumerate(found):
+                if same(old, inv):
+                    found[i] = inv
+                    break
+            else:
+                found.append(inv)
+    return found
+
+
 def open_results(path: "os.PathLike[str] | str") -> Results:
     """Opens a sweep's results: a results directory (``results/<sweep>``) or its ``index.h5``.
 
@@ -596,6 +638,7 @@ class CombinedResults(Results):
         self.from_index = all(m.from_index for m in self.members)
         self.sweep = combined_name(self.members)
         self.manifest = None
+        self.invocations = [i for m in self.members for i in m.invocations]
         self._run_files = {}
         self._owner: Dict[str, Results] = {}
         configs: Dict[str, dict] = {}

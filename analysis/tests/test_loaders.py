@@ -39,6 +39,33 @@ def by_hand_final_test(results_dir):
     return out
 
 
+def test_a_runs_configuration_is_the_base_with_its_varied_values(se1a, se1a_dir):
+    """Manifest format 3 writes the base configuration once; a run's configuration is it with
+    the run's varied values, equal to the configuration stored in the run's own file."""
+    from ilgm_analysis.results import manifest_config
+    manifest = json.loads((se1a_dir / "manifest.json").read_text())
+    assert manifest["format_version"] == 3
+    assert all("config" not in r for r in manifest["runs"])
+    for r in manifest["runs"]:
+        config = manifest_config(manifest, r)
+        assert config["Randomness"] == r["varied"]["Randomness"]
+        assert config == se1a.run(r["key"]).config
+    earlier = dict(manifest["runs"][0], config={"Randomness": 0.5, "MAXBABBLE": 7})
+    assert manifest_config(manifest, earlier) == {"Randomness": 0.5, "MAXBABBLE": 7}
+
+
+def test_invocations_merge_start_and_end_and_skip_a_cut_line(tmp_path):
+    from ilgm_analysis.results import read_invocations
+    start = {"host": "h", "pid": 1, "started": "T0", "ended": "", "exit_status": -1}
+    other = {"host": "h", "pid": 2, "started": "T1", "ended": "", "exit_status": -1}
+    end = dict(start, ended="T2", exit_status=0)
+    (tmp_path / "invocations.jsonl").write_text(
+        "\n".join(json.dumps(x) for x in (start, other, end)) + '\n{"host": "h", "pid"')
+    old = {"invocations": [{"host": "g", "pid": 9, "started": "T", "ended": "E"}]}
+    assert read_invocations(tmp_path, old) == [old["invocations"][0], end, other]
+    assert read_invocations(tmp_path / "none", None) == []
+
+
 def test_run_table_matches_manifest(se1a, se1a_dir):
     manifest = json.loads((se1a_dir / "manifest.json").read_text())
     runs = se1a.runs

@@ -15,6 +15,7 @@ import pytest
 
 from ilgm_analysis import figures, open_results
 from ilgm_analysis.report import FIGURES, REPORT_DPI, make_report
+from ilgm_analysis.results import read_invocations
 
 from conftest import REPO, drawn_share, engine_final_test, png_pixels
 
@@ -103,15 +104,19 @@ def test_report_shows_how_the_results_were_made(se1a_dir, se1a_report):
     """The report's provenance: every `ilgm run` on the folder with its command, commit and
     host, the sweep file's text and the expanded sweep, as the manifest records them."""
     manifest = json.loads((se1a_dir / "manifest.json").read_text())
+    invocations = read_invocations(se1a_dir, manifest)
+    lines = (se1a_dir / "invocations.jsonl").read_text().splitlines()
+    assert len(lines) >= 2 * len(invocations), "a start and an end line per invocation"
     html = se1a_report.read_text()
     assert "How these results were made" in html
-    assert manifest["invocations"], "the engine recorded no invocation"
-    for inv in manifest["invocations"]:
+    assert invocations, "the engine recorded no invocation"
+    assert all(inv["ended"] and inv["exit_status"] == 0 for inv in invocations), invocations
+    for inv in invocations:
         for field in ("command", "git_commit", "host", "started"):
             assert str(inv[field]) and html_escape(str(inv[field])) in html, field
     assert manifest["sweep"]["expanded"].splitlines()[0] in html.replace("&#x27;", "'")
     meta = json.loads((se1a_report.parent / "report.json").read_text())
-    assert meta["provenance"]["invocations"] == manifest["invocations"]
+    assert meta["provenance"]["invocations"] == invocations
 
 
 def test_report_two_axes_with_R(se3_dir, se1a_report, tmp_path):

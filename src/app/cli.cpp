@@ -1,6 +1,7 @@
 // The command lines of the ilgm commands; see cli.hpp.
 #include "cli.hpp"
 
+#include <functional>
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -338,12 +339,13 @@ std::string sweep_options_help(unsigned accepted) {
   return text;
 }
 
-void print_table(std::ostream& out, const std::vector<std::string>& header,
-                 const std::vector<std::vector<std::string>>& rows) {
+void print_table(std::ostream& out, const std::vector<std::string>& header, std::size_t count,
+                 const std::function<std::vector<std::string>(std::size_t)>& row) {
   std::vector<std::size_t> width(header.size());
   for (std::size_t c = 0; c < header.size(); ++c) width[c] = header[c].size();
-  for (const auto& row : rows) {
-    for (std::size_t c = 0; c < row.size(); ++c) width[c] = std::max(width[c], row[c].size());
+  for (std::size_t r = 0; r < count; ++r) {
+    const std::vector<std::string> cells = row(r);
+    for (std::size_t c = 0; c < cells.size(); ++c) width[c] = std::max(width[c], cells[c].size());
   }
   auto line = [&](const std::vector<std::string>& cells) {
     std::string text;
@@ -354,7 +356,12 @@ void print_table(std::ostream& out, const std::vector<std::string>& header,
     out << text << '\n';
   };
   line(header);
-  for (const auto& row : rows) line(row);
+  for (std::size_t r = 0; r < count; ++r) line(row(r));
+}
+
+void print_table(std::ostream& out, const std::vector<std::string>& header,
+                 const std::vector<std::vector<std::string>>& rows) {
+  print_table(out, header, rows.size(), [&rows](std::size_t r) { return rows[r]; });
 }
 
 }  // namespace ilgm::app

@@ -23,6 +23,7 @@
 //   --no-index                 skip building index.h5 at the end (shards run in parallel)
 #pragma once
 
+#include <functional>
 #include <CLI/CLI.hpp>
 #include <cstdint>
 #include <iosfwd>
@@ -137,6 +138,10 @@ struct SweepOptions {
 /// outside 1..N, a missing or second sweep file.
 SweepOptions parse_sweep_options(const Args& args, unsigned accepted, const std::string& command);
 
+/// Prints `count` rows, row(r) each, under `header` as left-aligned columns two spaces apart;
+/// row() is called twice per row (widths, then text), so no row is held.
+void print_table(std::ostream& out, const std::vector<std::string>& header, std::size_t count,
+                 const std::function<std::vector<std::string>(std::size_t)>& row);
 /// Prints `rows` under `header` as left-aligned columns two spaces apart.
 void print_table(std::ostream& out, const std::vector<std::string>& header,
                  const std::vector<std::vector<std::string>>& rows);

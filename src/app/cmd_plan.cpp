@@ -44,8 +44,7 @@ int cmd_plan(const Args& args) {
     std::cout << sweep.output.dir << '\n';
     return 0;
   }
-  const std::vector<engine::RunSpec> runs =
-      engine::shard_runs(sweep.runs, options.shard, options.shards);
+  const engine::RunTable runs = engine::shard_runs(sweep.runs, options.shard, options.shards);
 
   std::cout << "sweep '" << sweep.name << "' (" << sweep.file << "): base " << sweep.base
             << ", master seed " << sweep.master_seed << '\n';
@@ -55,20 +54,25 @@ int cmd_plan(const Args& args) {
   std::vector<std::string> header{"key"};
   header.insert(header.end(), sweep.axes.begin(), sweep.axes.end());
   header.insert(header.end(), {"replicate", "seed"});
-  std::vector<std::vector<std::string>> rows;
-  for (const auto& run : runs) {
+  print_table(std::cout, header, runs.size(), [&](std::size_t i) {
+    const engine::RunId run = runs.id(i);
     std::vector<std::string> row{run.key};
     for (const auto& axis : sweep.axes) row.push_back(cell(run.varied.at(axis)));
     row.push_back(std::to_string(run.replicate));
     row.push_back(std::to_string(run.seed));
-    rows.push_back(std::move(row));
-  }
-  print_table(std::cout, header, rows);
+    return row;
+  });
 
-  std::set<std::uint64_t> configs;
+  // Runs are points x replicates in order, so the counts need no set of every run.
+  std::vector<std::uint64_t> configs;
   std::set<std::int64_t> replicates;
-  for (const auto& run : sweep.runs)
-    configs.insert(run.config_hash), replicates.insert(run.replicate);
+  for (std::size_t i = 0; i < sweep.runs.size(); ++i) {
+    const engine::RunId run = sweep.runs.id(i);
+    if (configs.empty() || configs.back() != run.config_hash) configs.push_back(run.config_hash);
+    replicates.insert(run.replicate);
+  }
+  std::sort(configs.begin(), configs.end());
+  configs.erase(std::unique(configs.begin(), configs.end()), configs.end());
   std::cout << '\n';
   if (options.shards > 1) {
     std::cout << "shard " << options.shard << " of " << options.shards << ": " << runs.size()

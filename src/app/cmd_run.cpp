@@ -23,6 +23,7 @@
 #include "ilgm/core/hash.hpp"
 #include "ilgm/store/hdf5_store.hpp"
 #include "ilgm/store/index.hpp"
+#include "ilgm/store/run_file.hpp"
 #include "ilgm/sweep/manifest.hpp"
 #include "ilgm/exec/progress.hpp"
 #include "ilgm/exec/runner.hpp"
@@ -239,7 +240,7 @@ int cmd_run(const Args& args) {
     record("the end");
     return status;
   };
-  const std::vector<engine::RunSpec> runs = engine::shard_runs(sweep.runs, options.shard, options.shards);
+  const engine::RunTable runs = engine::shard_runs(sweep.runs, options.shard, options.shards);
 
   std::ostream& log = std::cerr;
   log << "ilgm run: sweep '" << sweep.name << "' (" << sweep.file << "), " << runs.size() << " of "
@@ -256,6 +257,7 @@ int cmd_run(const Args& args) {
   runner.progress_out = &log;
   std::atomic<bool>& stop = engine::install_stop_handlers();
   const engine::SweepReport report = engine::run_all(runs, *store, learner, runner, stop);
+  if (sweep.output.enabled) engine::save_verified_digests(dir);  // the runs it found complete
 
   if (report.skipped == static_cast<int>(runs.size())) {
     log << "ilgm run: nothing to do: all " << runs.size() << " runs are already complete\n";

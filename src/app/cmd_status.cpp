@@ -38,10 +38,16 @@ int cmd_status(const Args& args) {
   const engine::Manifest manifest = engine::read_manifest(dir);
   std::map<engine::RunState, int> counts;
   std::vector<std::pair<std::string, engine::RunStatus>> not_complete;
-  for (const auto& run : manifest.sweep.runs) {
-    const engine::RunStatus status = engine::run_status(dir, run.key);
+  std::size_t pending = 0;
+  for (std::size_t i = 0; i < manifest.sweep.runs.size(); ++i) {
+    const std::string key = manifest.sweep.runs.key(i);
+    engine::RunStatus status = engine::run_status(dir, key);
     ++counts[status.state];
-    if (!status.complete()) not_complete.emplace_back(run.key, status);
+    // Only the runs listed below are kept (a pending run is counted, not listed).
+    if (!status.complete() && status.state != engine::RunState::kMissing)
+      not_complete.emplace_back(key, std::move(status));
+    else if (!status.complete())
+      ++pending;
   }
   const auto n = manifest.sweep.runs.size();
   std::cout << "sweep '" << manifest.sweep.name << "' in " << dir << ": " << n << " runs\n"
@@ -53,8 +59,13 @@ int cmd_status(const Args& args) {
   if (counts[engine::RunState::kCorrupt] > 0) {
     std::cout << "  corrupt  " << counts[engine::RunState::kCorrupt] << '\n';
   }
+  const engine::DigestCounts digests = engine::digest_counts();
+  if (digests.hashed + digests.unchanged > 0) {
+    std::cout << "  checked  " << digests.hashed + digests.unchanged << " run files against their "
+              << "records: " << digests.hashed << " hashed, " << digests.unchanged
+              << " unchanged since last verified ('ilgm verify' hashes every one)\n";
+  }
   for (const auto& [key, status] : not_complete) {
-    if (status.state == engine::RunState::kMissing) continue;
     std::cout << "  " << engine::run_state_name(status.state) << ' ' << key << ": " << status.reason
               << '\n';
   }
@@ -62,7 +73,8 @@ int cmd_status(const Args& args) {
     std::cout << "  (" << manifest.earlier_runs.size()
               << " runs of an earlier version of the sweep are not counted)\n";
   }
-  return not_complete.empty() ? 0 : 1;
+  engine::save_verified_digests(dir);
+  return not_complete.empty() && pending == 0 ? 0 : 1;
 }
 
 int cmd_index(const Args& args) {
@@ -95,14 +107,15 @@ int cmd_verify(const Args& args) {
   if (dir.empty()) return 0;
   namespace fs = std::filesystem;
   const engine::Manifest manifest = engine::read_manifest(dir);
+  engine::check_manifest_runs(manifest);  // its own consistency first: every run's key and seed
   std::set<std::string> keys;
   for (const auto* list : {&manifest.sweep.runs, &manifest.earlier_runs}) {
-    for (const auto& run : *list) keys.insert(run.key);
+    for (std::size_t i = 0; i < list->size(); ++i) keys.insert(list->key(i));
   }
   int intact = 0, damaged = 0, absent = 0, links = 0;
   std::vector<std::string> problems;
   for (const std::string& key : keys) {
-    const engine::RunStatus status = engine::run_status(dir, key);
+    const engine::RunStatus status = engine::run_status(dir, key, engine::DigestCheck::kRehash);
     if (status.complete()) {
       ++intact;
     } else if (status.state == engine::RunState::kCorrupt) {
@@ -148,6 +161,7 @@ int cmd_verify(const Args& args) {
                          ": a symbolic link (never followed)");
     }
   }
+  engine::save_verified_digests(dir);
   std::cout << "verify " << dir << ": " << keys.size() << " runs, " << intact << " intact, "
             << damaged << " damaged, " << absent << " not complete (failed, pending or running), "
             << links << " other symbolic links\n";

@@ -91,7 +91,7 @@ constexpr std::chrono::milliseconds kWriterLinger{10};
 
 /// The writer thread's loop: owns every RunOutput. Returns when the queue is closed and drained.
 /// A failure of the output itself (e.g. disk full) fails that run, recorded in `outcomes`.
-void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs, RunStore& store,
+void writer_loop(BoundedQueue<Message>& queue, const RunTable& runs, RunStore& store,
                  std::vector<RunOutcome>& outcomes, std::mutex& outcomes_mutex) {
   std::map<std::size_t, std::unique_ptr<RunOutput>> open;
   auto fail_run = [&](std::size_t slot, const std::string& reason) {
@@ -160,7 +160,7 @@ void writer_loop(BoundedQueue<Message>& queue, const std::vector<RunSpec>& runs,
     const std::vector<PublishFailure> failures = store.publish(all);
     if (failures.empty()) return;
     if (slot_of.empty()) {
-      for (std::size_t i = 0; i < runs.size(); ++i) slot_of.emplace(runs[i].key, i);
+      for (std::size_t i = 0; i < runs.size(); ++i) slot_of.emplace(runs.key(i), i);
     }
     for (const auto& f : failures) {
       auto it = slot_of.find(f.key);
@@ -209,7 +209,7 @@ const char* run_end_name(RunEnd status) {
 }
 
 
-SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const LearnerFn& learner,
+SweepReport run_all(const RunTable& runs, RunStore& store, const LearnerFn& learner,
                     const RunnerOptions& options, std::atomic<bool>& stop) {
   const auto sweep_start = std::chrono::steady_clock::now();
   SweepReport report;
@@ -217,12 +217,12 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
   std::vector<std::size_t> todo;
   std::int64_t attempts_total = 0;
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    report.runs[i].key = runs[i].key;
-    if (store.is_complete(runs[i])) {
+    const RunId id = runs.id(i);
+    report.runs[i].key = id.key;
+    if (store.is_complete(id)) {
       report.runs[i].status = RunEnd::kSkipped;
     } else {
       todo.push_back(i);
-      attempts_total += runs[i].config.MAXBABBLE;
     }
   }
 
@@ -231,7 +231,11 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
   // 3000, 6000 and 12000 runs at a parallel efficiency of 0.92 in list order, 0.99 longest
   // first). Results do not depend on the order.
   std::vector<std::int64_t> cost(runs.size(), 0);
-  for (const std::size_t i : todo) cost[i] = expected_attempts(runs[i].config);
+  for (const std::size_t i : todo) {
+    const Config config = runs[i].config;
+    cost[i] = expected_attempts(config);
+    attempts_total += config.MAXBABBLE;
+  }
   std::stable_sort(todo.begin(), todo.end(),
                    [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
 
@@ -257,7 +261,7 @@ SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const Lea
   for (std::int64_t t = 0; t < n_todo; ++t) {
     const std::size_t slot = todo[static_cast<std::size_t>(t)];
     if (stop.load()) continue;  // no new run starts after a stop request
-    const RunSpec& run = runs[slot];
+    const RunSpec run = runs[slot];
     std::int64_t made = 0;
     auto count = [&](std::int64_t n) {
       made += n;

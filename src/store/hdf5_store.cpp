@@ -61,7 +61,7 @@ class Hdf5Store final : public RunStore {
     std::lock_guard<std::mutex> lock(mutex_);
     for (auto& [key, claim] : claims_) claim->release();
   }
-  bool is_complete(const RunSpec& run) override {
+  bool is_complete(const RunId& run) override {
     if (!run_status(dir_, run.key).complete()) return false;
     // A claimant killed after publishing, before releasing its claim, leaves the claim behind.
     remove_stale_claim(dir_, run.key);

@@ -22,6 +22,7 @@
 
 #include "h5.hpp"
 #include "ilgm/core/error.hpp"
+#include "ilgm/core/hash.hpp"
 #include "ilgm/store/run_file.hpp"
 #include "ilgm/store/statistics.hpp"
 
@@ -54,11 +55,6 @@ constexpr std::size_t kChunkBytes = 64 * 1024;
 constexpr std::size_t kCachedChunks = 4;
 
 
-std::string hex16(std::uint64_t value) {
-  char text[17];
-  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(value));
-  return text;
-}
 
 /// The dataspace of `dataset` with the block at `start` of size `count` selected.
 h5::Handle select_in(hid_t dataset, const std::vector<hsize_t>& start,
@@ -292,6 +288,13 @@ std::string number(double value) {
   return std::string(text, result.ptr);
 }
 
+/// The value of varied key `k` of `run`: every run of a table has the same varied keys.
+const Value& varied_value(const RunId& run, const std::string& k) {
+  const auto it = run.varied.find(k);
+  ILGM_DEMAND(it != run.varied.end(), "index: run " + run.key + " has no value of varied key '" + k + "'");
+  return it->second;
+}
+
 /// (hash, position) of every run.
 using Members = std::vector<std::pair<std::uint64_t, std::size_t>>;
 
@@ -300,7 +303,7 @@ using Members = std::vector<std::pair<std::uint64_t, std::size_t>>;
 /// position) of every run: sorted, it puts each configuration's runs together, so only one
 /// configuration's accumulators exist at a time whatever the order of the runs; configurations
 /// are then taken in the order of their first run.
-void write_summary(const std::string& temp, const std::vector<RunSpec>& runs, Members& members,
+void write_summary(const std::string& temp, const RunTable& runs, Members& members,
                    const std::vector<std::string>& varied, const std::vector<StackDef>& defs,
                    const std::vector<RunDataset>& stacks) {
   std::ofstream out(temp, std::ios::binary | std::ios::trunc);
@@ -319,9 +322,8 @@ void write_summary(const std::string& temp, const std::vector<RunSpec>& runs, Me
   for (const auto& [first_run, begin] : configs) {
     const std::uint64_t hash = members[begin].first;
     std::string prefix = hex16(hash);
-    for (const auto& k : varied) {
-      prefix += ',' + csv_field(format_value(get_value(runs[first_run].config, k)));
-    }
+    const RunId first = runs.id(first_run);
+    for (const auto& k : varied) prefix += ',' + csv_field(format_value(varied_value(first, k)));
     for (std::size_t c = 0; c < 2; ++c) {
       const std::vector<ColumnInfo>& metrics = defs[c].columns;
       std::vector<SampleAccumulator> sample(stacks[c].dims()[1] * metrics.size());
@@ -350,7 +352,7 @@ void write_summary(const std::string& temp, const std::vector<RunSpec>& runs, Me
 
 /// What the run table's columns take from a run.
 struct Row {
-  const RunSpec& run;
+  const RunId& run;
   const RunStatus& status;
   double wall_time_s;
   const std::string& file;  ///< relative_run_file() of a complete run, else empty
@@ -359,7 +361,7 @@ using Fill = std::function<void(RunDataset&, const Row&)>;
 
 }  // namespace
 
-IndexReport build_index(const std::string& results_dir, const std::vector<RunSpec>& runs,
+IndexReport build_index(const std::string& results_dir, const RunTable& runs,
                         const IndexOptions& options) {
   auto lock = h5::enter();
   IndexReport report;
@@ -367,24 +369,25 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
   report.index_path = (fs::path(results_dir) / "index.h5").string();
   report.summary_path = (fs::path(results_dir) / "summary.csv").string();
 
-  // The one structure that grows with the runs, 16 bytes each: first (hash of the key,
-  // position), sorted so that equal keys meet; then (configuration hash, position).
+  // The one structure that grows with the runs, 16 bytes each: first (key, position), sorted
+  // so that equal keys meet; then (configuration hash, position).
   Members members(runs.size());
   const std::hash<std::string> hash{};
-  for (std::size_t r = 0; r < runs.size(); ++r) members[r] = {hash(runs[r].key), r};
-  const auto key = [&runs](const auto& m) -> const std::string& { return runs[m.second].key; };
-  std::sort(members.begin(), members.end(), [&key](const auto& a, const auto& b) {
-    return std::tie(a.first, key(a)) < std::tie(b.first, key(b));
-  });
-  const auto twice =
-      std::adjacent_find(members.begin(), members.end(),
-                         [&key](const auto& a, const auto& b) { return key(a) == key(b); });
-  ILGM_DEMAND(twice == members.end(), "build_index: run key " + key(*twice) + " appears twice");
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const std::string k = runs.key(r);
+    members[r] = {parse_hex16(k).value_or(hash(k)), r};
+  }
+  std::sort(members.begin(), members.end());
+  for (std::size_t i = 1; i < members.size(); ++i) {
+    if (members[i].first != members[i - 1].first) continue;
+    const std::string k = runs.key(members[i].second);
+    ILGM_DEMAND(k != runs.key(members[i - 1].second), "build_index: run key " + k + " appears twice");
+  }
 
   // Varied keys: the given axis order first, then any other varied key by name.
   std::set<std::string> others;
-  for (const auto& r : runs) {
-    for (const auto& [k, v] : r.varied) others.insert(k);
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    for (const auto& [k, v] : runs.id(r).varied) others.insert(k);
   }
   std::vector<std::string> varied;
   for (const auto& a : options.axes) {
@@ -468,7 +471,7 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
     if (spec->type == ValueType::RealList) axes.push_back(spec->list_length);
     add(k, types[type], mem_types[type], axes, spec->unit,
         "configuration key " + k + ": " + spec->meaning, [k, type](C& c, const Row& r) {
-          const Value value = get_value(r.run.config, k);
+          const Value value = varied_value(r.run, k);
           ILGM_DEMAND(value.index() == type, "index: key '" + k + "' has a value of another type");
           std::visit([&c](const auto& v) { c.put(v); }, value);
         });
@@ -497,7 +500,7 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
     return std::async(std::launch::async, [&runs, &results_dir, from] {
       std::vector<RunStatus> statuses;
       for (std::size_t r = from; r < std::min<std::size_t>(from + kBatch, runs.size()); ++r) {
-        statuses.push_back(run_status(results_dir, runs[r].key));
+        statuses.push_back(run_status(results_dir, runs.key(r)));
       }
       return statuses;
     });
@@ -505,7 +508,7 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
   std::future<std::vector<RunStatus>> next = check(0);
   std::vector<RunStatus> checked;
   for (std::size_t r = 0; r < runs.size(); ++r) {
-    const RunSpec& run = runs[r];
+    const RunId run = runs.id(r);
     if (r % kBatch == 0) {
       checked = next.get();
       if (r + kBatch < runs.size()) next = check(r + kBatch);
@@ -574,6 +577,7 @@ IndexReport build_index(const std::string& results_dir, const std::vector<RunSpe
   file.close(w);
   rename_path(temp, report.index_path);
   rename_path(summary_temp, report.summary_path);
+  save_verified_digests(results_dir);  // the next status or resume need not hash them again
   return report;
 }
 

@@ -593,7 +593,7 @@ std::vector<std::string> column_names(const std::vector<ColumnInfo>& columns) {
 struct RunFileWriter::Impl {
   enum class State { kOpen, kFinished, kClosed };
 
-  std::string final_path, temp_path, record_path, failure_path, sweep_name;
+  std::string results_dir, final_path, temp_path, record_path, failure_path, sweep_name;
   RunSpec spec;
   OutputSettings output;
   State state = State::kOpen;
@@ -899,6 +899,7 @@ RunFileWriter::RunFileWriter(const std::string& results_dir, const RunSpec& spec
   m.spec = spec;
   m.sweep_name = sweep_name;
   m.output = output;
+  m.results_dir = results_dir;
   m.final_path = run_file_path(results_dir, spec.key);
   m.record_path = run_record_path(results_dir, spec.key);
   m.failure_path = run_failure_path(results_dir, spec.key);
@@ -1117,7 +1118,8 @@ ClosedRunFile RunFileWriter::close(const RunTimes& times) {
   }
   m.file.close(w);
   m.state = Impl::State::kFinished;  // the temporary is the caller's now
-  return ClosedRunFile{m.spec.key, m.temp_path, m.final_path, m.record_path, m.failure_path, {}};
+  return ClosedRunFile{m.spec.key,          m.temp_path,    m.final_path, m.record_path,
+                       m.failure_path,       m.results_dir, {}};
 }
 
 namespace {
@@ -1141,6 +1143,7 @@ std::vector<PublishFailure> publish_run_files(const std::vector<ClosedRunFile>& 
   std::vector<PublishFailure> failures;
   std::vector<bool> ok(files.size(), true);
   std::vector<std::string> record_temp(files.size());
+  std::vector<std::string> sha256(files.size());  ///< of each file, as recorded
   auto fail = [&](std::size_t i, const std::string& reason, bool lost_claim = false) {
     ok[i] = false;
     std::error_code ec;
@@ -1159,6 +1162,7 @@ std::vector<PublishFailure> publish_run_files(const std::vector<ClosedRunFile>& 
     try {
       CompletionRecord r{f.key, fs::path(f.final_path).filename().string(), kRunFormatVersion,
                          file_digest(f.temp_path), now};
+      sha256[i] = r.digest.sha256;
       record_temp[i] = f.temp_path + ".done.json";
       fs::remove(record_temp[i]);
       ilgm::write_new_file(record_temp[i], completion_record_text(r), false);
@@ -1201,6 +1205,8 @@ std::vector<PublishFailure> publish_run_files(const std::vector<ClosedRunFile>& 
     }
     std::error_code ec;
     fs::remove(f.failure_path, ec);  // a stale failure record must not outlive a success
+    // Its bytes are those just hashed for the record: the next status need not hash them.
+    if (!f.results_dir.empty()) note_verified(f.results_dir, f.key, f.final_path, sha256[i]);
     const std::string dir = parent_dir(f.final_path);
     if (std::find(dirs.begin(), dirs.end(), dir) == dirs.end()) dirs.push_back(dir);
   }

@@ -3,8 +3,16 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstring>
 #include <filesystem>
+#include <unordered_map>
+#include <vector>
+#include <sstream>
+#include <optional>
+#include <mutex>
+#include <memory>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include <hdf5_hl.h>
@@ -12,6 +20,7 @@
 #include "h5.hpp"
 #include "ilgm/core/error.hpp"
 #include "ilgm/core/hash.hpp"
+#include "ilgm/core/safe_file.hpp"
 #include "ilgm/store/run_file.hpp"
 #include "run_file_layout.hpp"
 
@@ -35,7 +44,144 @@ const char* run_state_name(RunState state) {
   return "?";
 }
 
-RunStatus run_status(const std::string& results_dir, const std::string& key) {
+// ---- verified digests ------------------------------------------------------------------------
+
+namespace {
+
+/// A run file as it was when its bytes last matched its record.
+struct Verified {
+  std::uint64_t key = 0;  ///< the run key's bits
+  std::uint64_t ino = 0, size = 0;
+  std::int64_t mtime_ns = 0, ctime_ns = 0;
+  std::uint64_t sha = 0;  ///< the record's SHA-256, first 16 hex digits
+  bool operator<(const Verified& o) const { return key < o.key; }
+};
+
+std::int64_t nanoseconds(const struct timespec& t) {
+  return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
+}
+
+Verified verified_of(const std::string& key, const struct stat& st, const std::string& sha256) {
+  // A run key is 16 hex digits; another name (tests) by its hash, equally unique here.
+  return {parse_hex16(key).value_or(sha256_u64(key)), static_cast<std::uint64_t>(st.st_ino), static_cast<std::uint64_t>(st.st_size),
+          nanoseconds(st.st_mtim), nanoseconds(st.st_ctim),
+          parse_hex16(std::string_view(sha256).substr(0, 16)).value_or(0)};
+}
+
+bool same_file(const Verified& a, const Verified& b) {
+  return a.ino == b.ino && a.size == b.size && a.mtime_ns == b.mtime_ns &&
+         a.ctime_ns == b.ctime_ns && a.sha == b.sha;
+}
+
+constexpr const char* kVerifiedHeader = "ilgm-verified-digests 1";
+
+/// The verified digests of one results folder: those read from its file (sorted by key, 48
+/// bytes a run) and those verified since (by key).
+class VerifiedDigests {
+ public:
+  explicit VerifiedDigests(const std::string& results_dir)
+      : path_((fs::path(results_dir) / ".verified-digests").string()) {
+    std::string text;
+    try {
+      text = read_small_file(path_, std::size_t{1} << 30);  // refuses a link, never follows it
+    } catch (const std::exception&) {
+      return;  // none yet, or unreadable: every file is hashed
+    }
+    std::istringstream in(text);
+    std::string line;
+    if (!std::getline(in, line) || line != kVerifiedHeader) return;
+    for (std::string key, sha; std::getline(in, line);) {
+      std::istringstream fields(line);
+      Verified v;
+      if (!(fields >> key >> v.ino >> v.size >> v.mtime_ns >> v.ctime_ns >> sha)) continue;
+      const auto k = parse_hex16(key), h = parse_hex16(sha);
+      if (!k || !h) continue;
+      v.key = *k;
+      v.sha = *h;
+      loaded_.push_back(v);
+    }
+    std::sort(loaded_.begin(), loaded_.end());
+  }
+  bool known(const Verified& v) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (const auto r = recent_.find(v.key); r != recent_.end()) return same_file(r->second, v);
+    const auto it = std::lower_bound(loaded_.begin(), loaded_.end(), v);
+    return it != loaded_.end() && it->key == v.key && same_file(*it, v);
+  }
+  void add(const Verified& v) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    recent_[v.key] = v;
+  }
+  /// Writes loaded + recent (the recent one of a key wins), if anything was added.
+  void save(const std::string& results_dir) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (recent_.empty()) return;
+    std::vector<Verified> recent;
+    recent.reserve(recent_.size());
+    for (const auto& [key, v] : recent_) recent.push_back(v);
+    std::sort(recent.begin(), recent.end());
+    std::vector<Verified> merged;
+    merged.reserve(loaded_.size() + recent.size());
+    std::size_t a = 0, b = 0;
+    while (a < loaded_.size() || b < recent.size()) {
+      if (b == recent.size() || (a < loaded_.size() && loaded_[a].key < recent[b].key)) {
+        merged.push_back(loaded_[a++]);
+        continue;
+      }
+      if (a < loaded_.size() && loaded_[a].key == recent[b].key) ++a;
+      merged.push_back(recent[b++]);
+    }
+    std::ostringstream out;
+    out << kVerifiedHeader << '\n';
+    for (const Verified& v : merged) {
+      out << hex16(v.key) << ' ' << v.ino << ' ' << v.size << ' ' << v.mtime_ns << ' '
+          << v.ctime_ns << ' ' << hex16(v.sha) << '\n';
+    }
+    try {
+      remove_stale_private_dirs(results_dir, std::chrono::seconds(600));
+      const PrivateDir workspace(results_dir);
+      publish_file(workspace.path(), path_, out.str());
+    } catch (const std::exception&) {  // read-only, full: the next command hashes again
+      return;
+    }
+    loaded_ = std::move(merged);
+    recent_.clear();
+  }
+
+ private:
+  std::string path_;
+  std::vector<Verified> loaded_;
+  mutable std::mutex mutex_;
+  std::unordered_map<std::uint64_t, Verified> recent_;  ///< by key
+};
+
+std::atomic<std::uint64_t> files_hashed{0}, files_unchanged{0};
+
+VerifiedDigests& verified_digests(const std::string& results_dir) {
+  static std::mutex mutex;
+  static std::map<std::string, std::unique_ptr<VerifiedDigests>> folders;
+  std::lock_guard<std::mutex> lock(mutex);
+  auto& d = folders[results_dir];
+  if (!d) d = std::make_unique<VerifiedDigests>(results_dir);
+  return *d;
+}
+
+}  // namespace
+
+DigestCounts digest_counts() { return {files_hashed.load(), files_unchanged.load()}; }
+
+void note_verified(const std::string& results_dir, const std::string& key, const std::string& path,
+                   const std::string& sha256) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode))
+    verified_digests(results_dir).add(verified_of(key, st, sha256));
+}
+
+void save_verified_digests(const std::string& results_dir) {
+  verified_digests(results_dir).save(results_dir);
+}
+
+RunStatus run_status(const std::string& results_dir, const std::string& key, DigestCheck check) {
   const std::string dir = run_dir(results_dir, key);
   struct stat st {};
   if (::lstat(dir.c_str(), &st) == 0 && !S_ISDIR(st.st_mode)) {
@@ -68,7 +214,18 @@ RunStatus run_status(const std::string& results_dir, const std::string& key) {
                     " (this ilgm writes and reads " + std::to_string(kRunFormatVersion) +
                     "; rerun it)"};
       }
+      // The file as it is before it is hashed: a change during the hashing makes it differ.
+      std::optional<Verified> now;
+      if (::lstat(path.c_str(), &st) == 0) now = verified_of(key, st, r.digest.sha256);
+      VerifiedDigests& verified = verified_digests(results_dir);
+      if (check == DigestCheck::kUnchanged && now && static_cast<std::uint64_t>(r.digest.bytes) == now->size &&
+          verified.known(*now)) {
+        ++files_unchanged;
+        return {RunState::kComplete, ""};
+      }
+      ++files_hashed;
       const FileDigest d = file_digest(path);
+      if (d.bytes == r.digest.bytes && d.sha256 == r.digest.sha256 && now) verified.add(*now);
       if (d.bytes != r.digest.bytes || d.sha256 != r.digest.sha256) {
         return {RunState::kCorrupt,
                 path + ": damaged: its bytes (" + std::to_string(d.bytes) +

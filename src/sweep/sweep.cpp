@@ -14,6 +14,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <unordered_set>
@@ -340,35 +341,53 @@ Column read_column(const std::string& file, const toml::key& key, const toml::no
   return col;
 }
 
+/// The first repeat among `count` items, in their order, as (earlier position, position), if
+/// any; `less(i, j)` orders the items by value. Sorting positions, 8 bytes an item, rather than a
+/// set of values: an axis may have a million values.
+template <class Less>
+std::optional<std::pair<std::size_t, std::size_t>> first_repeat(std::size_t count, Less less) {
+  std::vector<std::size_t> order(count);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), less);  // equal values stay in their order
+  std::optional<std::pair<std::size_t, std::size_t>> found;
+  for (std::size_t i = 1; i < count; ++i) {
+    const bool repeat = !less(order[i - 1], order[i]);
+    if (!repeat || (found && found->second <= order[i])) continue;
+    std::size_t first = i - 1;  // the group's first position: the earliest occurrence
+    while (first > 0 && !less(order[first - 1], order[first])) --first;
+    found = std::make_pair(order[first], order[i]);
+  }
+  return found;
+}
+
 /// Throws if a [product] axis repeats a value (two runs would be identical).
 void check_values_distinct(const Column& col) {
-  std::map<std::string, std::size_t> seen;
-  for (std::size_t i = 0; i < col.values.size(); ++i) {
-    const auto [it, fresh] = seen.emplace(format_value(col.values[i]), i + 1);
-    if (!fresh) {
-      throw InputError(col.where, "duplicate value " + it->first + " (values " +
-                                      std::to_string(it->second) + " and " + std::to_string(i + 1) +
-                                      " of the axis): two runs would be identical");
-    }
-  }
+  const auto repeat = first_repeat(
+      col.values.size(), [&](std::size_t a, std::size_t b) { return col.values[a] < col.values[b]; });
+  if (!repeat) return;
+  throw InputError(col.where, "duplicate value " + format_value(col.values[repeat->second]) +
+                                  " (values " + std::to_string(repeat->first + 1) + " and " +
+                                  std::to_string(repeat->second + 1) +
+                                  " of the axis): two runs would be identical");
 }
 
 /// Throws if two rows of a zip group are equal (two runs would be identical).
 void check_rows_distinct(const Dimension& dim, const std::string& context) {
-  std::map<std::string, std::size_t> seen;
-  for (std::size_t row = 0; row < dim.size(); ++row) {
-    std::string text;
-    for (const auto& c : dim.columns) text += c.key + "=" + format_value(c.values[row]) + " ";
-    const auto [it, fresh] = seen.emplace(text, row + 1);
-    if (!fresh) {
-      SourceLocation where = dim.where;
-      where.key = dim.columns.front().key;
-      throw InputError(where, context + "rows " + std::to_string(it->second) + " and " +
-                                  std::to_string(row + 1) + " of this [[zip]] are identical (" +
-                                  text.substr(0, text.size() - 1) +
-                                  "): two runs would be identical");
+  const auto repeat = first_repeat(dim.size(), [&](std::size_t a, std::size_t b) {
+    for (const auto& c : dim.columns) {
+      if (c.values[a] < c.values[b]) return true;
+      if (c.values[b] < c.values[a]) return false;
     }
-  }
+    return false;
+  });
+  if (!repeat) return;
+  std::string text;
+  for (const auto& c : dim.columns) text += c.key + "=" + format_value(c.values[repeat->second]) + " ";
+  SourceLocation where = dim.where;
+  where.key = dim.columns.front().key;
+  throw InputError(where, context + "rows " + std::to_string(repeat->first + 1) + " and " +
+                              std::to_string(repeat->second + 1) + " of this [[zip]] are identical (" +
+                              text.substr(0, text.size() - 1) + "): two runs would be identical");
 }
 
 Dimension read_zip(const std::string& file, const toml::table& t, const SweepLimits& limits) {
@@ -971,6 +990,82 @@ std::string expanded_text(const Sweep& sweep, const SweepFile& file, const Confi
   return out.str();
 }
 
+/// The runs of an expanded sweep: configuration points x replicates, run i being replicate
+/// i % R of point i / R. It keeps the axes and, per run, its key (8 bytes); a run's
+/// configuration is made again when it is asked for.
+class Expansion final : public RunTable::Source {
+ public:
+  Expansion(Config fixed, std::vector<Dimension> dims, std::vector<std::int64_t> replicates,
+            std::uint64_t master_seed)
+      : fixed_(std::move(fixed)),
+        dims_(std::move(dims)),
+        replicates_(std::move(replicates)),
+        master_seed_(master_seed) {}
+
+  /// The configuration of `point`; with `varied`, also its varied values.
+  Config config(std::size_t point, std::map<std::string, Value>* varied) const {
+    Config config = fixed_;
+    for_each_value(point, [&](const Column& c, const Value& v) {
+      set_value(config, c.key, v, c.where);
+      if (varied) (*varied)[c.key] = v;
+    });
+    return config;
+  }
+  /// Records the next point's identity and its runs' keys (load_sweep, in point order).
+  void add_point(const std::string& identity, std::uint64_t hash) {
+    point_hash_.push_back(hash);
+    for (const std::int64_t r : replicates_) keys_.push_back(*parse_hex16(run_key(identity, r)));
+  }
+  const std::vector<std::uint64_t>& keys() const { return keys_; }
+  const std::vector<Dimension>& dims() const { return dims_; }
+
+  std::size_t size() const override { return keys_.size(); }
+  std::string key(std::size_t i) const override { return hex16(keys_[i]); }
+  RunId id(std::size_t i) const override {
+    RunId id = head(i);
+    for_each_value(i / replicates_.size(),
+                   [&](const Column& c, const Value& v) { id.varied[c.key] = v; });
+    return id;
+  }
+  RunSpec run(std::size_t i) const override {
+    RunSpec run;
+    static_cast<RunId&>(run) = head(i);
+    run.config = config(i / replicates_.size(), &run.varied);
+    run.config_json = canonical_json(run.config);
+    return run;
+  }
+
+ private:
+  /// Calls f(column, value) for each axis column at `point` (the last dimension varies fastest).
+  template <class F>
+  void for_each_value(std::size_t point, F f) const {
+    std::vector<std::size_t> index(dims_.size());
+    for (std::size_t d = dims_.size(); d-- > 0;) {
+      index[d] = point % dims_[d].size();
+      point /= dims_[d].size();
+    }
+    for (std::size_t d = 0; d < dims_.size(); ++d) {
+      for (const auto& c : dims_[d].columns) f(c, c.values[index[d]]);
+    }
+  }
+  /// Run i's key, configuration hash, replicate and seed.
+  RunId head(std::size_t i) const {
+    RunId id;
+    id.key = hex16(keys_[i]);
+    id.config_hash = point_hash_[i / replicates_.size()];
+    id.replicate = replicates_[i % replicates_.size()];
+    id.seed = derive_seed({master_seed_, id.config_hash, static_cast<std::uint64_t>(id.replicate)});
+    return id;
+  }
+
+  Config fixed_;
+  std::vector<Dimension> dims_;
+  std::vector<std::int64_t> replicates_;
+  std::uint64_t master_seed_;
+  std::vector<std::uint64_t> point_hash_;  ///< per point: sha256_u64(identity_json)
+  std::vector<std::uint64_t> keys_;        ///< per run
+};
+
 }  // namespace
 
 std::string run_key(const std::string& identity, std::int64_t replicate) {
@@ -1079,38 +1174,27 @@ Sweep load_sweep(const SweepArgs& args, const SweepLimits& limits) {
   if (points > limits.max_runs / file.replicates.size()) {
     throw InputError(SourceLocation{shown, 0, ""},
                      "the sweep expands to more than " + std::to_string(limits.max_runs) +
-                         " runs (each holds its configuration in memory, about 5 KB; "
-                         "docs/SWEEPS.md, \"Limits\"); check the axes");
+                         " runs (docs/SWEEPS.md, \"Limits\"); check the axes");
   }
   const SourceLocation fallback{file.base_where.file, file.base_where.line, ""};
-  std::unordered_set<std::string> keys;
-  sweep.runs.reserve(points * file.replicates.size());
-  for (std::size_t point = 0; point < points; ++point) {
-    Config config = fixed;
-    std::map<std::string, Value> varied;
-    std::size_t rest = point;
-    std::vector<std::size_t> index(file.dims.size());
-    for (std::size_t d = file.dims.size(); d-- > 0;) {  // the last dimension varies fastest
-      index[d] = rest % file.dims[d].size();
-      rest /= file.dims[d].size();
-    }
-    for (std::size_t d = 0; d < file.dims.size(); ++d) {
-      for (const auto& c : file.dims[d].columns) {
-        set_value(config, c.key, c.values[index[d]], c.where);
-        varied[c.key] = c.values[index[d]];
-      }
-    }
-    validate_at(config, file.dims, origin, varied, fallback, root_preset);
-    const Identity id = identity_of(config);
-    for (const std::int64_t replicate : file.replicates) {
-      RunSpec run = run_of(config, id, replicate, sweep.master_seed);
-      run.varied = varied;
-      // Distinct axis values, distinct zip rows and distinct replicates make every run unique.
-      ILGM_DEMAND(keys.insert(run.key).second, "duplicate run key " + run.key + " in " + shown);
-      sweep.runs.push_back(std::move(run));
-    }
-  }
   sweep.expanded = expanded_text(sweep, file, fixed, root_preset);
+  auto expansion = std::make_shared<Expansion>(fixed, std::move(file.dims), file.replicates,
+                                               sweep.master_seed);
+  const std::vector<Dimension>& dims = expansion->dims();
+  for (std::size_t point = 0; point < points; ++point) {
+    std::map<std::string, Value> varied;
+    const Config config = expansion->config(point, &varied);
+    validate_at(config, dims, origin, varied, fallback, root_preset);
+    const std::string identity = identity_json(config);
+    expansion->add_point(identity, sha256_u64(identity));
+  }
+  // Distinct axis values, distinct zip rows and distinct replicates make every run unique.
+  std::vector<std::uint64_t> sorted = expansion->keys();
+  std::sort(sorted.begin(), sorted.end());
+  const auto twin = std::adjacent_find(sorted.begin(), sorted.end());
+  ILGM_DEMAND(twin == sorted.end(), "duplicate run key " + hex16(*twin) + " in " + shown);
+  sweep.fixed = fixed;
+  sweep.runs = RunTable(std::move(expansion));
   return sweep;
 }
 
@@ -1118,28 +1202,66 @@ std::filesystem::path expanded_sweep_path(const std::filesystem::path& dir) {
   return dir / "sweep.toml";
 }
 
-std::vector<RunSpec> shard_runs(const std::vector<RunSpec>& runs, int k, int n) {
+RunTable shard_runs(const RunTable& runs, int k, int n) {
   if (n < 1 || k < 1 || k > n) {
     throw InputError("--shard " + std::to_string(k) + " --of " + std::to_string(n) +
                      ": need 1 <= K <= N");
   }
   const std::size_t count = runs.size();
-  std::vector<std::size_t> order(count);
-  std::iota(order.begin(), order.end(), std::size_t{0});
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return std::tie(runs[a].key, a) < std::tie(runs[b].key, b);
-  });
+  std::vector<std::pair<std::uint64_t, std::size_t>> order(count);  // (key, position)
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::string key = runs.key(i);
+    const auto bits = parse_hex16(key);
+    ILGM_DEMAND(bits.has_value(), "run key '" + key + "' is not 16 hex digits");
+    order[i] = {*bits, i};
+  }
+  std::sort(order.begin(), order.end());
   const auto bound = [&](int j) {
     return static_cast<std::size_t>(static_cast<unsigned long long>(j) * count /
                                     static_cast<unsigned long long>(n));
   };
-  std::vector<char> take(count, 0);
-  for (std::size_t p = bound(k - 1); p < bound(k); ++p) take[order[p]] = 1;
-  std::vector<RunSpec> shard;
-  for (std::size_t i = 0; i < count; ++i) {
-    if (take[i]) shard.push_back(runs[i]);
+  std::vector<std::size_t> shard;
+  for (std::size_t p = bound(k - 1); p < bound(k); ++p) shard.push_back(order[p].second);
+  std::sort(shard.begin(), shard.end());
+  return runs.subset(std::move(shard));
+}
+
+// ---- RunTable -------------------------------------------------------------------------------
+
+namespace {
+
+class HeldRuns final : public RunTable::Source {
+ public:
+  explicit HeldRuns(std::vector<RunSpec> runs) : runs_(std::move(runs)) {}
+  std::size_t size() const override { return runs_.size(); }
+  RunSpec run(std::size_t i) const override { return runs_[i]; }
+  RunId id(std::size_t i) const override { return runs_[i]; }
+  std::string key(std::size_t i) const override { return runs_[i].key; }
+
+ private:
+  std::vector<RunSpec> runs_;
+};
+
+}  // namespace
+
+RunTable::RunTable(std::vector<RunSpec> runs)
+    : source_(std::make_shared<HeldRuns>(std::move(runs))) {}
+
+RunTable RunTable::subset(std::vector<std::size_t> positions) const {
+  RunTable t;
+  t.source_ = source_;
+  if (subset_) {
+    for (auto& p : positions) p = (*subset_)[p];
   }
-  return shard;
+  t.subset_ = std::make_shared<const std::vector<std::size_t>>(std::move(positions));
+  return t;
+}
+
+std::vector<RunSpec> RunTable::all() const {
+  std::vector<RunSpec> runs;
+  runs.reserve(size());
+  for (std::size_t i = 0; i < size(); ++i) runs.push_back((*this)[i]);
+  return runs;
 }
 
 }  // namespace ilgm::engine

@@ -87,6 +87,45 @@ TEST_F(CliRun, OneTwoThreadsAndThreeShardsGiveBitIdenticalRunFiles) {
   EXPECT_NE(status.output.find("done     6"), std::string::npos) << status.output;
 }
 
+// Status and resume do not hash a run file again that is unchanged since it was last verified
+// (the digests are kept in .verified-digests); a file written to since is hashed and its damage
+// found; `ilgm verify` hashes every file whatever the cache says.
+TEST_F(CliRun, StatusHashesOnlyTheFilesChangedSinceTheyWereVerified) {
+  ASSERT_EQ(run_ilgm({"run", sweep_, "--output", dir("v"), "--threads", "2"}).status, 0);
+  ASSERT_TRUE(fs::is_regular_file(dir("v") + "/.verified-digests")) << "the index verified them";
+  Result status = run_ilgm({"status", dir("v")});
+  EXPECT_EQ(status.status, 0) << status.output;
+  EXPECT_NE(status.output.find("checked  6 run files against their records: 0 hashed, 6 unchanged"),
+            std::string::npos)
+      << status.output;
+
+  const Manifest m = read_manifest(dir("v"));
+  const std::string victim = run_file_path(dir("v"), m.sweep.runs.key(0));
+  {
+    std::fstream f(victim, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(static_cast<std::streamoff>(fs::file_size(victim) / 2));
+    const char c = static_cast<char>(f.peek() ^ 0x10);
+    f.seekp(static_cast<std::streamoff>(fs::file_size(victim) / 2));
+    f.put(c);
+  }
+  status = run_ilgm({"status", dir("v")});
+  EXPECT_EQ(status.status, 1) << status.output;
+  EXPECT_NE(status.output.find("corrupt  1"), std::string::npos) << status.output;
+  EXPECT_NE(status.output.find("1 hashed, 5 unchanged"), std::string::npos) << status.output;
+
+  const Result verify = run_ilgm({"verify", dir("v")});
+  EXPECT_EQ(verify.status, 1) << verify.output;
+  EXPECT_NE(verify.output.find("5 intact, 1 damaged"), std::string::npos) << verify.output;
+
+  // A resume reruns the damaged run only; the status after it hashes nothing.
+  const Result resume = run_ilgm({"run", sweep_, "--output", dir("v"), "--no-index"});
+  EXPECT_EQ(resume.status, 0) << resume.output;
+  EXPECT_NE(resume.output.find("1 done, 5 already complete"), std::string::npos) << resume.output;
+  status = run_ilgm({"status", dir("v")});
+  EXPECT_EQ(status.status, 0) << status.output;
+  EXPECT_NE(status.output.find("0 hashed, 6 unchanged"), std::string::npos) << status.output;
+}
+
 TEST_F(CliRun, ASweepKilledWithSigkillResumesToBitIdenticalResults) {
   // Longer runs so the kill lands while learners are writing.
   const std::vector<std::string> set{"--set", "MAXBABBLE=1200", "--set", "snapshot_every=300",

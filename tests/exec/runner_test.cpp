@@ -55,7 +55,7 @@ class MemoryStore final : public RunStore {
     std::ostringstream text_;
   };
 
-  bool is_complete(const RunSpec& run) override { return complete.count(run.key) > 0; }
+  bool is_complete(const RunId& run) override { return complete.count(run.key) > 0; }
   std::unique_ptr<RunOutput> open(const RunSpec& run) override {
     EXPECT_EQ(std::this_thread::get_id(), writer_id()) << "outputs are opened on one thread only";
     return std::make_unique<Output>(*this, run.key);
@@ -269,7 +269,7 @@ class CostlyStore final : public RunStore {
       burn_cpu(0.020);
     }
   };
-  bool is_complete(const RunSpec&) override { return false; }
+  bool is_complete(const RunId&) override { return false; }
   std::unique_ptr<RunOutput> open(const RunSpec&) override { return std::make_unique<Output>(); }
   void record_failure(const RunSpec&, const std::string&) override {}
   void clear_failure(const RunSpec&) override {}
@@ -490,7 +490,7 @@ TEST(BoundedQueue, WithoutAWeighFunctionOnlyTheItemBoundHolds) {
 class SlowPublishStore final : public RunStore {
  public:
   explicit SlowPublishStore(int publish_ms) : publish_ms_(publish_ms) {}
-  bool is_complete(const RunSpec&) override { return false; }
+  bool is_complete(const RunId&) override { return false; }
   std::unique_ptr<RunOutput> open(const RunSpec&) override {
     return std::make_unique<NullOutput>();
   }

@@ -12,7 +12,7 @@
 // key the 16 hex digits of its identity and replicate, no key twice, shards that partition
 // the runs, and a written sweep file (Sweep::expanded) that loads to the same runs.
 //
-// The loader runs with SweepLimits{1000} rather than its default of 100,000 runs: under the
+// The loader runs with SweepLimits{1000} rather than its default of 1,000,000 runs: under the
 // sanitizers and coverage one configuration takes about 2 ms to expand (its canonical JSON
 // dominates), so inputs at the default limit would take minutes each and the fuzzer would
 // report timeouts instead of bugs. The limit checks are the same code at any limit.

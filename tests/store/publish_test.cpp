@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <thread>
@@ -97,6 +98,39 @@ TEST(PublishRunFiles, FinishIsCloseAndPublish) {
   feed(writer, synthesize(spec.config, 5));
   ASSERT_TRUE(publish_run_files({writer.close(times_at(1700000000, 1.25))}).empty());
   EXPECT_EQ(dataset_hashes(path), dataset_hashes(run_file_path(other.str(), spec.key)));
+}
+
+// A published file's bytes were hashed for its record: run_status() trusts it while it is
+// unchanged (same inode, size, times), hashes it when asked to (verify) or once it changed.
+TEST(VerifiedDigests, APublishedFileIsHashedOnlyWhenItChangedOrWhenAsked) {
+  TempDir dir("verified");
+  const ClosedRunFile f = closed_run(dir.str(), 0);
+  ASSERT_TRUE(publish_run_files({f}).empty());
+  const DigestCounts before = digest_counts();
+  EXPECT_TRUE(run_status(dir.str(), f.key).complete());
+  EXPECT_EQ(digest_counts().hashed, before.hashed);
+  EXPECT_EQ(digest_counts().unchanged, before.unchanged + 1);
+  EXPECT_TRUE(run_status(dir.str(), f.key, DigestCheck::kRehash).complete());
+  EXPECT_EQ(digest_counts().hashed, before.hashed + 1);
+
+  save_verified_digests(dir.str());
+  const std::string cache = (dir.path() / ".verified-digests").string();
+  std::ifstream in(cache);
+  std::string header, line;
+  std::getline(in, header);
+  std::getline(in, line);
+  EXPECT_EQ(header, "ilgm-verified-digests 1");
+  EXPECT_EQ(std::count(line.begin(), line.end(), ' '), 5) << line;  // key ino size mtime ctime sha
+
+  // One byte changed in place, the size kept: hashed again, found damaged.
+  {
+    std::fstream file(f.final_path, std::ios::in | std::ios::out | std::ios::binary);
+    file.seekp(100);
+    file.put('\x7f');
+  }
+  const RunStatus damaged = run_status(dir.str(), f.key);
+  EXPECT_EQ(damaged.state, RunState::kCorrupt) << damaged.reason;
+  EXPECT_EQ(digest_counts().hashed, before.hashed + 2);
 }
 
 /// Opens, feeds and finishes run `replicate` of tiny_config() through `store`'s interface.

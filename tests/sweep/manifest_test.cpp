@@ -42,7 +42,7 @@ std::string slurp(const std::string& path) {
   return text.str();
 }
 
-void expect_same_runs(const std::vector<RunSpec>& a, const std::vector<RunSpec>& b) {
+void expect_same_runs(const RunTable& a, const RunTable& b) {
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i) {
     EXPECT_EQ(a[i].key, b[i].key);
@@ -133,22 +133,105 @@ TEST(Manifest, EveryInvocationIsKeptAndItsEndRecorded) {
   EXPECT_EQ(read_manifest(dir).invocations.size(), 2u);
 }
 
-TEST(Manifest, AManifestWithoutProvenanceStillReads) {
+/// The manifest of `sweep` as an ilgm of manifest format 2 wrote it: every run with its
+/// configuration, the invocations inside, no base configuration.
+std::string version2_text(const Sweep& sweep, const std::string& invocation_line) {
+  nlohmann::ordered_json head;
+  head["name"] = sweep.name;
+  head["file"] = sweep.file;
+  head["base"] = sweep.base;
+  head["description"] = sweep.description;
+  head["master_seed"] = sweep.master_seed;
+  head["axes"] = sweep.axes;
+  head["output"] = {{"dir", sweep.output.dir}, {"enabled", true}, {"weights", false},
+                    {"compression", 2}, {"weights_compression", 3}};
+  std::string text = "{\n \"format\": \"ilgm-manifest\",\n \"format_version\": 2,\n \"sweep\": " +
+                     head.dump() + ",\n \"invocations\": [\n  " + invocation_line +
+                     "\n ],\n \"run_count\": " + std::to_string(sweep.runs.size()) +
+                     ",\n \"earlier_run_count\": 0,\n \"runs\": [";
+  for (std::size_t i = 0; i < sweep.runs.size(); ++i) {
+    const RunSpec r = sweep.runs[i];
+    nlohmann::ordered_json j;
+    j["key"] = r.key;
+    j["replicate"] = r.replicate;
+    j["seed"] = r.seed;
+    j["config_hash"] = r.config_hash;
+    nlohmann::ordered_json varied = nlohmann::ordered_json::object();
+    for (const auto& entry : r.varied) {
+      const std::string& k = entry.first;
+      std::visit([&](const auto& x) { varied[k] = x; }, entry.second);
+    }
+    j["varied"] = varied;
+    j["config"] = nlohmann::ordered_json::parse(r.config_json);
+    text += (i ? ",\n  " : "\n  ") + j.dump();
+  }
+  return text + "\n ],\n \"earlier_runs\": []\n}\n";
+}
+
+// A folder written by an ilgm of manifest format 2 reads as it was written, and the next run
+// on it rewrites the manifest as version 3 with its invocations moved to invocations.jsonl.
+TEST(Manifest, AManifestOfVersion2ReadsAndIsRewrittenAsVersion3) {
+  test::TempDir tmp;
+  const Sweep sweep = load_sweep(tmp.write("m.toml", kSweep));
+  const std::string dir = tmp.path("out");
+  std::filesystem::create_directories(dir);
+  const std::string invocation =
+      R"({"command":"ilgm run m.toml","cwd":"/","ilgm_version":"0.9","git_commit":"abc",)"
+      R"("git_dirty":0,"host":"h","pid":7,"sweep_file":"m.toml","sweep_sha256":"",)"
+      R"("started":"2026-01-01T00:00:00Z","ended":"2026-01-01T00:10:00Z","exit_status":0})";
+  tmp.write("out/manifest.json", version2_text(sweep, invocation));
+  const Manifest old = read_manifest(dir);
+  EXPECT_EQ(old.format_version, 2);
+  expect_same_runs(old.sweep.runs, sweep.runs);
+  ASSERT_EQ(old.invocations.size(), 1u);
+  EXPECT_EQ(old.invocations[0].pid, 7);
+  EXPECT_NO_THROW(check_manifest_runs(old));
+
+  const Manifest now = write_or_check_manifest(dir, sweep);
+  EXPECT_EQ(now.format_version, 3);
+  expect_same_runs(now.sweep.runs, sweep.runs);
+  EXPECT_TRUE(now.earlier_runs.empty());
+  ASSERT_EQ(now.invocations.size(), 1u) << "the invocation moved, not lost";
+  EXPECT_EQ(now.invocations[0].ended, "2026-01-01T00:10:00Z");
+  EXPECT_TRUE(std::filesystem::exists(invocations_path(dir)));
+  EXPECT_EQ(slurp(manifest_path(dir).string()).find("\"invocations\""), std::string::npos);
+}
+
+// A manifest holds each run's varied values, not its configuration: the base configuration
+// is written once, so the file grows by about 150 bytes a run.
+TEST(Manifest, ARunLineHoldsItsVariedValuesAndNotItsConfiguration) {
   test::TempDir tmp;
   const Sweep sweep = load_sweep(tmp.write("m.toml", kSweep));
   const std::string dir = tmp.path("out");
   write_or_check_manifest(dir, sweep);
-  // as written before the provenance fields: no "text", "expanded" or "invocations"
-  nlohmann::json j = nlohmann::json::parse(slurp(manifest_path(dir).string()));
-  j["sweep"].erase("text");
-  j["sweep"].erase("expanded");
-  j.erase("invocations");
-  const std::string text = j.dump();
-  std::ofstream(manifest_path(dir)) << text;
-  const Manifest m = read_manifest(dir);
-  EXPECT_TRUE(m.invocations.empty());
-  EXPECT_EQ(m.sweep.source_text, "");
-  expect_same_runs(m.sweep.runs, sweep.runs);
+  const std::string text = slurp(manifest_path(dir).string());
+  EXPECT_EQ(text.find("\"config\":"), std::string::npos);
+  EXPECT_NE(text.find("\"base_config\": {"), std::string::npos);
+  std::istringstream lines(text);
+  std::size_t longest = 0;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("  {\"key\"", 0) == 0) longest = std::max(longest, line.size());
+  }
+  EXPECT_GT(longest, 0u);
+  EXPECT_LT(longest, 250u);
+}
+
+// A manifest cut short (a crash of a tool copying it, a full disk) is refused, naming it.
+TEST(Manifest, AManifestCutShortIsRefused) {
+  test::TempDir tmp;
+  const Sweep sweep = load_sweep(tmp.write("m.toml", kSweep));
+  const std::string dir = tmp.path("out");
+  write_or_check_manifest(dir, sweep);
+  const std::string text = slurp(manifest_path(dir).string());
+  for (const std::size_t cut : {text.size() - 2, text.find("  {\"key\"") + 40, std::size_t{30}}) {
+    tmp.write("out/manifest.json", text.substr(0, cut));
+    try {
+      read_manifest(dir);
+      ADD_FAILURE() << "a manifest cut at " << cut << " was read";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("manifest.json"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(Manifest, GrowingAndShrinkingTheSweepKeepsEveryRunListed) {
@@ -246,10 +329,11 @@ TEST(Manifest, MissingOrDamagedManifestIsAnInputError) {
   text.replace(text.find(seed), seed.size(), "\"seed\":1");
   tmp.write("out/manifest.json", text);
   try {
-    read_manifest(dir);
+    check_manifest_runs(read_manifest(dir));
     FAIL();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find(sweep.runs[0].key), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("manifest.json:"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("edited or damaged"), std::string::npos) << e.what();
   }
   // a manifest of an ilgm with one configuration key less (an older version): said so
@@ -264,7 +348,7 @@ TEST(Manifest, MissingOrDamagedManifestIsAnInputError) {
   text.replace(text.find(seed), seed.size(), "\"seed\":1");
   tmp.write("out2/manifest.json", text);
   try {
-    read_manifest(tmp.path("out2"));
+    check_manifest_runs(read_manifest(tmp.path("out2")));
     FAIL();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("other configuration keys"), std::string::npos)

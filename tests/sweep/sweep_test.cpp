@@ -559,34 +559,33 @@ TEST_F(SweepTest, OnlyRegularFilesBelowTheSizeLimitAreRead) {
 }
 
 TEST_F(SweepTest, ASweepBeyondTheRunLimitIsRefusedBeforeItExpands) {
-  // Each run holds its configuration (about 5 KB): `replicates = 1000000` would take 5 GB.
+  // A three-line file must not make every task of a Slurm array plan ten million runs.
   std::string msg =
-      error_of(write("many.toml", "base = \"SE1a\"\n[seeds]\nreplicates = 1000000\n"));
-  EXPECT_NE(msg.find("many.toml:3: key 'replicates': value 1000000 out of range [1, 100000]"),
+      error_of(write("many.toml", "base = \"SE1a\"\n[seeds]\nreplicates = 10000000\n"));
+  EXPECT_NE(msg.find("many.toml:3: key 'replicates': value 10000000 out of range [1, 1000000]"),
             std::string::npos)
       << msg;
   msg = error_of(write("range.toml",
                        "base = \"SE1a\"\n[product]\n"
-                       "MAXBABBLE = { start = 1000, stop = 101000, step = 1 }\n"));
+                       "MAXBABBLE = { start = 1000, stop = 1001000, step = 1 }\n"));
   EXPECT_NE(msg.find("range.toml:3: key 'MAXBABBLE': range has more values than a sweep may have "
-                     "runs (100000); check the step"),
+                     "runs (1000000); check the step"),
             std::string::npos)
       << msg;
   msg = error_of(write("lin.toml",
                        "base = \"SE1a\"\n[product]\n"
-                       "Randomness = { linspace = [0, 1, 100001] }\n"));
-  EXPECT_NE(msg.find("linspace count 100001 is more than a sweep may have runs (100000)"),
+                       "Randomness = { linspace = [0, 1, 1000001] }\n"));
+  EXPECT_NE(msg.find("linspace count 1000001 is more than a sweep may have runs (1000000)"),
             std::string::npos)
       << msg;
-  // 1000 values x 101 replicates: refused from the sizes alone, before any run is made
+  // 1000 values x 1001 replicates: refused from the sizes alone, before any run is made
   const auto grid = write("grid.toml",
                           "base = \"SE1a\"\n[product]\n"
                           "MAXBABBLE = { start = 1000, stop = 1999, step = 1 }\n"
-                          "[seeds]\nreplicates = 101\n");
+                          "[seeds]\nreplicates = 1001\n");
   msg = error_of(grid);
-  EXPECT_NE(msg.find(grid + ": the sweep expands to more than 100000 runs (each holds its "
-                            "configuration in memory, about 5 KB; docs/SWEEPS.md, \"Limits\"); "
-                            "check the axes"),
+  EXPECT_NE(msg.find(grid + ": the sweep expands to more than 1000000 runs (docs/SWEEPS.md, "
+                            "\"Limits\"); check the axes"),
             std::string::npos)
       << msg;
 

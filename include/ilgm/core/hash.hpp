@@ -9,6 +9,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -38,5 +39,9 @@ std::string sha256_hex(std::string_view data);
 std::uint64_t sha256_u64(std::string_view data);
 /// Lower-case hex of bytes.
 std::string to_hex(const std::uint8_t* bytes, std::size_t size);
+/// `value` as 16 lower-case hex digits (leading zeros kept).
+std::string hex16(std::uint64_t value);
+/// The value of 16 lower-case hex digits; nullopt for anything else.
+std::optional<std::uint64_t> parse_hex16(std::string_view text);
 
 }  // namespace ilgm

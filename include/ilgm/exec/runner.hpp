@@ -84,7 +84,7 @@ struct SweepReport {
 };
 
 /// Runs `runs` (skipping complete ones) and returns what happened to each.
-SweepReport run_all(const std::vector<RunSpec>& runs, RunStore& store, const LearnerFn& learner,
+SweepReport run_all(const RunTable& runs, RunStore& store, const LearnerFn& learner,
                     const RunnerOptions& options, std::atomic<bool>& stop);
 
 }  // namespace ilgm::engine

@@ -55,7 +55,7 @@ std::vector<std::string> test_metric_names();
 /// configuration's accumulators, 2048 run states, 1024 rows of each run table column, four
 /// chunks (about 64 KiB each) of libhdf5's chunk cache per dataset with a run axis, and its
 /// metadata cache. Time is linear.
-IndexReport build_index(const std::string& results_dir, const std::vector<RunSpec>& runs,
+IndexReport build_index(const std::string& results_dir, const RunTable& runs,
                         const IndexOptions& options = {});
 
 }  // namespace ilgm::engine

@@ -141,6 +141,7 @@ struct ClosedRunFile {
   std::string final_path;    ///< run_file_path(): runs/<ab>/<key>.h5
   std::string record_path;   ///< run_record_path(): runs/<ab>/<key>.done.json
   std::string failure_path;  ///< run_failure_path(), removed once the file is published
+  std::string results_dir;   ///< its results folder ("" in tests: no verified digest noted)
   /// The run's claim: checked before the file is published (a run whose claim another process
   /// took over is discarded) and released after. None: the caller does not claim runs (tests).
   std::shared_ptr<RunClaim> claim;
@@ -241,7 +242,33 @@ struct RunStatus {
 /// file's size and SHA-256), else its failure record, else its claim (incomplete), else
 /// missing. Each name is looked up with found_run_path() (the record beside the file found), so
 /// a folder of the flat layout reads alike. Never throws for a bad file; thread-safe.
-RunStatus run_status(const std::string& results_dir, const std::string& key);
+///
+/// With DigestCheck::kUnchanged, a file whose inode, size, modification and change times are
+/// those it had when its bytes last matched its record (in this process, or as
+/// save_verified_digests() wrote them to <results_dir>/.verified-digests) is not hashed again:
+/// any write to the file, or its replacement, changes its change time, which no user can set.
+/// kRehash (`ilgm verify`) hashes every file, so damage that bypasses the file system (a failing
+/// disk) is found too.
+enum class DigestCheck { kUnchanged, kRehash };
+RunStatus run_status(const std::string& results_dir, const std::string& key,
+                     DigestCheck check = DigestCheck::kUnchanged);
+
+/// How many run files run_status() has hashed in this process, and how many it found unchanged
+/// since they were last verified (not hashed).
+struct DigestCounts {
+  std::uint64_t hashed = 0, unchanged = 0;
+};
+DigestCounts digest_counts();
+
+/// Notes that the file at `path`, run `key`'s, holds the bytes whose SHA-256 is `sha256`, as
+/// it is now (publication: the bytes were hashed for its record); for save_verified_digests().
+void note_verified(const std::string& results_dir, const std::string& key, const std::string& path,
+                   const std::string& sha256);
+
+/// Writes the digests run_status() verified in `results_dir`, merged with those it read there,
+/// to <results_dir>/.verified-digests (replaced atomically, a link there never followed); only
+/// when there is something new. Best effort: a folder that cannot be written keeps no cache.
+void save_verified_digests(const std::string& results_dir);
 
 /// SHA-256 (lower-case hex) of every dataset of an HDF5 file, keyed by its path ("/curve",
 /// "/weights/W_HR"), over its datatype signature, its shape and its data bytes (as stored, in

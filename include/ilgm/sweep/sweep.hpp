@@ -32,13 +32,14 @@
 namespace ilgm::engine {
 
 /// What a sweep may expand to (docs/SWEEPS.md, "Limits", with measurements). A larger sweep is
-/// taken for a typo and refused with an InputError before its runs are made, since every run
-/// holds its configuration (about 5 KB). Tests and the fuzzer (tests/fuzz) pass smaller limits
-/// to reach the same checks cheaply.
+/// taken for a typo and refused with an InputError before its runs are made: a sweep holds 16
+/// bytes per run (its key, and its position in a shard), so the bound keeps a plan, a shard and
+/// a status under 200 MB. Tests and the fuzzer (tests/fuzz) pass smaller limits to reach the
+/// same checks cheaply.
 struct SweepLimits {
   /// Runs of the whole sweep, and so also values of one range or linspace and the replicate
-  /// count (an axis longer than that could never be expanded): about 0.5 GB of runs.
-  std::size_t max_runs = 100'000;
+  /// count (an axis longer than that could never be expanded).
+  std::size_t max_runs = 1'000'000;
 };
 
 /// Reads the sweep file at `path` and expands it into its runs.
@@ -109,6 +110,6 @@ std::string run_key(const std::string& identity, std::int64_t replicate);
 /// most n-1 existing runs, each to a neighbouring shard (round robin over the sorted list would
 /// move about half of them; key-hash modulo n would move none but balances only on average).
 /// Throws InputError naming "--shard K --of N" if k or n is out of range.
-std::vector<RunSpec> shard_runs(const std::vector<RunSpec>& runs, int k, int n);
+RunTable shard_runs(const RunTable& runs, int k, int n);
 
 }  // namespace ilgm::engine

@@ -1,11 +1,11 @@
 // The command lines of the ilgm commands; see cli.hpp.
 #include "cli.hpp"
 
-#include <functional>
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <functional>
 #include <iostream>
 #include <limits>
 #include <ostream>

@@ -23,9 +23,9 @@
 //   --no-index                 skip building index.h5 at the end (shards run in parallel)
 #pragma once
 
-#include <functional>
 #include <CLI/CLI.hpp>
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <optional>
 #include <string>

@@ -208,7 +208,6 @@ const char* run_end_name(RunEnd status) {
   return "?";
 }
 
-
 SweepReport run_all(const RunTable& runs, RunStore& store, const LearnerFn& learner,
                     const RunnerOptions& options, std::atomic<bool>& stop) {
   const auto sweep_start = std::chrono::steady_clock::now();

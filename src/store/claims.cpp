@@ -66,8 +66,8 @@ std::optional<Observed> observe(const std::string& path, std::chrono::seconds le
 /// claim is put back. False when the claim had gone already.
 bool remove_judged(const std::string& path, const Observed& seen) {
   static std::atomic<std::uint64_t> counter{0};
-  const std::string aside = path + ".stale." + std::to_string(this_process().pid) + "." +
-                            std::to_string(++counter);
+  const std::string aside =
+      path + ".stale." + std::to_string(this_process().pid) + "." + std::to_string(++counter);
   if (std::rename(path.c_str(), aside.c_str()) != 0) {
     if (errno == ENOENT) return false;
     throw RunError(path + ": cannot take over a stale claim: " + std::strerror(errno));

@@ -54,8 +54,6 @@ constexpr std::size_t kChunkBytes = 64 * 1024;
 /// leaves the cache. So memory is these chunks, not libhdf5's default of 1 MiB per dataset.
 constexpr std::size_t kCachedChunks = 4;
 
-
-
 /// The dataspace of `dataset` with the block at `start` of size `count` selected.
 h5::Handle select_in(hid_t dataset, const std::vector<hsize_t>& start,
                      const std::vector<hsize_t>& count, const std::string& where) {
@@ -291,7 +289,8 @@ std::string number(double value) {
 /// The value of varied key `k` of `run`: every run of a table has the same varied keys.
 const Value& varied_value(const RunId& run, const std::string& k) {
   const auto it = run.varied.find(k);
-  ILGM_DEMAND(it != run.varied.end(), "index: run " + run.key + " has no value of varied key '" + k + "'");
+  ILGM_DEMAND(it != run.varied.end(),
+              "index: run " + run.key + " has no value of varied key '" + k + "'");
   return it->second;
 }
 
@@ -381,7 +380,8 @@ IndexReport build_index(const std::string& results_dir, const RunTable& runs,
   for (std::size_t i = 1; i < members.size(); ++i) {
     if (members[i].first != members[i - 1].first) continue;
     const std::string k = runs.key(members[i].second);
-    ILGM_DEMAND(k != runs.key(members[i - 1].second), "build_index: run key " + k + " appears twice");
+    ILGM_DEMAND(k != runs.key(members[i - 1].second),
+                "build_index: run key " + k + " appears twice");
   }
 
   // Varied keys: the given axis order first, then any other varied key by name.

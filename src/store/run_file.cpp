@@ -1118,8 +1118,8 @@ ClosedRunFile RunFileWriter::close(const RunTimes& times) {
   }
   m.file.close(w);
   m.state = Impl::State::kFinished;  // the temporary is the caller's now
-  return ClosedRunFile{m.spec.key,          m.temp_path,    m.final_path, m.record_path,
-                       m.failure_path,       m.results_dir, {}};
+  return ClosedRunFile{m.spec.key,    m.temp_path, m.final_path, m.record_path, m.failure_path,
+                       m.results_dir, {}};
 }
 
 namespace {

@@ -6,14 +6,14 @@
 #include <atomic>
 #include <cstring>
 #include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
 #include <unordered_map>
 #include <vector>
-#include <sstream>
-#include <optional>
-#include <mutex>
-#include <memory>
-#include <map>
-#include <nlohmann/json.hpp>
 
 #include <hdf5_hl.h>
 
@@ -63,8 +63,11 @@ std::int64_t nanoseconds(const struct timespec& t) {
 
 Verified verified_of(const std::string& key, const struct stat& st, const std::string& sha256) {
   // A run key is 16 hex digits; another name (tests) by its hash, equally unique here.
-  return {parse_hex16(key).value_or(sha256_u64(key)), static_cast<std::uint64_t>(st.st_ino), static_cast<std::uint64_t>(st.st_size),
-          nanoseconds(st.st_mtim), nanoseconds(st.st_ctim),
+  return {parse_hex16(key).value_or(sha256_u64(key)),
+          static_cast<std::uint64_t>(st.st_ino),
+          static_cast<std::uint64_t>(st.st_size),
+          nanoseconds(st.st_mtim),
+          nanoseconds(st.st_ctim),
           parse_hex16(std::string_view(sha256).substr(0, 16)).value_or(0)};
 }
 
@@ -134,8 +137,8 @@ class VerifiedDigests {
     std::ostringstream out;
     out << kVerifiedHeader << '\n';
     for (const Verified& v : merged) {
-      out << hex16(v.key) << ' ' << v.ino << ' ' << v.size << ' ' << v.mtime_ns << ' '
-          << v.ctime_ns << ' ' << hex16(v.sha) << '\n';
+      out << hex16(v.key) << ' ' << v.ino << ' ' << v.size << ' ' << v.mtime_ns << ' ' << v.ctime_ns
+          << ' ' << hex16(v.sha) << '\n';
     }
     try {
       remove_stale_private_dirs(results_dir, std::chrono::seconds(600));
@@ -218,8 +221,8 @@ RunStatus run_status(const std::string& results_dir, const std::string& key, Dig
       std::optional<Verified> now;
       if (::lstat(path.c_str(), &st) == 0) now = verified_of(key, st, r.digest.sha256);
       VerifiedDigests& verified = verified_digests(results_dir);
-      if (check == DigestCheck::kUnchanged && now && static_cast<std::uint64_t>(r.digest.bytes) == now->size &&
-          verified.known(*now)) {
+      if (check == DigestCheck::kUnchanged && now &&
+          static_cast<std::uint64_t>(r.digest.bytes) == now->size && verified.known(*now)) {
         ++files_unchanged;
         return {RunState::kComplete, ""};
       }

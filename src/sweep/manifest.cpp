@@ -178,9 +178,12 @@ struct OpenFile {
     std::string line;
     char buffer[8192];
     for (;;) {
-      const ssize_t n = ::pread(fd, buffer, sizeof buffer, static_cast<off_t>(offset + line.size()));
+      const ssize_t n =
+          ::pread(fd, buffer, sizeof buffer, static_cast<off_t>(offset + line.size()));
       if (n < 0 && errno == EINTR) continue;
-      if (n < 0) throw InputError(SourceLocation{path, 0, ""}, std::string("cannot read: ") + std::strerror(errno));
+      if (n < 0)
+        throw InputError(SourceLocation{path, 0, ""},
+                         std::string("cannot read: ") + std::strerror(errno));
       const void* nl = std::memchr(buffer, '\n', static_cast<std::size_t>(n));
       if (nl) return line.append(buffer, static_cast<const char*>(nl) - buffer);
       if (n == 0) return line;
@@ -204,7 +207,9 @@ class ManifestRuns final : public RunTable::Source {
   /// `base_keys`: how many keys the base configuration's line holds.
   ManifestRuns(std::shared_ptr<const OpenFile> file, std::shared_ptr<const Config> base,
                std::size_t base_keys, std::uint64_t master_seed)
-      : file_(std::move(file)), base_(std::move(base)), base_keys_(base_keys),
+      : file_(std::move(file)),
+        base_(std::move(base)),
+        base_keys_(base_keys),
         master_seed_(master_seed) {}
   /// The next run: its line starts at `offset` (line number `line`) and holds `key`.
   void add(std::uint64_t offset, int line, std::uint64_t key) {
@@ -231,11 +236,12 @@ class ManifestRuns final : public RunTable::Source {
       config = *base_;
       for (const auto& [k, v] : stored.varied) set_value(config, k, v, where);
     } else {
-      throw InputError(where, "run " + stored.key + " has no configuration (\"config\") and the "
-                              "manifest no base configuration (\"base_config\")");
+      throw InputError(where, "run " + stored.key +
+                                  " has no configuration (\"config\") and the "
+                                  "manifest no base configuration (\"base_config\")");
     }
     RunSpec run = make_run(config, stored.replicate, master_seed_);
-    if (run.key != stored.key || run.seed != stored.seed) {
+    if (run.key != stored.key || run.seed != stored.seed || run.config_hash != stored.config_hash) {
       const std::size_t stored_keys = j.contains("config") ? j.at("config").size() : base_keys_;
       const std::string why =
           stored_keys != config_keys().size()
@@ -246,14 +252,12 @@ class ManifestRuns final : public RunTable::Source {
               : "the manifest was edited or damaged";
       throw InputError(where, "run " + stored.key +
                                   ": its configuration, replicate and master seed do not "
-                                  "give its key and seed (" + why + ")");
+                                  "give its key, seed and configuration hash (" +
+                                  why + ")");
     }
     run.varied = std::move(stored.varied);
     return run;
   }
-  /// The line's text as written (for copying it unchanged).
-  std::string text(std::size_t i) const { return std::string(item_text(file_->line_at(offsets_[i]))); }
-  const std::vector<std::uint64_t>& keys() const { return keys_; }
 
  private:
   SourceLocation at(std::size_t i) const {
@@ -274,13 +278,25 @@ class ManifestRuns final : public RunTable::Source {
       id.config_hash = j.at("config_hash").get<std::uint64_t>();
       for (const auto& [name, x] : j.at("varied").items()) {
         const KeySpec* spec = find_key(name);
-        if (spec == nullptr) throw InputError(SourceLocation{where.file, where.line, name}, "unknown varied key in run " + id.key);
+        if (spec == nullptr)
+          throw InputError(SourceLocation{where.file, where.line, name},
+                           "unknown varied key in run " + id.key);
         switch (spec->type) {
-          case ValueType::Bool: id.varied[name] = x.get<bool>(); break;
-          case ValueType::Int: id.varied[name] = x.get<std::int64_t>(); break;
-          case ValueType::Real: id.varied[name] = x.get<double>(); break;
-          case ValueType::String: id.varied[name] = x.get<std::string>(); break;
-          case ValueType::RealList: id.varied[name] = x.get<std::vector<double>>(); break;
+          case ValueType::Bool:
+            id.varied[name] = x.get<bool>();
+            break;
+          case ValueType::Int:
+            id.varied[name] = x.get<std::int64_t>();
+            break;
+          case ValueType::Real:
+            id.varied[name] = x.get<double>();
+            break;
+          case ValueType::String:
+            id.varied[name] = x.get<std::string>();
+            break;
+          case ValueType::RealList:
+            id.varied[name] = x.get<std::vector<double>>();
+            break;
         }
       }
       return id;
@@ -341,7 +357,8 @@ class ManifestWriter {
          << ",\n \"sweep\": " << sweep_header(sweep).dump()
          << ",\n \"base_config\": " << canonical_json(sweep.fixed)
          << ",\n \"run_count\": " << sweep.runs.size() << ",\n \"runs\": [";
-    for (std::size_t i = 0; i < sweep.runs.size(); ++i) item(run_json(sweep.runs.id(i), nullptr).dump());
+    for (std::size_t i = 0; i < sweep.runs.size(); ++i)
+      item(run_json(sweep.runs.id(i), nullptr).dump());
     out_ << "\n ],\n \"earlier_runs\": [";
     first_ = true;
   }
@@ -360,8 +377,7 @@ class ManifestWriter {
 
 std::string read_file_text(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in.is_open())
-    throw InputError(SourceLocation{path.string(), 0, ""}, "cannot open the file");
+  if (!in.is_open()) throw InputError(SourceLocation{path.string(), 0, ""}, "cannot open the file");
   std::ostringstream text;
   text << in.rdbuf();
   return text.str();
@@ -370,7 +386,9 @@ std::string read_file_text(const fs::path& path) {
 /// An output that compares what is written with the file at `path` instead of writing it.
 class ComparingBuffer final : public std::streambuf {
  public:
-  explicit ComparingBuffer(const std::string& path) : in_(path, std::ios::binary) { same_ = bool(in_); }
+  explicit ComparingBuffer(const std::string& path) : in_(path, std::ios::binary) {
+    same_ = bool(in_);
+  }
   /// Whether everything written equals the whole file.
   bool same() { return same_ && in_.peek() == std::char_traits<char>::eof(); }
 
@@ -474,7 +492,10 @@ void read_invocations(const fs::path& dir, std::vector<Invocation>& into) {
     const Invocation i = invocation_from_json(j);
     const auto it = std::find_if(into.begin(), into.end(),
                                  [&](const Invocation& x) { return same_invocation(x, i); });
-    if (it != into.end()) *it = i; else into.push_back(i);
+    if (it != into.end())
+      *it = i;
+    else
+      into.push_back(i);
   }
 }
 
@@ -515,7 +536,8 @@ Manifest read_manifest(const std::filesystem::path& dir) {
   const fs::path path = manifest_path(dir);
   std::error_code ec;
   if (!fs::exists(path, ec))
-    throw InputError(SourceLocation{path.string(), 0, ""}, "no manifest: the directory holds no sweep");
+    throw InputError(SourceLocation{path.string(), 0, ""},
+                     "no manifest: the directory holds no sweep");
   if (is_symlink(path.string()))
     throw InputError(SourceLocation{path.string(), 0, ""}, "is a symbolic link (never followed)");
   auto file = std::make_shared<OpenFile>(path.string());
@@ -557,7 +579,8 @@ Manifest read_manifest(const std::filesystem::path& dir) {
         fields.update(json::parse("{" + std::string(item_text(line)) + "}"));
         continue;
       }
-      if (one_line && json::parse("{" + std::string(item_text(line)) + "}").at(name) != json::array())
+      if (one_line &&
+          json::parse("{" + std::string(item_text(line)) + "}").at(name) != json::array())
         fail("not laid out as ilgm writes a manifest (one run per line)");
       // A list, one item per line (runs: an empty list may be on one line).
       std::shared_ptr<ManifestRuns> runs;
@@ -583,7 +606,8 @@ Manifest read_manifest(const std::filesystem::path& dir) {
       }
       json items = json::array();
       for (; !one_line;) {
-        if (!reader.next(line, offset)) fail("the manifest is incomplete: the list '" + name + "' has no end");
+        if (!reader.next(line, offset))
+          fail("the manifest is incomplete: the list '" + name + "' has no end");
         ++number;
         if (line == " ]" || line == " ],") break;
         const std::string_view text = item_text(line);
@@ -606,14 +630,16 @@ Manifest read_manifest(const std::filesystem::path& dir) {
     m.format_version = fields.at("format_version").get<int>();
     read_sweep_header(fields.at("sweep"), m.sweep);
     if (!lists[0] || !lists[1]) fail("the manifest is incomplete: no 'runs' or 'earlier_runs'");
-    if (fields.contains("run_count") && fields.at("run_count").get<std::size_t>() != lists[0]->size())
+    if (fields.contains("run_count") &&
+        fields.at("run_count").get<std::size_t>() != lists[0]->size())
       fail("the manifest is incomplete: run_count is " + fields.at("run_count").dump() +
            ", it lists " + std::to_string(lists[0]->size()) + " runs");
     if (base) m.sweep.fixed = *base;
     m.sweep.runs = RunTable(lists[0]);
     m.earlier_runs = RunTable(lists[1]);
     if (fields.contains("invocations")) {
-      for (const auto& i : fields.at("invocations")) m.invocations.push_back(invocation_from_json(i));
+      for (const auto& i : fields.at("invocations"))
+        m.invocations.push_back(invocation_from_json(i));
     }
   } catch (const json::exception& e) {
     fail(std::string("the manifest is incomplete or not valid JSON: ") + e.what());
@@ -674,8 +700,8 @@ Manifest write_or_check_manifest(const std::filesystem::path& dir, const Sweep& 
         const bool by_base = list == &old->sweep.runs && same_base;
         for (std::size_t j = 0; j < list->size(); ++j) {
           const std::uint64_t key = *parse_hex16(list->key(j));
-          const auto it = std::lower_bound(current.begin(), current.end(),
-                                           std::make_pair(key, std::size_t{0}));
+          const auto it =
+              std::lower_bound(current.begin(), current.end(), std::make_pair(key, std::size_t{0}));
           if (it != current.end() && it->first == key) {
             // The base and the varied values give the configuration: equal, nothing to check.
             if (by_base && list->id(j).varied == sweep.runs.id(it->second).varied) continue;
@@ -739,7 +765,8 @@ void record_invocation(const std::filesystem::path& dir, const Invocation& invoc
   const fs::path path = manifest_path(dir);
   std::error_code ec;
   if (!fs::exists(path, ec))
-    throw InputError(SourceLocation{path.string(), 0, ""}, "no manifest: the directory holds no sweep");
+    throw InputError(SourceLocation{path.string(), 0, ""},
+                     "no manifest: the directory holds no sweep");
   append_invocations(dir, invocation_json(invocation).dump() + "\n");
 }
 

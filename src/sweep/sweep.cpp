@@ -362,8 +362,9 @@ std::optional<std::pair<std::size_t, std::size_t>> first_repeat(std::size_t coun
 
 /// Throws if a [product] axis repeats a value (two runs would be identical).
 void check_values_distinct(const Column& col) {
-  const auto repeat = first_repeat(
-      col.values.size(), [&](std::size_t a, std::size_t b) { return col.values[a] < col.values[b]; });
+  const auto repeat = first_repeat(col.values.size(), [&](std::size_t a, std::size_t b) {
+    return col.values[a] < col.values[b];
+  });
   if (!repeat) return;
   throw InputError(col.where, "duplicate value " + format_value(col.values[repeat->second]) +
                                   " (values " + std::to_string(repeat->first + 1) + " and " +
@@ -382,12 +383,14 @@ void check_rows_distinct(const Dimension& dim, const std::string& context) {
   });
   if (!repeat) return;
   std::string text;
-  for (const auto& c : dim.columns) text += c.key + "=" + format_value(c.values[repeat->second]) + " ";
+  for (const auto& c : dim.columns)
+    text += c.key + "=" + format_value(c.values[repeat->second]) + " ";
   SourceLocation where = dim.where;
   where.key = dim.columns.front().key;
   throw InputError(where, context + "rows " + std::to_string(repeat->first + 1) + " and " +
-                              std::to_string(repeat->second + 1) + " of this [[zip]] are identical (" +
-                              text.substr(0, text.size() - 1) + "): two runs would be identical");
+                              std::to_string(repeat->second + 1) +
+                              " of this [[zip]] are identical (" + text.substr(0, text.size() - 1) +
+                              "): two runs would be identical");
 }
 
 Dimension read_zip(const std::string& file, const toml::table& t, const SweepLimits& limits) {
@@ -1178,8 +1181,8 @@ Sweep load_sweep(const SweepArgs& args, const SweepLimits& limits) {
   }
   const SourceLocation fallback{file.base_where.file, file.base_where.line, ""};
   sweep.expanded = expanded_text(sweep, file, fixed, root_preset);
-  auto expansion = std::make_shared<Expansion>(fixed, std::move(file.dims), file.replicates,
-                                               sweep.master_seed);
+  auto expansion =
+      std::make_shared<Expansion>(fixed, std::move(file.dims), file.replicates, sweep.master_seed);
   const std::vector<Dimension>& dims = expansion->dims();
   for (std::size_t point = 0; point < points; ++point) {
     std::map<std::string, Value> varied;

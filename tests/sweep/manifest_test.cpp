@@ -143,12 +143,16 @@ std::string version2_text(const Sweep& sweep, const std::string& invocation_line
   head["description"] = sweep.description;
   head["master_seed"] = sweep.master_seed;
   head["axes"] = sweep.axes;
-  head["output"] = {{"dir", sweep.output.dir}, {"enabled", true}, {"weights", false},
-                    {"compression", 2}, {"weights_compression", 3}};
-  std::string text = "{\n \"format\": \"ilgm-manifest\",\n \"format_version\": 2,\n \"sweep\": " +
-                     head.dump() + ",\n \"invocations\": [\n  " + invocation_line +
-                     "\n ],\n \"run_count\": " + std::to_string(sweep.runs.size()) +
-                     ",\n \"earlier_run_count\": 0,\n \"runs\": [";
+  head["output"] = {{"dir", sweep.output.dir},
+                    {"enabled", true},
+                    {"weights", false},
+                    {"compression", 2},
+                    {"weights_compression", 3}};
+  std::string text =
+      "{\n \"format\": \"ilgm-manifest\",\n \"format_version\": 2,\n \"sweep\": " + head.dump() +
+      ",\n \"invocations\": [\n  " + invocation_line +
+      "\n ],\n \"run_count\": " + std::to_string(sweep.runs.size()) +
+      ",\n \"earlier_run_count\": 0,\n \"runs\": [";
   for (std::size_t i = 0; i < sweep.runs.size(); ++i) {
     const RunSpec r = sweep.runs[i];
     nlohmann::ordered_json j;

@@ -46,7 +46,8 @@ std::vector<std::string> test_metric_names();
 /// temporary names and renamed, so a reader never sees a half-built index. Run files are only
 /// read. Throws RunError naming the file and object when something cannot be written.
 ///
-/// Streams: each run file is checked against its record (on a second thread, 1024 runs ahead),
+/// Streams: each run file is checked against its record (on a second thread, 1024 runs ahead;
+/// a file unchanged since it was last verified is not hashed again, see run_status()),
 /// opened once, its tables copied and let go; the run table is written 1024 rows at a time;
 /// summary.csv is computed from the copies one configuration at a time with one-pass
 /// accumulators. Memory beyond `runs` does not grow with their number but for 16 bytes per run

@@ -20,10 +20,10 @@ namespace ilgm::engine {
 /// What names a run and sets it apart in its sweep, without its configuration: enough for
 /// status, verify, the index and the plan's table.
 struct RunId {
-  std::string key;              ///< hex content hash of (canonical config, replicate); file stem
+  std::string key;                ///< hex content hash of (canonical config, replicate); file stem
   std::uint64_t config_hash = 0;  ///< 64-bit content hash of identity_json(config)
-  std::int64_t replicate = 0;   ///< replicate index from the seeds axis
-  std::uint64_t seed = 0;       ///< derive_seed({master_seed, config_hash, replicate})
+  std::int64_t replicate = 0;     ///< replicate index from the seeds axis
+  std::uint64_t seed = 0;         ///< derive_seed({master_seed, config_hash, replicate})
   /// The keys whose values differ from the sweep's base (after fixed overrides are NOT counted:
   /// only the swept axes), as written in a sweep file: the columns of `ilgm plan` and of the
   /// run table in index.h5.
@@ -32,8 +32,8 @@ struct RunId {
 
 /// A run with its resolved configuration: what a learner needs.
 struct RunSpec : RunId {
-  Config config;                ///< the resolved configuration
-  std::string config_json;      ///< canonical_json(config): every key, run options too
+  Config config;            ///< the resolved configuration
+  std::string config_json;  ///< canonical_json(config): every key, run options too
 };
 
 /// The runs of a sweep, of a shard or of a manifest, each made when it is asked for: a sweep
@@ -121,7 +121,7 @@ struct Sweep {
   std::uint64_t master_seed = 0;
   OutputSettings output;
   std::vector<std::string> axes;  ///< names of the varied keys, in file order
-  RunTable runs;                ///< in expansion order (product, then zip, then replicate)
+  RunTable runs;                  ///< in expansion order (product, then zip, then replicate)
   /// The configuration every run starts from: the base with [set] and single-valued --set
   /// applied; a run's configuration is this with its `varied` values set.
   Config fixed;

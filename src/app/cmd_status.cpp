@@ -36,18 +36,14 @@ int cmd_status(const Args& args) {
       "with the reason of each failure. Exit status 0 when every run is complete, else 1.\n");
   if (dir.empty()) return 0;
   const engine::Manifest manifest = engine::read_manifest(dir);
-  std::map<engine::RunState, int> counts;
-  std::vector<std::pair<std::string, engine::RunStatus>> not_complete;
-  std::size_t pending = 0;
+  std::map<engine::RunState, std::size_t> counts;
+  std::vector<std::pair<std::string, engine::RunStatus>> listed;  // failed, corrupt, claimed
   for (std::size_t i = 0; i < manifest.sweep.runs.size(); ++i) {
     const std::string key = manifest.sweep.runs.key(i);
     engine::RunStatus status = engine::run_status(dir, key);
     ++counts[status.state];
-    // Only the runs listed below are kept (a pending run is counted, not listed).
     if (!status.complete() && status.state != engine::RunState::kMissing)
-      not_complete.emplace_back(key, std::move(status));
-    else if (!status.complete())
-      ++pending;
+      listed.emplace_back(key, std::move(status));
   }
   const auto n = manifest.sweep.runs.size();
   std::cout << "sweep '" << manifest.sweep.name << "' in " << dir << ": " << n << " runs\n"
@@ -65,7 +61,7 @@ int cmd_status(const Args& args) {
               << "records: " << digests.hashed << " hashed, " << digests.unchanged
               << " unchanged since last verified ('ilgm verify' hashes every one)\n";
   }
-  for (const auto& [key, status] : not_complete) {
+  for (const auto& [key, status] : listed) {
     std::cout << "  " << engine::run_state_name(status.state) << ' ' << key << ": " << status.reason
               << '\n';
   }
@@ -74,7 +70,7 @@ int cmd_status(const Args& args) {
               << " runs of an earlier version of the sweep are not counted)\n";
   }
   engine::save_verified_digests(dir);
-  return not_complete.empty() && pending == 0 ? 0 : 1;
+  return counts[engine::RunState::kComplete] == n ? 0 : 1;
 }
 
 int cmd_index(const Args& args) {

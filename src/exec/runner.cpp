@@ -216,9 +216,8 @@ SweepReport run_all(const RunTable& runs, RunStore& store, const LearnerFn& lear
   std::vector<std::size_t> todo;
   std::int64_t attempts_total = 0;
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    const RunId id = runs.id(i);
-    report.runs[i].key = id.key;
-    if (store.is_complete(id)) {
+    report.runs[i].key = runs.key(i);
+    if (store.is_complete(report.runs[i].key)) {
       report.runs[i].status = RunEnd::kSkipped;
     } else {
       todo.push_back(i);

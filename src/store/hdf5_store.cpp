@@ -61,10 +61,10 @@ class Hdf5Store final : public RunStore {
     std::lock_guard<std::mutex> lock(mutex_);
     for (auto& [key, claim] : claims_) claim->release();
   }
-  bool is_complete(const RunId& run) override {
-    if (!run_status(dir_, run.key).complete()) return false;
+  bool is_complete(const std::string& key) override {
+    if (!run_status(dir_, key).complete()) return false;
     // A claimant killed after publishing, before releasing its claim, leaves the claim behind.
-    remove_stale_claim(dir_, run.key);
+    remove_stale_claim(dir_, key);
     return true;
   }
   ClaimResult claim(const RunSpec& run) override {

@@ -384,10 +384,11 @@ IndexReport build_index(const std::string& results_dir, const RunTable& runs,
                 "build_index: run key " + k + " appears twice");
   }
 
-  // Varied keys: the given axis order first, then any other varied key by name.
+  // Varied keys, the same for every run of a table (varied_value() checks it): the given
+  // axis order first, then any other varied key by name.
   std::set<std::string> others;
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    for (const auto& [k, v] : runs.id(r).varied) others.insert(k);
+  if (!runs.empty()) {
+    for (const auto& [k, v] : runs.id(0).varied) others.insert(k);
   }
   std::vector<std::string> varied;
   for (const auto& a : options.axes) {

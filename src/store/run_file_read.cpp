@@ -194,6 +194,7 @@ RunStatus run_status(const std::string& results_dir, const std::string& key, Dig
   const std::string fanned = run_file_path(results_dir, key);
   const std::string path = found_run_path(fanned);
   if (::lstat(path.c_str(), &st) == 0) {
+    const struct stat file = st;  // as it is before it is hashed: a later change makes it differ
     if (S_ISLNK(st.st_mode)) return {RunState::kCorrupt, path + ": is a symbolic link (never followed)"};
     if (!S_ISREG(st.st_mode)) return {RunState::kCorrupt, path + ": not a regular file"};
     // The record beside the file, which alone vouches for it.
@@ -217,18 +218,16 @@ RunStatus run_status(const std::string& results_dir, const std::string& key, Dig
                     " (this ilgm writes and reads " + std::to_string(kRunFormatVersion) +
                     "; rerun it)"};
       }
-      // The file as it is before it is hashed: a change during the hashing makes it differ.
-      std::optional<Verified> now;
-      if (::lstat(path.c_str(), &st) == 0) now = verified_of(key, st, r.digest.sha256);
+      // Known: the bytes of this inode at this size and these times matched this SHA-256.
+      const Verified now = verified_of(key, file, r.digest.sha256);
       VerifiedDigests& verified = verified_digests(results_dir);
-      if (check == DigestCheck::kUnchanged && now &&
-          static_cast<std::uint64_t>(r.digest.bytes) == now->size && verified.known(*now)) {
+      if (check == DigestCheck::kUnchanged && verified.known(now)) {
         ++files_unchanged;
         return {RunState::kComplete, ""};
       }
       ++files_hashed;
       const FileDigest d = file_digest(path);
-      if (d.bytes == r.digest.bytes && d.sha256 == r.digest.sha256 && now) verified.add(*now);
+      if (d.bytes == r.digest.bytes && d.sha256 == r.digest.sha256) verified.add(now);
       if (d.bytes != r.digest.bytes || d.sha256 != r.digest.sha256) {
         return {RunState::kCorrupt,
                 path + ": damaged: its bytes (" + std::to_string(d.bytes) +

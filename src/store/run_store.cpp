@@ -5,7 +5,7 @@ namespace {
 
 class NullStore final : public RunStore {
  public:
-  bool is_complete(const RunId&) override { return false; }
+  bool is_complete(const std::string&) override { return false; }
   std::unique_ptr<RunOutput> open(const RunSpec&) override { return std::make_unique<NullOutput>(); }
   void record_failure(const RunSpec&, const std::string&) override {}
   void clear_failure(const RunSpec&) override {}

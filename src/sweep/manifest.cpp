@@ -389,8 +389,8 @@ class ComparingBuffer final : public std::streambuf {
   explicit ComparingBuffer(const std::string& path) : in_(path, std::ios::binary) {
     same_ = bool(in_);
   }
-  /// Whether everything written equals the whole file.
-  bool same() { return same_ && in_.peek() == std::char_traits<char>::eof(); }
+  /// Whether everything written so far equals the file's start.
+  bool same_so_far() const { return same_; }
 
  protected:
   std::streamsize xsputn(const char* s, std::streamsize n) override {
@@ -716,13 +716,16 @@ Manifest write_or_check_manifest(const std::filesystem::path& dir, const Sweep& 
     }
     writer.finish(earlier);
   };
+  // A resume of the same sweep writes nothing, and reads no run's line: when the header and
+  // the sweep's runs are those of the old manifest, its runs are the sweep's and the rest of
+  // it, the earlier runs (none of them in the sweep), stands as it is.
   bool unchanged = false;
-  if (old) {  // compared as it is made: a resume of the same sweep writes nothing
+  if (old) {
     ComparingBuffer compare(path.string());
     std::ostream out(&compare);
-    emit(out);
+    const ManifestWriter head(out, sweep);
     out.flush();
-    unchanged = compare.same();
+    unchanged = compare.same_so_far();
   }
   if (!unchanged) {
     try {
@@ -757,7 +760,7 @@ Manifest write_or_check_manifest(const std::filesystem::path& dir, const Sweep& 
                       read_file_text(sweep_file) == sweep.expanded;
     if (!same) write_atomically(sweep_file, sweep.expanded);
   }
-  return read_manifest(dir);
+  return unchanged ? std::move(*old) : read_manifest(dir);
 }
 
 void record_invocation(const std::filesystem::path& dir, const Invocation& invocation) {

@@ -350,12 +350,13 @@ std::optional<std::pair<std::size_t, std::size_t>> first_repeat(std::size_t coun
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::stable_sort(order.begin(), order.end(), less);  // equal values stay in their order
   std::optional<std::pair<std::size_t, std::size_t>> found;
+  std::size_t first = 0;  // where the group of equal values starts: its earliest occurrence
   for (std::size_t i = 1; i < count; ++i) {
-    const bool repeat = !less(order[i - 1], order[i]);
-    if (!repeat || (found && found->second <= order[i])) continue;
-    std::size_t first = i - 1;  // the group's first position: the earliest occurrence
-    while (first > 0 && !less(order[first - 1], order[first])) --first;
-    found = std::make_pair(order[first], order[i]);
+    if (less(order[i - 1], order[i])) {
+      first = i;
+    } else if (!found || order[i] < found->second) {
+      found = std::make_pair(order[first], order[i]);
+    }
   }
   return found;
 }
@@ -1258,13 +1259,6 @@ RunTable RunTable::subset(std::vector<std::size_t> positions) const {
   }
   t.subset_ = std::make_shared<const std::vector<std::size_t>>(std::move(positions));
   return t;
-}
-
-std::vector<RunSpec> RunTable::all() const {
-  std::vector<RunSpec> runs;
-  runs.reserve(size());
-  for (std::size_t i = 0; i < size(); ++i) runs.push_back((*this)[i]);
-  return runs;
 }
 
 }  // namespace ilgm::engine

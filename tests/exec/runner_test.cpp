@@ -55,7 +55,7 @@ class MemoryStore final : public RunStore {
     std::ostringstream text_;
   };
 
-  bool is_complete(const RunId& run) override { return complete.count(run.key) > 0; }
+  bool is_complete(const std::string& key) override { return complete.count(key) > 0; }
   std::unique_ptr<RunOutput> open(const RunSpec& run) override {
     EXPECT_EQ(std::this_thread::get_id(), writer_id()) << "outputs are opened on one thread only";
     return std::make_unique<Output>(*this, run.key);
@@ -269,7 +269,7 @@ class CostlyStore final : public RunStore {
       burn_cpu(0.020);
     }
   };
-  bool is_complete(const RunId&) override { return false; }
+  bool is_complete(const std::string&) override { return false; }
   std::unique_ptr<RunOutput> open(const RunSpec&) override { return std::make_unique<Output>(); }
   void record_failure(const RunSpec&, const std::string&) override {}
   void clear_failure(const RunSpec&) override {}
@@ -490,7 +490,7 @@ TEST(BoundedQueue, WithoutAWeighFunctionOnlyTheItemBoundHolds) {
 class SlowPublishStore final : public RunStore {
  public:
   explicit SlowPublishStore(int publish_ms) : publish_ms_(publish_ms) {}
-  bool is_complete(const RunId&) override { return false; }
+  bool is_complete(const std::string&) override { return false; }
   std::unique_ptr<RunOutput> open(const RunSpec&) override {
     return std::make_unique<NullOutput>();
   }
@@ -607,10 +607,10 @@ TEST(EngineRunnerHdf5, FinalFilesThatAreGarbageTruncatedOrOfAnOlderFormatAreReru
   set_format_version(run_file_path(dir, runs[2].key), kRunFormatVersion - 1);
 
   auto again = make_hdf5_store(dir, "t", OutputSettings{});
-  EXPECT_FALSE(again->is_complete(runs[0])) << "garbage";
-  EXPECT_FALSE(again->is_complete(runs[1])) << "truncated";
-  EXPECT_FALSE(again->is_complete(runs[2])) << "format_version " << kRunFormatVersion - 1;
-  EXPECT_TRUE(again->is_complete(runs[3]));
+  EXPECT_FALSE(again->is_complete(runs[0].key)) << "garbage";
+  EXPECT_FALSE(again->is_complete(runs[1].key)) << "truncated";
+  EXPECT_FALSE(again->is_complete(runs[2].key)) << "format_version " << kRunFormatVersion - 1;
+  EXPECT_TRUE(again->is_complete(runs[3].key));
   const SweepReport report = run_all(runs, *again, stand_in_learner, RunnerOptions{}, stop);
   EXPECT_EQ(report.done, 3);
   EXPECT_EQ(report.skipped, 1);

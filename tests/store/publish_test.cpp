@@ -182,15 +182,15 @@ TEST(Hdf5Store, ARunFoundCompleteLosesAStaleClaimAndKeepsALiveOne) {
   auto held = RunClaim::acquire(dir.str(), live.key);
   ASSERT_TRUE(std::holds_alternative<std::unique_ptr<RunClaim>>(held));
   auto store = make_hdf5_store(dir.str(), "publish", OutputSettings{});
-  EXPECT_TRUE(store->is_complete(stale));
-  EXPECT_TRUE(store->is_complete(live));
+  EXPECT_TRUE(store->is_complete(stale.key));
+  EXPECT_TRUE(store->is_complete(live.key));
   EXPECT_FALSE(fs::exists(run_claim_path(dir.str(), stale.key)));
   EXPECT_TRUE(std::get<std::unique_ptr<RunClaim>>(held)->held());
   EXPECT_FALSE(remove_stale_claim(dir.str(), live.key));
   // An incomplete run's stale claim is the take-over's business (RunClaim::acquire), not this.
   const RunSpec interrupted = make_spec(tiny_config(), 2);
   write_stale_claim(dir.str(), interrupted.key);
-  EXPECT_FALSE(store->is_complete(interrupted));
+  EXPECT_FALSE(store->is_complete(interrupted.key));
   EXPECT_TRUE(fs::exists(run_claim_path(dir.str(), interrupted.key)));
   for (const auto& e : fs::recursive_directory_iterator(dir.path())) {
     EXPECT_EQ(e.path().filename().string().find(".stale."), std::string::npos) << e.path();

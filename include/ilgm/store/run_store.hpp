@@ -67,7 +67,7 @@ class RunStore {
  public:
   virtual ~RunStore() = default;
   /// True if the run's result is complete and valid (it is then skipped).
-  virtual bool is_complete(const RunId& run) = 0;
+  virtual bool is_complete(const std::string& key) = 0;
   /// Claims the run for this process before it is computed; thread-safe. A claimed run is
   /// released by its publication, record_failure() or release(). Throws RunError if the claim
   /// cannot be made (the run then fails). Default: always claimed (a store of one process).

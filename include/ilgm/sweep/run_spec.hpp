@@ -61,15 +61,11 @@ class RunTable {
   bool empty() const { return size() == 0; }
   /// Run i with its configuration (made anew on each call).
   RunSpec operator[](std::size_t i) const { return source_->run(at(i)); }
-  RunSpec front() const { return (*this)[0]; }
-  RunSpec back() const { return (*this)[size() - 1]; }
   /// Run i without its configuration (cheaper).
   RunId id(std::size_t i) const { return source_->id(at(i)); }
   std::string key(std::size_t i) const { return source_->key(at(i)); }
   /// The runs at `positions` (into this table), in that order.
   RunTable subset(std::vector<std::size_t> positions) const;
-  /// Every run, with its configuration, in a vector.
-  std::vector<RunSpec> all() const;
 
   class iterator {
    public:
